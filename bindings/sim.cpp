@@ -1,0 +1,83 @@
+// Bindings of the sim/ layer: the Simulation-1 scenario and its compiled closed loop.
+#include <pybind11/eigen.h>
+#include <pybind11/stl.h>
+
+#include "common.hpp"
+#include "quadform/sim/tracking_sim.hpp"
+
+namespace quadform {
+namespace bindings {
+
+void bind_sim(py::module_& m) {
+  using S = SimParams<double>;
+  py::class_<S>(m, "SimParams", "Section `sim` of a scenario.")
+      .def(py::init<>())
+      .def_readwrite("duration", &S::duration, "[s] (0, 1e6]")
+      .def_readwrite("control_period", &S::control_period, "[s] (0, 1]")
+      .def_readwrite("plant_substeps", &S::plant_substeps, "RK4 sub-steps per control period, [1, 1000]");
+
+  using In = InitialState<double>;
+  py::class_<In>(m, "InitialState", "Section `initial` of a scenario.")
+      .def(py::init<>())
+      .def_readwrite("position", &In::position, "[m]")
+      .def_readwrite("velocity", &In::velocity, "[m/s]")
+      .def_readwrite("attitude_deg", &In::attitude_deg, "[deg] roll and pitch in (-80, 80)")
+      .def_readwrite("rates", &In::rates, "[rad/s]")
+      .def("state", &In::state, "The 12-state vector (angles in rad).");
+
+  using R = StepReference<double>;
+  py::class_<R>(m, "StepReference", "Section `reference` of a tracking scenario.")
+      .def(py::init<>())
+      .def_readwrite("position", &R::position, "[m]")
+      .def_readwrite("psi_deg", &R::psi_deg, "[deg]");
+
+  using T = TrackingScenario<double>;
+  py::class_<T>(m, "TrackingScenario", "One Simulation-1 run; the sections mirror the scenario file.")
+      .def(py::init<>())
+      .def_readwrite("sim", &T::sim)
+      .def_readwrite("plant", &T::plant)
+      .def_readwrite("control", &T::control)
+      .def_readwrite("disturbance", &T::disturbance)
+      .def_readwrite("initial", &T::initial)
+      .def_readwrite("reference", &T::reference)
+      .def("validate", [](const T& sc) { return validation_to_python(sc.validate()); },
+           "None if valid, else (dotted path, message).");
+
+  m.def(
+      "simulate_tracking",
+      [](const T& sc) {
+        raise_if_invalid(sc.validate());
+        TrackingRecord<double> rec;
+        {
+          py::gil_scoped_release release;
+          rec = simulate_tracking(sc);
+        }
+        py::dict out;
+        out["t"] = std::move(rec.t);
+        out["state"] = std::move(rec.state);
+        out["reference"] = std::move(rec.reference);
+        out["control"] = std::move(rec.control);
+        out["rotor_speed"] = std::move(rec.rotor_speed);
+        out["disturbance_estimate_x"] = std::move(rec.disturbance_estimate_x);
+        out["diverged"] = rec.diverged;
+        out["diverged_at"] = rec.diverged ? py::object(py::float_(rec.diverged_at)) : py::object(py::none());
+        out["saturated_steps"] = rec.saturated_steps;
+        return out;
+      },
+      py::arg("scenario"), R"doc(Run Simulation 1 in the compiled engine.
+
+Parameters
+----------
+scenario : TrackingScenario
+    Validated first; a bad field raises ValueError naming its dotted path.
+
+Returns
+-------
+dict
+    ``t`` (n,), ``state`` (n, 12), ``reference`` (n, 12), ``control`` (n, 4, applied F and torques),
+    ``rotor_speed`` (n, 4), ``diverged``, ``diverged_at``, ``saturated_steps``.
+)doc");
+}
+
+}  // namespace bindings
+}  // namespace quadform

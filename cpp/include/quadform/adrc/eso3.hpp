@@ -1,0 +1,106 @@
+// Third-order extended state observer (paper eq 27).
+#pragma once
+
+#include <cmath>
+#include <sstream>
+
+#include <Eigen/Core>
+
+#include "quadform/adrc/fal.hpp"
+#include "quadform/detail/stability.hpp"
+#include "quadform/detail/validate.hpp"
+
+namespace quadform {
+
+template <typename Scalar>
+struct Eso3Params {
+  Scalar beta1{Scalar(200)};    ///< [1/s] (0, inf)
+  Scalar beta2{Scalar(600)};    ///< (0, inf)
+  Scalar beta3{Scalar(2000)};   ///< (0, inf)
+  Scalar alpha1{Scalar(0.5)};   ///< fal exponent of the z2 update, (0, 1]
+  Scalar alpha2{Scalar(0.25)};  ///< fal exponent of the z3 update, (0, 1]
+  Scalar delta{Scalar(0.5)};    ///< fal linear zone half-width, (0, inf)
+  Scalar h{Scalar(0.01)};       ///< [s] sample period, (0, inf)
+
+  /// Error matrix of the observer linearised about e = 0 (docs/algorithm.md section 1).
+  Eigen::Matrix<Scalar, 3, 3> linearised_error_matrix() const {
+    const Scalar l2 = beta2 * std::pow(delta, alpha1 - Scalar(1));
+    const Scalar l3 = beta3 * std::pow(delta, alpha2 - Scalar(1));
+    Eigen::Matrix<Scalar, 3, 3> a;
+    a << Scalar(1) - h * beta1, h, Scalar(0), -h * l2, Scalar(1), h, -h * l3, Scalar(0), Scalar(1);
+    return a;
+  }
+  Scalar spectral_radius() const { return detail::spectral_radius(linearised_error_matrix()); }
+
+  Validation validate() const {
+    detail::Checker c;
+    c.positive("beta1", beta1).positive("beta2", beta2).positive("beta3", beta3);
+    c.in_range("alpha1", alpha1, 0.0, 1.0, true, false).in_range("alpha2", alpha2, 0.0, 1.0, true, false);
+    c.positive("delta", delta).positive("h", h);
+    if (c.ok()) {
+      const Scalar rho = spectral_radius();
+      std::ostringstream s;
+      s << "= " << double(beta1) << ": with beta2 = " << double(beta2) << ", beta3 = " << double(beta3)
+        << ", alpha1 = " << double(alpha1) << ", alpha2 = " << double(alpha2) << ", delta = " << double(delta)
+        << " the observer is unstable at h = " << double(h) << " s (spectral radius " << double(rho)
+        << ", must be < 1)";
+      c.require(rho < Scalar(1), "beta1", s.str());
+    }
+    return c.result();
+  }
+};
+
+/// z1 tracks the measurement y, z2 its derivative, z3 the unmodelled part of its second derivative.
+///
+/// @note Paper eq 27. The known input term `b = f(x) + g(x) u` is the caller's (erratum 3: for the z channel
+///       the input gain is `cos(theta) cos(phi) / m`; the paper prints it inverted).
+template <typename Scalar>
+class Eso3 {
+ public:
+  Eso3() = default;
+  explicit Eso3(const Eso3Params<Scalar>& p) noexcept { set(p); }
+
+  Validation configure(const Eso3Params<Scalar>& p) {
+    if (auto err = p.validate()) return err;
+    set(p);
+    return std::nullopt;
+  }
+
+  void reset(Scalar z1, Scalar z2 = Scalar(0), Scalar z3 = Scalar(0)) noexcept {
+    z1_ = z1;
+    z2_ = z2;
+    z3_ = z3;
+  }
+
+  /// One sample: measurement y, known input term b. Returns false and keeps the state if an input is not finite.
+  bool step(Scalar y, Scalar b) noexcept {
+    if (!std::isfinite(y) || !std::isfinite(b)) return false;
+    const Scalar e = z1_ - y;
+    const Scalar z2 = z2_;
+    const Scalar z3 = z3_;
+    z3_ -= p_.h * p_.beta3 * fal2_(e);
+    z2_ += p_.h * (-p_.beta2 * fal1_(e) + b + z3);
+    z1_ += p_.h * (-p_.beta1 * e + z2);
+    return true;
+  }
+
+  Scalar z1() const noexcept { return z1_; }  ///< estimate of y
+  Scalar z2() const noexcept { return z2_; }  ///< estimate of y'
+  Scalar z3() const noexcept { return z3_; }  ///< estimate of the total disturbance on y''
+  const Eso3Params<Scalar>& params() const noexcept { return p_; }
+
+ private:
+  void set(const Eso3Params<Scalar>& p) noexcept {
+    p_ = p;
+    fal1_ = Fal<Scalar>(p.alpha1, p.delta);
+    fal2_ = Fal<Scalar>(p.alpha2, p.delta);
+  }
+  Eso3Params<Scalar> p_{};
+  Fal<Scalar> fal1_{}, fal2_{};
+  Scalar z1_{0}, z2_{0}, z3_{0};
+};
+
+using Eso3d = Eso3<double>;
+using Eso3f = Eso3<float>;
+
+}  // namespace quadform

@@ -1,0 +1,45 @@
+// Han's nonlinear gain function fal (paper eq 8).
+#pragma once
+
+#include <cmath>
+
+#include "quadform/detail/math.hpp"
+
+namespace quadform {
+
+/// fal with its parameters bound and delta^(alpha - 1) precomputed, for use inside an observer step.
+///
+/// @note Paper eq 8 (erratum 5: the print is garbled as `|e|^{|alpha}`). This is Han's fal:
+///       `|e|^alpha sign(e)` for `|e| > delta`, `e / delta^(1 - alpha)` otherwise. Odd, and continuous at
+///       `|e| = delta` where both branches give `delta^alpha`.
+template <typename Scalar>
+class Fal {
+ public:
+  Fal() = default;
+  Fal(Scalar alpha, Scalar delta) noexcept
+      : alpha_(alpha), delta_(delta), linear_gain_(std::pow(delta, alpha - Scalar(1))) {}
+
+  Scalar operator()(Scalar e) const noexcept {
+    const Scalar ae = std::abs(e);
+    if (ae > delta_) return std::pow(ae, alpha_) * sign(e);
+    return e * linear_gain_;
+  }
+
+  /// Slope at e = 0: `delta^(alpha - 1)`, the gain of the linearised observer.
+  Scalar linear_gain() const noexcept { return linear_gain_; }
+  Scalar alpha() const noexcept { return alpha_; }
+  Scalar delta() const noexcept { return delta_; }
+
+ private:
+  Scalar alpha_{Scalar(0.5)};
+  Scalar delta_{Scalar(0.5)};
+  Scalar linear_gain_{Scalar(1.4142135623730951)};
+};
+
+/// fal(e, alpha, delta) of paper eq 8. Requires delta > 0.
+template <typename Scalar>
+inline Scalar fal(Scalar e, Scalar alpha, Scalar delta) noexcept {
+  return Fal<Scalar>(alpha, delta)(e);
+}
+
+}  // namespace quadform

@@ -1,0 +1,94 @@
+// Inner loop: back-stepping on altitude and attitude (eq 26-31) with one 3rd-order ESO per channel (eq 27).
+#pragma once
+
+#include <cmath>
+
+#include <Eigen/Core>
+
+#include "quadform/adrc/eso3.hpp"
+#include "quadform/control/tracking_params.hpp"
+#include "quadform/detail/math.hpp"
+#include "quadform/plant/quadrotor_params.hpp"
+#include "quadform/plant/types.hpp"
+
+namespace quadform {
+
+/// An arranged reference of one inner channel: value, derivative, second derivative.
+template <typename Scalar>
+struct ChannelReference {
+  Scalar value{0}, rate{0}, acceleration{0};
+};
+
+template <typename Scalar>
+class InnerLoop {
+ public:
+  enum Channel : int { kChZ = 0, kChPhi, kChTheta, kChPsi };
+
+  /// Requires `p.validate(h)` and `plant.validate()` to pass.
+  void configure(const InnerLoopParams<Scalar>& p, const QuadrotorParams<Scalar>& plant, Scalar h) {
+    p_ = p;
+    plant_ = plant;
+    for (auto& e : eso_) e = Eso3<Scalar>(p.eso(h));
+  }
+
+  void reset(const State12<Scalar>& s) noexcept {
+    eso_[kChZ].reset(s(kZ), s(kW));
+    eso_[kChPhi].reset(s(kPhi), s(kP));
+    eso_[kChTheta].reset(s(kTheta), s(kQ));
+    eso_[kChPsi].reset(s(kPsi), s(kR));
+  }
+
+  /// The bracket of eq 31's first row: the vertical specific force [m/s^2] that back-stepping asks for.
+  ///
+  /// @note Erratum 6: eq 31 writes both `(z' - z_d')` and `(w - w_d)`; `z' = w` is the measured rate and
+  ///       `w_d = -k_z1 e1 + z_d'` is the virtual control of eq 29, which is the law that makes eq 32 hold.
+  Scalar vertical_acceleration(const State12<Scalar>& s, const ChannelReference<Scalar>& z,
+                               bool use_eso) const noexcept {
+    return channel_law(s(kZ) - z.value, s(kW), z, p_.k_z1, p_.k_z2) + plant_.gravity -
+           (use_eso ? eso_[kChZ].z3() : Scalar(0));
+  }
+
+  /// Eq 31, rows 2-4: torques for the arranged attitude references. The yaw error is wrapped to (-pi, pi].
+  Vector3<Scalar> torques(const State12<Scalar>& s, const ChannelReference<Scalar>& phi,
+                          const ChannelReference<Scalar>& theta, const ChannelReference<Scalar>& psi,
+                          bool use_eso) const noexcept {
+    const Scalar ix = plant_.inertia_x, iy = plant_.inertia_y, iz = plant_.inertia_z;
+    const Scalar p = s(kP), q = s(kQ), r = s(kR);
+    const auto sigma = [&](int ch) { return use_eso ? eso_[ch].z3() : Scalar(0); };
+    Vector3<Scalar> tau;
+    tau(0) = ix * ((iz - iy) / ix * q * r - sigma(kChPhi) +
+                   channel_law(s(kPhi) - phi.value, p, phi, p_.k_phi1, p_.k_phi2));
+    tau(1) = iy * ((ix - iz) / iy * p * r - sigma(kChTheta) +
+                   channel_law(s(kTheta) - theta.value, q, theta, p_.k_theta1, p_.k_theta2));
+    tau(2) = iz * ((iy - ix) / iz * p * q - sigma(kChPsi) +
+                   channel_law(wrap_angle(s(kPsi) - psi.value), r, psi, p_.k_psi1, p_.k_psi2));
+    return tau;
+  }
+
+  /// Eq 27 for each channel, fed the measured state and the wrench actually applied (erratum 3: the z input
+  /// gain is cos(theta) cos(phi) / m; the paper prints it inverted).
+  void update_observers(const State12<Scalar>& s, const Wrench<Scalar>& applied) noexcept {
+    const Scalar ix = plant_.inertia_x, iy = plant_.inertia_y, iz = plant_.inertia_z;
+    const Scalar p = s(kP), q = s(kQ), r = s(kR);
+    eso_[kChZ].step(s(kZ), -plant_.gravity + std::cos(s(kTheta)) * std::cos(s(kPhi)) * applied(0) / plant_.mass);
+    eso_[kChPhi].step(s(kPhi), (iy - iz) / ix * q * r + applied(1) / ix);
+    eso_[kChTheta].step(s(kTheta), (iz - ix) / iy * p * r + applied(2) / iy);
+    eso_[kChPsi].step(s(kPsi), (ix - iy) / iz * p * q + applied(3) / iz);
+  }
+
+  const Eso3<Scalar>& eso(Channel ch) const noexcept { return eso_[ch]; }
+
+ private:
+  /// The common part of eq 31: x_d'' - e1 - k1 (rate - x_d') - k2 (rate - rate_d), rate_d = -k1 e1 + x_d'.
+  static Scalar channel_law(Scalar e1, Scalar rate, const ChannelReference<Scalar>& ref, Scalar k1,
+                            Scalar k2) noexcept {
+    const Scalar rate_d = -k1 * e1 + ref.rate;
+    return ref.acceleration - e1 - k1 * (rate - ref.rate) - k2 * (rate - rate_d);
+  }
+
+  InnerLoopParams<Scalar> p_{};
+  QuadrotorParams<Scalar> plant_{};
+  Eso3<Scalar> eso_[4]{};
+};
+
+}  // namespace quadform

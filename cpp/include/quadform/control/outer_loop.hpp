@@ -1,0 +1,73 @@
+// Outer position loop: dynamic inversion (eq 21-24) with one ESO per horizontal channel (eq 23).
+#pragma once
+
+#include <cmath>
+
+#include <Eigen/Core>
+
+#include "quadform/adrc/eso2.hpp"
+#include "quadform/control/tracking_params.hpp"
+#include "quadform/plant/types.hpp"
+
+namespace quadform {
+
+/// Arranged horizontal references: position, velocity and acceleration for x and y.
+template <typename Scalar>
+struct HorizontalReference {
+  Eigen::Matrix<Scalar, 2, 1> position, velocity, acceleration;
+};
+
+template <typename Scalar>
+class OuterLoop {
+ public:
+  using Vector2 = Eigen::Matrix<Scalar, 2, 1>;
+
+  /// Requires `p.validate(h)` to pass.
+  void configure(const OuterLoopParams<Scalar>& p, Scalar h) {
+    p_ = p;
+    eso_x_ = Eso2<Scalar>(p.eso(h));
+    eso_y_ = Eso2<Scalar>(p.eso(h));
+  }
+
+  void reset(const State12<Scalar>& s) noexcept {
+    eso_x_.reset(s(kU));
+    eso_y_.reset(s(kV));
+  }
+
+  /// G1(psi) of eq 22: (u', v') = G1 (U1, U2) + Delta f.
+  static Eigen::Matrix<Scalar, 2, 2> g1(Scalar psi) noexcept {
+    const Scalar sp = std::sin(psi), cp = std::cos(psi);
+    Eigen::Matrix<Scalar, 2, 2> g;
+    g << sp, cp, -cp, sp;
+    return g;
+  }
+
+  /// Eq 24: U = G1^-1 (nu - z2), nu = x_d'' - k1 (x' - x_d') - k2 (x - x_d). G1^-1 = G1^T since |G1| = 1.
+  Vector2 virtual_control(const State12<Scalar>& s, const HorizontalReference<Scalar>& ref,
+                          bool use_eso) const noexcept {
+    Vector2 nu;
+    nu(0) = ref.acceleration(0) - p_.k_x1 * (s(kU) - ref.velocity(0)) - p_.k_x2 * (s(kX) - ref.position(0));
+    nu(1) = ref.acceleration(1) - p_.k_y1 * (s(kV) - ref.velocity(1)) - p_.k_y2 * (s(kY) - ref.position(1));
+    if (use_eso) nu -= disturbance();
+    return g1(s(kPsi)).transpose() * nu;
+  }
+
+  /// Eq 23 for x and y, fed the measured velocity and eq 21 evaluated on the applied thrust and measured attitude.
+  void update_observers(const State12<Scalar>& s, Scalar applied_thrust, Scalar mass) noexcept {
+    const Scalar sphi = std::sin(s(kPhi)), cphi = std::cos(s(kPhi));
+    Vector2 u_applied(applied_thrust * sphi / mass, applied_thrust * std::sin(s(kTheta)) * cphi / mass);
+    const Vector2 b = g1(s(kPsi)) * u_applied;
+    eso_x_.step(s(kU), b(0));
+    eso_y_.step(s(kV), b(1));
+  }
+
+  Vector2 disturbance() const noexcept { return Vector2(eso_x_.z2(), eso_y_.z2()); }
+  const Eso2<Scalar>& eso_x() const noexcept { return eso_x_; }
+  const Eso2<Scalar>& eso_y() const noexcept { return eso_y_; }
+
+ private:
+  OuterLoopParams<Scalar> p_{};
+  Eso2<Scalar> eso_x_{}, eso_y_{};
+};
+
+}  // namespace quadform

@@ -1,0 +1,137 @@
+// The trajectory tracking controller of one vehicle (paper Section IV): TD-arranged references, DI outer
+// loop with ESOs, desired attitude (eq 25), back-stepping inner loop with ESOs, saturated rotor mixing.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+
+#include "quadform/control/desired_attitude.hpp"
+#include "quadform/control/inner_loop.hpp"
+#include "quadform/control/outer_loop.hpp"
+#include "quadform/control/reference_arranger.hpp"
+#include "quadform/control/tracking_params.hpp"
+#include "quadform/detail/math.hpp"
+#include "quadform/detail/validate.hpp"
+#include "quadform/plant/mixer.hpp"
+#include "quadform/plant/quadrotor_params.hpp"
+#include "quadform/plant/types.hpp"
+
+namespace quadform {
+
+template <typename Scalar>
+struct TrackingSetpoint {
+  Vector3<Scalar> position{Vector3<Scalar>::Zero()};  ///< [m] x_sp, y_sp, z_sp (arranged by the TDs)
+  Scalar yaw{0};                                      ///< [rad] psi_sp (arranged by a TD)
+};
+
+template <typename Scalar>
+struct TrackingOutput {
+  RotorSpeeds<Scalar> rotor_speed{RotorSpeeds<Scalar>::Zero()};  ///< [rad/s] the command, within the limits
+  Wrench<Scalar> wrench{Wrench<Scalar>::Zero()};  ///< (F, tau) the rotor speeds apply (eq 6)
+  Vector3<Scalar> attitude_ref{Vector3<Scalar>::Zero()};  ///< [rad] phi_d, theta_d of eq 25, psi_sp
+  Vector3<Scalar> rate_ref{Vector3<Scalar>::Zero()};      ///< [rad/s] arranged attitude rates
+  bool saturated{false};    ///< a rotor speed or the tilt hit its limit
+  bool valid{false};        ///< false: a non-finite input; the output is the safe command (hover speed)
+};
+
+/// One vehicle's tracking controller. Configure, reset on the initial state, then step once per control period.
+template <typename Scalar>
+class TrackingController {
+ public:
+  TrackingController() { configure(QuadrotorParams<Scalar>{}, TrackingControllerParams<Scalar>{}, Scalar(0.01)); }
+
+  static Validation validate(const QuadrotorParams<Scalar>& plant, const TrackingControllerParams<Scalar>& p,
+                             Scalar h) {
+    detail::Checker c;
+    c.positive("control_period", h);
+    c.nested("plant", plant.validate());
+    if (c.ok()) c.nested("control", p.validate(h));
+    return c.result();
+  }
+
+  /// Keeps the previous configuration and returns the error if the parameters are invalid. Call reset() after.
+  Validation configure(const QuadrotorParams<Scalar>& plant, const TrackingControllerParams<Scalar>& p, Scalar h) {
+    if (auto err = validate(plant, p, h)) return err;
+    plant_ = plant;
+    p_ = p;
+    h_ = h;
+    tan_tilt_max_ = std::tan(deg_to_rad(p.tilt_max_deg));
+    mixer_.configure(plant);
+    positions_.configure(p.td, h);
+    attitudes_.configure(p.td, h);
+    outer_.configure(p.outer, h);
+    inner_.configure(p.inner, plant, h);
+    return std::nullopt;
+  }
+
+  /// TDs start at the initial state with zero rates, ESOs at the measurements with zero disturbance.
+  void reset(const State12<Scalar>& s) noexcept {
+    positions_.reset(s);
+    attitudes_.reset(s);
+    outer_.reset(s);
+    inner_.reset(s);
+  }
+
+  /// One control period (docs/algorithm.md section 3, steps 1-9). Never throws; a non-finite state or
+  /// setpoint gives `valid = false` and every rotor at hover speed, with the internal state left unchanged.
+  TrackingOutput<Scalar> step(const State12<Scalar>& s, const TrackingSetpoint<Scalar>& sp) noexcept {
+    TrackingOutput<Scalar> out;
+    if (!s.allFinite() || !sp.position.allFinite() || !std::isfinite(sp.yaw)) {
+      out.rotor_speed.setConstant(plant_.hover_rotor_speed());
+      out.wrench = mixer_.wrench(out.rotor_speed);
+      return out;
+    }
+    const bool eso = p_.eso;
+    // 1-2. Position references and the DI outer loop (eq 24).
+    positions_.step(sp.position);
+    const auto u = outer_.virtual_control(s, positions_.horizontal(), eso);
+    // 3. Altitude back-stepping (eq 29-31).
+    const Scalar a_z = inner_.vertical_acceleration(s, positions_.vertical(), eso);
+    // 4. Tilt limit and eq 25.
+    const auto att = desired_attitude(u, a_z, plant_.mass, plant_.gravity, tan_tilt_max_);
+    out.attitude_ref = Vector3<Scalar>(att.phi, att.theta, sp.yaw);
+    // 5-6. Attitude references and back-stepping torques (eq 31).
+    attitudes_.step(out.attitude_ref);
+    const auto tau = inner_.torques(s, attitudes_.channel(0), attitudes_.channel(1), attitudes_.channel(2), eso);
+    for (int i = 0; i < 3; ++i) out.rate_ref(i) = attitudes_.channel(i).rate;
+    // 7. Thrust, eq 31 first row, with the input gain cos(theta) cos(phi) / m (erratum 3).
+    const Scalar cos_floor = Scalar(0.17364817766693033);  // cos(80 deg)
+    const Scalar tilt_cos = std::max(std::cos(s(kTheta)) * std::cos(s(kPhi)), cos_floor);
+    Wrench<Scalar> cmd;
+    cmd << plant_.mass * a_z / tilt_cos, tau;
+    // 8. Mixing with saturation; the applied wrench is what the clamped rotor speeds give.
+    bool rotor_sat = false;
+    out.rotor_speed = mixer_.rotor_speeds(cmd, &rotor_sat);
+    out.wrench = mixer_.wrench(out.rotor_speed);
+    out.saturated = rotor_sat || att.tilt_limited;
+    // 9. Observers, fed the measurement and the input actually applied.
+    if (eso) {
+      outer_.update_observers(s, out.wrench(0), plant_.mass);
+      inner_.update_observers(s, out.wrench);
+    }
+    out.valid = out.rotor_speed.allFinite();
+    return out;
+  }
+
+  const OuterLoop<Scalar>& outer() const noexcept { return outer_; }
+  const InnerLoop<Scalar>& inner() const noexcept { return inner_; }
+  const QuadrotorParams<Scalar>& plant() const noexcept { return plant_; }
+  const TrackingControllerParams<Scalar>& params() const noexcept { return p_; }
+  Scalar control_period() const noexcept { return h_; }
+
+ private:
+  QuadrotorParams<Scalar> plant_{};
+  TrackingControllerParams<Scalar> p_{};
+  Scalar h_{Scalar(0.01)};
+  Scalar tan_tilt_max_{0};
+  Mixer<Scalar> mixer_{};
+  PositionArranger<Scalar> positions_{};
+  AttitudeArranger<Scalar> attitudes_{};
+  OuterLoop<Scalar> outer_{};
+  InnerLoop<Scalar> inner_{};
+};
+
+using TrackingControllerd = TrackingController<double>;
+using TrackingControllerf = TrackingController<float>;
+
+}  // namespace quadform

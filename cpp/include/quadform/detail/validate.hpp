@@ -1,0 +1,93 @@
+// Configuration-time validation: every Params struct has `validate()` returning the first bad field, with
+// the allowed range spelled out. Used at configuration only, never in a step, so it may allocate.
+#pragma once
+
+#include <cmath>
+#include <optional>
+#include <sstream>
+#include <string>
+
+namespace quadform {
+
+/// What is wrong with a configuration: the dotted path of the field and a message that names the allowed range.
+struct ParamError {
+  std::string field;    ///< dotted path, e.g. "outer.beta_01" (callers prefix their own section)
+  std::string message;  ///< e.g. "= -1 is out of range: allowed (0, inf)"
+
+  std::string what() const { return field + " " + message; }
+};
+
+using Validation = std::optional<ParamError>;
+
+namespace detail {
+
+/// Collects the first failed check. Usage: `Checker c; c.positive("mass", mass); ...; return c.result();`
+class Checker {
+ public:
+  template <typename T>
+  Checker& positive(const char* field, T value) {
+    return in_range(field, value, 0.0, INFINITY, true, true);
+  }
+  template <typename T>
+  Checker& non_negative(const char* field, T value) {
+    return in_range(field, value, 0.0, INFINITY, false, true);
+  }
+  template <typename T>
+  Checker& finite(const char* field, T value) {
+    if (!error_ && !std::isfinite(static_cast<double>(value))) {
+      fail(field, value, "must be a finite number");
+    }
+    return *this;
+  }
+  /// value in (lo, hi) / [lo, hi] as `lo_open` / `hi_open` say; infinite bounds are always open.
+  template <typename T>
+  Checker& in_range(const char* field, T value, double lo, double hi, bool lo_open, bool hi_open) {
+    if (error_) return *this;
+    const double v = static_cast<double>(value);
+    const bool ok = std::isfinite(v) && (lo_open ? v > lo : v >= lo) && (hi_open ? v < hi : v <= hi);
+    if (!ok) {
+      std::ostringstream range;
+      range << "is out of range: allowed " << (lo_open ? "(" : "[") << bound(lo) << ", " << bound(hi)
+            << (hi_open ? ")" : "]");
+      fail(field, value, range.str());
+    }
+    return *this;
+  }
+  /// Adopts the error of a nested struct's validate(), prefixing its field with `prefix.`.
+  Checker& nested(const char* prefix, const Validation& inner) {
+    if (!error_ && inner) {
+      error_ = ParamError{std::string(prefix) + "." + inner->field, inner->message};
+    }
+    return *this;
+  }
+  /// Adopts an error whose field is already a full path.
+  Checker& adopt(const Validation& other) {
+    if (!error_ && other) error_ = other;
+    return *this;
+  }
+  /// A check that is not a range: `ok` false records `message` for `field`.
+  Checker& require(bool ok, const char* field, const std::string& message) {
+    if (!error_ && !ok) error_ = ParamError{field, message};
+    return *this;
+  }
+  bool ok() const { return !error_; }
+  Validation result() const { return error_; }
+
+ private:
+  static std::string bound(double b) {
+    if (std::isinf(b)) return b > 0 ? "inf" : "-inf";
+    std::ostringstream s;
+    s << b;
+    return s.str();
+  }
+  template <typename T>
+  void fail(const char* field, T value, const std::string& why) {
+    std::ostringstream s;
+    s << "= " << static_cast<double>(value) << " " << why;
+    error_ = ParamError{field, s.str()};
+  }
+  Validation error_;
+};
+
+}  // namespace detail
+}  // namespace quadform

@@ -1,0 +1,78 @@
+// Rotor mixing of paper eq 6 and its saturated inverse.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+
+#include <Eigen/Core>
+#include <Eigen/LU>
+
+#include "quadform/plant/quadrotor_params.hpp"
+#include "quadform/plant/types.hpp"
+
+namespace quadform {
+
+/// Maps squared rotor speeds to the wrench (F, tau_phi, tau_theta, tau_psi) and back.
+///
+/// @note Paper eq 6, erratum 1: the first row prints `l k_T`, which has the unit of a torque; thrust is
+///       `F = k_T sum(w_i^2)`. Rows 2-4 are as printed: `tau_phi = l k_T (w4^2 - w2^2)`,
+///       `tau_theta = l k_T (w1^2 - w3^2)`, `tau_psi = k_d (w1^2 - w2^2 + w3^2 - w4^2)`.
+template <typename Scalar>
+class Mixer {
+ public:
+  using Matrix4 = Eigen::Matrix<Scalar, 4, 4>;
+
+  Mixer() { configure(QuadrotorParams<Scalar>{}); }
+  explicit Mixer(const QuadrotorParams<Scalar>& p) { configure(p); }
+
+  /// Requires valid parameters (QuadrotorParams::validate()).
+  void configure(const QuadrotorParams<Scalar>& p) {
+    const Scalar kt = p.thrust_coefficient;
+    const Scalar lkt = p.arm_length * kt;
+    const Scalar kd = p.drag_torque_coefficient;
+    const Scalar z = Scalar(0);
+    m_ << kt, kt, kt, kt,  //
+        z, -lkt, z, lkt,    //
+        lkt, z, -lkt, z,    //
+        kd, -kd, kd, -kd;
+    m_inv_ = m_.inverse();
+    w2_min_ = p.rotor_speed_min * p.rotor_speed_min;
+    w2_max_ = p.rotor_speed_max * p.rotor_speed_max;
+  }
+
+  /// Eq 6: wrench from rotor speeds.
+  Wrench<Scalar> wrench(const RotorSpeeds<Scalar>& w) const noexcept { return m_ * w.cwiseAbs2(); }
+
+  /// Inverse of eq 6 with each squared speed clamped to [w_min^2, w_max^2] (documented saturation).
+  /// `saturated`, when given, tells whether any rotor hit a limit. NaN input gives w_min on every rotor.
+  RotorSpeeds<Scalar> rotor_speeds(const Wrench<Scalar>& u, bool* saturated = nullptr) const noexcept {
+    const Wrench<Scalar> w2 = m_inv_ * u;
+    RotorSpeeds<Scalar> w;
+    bool sat = false;
+    for (int i = 0; i < 4; ++i) {
+      Scalar v = w2(i);
+      if (!(v >= w2_min_)) {  // also catches NaN
+        v = w2_min_;
+        sat = true;
+      } else if (v > w2_max_) {
+        v = w2_max_;
+        sat = true;
+      }
+      w(i) = std::sqrt(v);
+    }
+    if (saturated) *saturated = sat;
+    return w;
+  }
+
+  const Matrix4& matrix() const noexcept { return m_; }
+
+ private:
+  Matrix4 m_{};
+  Matrix4 m_inv_{};
+  Scalar w2_min_{0}, w2_max_{0};
+};
+
+using Mixerd = Mixer<double>;
+using Mixerf = Mixer<float>;
+
+}  // namespace quadform

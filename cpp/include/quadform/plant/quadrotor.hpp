@@ -1,0 +1,76 @@
+// The 12-state quadrotor model of paper eq 5, driven by rotor speeds through eq 6, and its RK4 integrator.
+#pragma once
+
+#include <cmath>
+
+#include "quadform/plant/mixer.hpp"
+#include "quadform/plant/quadrotor_params.hpp"
+#include "quadform/plant/types.hpp"
+
+namespace quadform {
+
+template <typename Scalar>
+class Quadrotor {
+ public:
+  Quadrotor() = default;
+  /// Requires valid parameters (QuadrotorParams::validate()).
+  explicit Quadrotor(const QuadrotorParams<Scalar>& p) : p_(p), mixer_(p) {}
+
+  /// Eq 5 as printed (Euler-angle rates equal body rates: xi' = Omega), with an acceleration disturbance
+  /// `d` = (Delta f_x, Delta f_y, Delta f_z) and the wrench u = (F, tau_phi, tau_theta, tau_psi).
+  State12<Scalar> derivative(const State12<Scalar>& s, const Wrench<Scalar>& u,
+                             const Vector3<Scalar>& d) const noexcept {
+    using std::cos;
+    using std::sin;
+    const Scalar sphi = sin(s(kPhi)), cphi = cos(s(kPhi));
+    const Scalar sth = sin(s(kTheta)), cth = cos(s(kTheta));
+    const Scalar spsi = sin(s(kPsi)), cpsi = cos(s(kPsi));
+    const Scalar f_m = u(0) / p_.mass;
+    const Scalar ix = p_.inertia_x, iy = p_.inertia_y, iz = p_.inertia_z;
+    const Scalar p = s(kP), q = s(kQ), r = s(kR);
+    State12<Scalar> ds;
+    ds(kX) = s(kU);
+    ds(kY) = s(kV);
+    ds(kZ) = s(kW);
+    ds(kU) = (spsi * sphi + cpsi * sth * cphi) * f_m + d(0);
+    ds(kV) = (-cpsi * sphi + spsi * sth * cphi) * f_m + d(1);
+    ds(kW) = (cth * cphi) * f_m - p_.gravity + d(2);
+    ds(kPhi) = p;
+    ds(kTheta) = q;
+    ds(kPsi) = r;
+    ds(kP) = (iy - iz) / ix * q * r + u(1) / ix;
+    ds(kQ) = (iz - ix) / iy * p * r + u(2) / iy;
+    ds(kR) = (ix - iy) / iz * p * q + u(3) / iz;
+    return ds;
+  }
+
+  /// Advances `s` from time t over `period` with the rotor speeds held (zero-order hold), by `substeps`
+  /// classical RK4 steps; `disturbance(t)` gives the acceleration disturbance at each stage time.
+  template <typename Disturbance>
+  void integrate(State12<Scalar>& s, const RotorSpeeds<Scalar>& w, Scalar t, Scalar period, int substeps,
+                 const Disturbance& disturbance) const noexcept {
+    const Wrench<Scalar> u = mixer_.wrench(w);
+    const Scalar dt = period / Scalar(substeps);
+    const Scalar half = dt / Scalar(2);
+    for (int j = 0; j < substeps; ++j) {
+      const Scalar tj = t + Scalar(j) * dt;
+      const State12<Scalar> k1 = derivative(s, u, disturbance(tj));
+      const State12<Scalar> k2 = derivative(s + half * k1, u, disturbance(tj + half));
+      const State12<Scalar> k3 = derivative(s + half * k2, u, disturbance(tj + half));
+      const State12<Scalar> k4 = derivative(s + dt * k3, u, disturbance(tj + dt));
+      s += (dt / Scalar(6)) * (k1 + Scalar(2) * k2 + Scalar(2) * k3 + k4);
+    }
+  }
+
+  const QuadrotorParams<Scalar>& params() const noexcept { return p_; }
+  const Mixer<Scalar>& mixer() const noexcept { return mixer_; }
+
+ private:
+  QuadrotorParams<Scalar> p_{};
+  Mixer<Scalar> mixer_{};
+};
+
+using Quadrotord = Quadrotor<double>;
+using Quadrotorf = Quadrotor<float>;
+
+}  // namespace quadform

@@ -1,0 +1,189 @@
+// Simulation 1 of the paper: the fixed-step closed loop of one vehicle, recorded into preallocated arrays.
+#pragma once
+
+#include <cmath>
+#include <limits>
+
+#include <Eigen/Core>
+
+#include "quadform/control/tracking_controller.hpp"
+#include "quadform/detail/math.hpp"
+#include "quadform/detail/validate.hpp"
+#include "quadform/plant/gust.hpp"
+#include "quadform/plant/quadrotor.hpp"
+
+namespace quadform {
+
+template <typename Scalar>
+struct SimParams {
+  Scalar duration{Scalar(30)};         ///< [s] (0, 1e6]
+  Scalar control_period{Scalar(0.01)}; ///< [s] h, (0, 1]
+  int plant_substeps{1};               ///< RK4 sub-steps per control period, [1, 1000]
+
+  Validation validate() const {
+    detail::Checker c;
+    c.in_range("duration", duration, 0.0, 1e6, true, false);
+    c.in_range("control_period", control_period, 0.0, 1.0, true, false);
+    c.in_range("plant_substeps", plant_substeps, 1, 1000, false, false);
+    c.require(duration >= control_period, "duration",
+              "= " + std::to_string(double(duration)) + " is out of range: allowed [control_period, 1e6]");
+    return c.result();
+  }
+  long steps() const { return std::lround(double(duration) / double(control_period)); }
+};
+
+/// The initial state, in the scenario's units (attitude in degrees).
+template <typename Scalar>
+struct InitialState {
+  Vector3<Scalar> position{Vector3<Scalar>::Zero()};      ///< [m]
+  Vector3<Scalar> velocity{Vector3<Scalar>::Zero()};      ///< [m/s]
+  Vector3<Scalar> attitude_deg{Vector3<Scalar>::Zero()};  ///< [deg] phi, theta, psi
+  Vector3<Scalar> rates{Vector3<Scalar>::Zero()};         ///< [rad/s] p, q, r
+
+  Validation validate() const {
+    detail::Checker c;
+    c.require(position.allFinite(), "position", "must be 3 finite numbers");
+    c.require(velocity.allFinite(), "velocity", "must be 3 finite numbers");
+    c.require(attitude_deg.allFinite(), "attitude_deg", "must be 3 finite numbers");
+    c.require(attitude_deg.head(2).cwiseAbs().maxCoeff() < Scalar(80), "attitude_deg",
+              "is out of range: roll and pitch allowed (-80, 80) deg");
+    c.require(rates.allFinite(), "rates", "must be 3 finite numbers");
+    return c.result();
+  }
+  State12<Scalar> state() const {
+    State12<Scalar> s;
+    for (int i = 0; i < 3; ++i) s(kPhi + i) = deg_to_rad(attitude_deg(i));
+    s.template segment<3>(kX) = position;
+    s.template segment<3>(kU) = velocity;
+    s.template segment<3>(kP) = rates;
+    return s;
+  }
+};
+
+/// A constant setpoint (Simulation 1: x = 3, y = 2, z = 2, psi = 10 deg).
+template <typename Scalar>
+struct StepReference {
+  Vector3<Scalar> position{Scalar(3), Scalar(2), Scalar(2)};  ///< [m]
+  Scalar psi_deg{Scalar(10)};                                 ///< [deg]
+
+  Validation validate() const {
+    detail::Checker c;
+    c.require(position.allFinite(), "position", "must be 3 finite numbers");
+    c.finite("psi_deg", psi_deg);
+    return c.result();
+  }
+};
+
+/// Everything one Simulation-1 run needs; the sections mirror the scenario file (docs/scenarios.md).
+template <typename Scalar>
+struct TrackingScenario {
+  SimParams<Scalar> sim{};
+  QuadrotorParams<Scalar> plant{};
+  TrackingControllerParams<Scalar> control{};
+  GustParams<Scalar> disturbance{};
+  InitialState<Scalar> initial{};
+  StepReference<Scalar> reference{};
+
+  /// The first bad field, by its dotted path in the scenario file.
+  Validation validate() const {
+    detail::Checker c;
+    c.nested("sim", sim.validate());
+    if (c.ok()) {
+      // sim.control_period is valid here, so the controller can only report plant.* or control.* fields.
+      c.adopt(TrackingController<Scalar>::validate(plant, control, sim.control_period));
+    }
+    c.nested("disturbance", disturbance.validate()).nested("initial", initial.validate());
+    c.nested("reference", reference.validate());
+    return c.result();
+  }
+};
+
+/// Why a run was stopped early (docs/algorithm.md section 4).
+template <typename Scalar>
+inline bool is_diverged(const State12<Scalar>& s) noexcept {
+  if (!s.allFinite()) return true;
+  if (std::cos(s(kPhi)) * std::cos(s(kTheta)) < Scalar(0.17364817766693033)) return true;  // tilt > 80 deg
+  return s.template head<3>().norm() > Scalar(1000);
+}
+
+/// The time series of one run: rows k = 0 .. rows-1 at t_k = k h.
+template <typename Scalar>
+struct TrackingRecord {
+  using Rows12 = Eigen::Matrix<Scalar, Eigen::Dynamic, 12, Eigen::RowMajor>;
+  using Rows4 = Eigen::Matrix<Scalar, Eigen::Dynamic, 4, Eigen::RowMajor>;
+  Eigen::Matrix<Scalar, Eigen::Dynamic, 1> t;
+  Rows12 state, reference;
+  Rows4 control, rotor_speed;
+  Eigen::Matrix<Scalar, Eigen::Dynamic, 1> disturbance_estimate_x;  ///< outer ESO z2 of x (diagnostic)
+  long rows{0};
+  bool diverged{false};
+  Scalar diverged_at{std::numeric_limits<Scalar>::quiet_NaN()};
+  long saturated_steps{0};
+
+  void allocate(long n) {
+    t.resize(n);
+    state.resize(n, 12);
+    reference.resize(n, 12);
+    control.resize(n, 4);
+    rotor_speed.resize(n, 4);
+    disturbance_estimate_x.resize(n);
+  }
+  void shrink(long n) {
+    t.conservativeResize(n);
+    state.conservativeResize(n, 12);
+    reference.conservativeResize(n, 12);
+    control.conservativeResize(n, 4);
+    rotor_speed.conservativeResize(n, 4);
+    disturbance_estimate_x.conservativeResize(n);
+  }
+};
+
+/// Runs Simulation 1 (docs/algorithm.md section 4). Requires `sc.validate()` to pass. All memory is allocated
+/// before the loop; the loop itself allocates nothing.
+template <typename Scalar>
+TrackingRecord<Scalar> simulate_tracking(const TrackingScenario<Scalar>& sc) {
+  const Scalar h = sc.sim.control_period;
+  const long n_steps = sc.sim.steps();
+  TrackingRecord<Scalar> rec;
+  rec.allocate(n_steps + 1);
+
+  const Quadrotor<Scalar> plant(sc.plant);
+  TrackingController<Scalar> ctrl;
+  ctrl.configure(sc.plant, sc.control, h);
+  State12<Scalar> s = sc.initial.state();
+  ctrl.reset(s);
+  TrackingSetpoint<Scalar> sp;
+  sp.position = sc.reference.position;
+  sp.yaw = deg_to_rad(sc.reference.psi_deg);
+
+  long k = 0;
+  for (; k <= n_steps; ++k) {
+    const Scalar t = Scalar(k) * h;
+    const bool diverged = is_diverged(s);
+    const TrackingOutput<Scalar> out = ctrl.step(s, sp);
+    rec.t(k) = t;
+    rec.state.row(k) = s.transpose();
+    auto ref = rec.reference.row(k);
+    ref.setZero();
+    ref.template segment<3>(kX) = sp.position.transpose();
+    ref(kPhi) = out.attitude_ref(0);
+    ref(kTheta) = out.attitude_ref(1);
+    ref(kPsi) = sp.yaw;
+    rec.control.row(k) = out.wrench.transpose();
+    rec.rotor_speed.row(k) = out.rotor_speed.transpose();
+    rec.disturbance_estimate_x(k) = ctrl.outer().eso_x().z2();
+    rec.saturated_steps += out.saturated ? 1 : 0;
+    if (diverged) {  // the diverged state is the last row
+      rec.diverged = true;
+      rec.diverged_at = t;
+      ++k;
+      break;
+    }
+    if (k < n_steps) plant.integrate(s, out.rotor_speed, t, h, sc.sim.plant_substeps, sc.disturbance);
+  }
+  rec.rows = k;
+  if (k < n_steps + 1) rec.shrink(k);
+  return rec;
+}
+
+}  // namespace quadform

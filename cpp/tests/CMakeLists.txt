@@ -1,0 +1,20 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+add_executable(quadform_tests
+  test_adrc.cpp
+  test_plant.cpp
+  test_control.cpp
+  test_sim.cpp
+  test_instantiation.cpp)
+target_link_libraries(quadform_tests PRIVATE quadform::quadform quadform_warnings GTest::gtest_main)
+gtest_discover_tests(quadform_tests DISCOVERY_TIMEOUT 60)
+
+# An outside project must be able to find_package(quadform) from an installed copy and build against it.
+add_test(NAME install_and_consume
+  COMMAND ${CMAKE_COMMAND}
+    -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+    -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer_check
+    -DCONSUMER_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer
+    -DGENERATOR=${CMAKE_GENERATOR}
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/check_install.cmake)

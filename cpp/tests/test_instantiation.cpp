@@ -1,0 +1,43 @@
+// Every template instantiated for float and double, so that every member compiles in both (embedded code
+// uses float).
+#include <gtest/gtest.h>
+
+#include "quadform/quadform.hpp"
+
+namespace quadform {
+#define QUADFORM_INSTANTIATE(S)                \
+  template class Fal<S>;                       \
+  template class TrackingDifferentiator<S>;    \
+  template class Eso2<S>;                      \
+  template class Eso3<S>;                      \
+  template struct Eso2Params<S>;               \
+  template struct Eso3Params<S>;               \
+  template class Mixer<S>;                     \
+  template class Quadrotor<S>;                 \
+  template struct QuadrotorParams<S>;          \
+  template struct GustParams<S>;               \
+  template class OuterLoop<S>;                 \
+  template class InnerLoop<S>;                 \
+  template class PositionArranger<S>;          \
+  template class AttitudeArranger<S>;          \
+  template struct TrackingControllerParams<S>; \
+  template class TrackingController<S>;        \
+  template struct TrackingScenario<S>;         \
+  template struct TrackingRecord<S>;           \
+  template TrackingRecord<S> simulate_tracking(const TrackingScenario<S>&);
+QUADFORM_INSTANTIATE(float)
+QUADFORM_INSTANTIATE(double)
+#undef QUADFORM_INSTANTIATE
+}  // namespace quadform
+
+TEST(Instantiation, FloatControllerHoldsHover) {
+  quadform::TrackingScenario<float> sc;
+  sc.sim.duration = 5.0f;
+  sc.disturbance.gust_x = sc.disturbance.gust_y = sc.disturbance.gust_z = 0.0f;
+  sc.reference.position << 0.0f, 0.0f, 0.0f;
+  sc.reference.psi_deg = 0.0f;
+  ASSERT_FALSE(sc.validate());
+  const auto rec = quadform::simulate_tracking(sc);
+  EXPECT_FALSE(rec.diverged);
+  EXPECT_LT(rec.state.row(rec.rows - 1).head<3>().norm(), 1e-3f);
+}

@@ -1,0 +1,149 @@
+// The plant: eq 5 dynamics, eq 6 mixing (erratum 1) and its saturated inverse, gusts, RK4.
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "quadform/plant/gust.hpp"
+#include "quadform/plant/mixer.hpp"
+#include "quadform/plant/quadrotor.hpp"
+
+namespace qf = quadform;
+
+TEST(Plant, HoverRotorSpeedIs211WithTableOne) {
+  const qf::QuadrotorParamsd p;
+  EXPECT_NEAR(p.hover_rotor_speed(), 211.2, 0.05);
+}
+
+// Erratum 1: eq 6 prints l k_T in the thrust row (a torque's unit). Thrust is k_T sum(w^2).
+TEST(Mixer, Erratum1ThrustIsKtTimesSumOfSquares) {
+  const qf::QuadrotorParamsd p;
+  const qf::Mixerd mixer(p);
+  const qf::RotorSpeeds<double> w = qf::RotorSpeeds<double>::Constant(p.hover_rotor_speed());
+  const auto u = mixer.wrench(w);
+  EXPECT_NEAR(u(0), p.mass * p.gravity, 1e-9);
+  EXPECT_NEAR(u.tail<3>().norm(), 0.0, 1e-12);
+  // The printed row would carry only l = 0.24 of the weight.
+  EXPECT_NEAR(p.arm_length * u(0), 0.24 * 9.81, 1e-9);
+}
+
+TEST(Mixer, InverseRoundTripsWithinLimits) {
+  const qf::QuadrotorParamsd p;
+  const qf::Mixerd mixer(p);
+  const qf::RotorSpeeds<double> w(200.0, 230.0, 190.0, 250.0);
+  bool sat = true;
+  const auto back = mixer.rotor_speeds(mixer.wrench(w), &sat);
+  EXPECT_FALSE(sat);
+  EXPECT_NEAR((back - w).norm(), 0.0, 1e-9);
+  // Signs of eq 6: rotor 4 faster than rotor 2 rolls positive, 1 faster than 3 pitches positive.
+  const auto u = mixer.wrench(w);
+  EXPECT_GT(u(1), 0.0);
+  EXPECT_GT(u(2), 0.0);
+}
+
+TEST(Mixer, SaturatesEachRotorWithinItsLimits) {
+  qf::QuadrotorParamsd p;
+  p.rotor_speed_min = 50.0;
+  const qf::Mixerd mixer(p);
+  bool sat = false;
+  qf::Wrench<double> u(100.0, 0.0, 0.0, 0.0);  // 10 g
+  auto w = mixer.rotor_speeds(u, &sat);
+  EXPECT_TRUE(sat);
+  EXPECT_NEAR(w.maxCoeff(), p.rotor_speed_max, 1e-9);
+  u << -5.0, 0.0, 0.0, 0.0;
+  w = mixer.rotor_speeds(u, &sat);
+  EXPECT_TRUE(sat);
+  EXPECT_NEAR(w.minCoeff(), 50.0, 1e-9);
+  u << NAN, 0.0, 0.0, 0.0;
+  w = mixer.rotor_speeds(u, &sat);
+  EXPECT_TRUE(w.allFinite());
+  EXPECT_TRUE(sat);
+}
+
+TEST(Plant, HoverIsAnEquilibriumOfEq5) {
+  const qf::QuadrotorParamsd p;
+  const qf::Quadrotord quad(p);
+  qf::State12<double> s = qf::State12<double>::Zero();
+  s(qf::kZ) = 5.0;
+  s(qf::kPsi) = 0.3;
+  const qf::Wrench<double> u(p.mass * p.gravity, 0.0, 0.0, 0.0);
+  EXPECT_NEAR(quad.derivative(s, u, qf::Vector3<double>::Zero()).norm(), 0.0, 1e-12);
+  const auto none = [](double) { return qf::Vector3<double>::Zero().eval(); };
+  const qf::RotorSpeeds<double> w = qf::RotorSpeeds<double>::Constant(p.hover_rotor_speed());
+  const qf::State12<double> s0 = s;
+  for (int k = 0; k < 1000; ++k) quad.integrate(s, w, 0.01 * k, 0.01, 2, none);
+  EXPECT_NEAR((s - s0).norm(), 0.0, 1e-9);
+}
+
+TEST(Plant, Eq5TranslationalRowsMatchTheThrustDirection) {
+  const qf::QuadrotorParamsd p;
+  const qf::Quadrotord quad(p);
+  qf::State12<double> s = qf::State12<double>::Zero();
+  s(qf::kPhi) = 0.1;
+  s(qf::kTheta) = -0.2;
+  s(qf::kPsi) = 0.7;
+  const qf::Wrench<double> u(12.0, 0.0, 0.0, 0.0);
+  const auto ds = quad.derivative(s, u, qf::Vector3<double>(0.1, -0.1, 0.2));
+  const double sp = std::sin(0.7), cp = std::cos(0.7), sf = std::sin(0.1), cf = std::cos(0.1);
+  const double st = std::sin(-0.2), ct = std::cos(-0.2);
+  EXPECT_NEAR(ds(qf::kU), (sp * sf + cp * st * cf) * 12.0 + 0.1, 1e-12);
+  EXPECT_NEAR(ds(qf::kV), (-cp * sf + sp * st * cf) * 12.0 - 0.1, 1e-12);
+  EXPECT_NEAR(ds(qf::kW), ct * cf * 12.0 - 9.81 + 0.2, 1e-12);
+  // Unit thrust vector.
+  EXPECT_NEAR(std::hypot(std::hypot(ds(qf::kU) - 0.1, ds(qf::kV) + 0.1), ds(qf::kW) + 9.81 - 0.2), 12.0, 1e-12);
+}
+
+TEST(Plant, GyroscopicTermsOfEq5) {
+  qf::QuadrotorParamsd p;
+  const qf::Quadrotord quad(p);
+  qf::State12<double> s = qf::State12<double>::Zero();
+  s(qf::kP) = 1.0;
+  s(qf::kQ) = 2.0;
+  s(qf::kR) = 3.0;
+  const auto ds = quad.derivative(s, qf::Wrench<double>(0.0, 0.01, 0.02, 0.03), qf::Vector3<double>::Zero());
+  EXPECT_NEAR(ds(qf::kP), (p.inertia_y - p.inertia_z) / p.inertia_x * 6.0 + 0.01 / p.inertia_x, 1e-12);
+  EXPECT_NEAR(ds(qf::kQ), (p.inertia_z - p.inertia_x) / p.inertia_y * 3.0 + 0.02 / p.inertia_y, 1e-12);
+  EXPECT_NEAR(ds(qf::kR), (p.inertia_x - p.inertia_y) / p.inertia_z * 2.0 + 0.03 / p.inertia_z, 1e-12);
+  EXPECT_DOUBLE_EQ(ds(qf::kPhi), 1.0);  // xi' = Omega as eq 5 prints
+}
+
+TEST(Plant, Rk4IsFourthOrder) {
+  // Unequal rotor speeds: the vehicle climbs, rolls, pitches and yaws. The error must drop ~16x when h halves.
+  const qf::QuadrotorParamsd p;
+  const qf::Quadrotord quad(p);
+  const auto none = [](double) { return qf::Vector3<double>::Zero().eval(); };
+  const qf::RotorSpeeds<double> w(230.0, 200.0, 190.0, 215.0);
+  auto run = [&](int substeps) {
+    qf::State12<double> s = qf::State12<double>::Zero();
+    for (int k = 0; k < 50; ++k) quad.integrate(s, w, 0.01 * k, 0.01, substeps, none);
+    return s;
+  };
+  const auto fine = run(64);
+  const double e1 = (run(1) - fine).norm(), e2 = (run(2) - fine).norm();
+  EXPECT_GT(e1 / e2, 10.0);
+  EXPECT_LT(e1 / e2, 22.0);
+}
+
+TEST(Gust, IsTheSquareWaveOfSectionV) {
+  const qf::GustParams<double> g;
+  EXPECT_NEAR((g(1.0) - qf::Vector3<double>(0.1, 0.1, 0.2)).norm(), 0.0, 1e-15);
+  EXPECT_NEAR((g(4.0) + qf::Vector3<double>(0.1, 0.1, 0.2)).norm(), 0.0, 1e-15);
+  EXPECT_EQ(g(0.0).norm(), 0.0);
+}
+
+TEST(Plant, RefusesBadParamsByName) {
+  qf::QuadrotorParamsd p;
+  p.mass = 0.0;
+  auto err = p.validate();
+  ASSERT_TRUE(err);
+  EXPECT_EQ(err->field, "mass");
+  EXPECT_NE(err->message.find("(0, inf)"), std::string::npos);
+  p = qf::QuadrotorParamsd{};
+  p.inertia_z = NAN;
+  err = p.validate();
+  ASSERT_TRUE(err);
+  EXPECT_EQ(err->field, "inertia_z");
+  p = qf::QuadrotorParamsd{};
+  p.rotor_speed_max = -1.0;
+  ASSERT_TRUE(p.validate());
+  EXPECT_EQ(p.validate()->field, "rotor_speed_max");
+}

@@ -1,0 +1,74 @@
+// Simulation 1 of the paper, closed loop in C++.
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "quadform/sim/tracking_sim.hpp"
+
+namespace qf = quadform;
+
+namespace {
+// Peak-to-peak of column `col` minus `ref` over t >= t0.
+double p2p(const qf::TrackingRecord<double>& r, int col, double t0) {
+  double lo = INFINITY, hi = -INFINITY;
+  for (long k = 0; k < r.rows; ++k) {
+    if (r.t(k) < t0) continue;
+    lo = std::min(lo, r.state(k, col));
+    hi = std::max(hi, r.state(k, col));
+  }
+  return hi - lo;
+}
+}  // namespace
+
+TEST(Simulation1, PaperPresetWithEsoRejectsTheGusts) {
+  qf::TrackingScenario<double> sc;  // defaults are the paper's Simulation 1
+  ASSERT_FALSE(sc.validate());
+  const auto with = qf::simulate_tracking(sc);
+  sc.control.eso = false;
+  const auto without = qf::simulate_tracking(sc);
+  ASSERT_FALSE(with.diverged);
+  ASSERT_FALSE(without.diverged);
+  EXPECT_EQ(with.rows, 3001);
+  for (int col : {qf::kX, qf::kY}) {
+    EXPECT_LE(p2p(with, col, 15.0), 0.04) << col;
+    EXPECT_GE(p2p(without, col, 15.0), 2.5 * p2p(with, col, 15.0)) << col;
+  }
+  // The yaw channel sees no gust.
+  EXPECT_LT(p2p(with, qf::kPsi, 15.0), 1e-4);
+  EXPECT_NEAR(with.state(with.rows - 1, qf::kPsi), qf::deg_to_rad(10.0), 1e-3);
+}
+
+TEST(Simulation1, RecordsInTimeOrderAndStopsOnDivergence) {
+  qf::TrackingScenario<double> sc;
+  sc.sim.duration = 1.0;
+  auto rec = qf::simulate_tracking(sc);
+  EXPECT_EQ(rec.rows, 101);
+  EXPECT_DOUBLE_EQ(rec.t(100), 1.0);
+  sc.initial.rates << 5.0, 0.0, 0.0;  // rolling at 5 rad/s with no authority left: tips over
+  sc.plant.rotor_speed_max = 1.0;
+  rec = qf::simulate_tracking(sc);
+  EXPECT_TRUE(rec.diverged);
+  EXPECT_EQ(rec.rows, rec.t.size());
+  EXPECT_LT(rec.rows, 101);
+  EXPECT_NEAR(rec.diverged_at, rec.t(rec.rows - 1), 1e-12);
+  EXPECT_GT(std::abs(rec.state(rec.rows - 1, qf::kPhi)), qf::deg_to_rad(80.0));
+}
+
+TEST(Simulation1, ScenarioRefusesBadFieldsByPath) {
+  qf::TrackingScenario<double> sc;
+  sc.sim.control_period = 0.0;
+  ASSERT_TRUE(sc.validate());
+  EXPECT_EQ(sc.validate()->field, "sim.control_period");
+  sc = qf::TrackingScenario<double>{};
+  sc.plant.mass = -1.0;
+  EXPECT_EQ(sc.validate()->field, "plant.mass");
+  sc = qf::TrackingScenario<double>{};
+  sc.disturbance.gust_frequency = -1.0;
+  EXPECT_EQ(sc.validate()->field, "disturbance.gust_frequency");
+  sc = qf::TrackingScenario<double>{};
+  sc.reference.psi_deg = NAN;
+  EXPECT_EQ(sc.validate()->field, "reference.psi_deg");
+  sc = qf::TrackingScenario<double>{};
+  sc.sim.plant_substeps = 0;
+  EXPECT_EQ(sc.validate()->field, "sim.plant_substeps");
+}

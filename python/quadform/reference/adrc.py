@@ -1,0 +1,214 @@
+"""ADRC primitives, written from the paper and docs/algorithm.md section 1.
+
+Everything here is a plain function on floats or NumPy arrays (element-wise, ``sign(0) = 0``):
+
+* :func:`fal` -- the nonlinear gain of eq 8 (erratum 5: Han's fal, the print is garbled);
+* :func:`fhan` and :func:`fhan_fsg` -- Han's time-optimal synthesis function, the paper's ``fst`` of
+  eq 11 (ref [11]), in the two published forms;
+* :func:`td_step` -- one step of the tracking differentiator of eq 11;
+* :func:`eso2_step` -- one step of the second-order ESO of eq 8 / eq 23 (erratum 2: gain times h);
+* :func:`eso3_step` -- one step of the third-order ESO of eq 27;
+* :func:`eso_error_matrix_2`, :func:`eso_error_matrix_3`, :func:`eso_spectral_radius_2`,
+  :func:`eso_spectral_radius_3` -- the linearised discrete error dynamics of an observer.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = [
+    "fal",
+    "fhan",
+    "fsg",
+    "fhan_fsg",
+    "wrap_angle",
+    "td_step",
+    "eso2_step",
+    "eso3_step",
+    "eso_error_matrix_2",
+    "eso_error_matrix_3",
+    "eso_spectral_radius_2",
+    "eso_spectral_radius_3",
+]
+
+
+def _out(value, *inputs):
+    """Return a Python float when every input was a scalar, else the array."""
+    if all(np.ndim(x) == 0 for x in inputs):
+        return float(value)
+    return value
+
+
+def fal(e, alpha, delta):
+    """Han's fal function (eq 8, erratum 5).
+
+    ``fal(e) = |e|^alpha sign(e)`` for ``|e| > delta`` and ``e / delta^(1 - alpha)`` otherwise.
+    Odd, and continuous at ``|e| = delta`` where both branches give ``delta^alpha``.
+    Requires ``delta > 0`` and ``alpha`` in (0, 1].
+    """
+    e_arr = np.asarray(e, dtype=float)
+    alpha_arr = np.asarray(alpha, dtype=float)
+    delta_arr = np.asarray(delta, dtype=float)
+    abs_e = np.abs(e_arr)
+    outer = np.power(abs_e, alpha_arr) * np.sign(e_arr)
+    inner = e_arr / np.power(delta_arr, 1.0 - alpha_arr)
+    return _out(np.where(abs_e > delta_arr, outer, inner), e, alpha, delta)
+
+
+def fhan(x1, x2, r, h0):
+    """Han's time-optimal synthesis function ``fhan`` (the paper's ``fst``, eq 11 / ref [11]).
+
+    The form of docs/algorithm.md section 1::
+
+        d  = r h0,  d0 = h0 d,  y = x1 + h0 x2,  a0 = sqrt(d^2 + 8 r |y|)
+        a  = x2 + (a0 - d)/2 sign(y)   if |y| > d0,   x2 + y/h0   otherwise
+        fhan = -r sign(a)              if |a| > d,    -r a/d      otherwise
+
+    ``r > 0`` is the speed factor (the bound on the returned value), ``h0 > 0`` the filter factor.
+    """
+    x1_arr = np.asarray(x1, dtype=float)
+    x2_arr = np.asarray(x2, dtype=float)
+    r_arr = np.asarray(r, dtype=float)
+    h0_arr = np.asarray(h0, dtype=float)
+    d = r_arr * h0_arr
+    d0 = h0_arr * d
+    y = x1_arr + h0_arr * x2_arr
+    a0 = np.sqrt(d * d + 8.0 * r_arr * np.abs(y))
+    a = np.where(np.abs(y) > d0, x2_arr + 0.5 * (a0 - d) * np.sign(y), x2_arr + y / h0_arr)
+    value = np.where(np.abs(a) > d, -r_arr * np.sign(a), -r_arr * a / d)
+    return _out(value, x1, x2, r, h0)
+
+
+def fsg(x, d):
+    """``fsg(x, d) = (sign(x + d) - sign(x - d)) / 2``: 1 inside (-d, d), 0 outside, 1/2 on the edge."""
+    x_arr = np.asarray(x, dtype=float)
+    return 0.5 * (np.sign(x_arr + d) - np.sign(x_arr - d))
+
+
+def fhan_fsg(x1, x2, r, h0):
+    """The other published form of ``fhan``, written with :func:`fsg` (docs/algorithm.md section 1).
+
+    Han's book form, with ``d = r h0^2`` (all intermediate values are ``h0`` times those of
+    :func:`fhan`)::
+
+        a0 = h0 x2,  y = x1 + a0,  a1 = sqrt(d (d + 8 |y|)),  a2 = a0 + sign(y) (a1 - d)/2
+        a  = (a0 + y) fsg(y, d) + a2 (1 - fsg(y, d))
+        fhan = -r (a/d) fsg(a, d) - r sign(a) (1 - fsg(a, d))
+
+    It equals :func:`fhan` everywhere except exactly on the branch boundaries, where ``fsg = 1/2``.
+    """
+    x1_arr = np.asarray(x1, dtype=float)
+    x2_arr = np.asarray(x2, dtype=float)
+    r_arr = np.asarray(r, dtype=float)
+    h0_arr = np.asarray(h0, dtype=float)
+    d = r_arr * h0_arr * h0_arr
+    a0 = h0_arr * x2_arr
+    y = x1_arr + a0
+    a1 = np.sqrt(d * (d + 8.0 * np.abs(y)))
+    a2 = a0 + np.sign(y) * (a1 - d) / 2.0
+    s_y = fsg(y, d)
+    a = (a0 + y) * s_y + a2 * (1.0 - s_y)
+    s_a = fsg(a, d)
+    value = -r_arr * (a / d) * s_a - r_arr * np.sign(a) * (1.0 - s_a)
+    return _out(value, x1, x2, r, h0)
+
+
+def wrap_angle(angle):
+    """Wrap an angle (rad) to (-pi, pi]."""
+    a = np.asarray(angle, dtype=float)
+    wrapped = np.pi - np.mod(np.pi - a, 2.0 * np.pi)
+    return _out(wrapped, angle)
+
+
+def td_step(x1, x2, v, r, h0, h, wrap=False):
+    """One step of the tracking differentiator (eq 11, with ``fst = fhan``).
+
+    ::
+
+        a  = fhan(x1 - v, x2, r, h0)
+        x1 <- x1 + h x2
+        x2 <- x2 + h a
+
+    Both updates use the values before the step.  ``wrap`` (bool or boolean array, element-wise)
+    wraps the difference ``x1 - v`` to (-pi, pi] (yaw).  Returns ``(x1_new, x2_new, a)``: the
+    arranged signal, its derivative and its second derivative (the value used in this step).
+    """
+    x1 = np.asarray(x1, dtype=float)
+    x2 = np.asarray(x2, dtype=float)
+    diff = x1 - np.asarray(v, dtype=float)
+    diff = np.where(wrap, wrap_angle(diff), diff)
+    a = np.asarray(fhan(diff, x2, r, h0), dtype=float)
+    return x1 + h * x2, x2 + h * a, a
+
+
+def eso2_step(z1, z2, y, b, beta1, beta2, alpha, delta, h):
+    """One step of the second-order nonlinear ESO (eq 8 and eq 23 with erratum 2).
+
+    Plant ``y' = b + d`` with ``b`` the known (modelled) input term and ``d`` unknown::
+
+        e  = z1 - y
+        z1 <- z1 + h (-beta1 e + b + z2)
+        z2 <- z2 - h beta2 fal(e, alpha, delta)
+
+    Erratum 2: eq 23 prints ``z1 - beta01 e + h(...)``; the gain is multiplied by ``h`` as in eq 8.
+    Returns ``(z1_new, z2_new)``; ``z2`` estimates ``d``.
+    """
+    e = np.asarray(z1, dtype=float) - y
+    z1_new = z1 + h * (-beta1 * e + b + z2)
+    z2_new = z2 - h * beta2 * np.asarray(fal(e, alpha, delta))
+    return z1_new, z2_new
+
+
+def eso3_step(z1, z2, z3, y, b, beta1, beta2, beta3, alpha1, alpha2, delta, h):
+    """One step of the third-order nonlinear ESO (eq 27, erratum 3 for ``b``).
+
+    Plant ``y'' = b + d`` with ``b`` the known (modelled) input term and ``d`` unknown::
+
+        e  = z1 - y
+        z1 <- z1 + h (-beta1 e + z2)
+        z2 <- z2 + h (-beta2 fal(e, alpha1, delta) + b + z3)
+        z3 <- z3 - h beta3 fal(e, alpha2, delta)
+
+    All updates use the values before the step.  Returns ``(z1, z2, z3)``; ``z2`` estimates ``y'``
+    and ``z3`` estimates ``d``.
+    """
+    e = np.asarray(z1, dtype=float) - y
+    z1_new = z1 + h * (-beta1 * e + z2)
+    z2_new = z2 + h * (-beta2 * np.asarray(fal(e, alpha1, delta)) + b + z3)
+    z3_new = z3 - h * beta3 * np.asarray(fal(e, alpha2, delta))
+    return z1_new, z2_new, z3_new
+
+
+def eso_error_matrix_2(beta1, beta2, alpha, delta, h):
+    """Linearised error matrix of the 2nd-order ESO (docs/algorithm.md section 1).
+
+    About ``e = 0`` the fal is ``e / delta^(1 - alpha)``, so with ``l1 = beta1``,
+    ``l2 = beta2 / delta^(1 - alpha)``: ``A = [[1 - h l1, h], [-h l2, 1]]``.
+    """
+    l1 = beta1
+    l2 = beta2 / delta ** (1.0 - alpha)
+    return np.array([[1.0 - h * l1, h], [-h * l2, 1.0]])
+
+
+def eso_error_matrix_3(beta1, beta2, beta3, alpha1, alpha2, delta, h):
+    """Linearised error matrix of the 3rd-order ESO (docs/algorithm.md section 1).
+
+    ``l1 = beta1``, ``l2 = beta2 / delta^(1 - alpha1)``, ``l3 = beta3 / delta^(1 - alpha2)``::
+
+        A = [[1 - h l1, h, 0], [-h l2, 1, h], [-h l3, 0, 1]]
+    """
+    l1 = beta1
+    l2 = beta2 / delta ** (1.0 - alpha1)
+    l3 = beta3 / delta ** (1.0 - alpha2)
+    return np.array([[1.0 - h * l1, h, 0.0], [-h * l2, 1.0, h], [-h * l3, 0.0, 1.0]])
+
+
+def eso_spectral_radius_2(beta1, beta2, alpha, delta, h):
+    """Spectral radius of :func:`eso_error_matrix_2`; the observer is stable iff it is < 1."""
+    return float(np.max(np.abs(np.linalg.eigvals(eso_error_matrix_2(beta1, beta2, alpha, delta, h)))))
+
+
+def eso_spectral_radius_3(beta1, beta2, beta3, alpha1, alpha2, delta, h):
+    """Spectral radius of :func:`eso_error_matrix_3`; the observer is stable iff it is < 1."""
+    matrix = eso_error_matrix_3(beta1, beta2, beta3, alpha1, alpha2, delta, h)
+    return float(np.max(np.abs(np.linalg.eigvals(matrix))))

@@ -1,0 +1,163 @@
+"""Quadrotor plant, written from the paper (eq 5, eq 6, Section V) and docs/algorithm.md section 2.
+
+State: a NumPy array of shape (12,), earth frame, ``x y z u v w phi theta psi p q r``.
+Wrench: ``(F, tau_phi, tau_theta, tau_psi)``.  ``params`` is the plain dict made by
+:func:`plant_params` (SI units, radians).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+__all__ = [
+    "plant_params",
+    "mixing_matrix",
+    "mix",
+    "unmix",
+    "unmix_clamped",
+    "hover_rotor_speed",
+    "gust",
+    "plant_derivative",
+    "rk4_step",
+]
+
+#: Defaults for the values the paper does not give (docs/algorithm.md section 2).
+PLANT_DEFAULTS = {
+    "gravity": 9.81,
+    "rotor_speed_min": 0.0,
+    "rotor_speed_max": 350.0,
+}
+
+
+def plant_params(plant: dict, disturbance: dict | None = None) -> dict:
+    """Plain parameter dict from the ``[plant]`` and ``[disturbance]`` sections of a scenario."""
+    plant = {**PLANT_DEFAULTS, **plant}
+    disturbance = dict(disturbance or {})
+    params = {
+        "m": float(plant["mass"]),
+        "l": float(plant["arm_length"]),
+        "kT": float(plant["thrust_coefficient"]),
+        "kd": float(plant["drag_torque_coefficient"]),
+        "Ix": float(plant["inertia_x"]),
+        "Iy": float(plant["inertia_y"]),
+        "Iz": float(plant["inertia_z"]),
+        "g": float(plant["gravity"]),
+        "w_min": float(plant["rotor_speed_min"]),
+        "w_max": float(plant["rotor_speed_max"]),
+        "gust": np.array(
+            [
+                float(disturbance.get("gust_x", 0.0)),
+                float(disturbance.get("gust_y", 0.0)),
+                float(disturbance.get("gust_z", 0.0)),
+            ]
+        ),
+        "gust_frequency": float(disturbance.get("gust_frequency", 1.0)),
+    }
+    params["mixing"] = mixing_matrix(params)
+    params["mixing_inverse"] = np.linalg.inv(params["mixing"])
+    return params
+
+
+def mixing_matrix(params: dict) -> np.ndarray:
+    """The matrix of eq 6 with erratum 1 (thrust row ``kT``, not ``l kT``)::
+
+        F         = kT (w1^2 + w2^2 + w3^2 + w4^2)
+        tau_phi   = l kT (w4^2 - w2^2)
+        tau_theta = l kT (w1^2 - w3^2)
+        tau_psi   = kd (w1^2 - w2^2 + w3^2 - w4^2)
+    """
+    kT, kd, lkT = params["kT"], params["kd"], params["l"] * params["kT"]
+    return np.array(
+        [
+            [kT, kT, kT, kT],
+            [0.0, -lkT, 0.0, lkT],
+            [lkT, 0.0, -lkT, 0.0],
+            [kd, -kd, kd, -kd],
+        ]
+    )
+
+
+def mix(rotor_speed, params: dict) -> np.ndarray:
+    """Wrench ``(F, tau_phi, tau_theta, tau_psi)`` from the four rotor speeds (rad/s), eq 6."""
+    w = np.asarray(rotor_speed, dtype=float)
+    return params["mixing"] @ (w * w)
+
+
+def unmix(wrench, params: dict) -> np.ndarray:
+    """Squared rotor speeds that realise ``wrench`` exactly (inverse of eq 6), unclamped."""
+    return params["mixing_inverse"] @ np.asarray(wrench, dtype=float)
+
+
+def unmix_clamped(wrench, params: dict):
+    """Rotor speeds for a commanded wrench, with the rotor limits (docs/algorithm.md section 2).
+
+    Each squared speed from the inverse of eq 6 is clamped to ``[w_min^2, w_max^2]``, the speed is
+    its square root, and the wrench actually applied is the forward mixing of the clamped speeds.
+    Returns ``(rotor_speed (4,), applied_wrench (4,))``.
+    """
+    squared = unmix(wrench, params)
+    squared = np.clip(squared, params["w_min"] ** 2, params["w_max"] ** 2)
+    rotor_speed = np.sqrt(squared)
+    return rotor_speed, params["mixing"] @ squared
+
+
+def hover_rotor_speed(params: dict) -> float:
+    """Rotor speed at hover, ``sqrt(m g / (4 kT))`` (about 211.2 rad/s with Table 1)."""
+    return math.sqrt(params["m"] * params["g"] / (4.0 * params["kT"]))
+
+
+def gust(t: float, params: dict) -> np.ndarray:
+    """Gust accelerations of Section V: ``(a_x, a_y, a_z) sign(sin(omega t))`` in m/s^2."""
+    return params["gust"] * np.sign(math.sin(params["gust_frequency"] * t))
+
+
+def plant_derivative(state, wrench, t: float, params: dict) -> np.ndarray:
+    """Right-hand side of eq 5 (as printed, ``xi' = Omega``) with the gusts as ``Delta f``."""
+    _, _, _, u, v, w, phi, theta, psi, p, q, r = (float(s) for s in state)
+    force, tau_phi, tau_theta, tau_psi = (float(c) for c in wrench)
+    m, g = params["m"], params["g"]
+    Ix, Iy, Iz = params["Ix"], params["Iy"], params["Iz"]
+    d_x, d_y, d_z = gust(t, params)
+    s_phi, c_phi = math.sin(phi), math.cos(phi)
+    s_theta, c_theta = math.sin(theta), math.cos(theta)
+    s_psi, c_psi = math.sin(psi), math.cos(psi)
+    f_over_m = force / m
+    return np.array(
+        [
+            u,
+            v,
+            w,
+            (s_psi * s_phi + c_psi * s_theta * c_phi) * f_over_m + d_x,
+            (-c_psi * s_phi + s_psi * s_theta * c_phi) * f_over_m + d_y,
+            (c_theta * c_phi) * f_over_m - g + d_z,
+            p,
+            q,
+            r,
+            (Iy - Iz) / Ix * q * r + tau_phi / Ix,
+            (Iz - Ix) / Iy * p * r + tau_theta / Iy,
+            (Ix - Iy) / Iz * p * q + tau_psi / Iz,
+        ]
+    )
+
+
+def rk4_step(state, wrench, t: float, h: float, params: dict, substeps: int = 1) -> np.ndarray:
+    """Integrate eq 5 from ``t`` to ``t + h`` with the wrench held (zero-order hold on the rotors).
+
+    ``substeps`` classical RK4 steps of ``h/n`` each; the stage times are
+    ``t + j h/n + {0, h/(2n), h/(2n), h/n}`` (the gusts are evaluated there).
+    """
+    n = int(substeps)
+    if n < 1:
+        raise ValueError(f"sim.plant_substeps must be >= 1, got {substeps}")
+    dt = h / n
+    x = np.asarray(state, dtype=float).copy()
+    for j in range(n):
+        tj = t + j * dt
+        k1 = plant_derivative(x, wrench, tj, params)
+        k2 = plant_derivative(x + 0.5 * dt * k1, wrench, tj + 0.5 * dt, params)
+        k3 = plant_derivative(x + 0.5 * dt * k2, wrench, tj + 0.5 * dt, params)
+        k4 = plant_derivative(x + dt * k3, wrench, tj + dt, params)
+        x = x + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    return x

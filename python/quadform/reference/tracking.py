@@ -1,0 +1,397 @@
+"""Trajectory tracking controller of one quadrotor and Simulation 1 (paper Section IV and V).
+
+Written from the paper and docs/algorithm.md sections 3 and 4: dynamic inversion in the outer
+(position) loop, eq 21-25; back-stepping in the inner (altitude and attitude) loop, eq 26-31;
+extended state observers, eq 23 and 27; tracking differentiators (eq 11) arranging every reference.
+
+The controller is plain functions on a dict of NumPy arrays (its memory, made by
+:func:`controller_reset`); the channels of one kind are stepped together as arrays:
+
+* position TDs: x, y, z;           attitude TDs (``r_xi``) and rate TDs (``r_omega``): phi, theta, psi;
+* outer ESOs (eq 23): u, v;         inner ESOs (eq 27): z, phi, theta, psi.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import tomllib
+
+import numpy as np
+
+from .adrc import (
+    eso2_step,
+    eso3_step,
+    eso_spectral_radius_2,
+    eso_spectral_radius_3,
+    td_step,
+    wrap_angle,
+)
+from .plant import plant_params, rk4_step, unmix_clamped
+
+__all__ = [
+    "load_scenario",
+    "tracking_params",
+    "check_observer_stability",
+    "controller_reset",
+    "controller_step",
+    "is_diverged",
+    "simulate_tracking",
+]
+
+#: Yaw is the third channel of the attitude TDs; only its TD error is wrapped (section 3, step 5).
+_YAW_WRAP = np.array([False, False, True])
+
+#: Tilt beyond which a vehicle is diverged, and the floor of the thrust denominator (step 7).
+_TILT_DIVERGED = math.radians(80.0)
+_COS_TILT_FLOOR = math.cos(_TILT_DIVERGED)
+
+
+# --------------------------------------------------------------------------------------------
+# Scenario
+# --------------------------------------------------------------------------------------------
+
+
+def _nest(flat: dict) -> dict:
+    """Turn ``{"plant.mass": 1.0, ...}`` into nested dicts; nested input passes through."""
+    nested: dict = {}
+    # Plain keys first, so that a dotted key overrides a field of a nested section.
+    for key, value in sorted(flat.items(), key=lambda item: "." in str(item[0])):
+        if isinstance(value, dict):
+            value = _nest(value)
+        parts = str(key).split(".")
+        node = nested
+        for part in parts[:-1]:
+            node = node.setdefault(part, {})
+        if isinstance(value, dict) and isinstance(node.get(parts[-1]), dict):
+            node[parts[-1]].update(value)
+        else:
+            node[parts[-1]] = value
+    return nested
+
+
+def load_scenario(scenario) -> dict:
+    """A scenario as nested dicts: from a TOML path, a nested dict, or a dict with dotted keys."""
+    if isinstance(scenario, (str, os.PathLike)):
+        with open(scenario, "rb") as handle:
+            return tomllib.load(handle)
+    return _nest(dict(scenario))
+
+
+def tracking_params(scenario) -> dict:
+    """Everything Simulation 1 needs, in SI units and radians, as one plain dict.
+
+    Reads the sections ``sim``, ``plant``, ``control`` (with ``td``, ``outer``, ``inner``),
+    ``disturbance``, ``initial`` and ``reference`` of a scenario shaped like
+    ``presets/tracking_paper.toml``; ``*_deg`` fields are converted to radians.
+    """
+    sc = load_scenario(scenario)
+    sim = sc.get("sim", {})
+    control = sc.get("control", {})
+    initial = sc.get("initial", {})
+    reference = sc.get("reference", {})
+
+    params = {
+        "plant": plant_params(sc["plant"], sc.get("disturbance")),
+        "duration": float(sim.get("duration", 30.0)),
+        "h": float(sim.get("control_period", 0.01)),
+        "substeps": int(sim.get("plant_substeps", 1)),
+        "eso": bool(control.get("eso", True)),
+        "tilt_max": math.radians(float(control.get("tilt_max_deg", 30.0))),
+        "td": {k: float(v) for k, v in control["td"].items()},
+        "outer": {k: float(v) for k, v in control["outer"].items()},
+        "inner": {k: float(v) for k, v in control["inner"].items()},
+    }
+
+    state0 = np.zeros(12)
+    state0[0:3] = initial.get("position", [0.0, 0.0, 0.0])
+    state0[3:6] = initial.get("velocity", [0.0, 0.0, 0.0])
+    if "attitude_deg" in initial:
+        state0[6:9] = np.radians(np.asarray(initial["attitude_deg"], dtype=float))
+    else:
+        state0[6:9] = initial.get("attitude", [0.0, 0.0, 0.0])
+    state0[9:12] = initial.get("rates", [0.0, 0.0, 0.0])
+    params["state0"] = state0
+
+    if "psi_deg" in reference:
+        psi_sp = math.radians(float(reference["psi_deg"]))
+    else:
+        psi_sp = float(reference.get("psi", 0.0))
+    position_sp = np.asarray(reference.get("position", [0.0, 0.0, 0.0]), dtype=float)
+    params["setpoint"] = np.array([position_sp[0], position_sp[1], position_sp[2], psi_sp])
+    return params
+
+
+def check_observer_stability(params: dict) -> dict:
+    """Spectral radii of the linearised observers (docs/algorithm.md section 1); refuse >= 1."""
+    h = params["h"]
+    o, i = params["outer"], params["inner"]
+    radii = {
+        "outer": eso_spectral_radius_2(o["beta_01"], o["beta_02"], o["alpha"], o["delta"], h),
+        "inner": eso_spectral_radius_3(
+            i["beta_1"], i["beta_2"], i["beta_3"], i["alpha_1"], i["alpha_2"], i["delta"], h
+        ),
+    }
+    if radii["outer"] >= 1.0:
+        raise ValueError(
+            f"outer ESO unstable at h={h}: beta_01={o['beta_01']}, beta_02={o['beta_02']}, "
+            f"alpha={o['alpha']}, delta={o['delta']} give spectral radius {radii['outer']:.4f} >= 1"
+        )
+    if radii["inner"] >= 1.0:
+        raise ValueError(
+            f"inner ESO unstable at h={h}: beta_1={i['beta_1']}, beta_2={i['beta_2']}, "
+            f"beta_3={i['beta_3']}, alpha_1={i['alpha_1']}, alpha_2={i['alpha_2']}, "
+            f"delta={i['delta']} give spectral radius {radii['inner']:.4f} >= 1"
+        )
+    return radii
+
+
+# --------------------------------------------------------------------------------------------
+# Controller
+# --------------------------------------------------------------------------------------------
+
+
+def controller_reset(state0) -> dict:
+    """Initial controller memory (docs/algorithm.md section 3, "Initialisation").
+
+    Every TD starts at the initial value of its signal with zero derivative: the position TDs at
+    the measured position, the attitude TDs at the measured angles, the rate TDs at 0.  Every ESO
+    starts at its measurement (``u, v`` outer; ``z, phi, theta, psi`` inner), the inner ESOs'
+    ``z2`` at the measured rates (``w, p, q, r``), all disturbance estimates at 0.
+    """
+    s = np.asarray(state0, dtype=float)
+    return {
+        "pos_td_x1": s[0:3].copy(),
+        "pos_td_x2": np.zeros(3),
+        "att_td_x1": s[6:9].copy(),
+        "att_td_x2": np.zeros(3),
+        "rate_td_x1": np.zeros(3),
+        "rate_td_x2": np.zeros(3),
+        "outer_z1": s[3:5].copy(),
+        "outer_z2": np.zeros(2),
+        "inner_z1": s[[2, 6, 7, 8]].copy(),
+        "inner_z2": s[[5, 9, 10, 11]].copy(),
+        "inner_z3": np.zeros(4),
+    }
+
+
+def controller_step(memory: dict, state, setpoint, params: dict, eso: bool = True):
+    """One control period at ``t_k`` (docs/algorithm.md section 3, steps 1-9).
+
+    ``state`` is the measured state (12,), ``setpoint`` is ``(x_sp, y_sp, z_sp, psi_sp)``.
+    Returns ``(new_memory, out)`` with ``out`` holding ``rotor_speed`` (4,), ``wrench`` (the applied
+    ``F, tau_phi, tau_theta, tau_psi``), ``wrench_commanded``, ``phi_d``, ``theta_d`` (eq 25) and the
+    arranged references.
+    """
+    pp = params["plant"]
+    td, outer, inner = params["td"], params["outer"], params["inner"]
+    h, h0 = params["h"], td["h0"]
+    m, g = pp["m"], pp["g"]
+    Ix, Iy, Iz = pp["Ix"], pp["Iy"], pp["Iz"]
+
+    s = np.asarray(state, dtype=float)
+    x, y, z, u, v, w, phi, theta, psi, p, q, r = (float(c) for c in s)
+    sp = np.asarray(setpoint, dtype=float)
+    new = {key: value.copy() for key, value in memory.items()}
+
+    # Disturbance estimates from the previous step (predictor form, step 9); zero without ESO.
+    if eso:
+        zx2, zy2 = (float(c) for c in memory["outer_z2"])
+        sigma_z, sigma_phi, sigma_theta, sigma_psi = (float(c) for c in memory["inner_z3"])
+    else:
+        zx2 = zy2 = sigma_z = sigma_phi = sigma_theta = sigma_psi = 0.0
+
+    # 1. Position references: TDs of eq 11 (Table 1: r_xy for x, y; r_z for z).
+    r_pos = np.array([td["r_xy"], td["r_xy"], td["r_z"]])
+    new["pos_td_x1"], new["pos_td_x2"], pos_dd = td_step(
+        memory["pos_td_x1"], memory["pos_td_x2"], sp[0:3], r_pos, h0, h
+    )
+    x_d, y_d, z_d = new["pos_td_x1"]
+    x_d1, y_d1, z_d1 = new["pos_td_x2"]
+    x_d2, y_d2, z_d2 = pos_dd
+
+    # 2. Outer loop, dynamic inversion (eq 24) with G1(psi) of eq 22, G1^-1 = G1^T.
+    nu_x = x_d2 - outer["k_x1"] * (u - x_d1) - outer["k_x2"] * (x - x_d)
+    nu_y = y_d2 - outer["k_y1"] * (v - y_d1) - outer["k_y2"] * (y - y_d)
+    s_psi, c_psi = math.sin(psi), math.cos(psi)
+    a_x, a_y = nu_x - zx2, nu_y - zy2
+    U1 = s_psi * a_x - c_psi * a_y
+    U2 = c_psi * a_x + s_psi * a_y
+
+    # 3. Altitude, back-stepping (eq 29-31, erratum 6): w_d is the virtual control of eq 29.
+    e1_z = z - z_d
+    w_d = -inner["k_z1"] * e1_z + z_d1
+    a_z = g - sigma_z + z_d2 - e1_z - inner["k_z1"] * (w - z_d1) - inner["k_z2"] * (w - w_d)
+
+    # 4. Tilt limit and the thrust used in eq 25 (erratum 7): F_att realises (U1, U2, a_att).
+    a_att = max(a_z, 0.1 * g)
+    u_norm = math.hypot(U1, U2)
+    u_limit = a_att * math.tan(params["tilt_max"])
+    if u_norm > u_limit:
+        U1, U2 = U1 * u_limit / u_norm, U2 * u_limit / u_norm
+    F_att = m * math.sqrt(U1 * U1 + U2 * U2 + a_att * a_att)
+    phi_d = math.asin(min(1.0, max(-1.0, m * U1 / F_att)))
+    theta_d = math.asin(min(1.0, max(-1.0, m * U2 / math.sqrt(F_att * F_att - (m * U1) ** 2))))
+
+    # 5. Attitude references: TD_xi on the angle, then TD_omega on the rate TD_xi just produced.
+    angle_sp = np.array([phi_d, theta_d, sp[3]])
+    new["att_td_x1"], new["att_td_x2"], _ = td_step(
+        memory["att_td_x1"], memory["att_td_x2"], angle_sp, td["r_xi"], h0, h, wrap=_YAW_WRAP
+    )
+    new["rate_td_x1"], new["rate_td_x2"], _ = td_step(
+        memory["rate_td_x1"], memory["rate_td_x2"], new["att_td_x2"], td["r_omega"], h0, h
+    )
+    ang_d = new["att_td_x1"]
+    ang_d1 = new["att_td_x2"]
+    ang_d2 = new["rate_td_x2"]
+
+    # 6. Attitude, back-stepping (eq 29-31): e1 = angle - a_d, rate_d = -k1 e1 + a_d'.
+    def attitude_torque(angle, rate, idx, k1, k2, inertia, coriolis, sigma, wrap=False):
+        e1 = angle - ang_d[idx]
+        if wrap:
+            e1 = float(wrap_angle(e1))
+        rate_d = -k1 * e1 + ang_d1[idx]
+        return inertia * (
+            coriolis - sigma + ang_d2[idx] - e1 - k1 * (rate - ang_d1[idx]) - k2 * (rate - rate_d)
+        )
+
+    tau_phi = attitude_torque(
+        phi, p, 0, inner["k_phi1"], inner["k_phi2"], Ix, (Iz - Iy) / Ix * q * r, sigma_phi
+    )
+    tau_theta = attitude_torque(
+        theta, q, 1, inner["k_theta1"], inner["k_theta2"], Iy, (Ix - Iz) / Iy * p * r, sigma_theta
+    )
+    tau_psi = attitude_torque(
+        psi, r, 2, inner["k_psi1"], inner["k_psi2"], Iz, (Iy - Ix) / Iz * p * q, sigma_psi, wrap=True
+    )
+
+    # 7. Thrust (eq 31, first row, erratum 3), with the measured angles.
+    tilt_cos = max(math.cos(theta) * math.cos(phi), _COS_TILT_FLOOR)
+    force = m * a_z / tilt_cos
+
+    # 8. Mixing (inverse of eq 6, erratum 1) with the rotor limits; applied = forward mixing.
+    wrench_cmd = np.array([force, tau_phi, tau_theta, tau_psi])
+    rotor_speed, wrench = unmix_clamped(wrench_cmd, pp)
+    F_a, tau_phi_a, tau_theta_a, tau_psi_a = (float(c) for c in wrench)
+
+    # 9. Observers, fed the measurement at t_k and the input actually applied.
+    if eso:
+        # Outer ESOs (eq 23, erratum 2), with eq 21 on the applied thrust and measured attitude.
+        U1a = F_a * math.sin(phi) / m
+        U2a = F_a * math.sin(theta) * math.cos(phi) / m
+        b_outer = np.array([s_psi * U1a + c_psi * U2a, -c_psi * U1a + s_psi * U2a])
+        new["outer_z1"], new["outer_z2"] = eso2_step(
+            memory["outer_z1"], memory["outer_z2"], np.array([u, v]), b_outer,
+            outer["beta_01"], outer["beta_02"], outer["alpha"], outer["delta"], h,
+        )
+        # Inner ESOs (eq 27 with the model of eq 26; erratum 3: z input gain cos th cos ph / m).
+        b_inner = np.array(
+            [
+                -g + math.cos(theta) * math.cos(phi) * F_a / m,
+                (Iy - Iz) / Ix * q * r + tau_phi_a / Ix,
+                (Iz - Ix) / Iy * p * r + tau_theta_a / Iy,
+                (Ix - Iy) / Iz * p * q + tau_psi_a / Iz,
+            ]
+        )
+        new["inner_z1"], new["inner_z2"], new["inner_z3"] = eso3_step(
+            memory["inner_z1"], memory["inner_z2"], memory["inner_z3"],
+            np.array([z, phi, theta, psi]), b_inner,
+            inner["beta_1"], inner["beta_2"], inner["beta_3"],
+            inner["alpha_1"], inner["alpha_2"], inner["delta"], h,
+        )
+
+    out = {
+        "rotor_speed": rotor_speed,
+        "wrench": wrench,
+        "wrench_commanded": wrench_cmd,
+        "phi_d": phi_d,
+        "theta_d": theta_d,
+        "position_d": np.array([x_d, y_d, z_d]),
+        "attitude_d": ang_d.copy(),
+        "U": np.array([U1, U2]),
+    }
+    return new, out
+
+
+# --------------------------------------------------------------------------------------------
+# Simulation 1
+# --------------------------------------------------------------------------------------------
+
+
+def is_diverged(state) -> bool:
+    """Divergence test of docs/algorithm.md section 4 (and DESIGN.md "Metrics").
+
+    Not finite, or tilt ``acos(cos phi cos theta)`` above 80 deg, or ``|position| > 1000 m``.
+    """
+    s = np.asarray(state, dtype=float)
+    if not np.all(np.isfinite(s)):
+        return True
+    tilt = math.acos(min(1.0, max(-1.0, math.cos(s[6]) * math.cos(s[7]))))
+    return tilt > _TILT_DIVERGED or float(np.linalg.norm(s[0:3])) > 1000.0
+
+
+def simulate_tracking(scenario, eso: bool = True) -> dict:
+    """Simulation 1 of the paper (Section V) on the NumPy reference (docs/algorithm.md section 4).
+
+    ``scenario``: a nested dict as parsed from a TOML preset (``presets/tracking_paper.toml``), a
+    dict with dotted keys, or a path to a TOML file.  ``eso`` selects the two cases of Fig 2 (it
+    overrides ``control.eso``).  Rows ``k = 0..N``, ``N = round(duration / h)``, ``t_k = k h``;
+    at each row the controller steps on the state at ``t_k``, the row is recorded, and for
+    ``k < N`` the plant is integrated to ``t_{k+1}`` with the rotor speeds held.  A diverged state
+    ends the arrays at its row.
+
+    Returns a dict of NumPy arrays: ``t`` (n,), ``state`` (n, 12), ``reference`` (n, 12: ``x_sp
+    y_sp z_sp u_sp v_sp w_sp phi_d theta_d psi_sp p_sp q_sp r_sp``), ``control`` (n, 4: applied
+    ``F, tau_phi, tau_theta, tau_psi``), ``rotor_speed`` (n, 4), and ``diverged_at`` (float or None).
+    """
+    params = tracking_params(scenario)
+    if eso:
+        check_observer_stability(params)
+    h = params["h"]
+    n_steps = int(round(params["duration"] / h))
+    setpoint = params["setpoint"]
+
+    t_rec = np.empty(n_steps + 1)
+    state_rec = np.empty((n_steps + 1, 12))
+    ref_rec = np.empty((n_steps + 1, 12))
+    control_rec = np.empty((n_steps + 1, 4))
+    rotor_rec = np.empty((n_steps + 1, 4))
+
+    state = params["state0"].copy()
+    memory = controller_reset(state)
+    diverged_at = None
+    n_rows = n_steps + 1
+    with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
+        for k in range(n_steps + 1):
+            t_k = k * h
+            diverged = is_diverged(state)
+            try:
+                memory, out = controller_step(memory, state, setpoint, params, eso=eso)
+                control_k, rotor_k = out["wrench"], out["rotor_speed"]
+                phi_d, theta_d = out["phi_d"], out["theta_d"]
+            except (ValueError, OverflowError):  # math domain errors on a non-finite state
+                if not diverged:
+                    raise
+                control_k = rotor_k = np.full(4, np.nan)
+                phi_d = theta_d = math.nan
+            t_rec[k] = t_k
+            state_rec[k] = state
+            ref_rec[k] = [setpoint[0], setpoint[1], setpoint[2], 0.0, 0.0, 0.0,
+                          phi_d, theta_d, setpoint[3], 0.0, 0.0, 0.0]
+            control_rec[k] = control_k
+            rotor_rec[k] = rotor_k
+            if diverged:
+                diverged_at = t_k
+                n_rows = k + 1
+                break
+            if k < n_steps:
+                state = rk4_step(state, control_k, t_k, h, params["plant"], params["substeps"])
+
+    return {
+        "t": t_rec[:n_rows],
+        "state": state_rec[:n_rows],
+        "reference": ref_rec[:n_rows],
+        "control": control_rec[:n_rows],
+        "rotor_speed": rotor_rec[:n_rows],
+        "diverged_at": diverged_at,
+    }

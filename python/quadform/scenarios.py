@@ -1,0 +1,164 @@
+"""Scenario files: the presets shipped in the package, dotted overrides, and conversion to the compiled structs.
+
+A scenario is a TOML file whose sections mirror the compiled parameter structs one to one
+(``plant.mass`` is ``TrackingScenario().plant.mass``). Unknown keys, wrong types and values out of range are
+errors that name the file, the dotted path and the problem.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+
+from . import _core
+
+PRESETS_DIR = Path(__file__).parent / "presets"
+PRESET_NAMES = ("paper", "tuned")
+
+
+class ScenarioError(ValueError):
+    """A scenario file or override that cannot be flown; the message names the source and the dotted path."""
+
+
+def preset_path(kind: str, preset: str | Path) -> Path:
+    """The file of a named preset (``paper``, ``tuned``) of `kind`, or `preset` itself if it is a path."""
+    if isinstance(preset, str) and preset in PRESET_NAMES:
+        return PRESETS_DIR / f"{kind}_{preset}.toml"
+    path = Path(preset)
+    if not path.is_file():
+        raise ScenarioError(
+            f"preset {str(preset)!r}: not a preset name ({', '.join(PRESET_NAMES)}) nor an existing file"
+        )
+    return path
+
+
+def load_document(path: Path) -> dict:
+    """Parse a TOML scenario file; a syntax error names the file."""
+    try:
+        with open(path, "rb") as f:
+            return tomllib.load(f)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{path.name}: not valid TOML: {exc}") from None
+
+
+def apply_overrides(doc: dict, overrides: Mapping[str, Any] | None, source: str = "overrides") -> dict:
+    """Return a copy of `doc` with each ``"section.field": value`` of `overrides` set (paths checked later)."""
+    out = _deep_copy(doc)
+    for dotted, value in (overrides or {}).items():
+        if not isinstance(dotted, str) or not dotted or any(not part for part in dotted.split(".")):
+            raise ScenarioError(f"{source}: {dotted!r} is not a dotted path such as 'plant.mass'")
+        *parents, leaf = dotted.split(".")
+        table = out
+        for i, part in enumerate(parents):
+            nxt = table.setdefault(part, {})
+            if not isinstance(nxt, dict):
+                raise ScenarioError(f"{source}: {'.'.join(parents[: i + 1])} is a value, not a section")
+            table = nxt
+        table[leaf] = value
+    return out
+
+
+def parse_set(items: list[str] | None) -> dict[str, Any]:
+    """``["plant.mass=1.2", "control.eso=false"]`` (the CLI's ``--set``) as overrides; values are TOML values."""
+    overrides: dict[str, Any] = {}
+    for item in items or []:
+        path, sep, text = item.partition("=")
+        if not sep or not path.strip():
+            raise ScenarioError(f"--set {item!r}: expected path=value, e.g. plant.mass=1.2")
+        try:
+            value = tomllib.loads(f"v = {text.strip()}")["v"]
+        except tomllib.TOMLDecodeError:
+            raise ScenarioError(
+                f"--set {item!r}: {text.strip()!r} is not a number, true/false, a list or a quoted string"
+            ) from None
+        overrides[path.strip()] = value
+    return overrides
+
+
+def fill(target: Any, doc: Mapping[str, Any], source: str, path: str = "") -> Any:
+    """Set the fields of the compiled struct `target` from the nested dict `doc`, checking names and types."""
+    for key, value in doc.items():
+        dotted = f"{path}.{key}" if path else key
+        if key not in _fields(target):
+            raise ScenarioError(f"{source}: {dotted}: unknown key; known here: {', '.join(_fields(target))}")
+        current = getattr(target, key)
+        if _is_section(current):
+            if not isinstance(value, Mapping):
+                raise ScenarioError(f"{source}: {dotted} is a section; expected a table, got {_kind(value)}")
+            fill(current, value, source, dotted)
+            setattr(target, key, current)
+            continue
+        setattr(target, key, _converted(current, value, source, dotted))
+    return target
+
+
+def build(core_type: type, doc: Mapping[str, Any], source: str) -> Any:
+    """A validated instance of `core_type` (e.g. ``_core.TrackingScenario``) from the scenario dict."""
+    obj = fill(core_type(), doc, source)
+    problem = obj.validate()
+    if problem is not None:
+        field, message = problem
+        raise ScenarioError(f"{source}: {field} {message}")
+    return obj
+
+
+def to_plain(obj: Any) -> dict:
+    """The compiled struct as nested dicts of plain Python values (the scenario as it was run)."""
+    out = {}
+    for name in _fields(obj):
+        value = getattr(obj, name)
+        if _is_section(value):
+            out[name] = to_plain(value)
+        elif isinstance(value, np.ndarray):
+            out[name] = value.tolist()
+        else:
+            out[name] = value
+    return out
+
+
+def _fields(obj: Any) -> list[str]:
+    """The data fields of a compiled struct: its read-write properties (methods are not fields)."""
+    cls = type(obj)
+    return [n for n in dir(cls) if not n.startswith("_") and isinstance(getattr(cls, n), property)]
+
+
+def _is_section(value: Any) -> bool:
+    return type(value).__module__.endswith("_core")
+
+
+def _kind(value: Any) -> str:
+    return {bool: "a boolean", int: "an integer", float: "a number", str: "a string", list: "a list"}.get(
+        type(value), type(value).__name__
+    )
+
+
+def _converted(current: Any, value: Any, source: str, dotted: str) -> Any:
+    if isinstance(current, bool):
+        if not isinstance(value, bool):
+            raise ScenarioError(f"{source}: {dotted} must be true or false, got {_kind(value)} {value!r}")
+        return value
+    if isinstance(current, int):
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ScenarioError(f"{source}: {dotted} must be an integer, got {_kind(value)} {value!r}")
+        return value
+    if isinstance(current, float):
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ScenarioError(f"{source}: {dotted} must be a number, got {_kind(value)} {value!r}")
+        return float(value)
+    if isinstance(current, np.ndarray):
+        n = current.size
+        if (
+            not isinstance(value, (list, tuple, np.ndarray))
+            or len(value) != n
+            or any(isinstance(v, bool) or not isinstance(v, (int, float, np.floating)) for v in value)
+        ):
+            raise ScenarioError(f"{source}: {dotted} must be a list of {n} numbers, got {value!r}")
+        return np.asarray(value, dtype=float)
+    raise ScenarioError(f"{source}: {dotted}: cannot set a field of type {type(current).__name__}")
+
+
+def _deep_copy(doc: Mapping[str, Any]) -> dict:
+    return {k: _deep_copy(v) if isinstance(v, Mapping) else v for k, v in doc.items()}
