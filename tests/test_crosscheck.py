@@ -1,0 +1,37 @@
+"""Whole runs of the compiled engine against the independent NumPy reference (written from the paper)."""
+
+import numpy as np
+import pytest
+
+import quadform
+from quadform import reference as ref
+
+
+@pytest.mark.parametrize(
+    "preset, eso, overrides",
+    [
+        ("paper", True, {}),
+        ("paper", False, {}),
+        ("tuned", True, {"sim.plant_substeps": 3, "sim.duration": 12.0, "initial.attitude_deg": [2.0, -3.0, 170.0],
+                         "reference.psi_deg": -170.0}),
+    ],
+)
+def test_simulation1_agrees_with_the_reference(preset, eso, overrides):
+    fast = quadform.run_tracking(preset, eso=eso, overrides=overrides)
+    slow = ref.simulate_tracking(fast.scenario, eso=eso)
+    assert fast.state.shape == slow["state"].shape
+    assert np.max(np.abs(fast.state - slow["state"])) < 1e-6
+    assert np.max(np.abs(fast.control - slow["control"])) < 1e-6
+    assert np.max(np.abs(fast.rotor_speed - slow["rotor_speed"])) < 1e-6
+    np.testing.assert_allclose(fast.reference, slow["reference"], atol=1e-6)
+    np.testing.assert_array_equal(fast.t, slow["t"])
+    assert fast.diverged_at == slow["diverged_at"]
+
+
+def test_a_diverging_run_agrees_on_where_it_stops():
+    overrides = {"sim.duration": 3.0, "plant.rotor_speed_max": 1.0, "initial.rates": [4.0, 0.0, 0.0]}
+    fast = quadform.run_tracking("paper", overrides=overrides)
+    slow = ref.simulate_tracking(fast.scenario)
+    assert fast.diverged and slow["diverged_at"] is not None
+    assert fast.diverged_at == pytest.approx(slow["diverged_at"])
+    assert np.max(np.abs(fast.state - slow["state"])) < 1e-6

@@ -1,0 +1,129 @@
+"""Presets, overrides and scenario files: every bad input is a ValueError naming the path and the range."""
+
+import tomllib
+from pathlib import Path
+
+import pytest
+
+import quadform
+from quadform import scenarios
+
+PRESETS = Path(quadform.__file__).parent / "presets"
+
+
+def test_paper_preset_is_table_1_exactly():
+    doc = tomllib.loads((PRESETS / "tracking_paper.toml").read_text())
+    plant = doc["plant"]
+    assert (plant["mass"], plant["arm_length"], plant["thrust_coefficient"], plant["drag_torque_coefficient"]) == (
+        1.0, 0.24, 5.5e-5, 1.1e-6)
+    assert (plant["inertia_x"], plant["inertia_y"], plant["inertia_z"]) == (8e-3, 8e-3, 1.4e-2)
+    td = doc["control"]["td"]
+    assert (td["r_xy"], td["r_z"], td["r_xi"], td["r_omega"], td["h0"]) == (0.1, 0.5, 1.0, 2.0, 0.05)
+    outer = doc["control"]["outer"]
+    assert (outer["k_x1"], outer["k_x2"], outer["k_y1"], outer["k_y2"]) == (3.0, 1.5, 3.0, 1.5)
+    assert (outer["alpha"], outer["delta"], outer["beta_01"], outer["beta_02"]) == (0.5, 0.5, 100.0, 300.0)
+    inner = doc["control"]["inner"]
+    assert (inner["k_phi1"], inner["k_phi2"]) == (3.0, 3.0)
+    assert all(inner[k] == 10.0 for k in ("k_theta1", "k_theta2", "k_z1", "k_z2", "k_psi1", "k_psi2"))
+    assert (inner["alpha_1"], inner["alpha_2"], inner["delta"]) == (0.5, 0.25, 0.5)
+    assert (inner["beta_1"], inner["beta_2"], inner["beta_3"]) == (200.0, 600.0, 2000.0)
+    assert doc["sim"]["control_period"] == 0.01
+    d = doc["disturbance"]
+    assert (d["gust_x"], d["gust_y"], d["gust_z"], d["gust_frequency"]) == (0.1, 0.1, 0.2, 1.0)
+    assert doc["reference"] == {"position": [3.0, 2.0, 2.0], "psi_deg": 10.0}
+
+
+def test_every_tuned_departure_is_marked():
+    paper = tomllib.loads((PRESETS / "tracking_paper.toml").read_text())
+    tuned_text = (PRESETS / "tracking_tuned.toml").read_text()
+    tuned = tomllib.loads(tuned_text)
+
+    def leaves(d, prefix=""):
+        for k, v in d.items():
+            if isinstance(v, dict):
+                yield from leaves(v, f"{prefix}{k}.")
+            else:
+                yield f"{prefix}{k}", v
+
+    flat_paper = dict(leaves(paper))
+    changed = [k for k, v in leaves(tuned) if flat_paper.get(k) != v]
+    assert changed, "the tuned preset departs from the paper somewhere"
+    lines = {line.split("=")[0].strip(): line for line in tuned_text.splitlines() if "=" in line}
+    for path in changed:
+        assert "TUNED" in lines[path.split(".")[-1]], path
+
+
+@pytest.mark.parametrize(
+    "path", ["plant.mass", "plant.arm_length", "plant.thrust_coefficient", "plant.drag_torque_coefficient",
+             "plant.inertia_x", "plant.inertia_y", "plant.inertia_z"],
+)
+def test_plant_fields_by_name(path):
+    base = quadform.run_tracking("paper", overrides={"sim.duration": 1.0})
+    bumped = quadform.run_tracking("paper", overrides={"sim.duration": 1.0, path: 1.2 * _get(base.scenario, path)})
+    assert _get(bumped.scenario, path) == pytest.approx(1.2 * _get(base.scenario, path))
+    with pytest.raises(ValueError, match=rf"{path} = -1 is out of range: allowed \(0, inf\)"):
+        quadform.run_tracking("paper", overrides={path: -1.0})
+
+
+def _get(doc, path):
+    for part in path.split("."):
+        doc = doc[part]
+    return doc
+
+
+@pytest.mark.parametrize(
+    "overrides, message",
+    [
+        ({"plant.masss": 1.0}, r"plant\.masss: unknown key; known here: .*mass"),
+        ({"nosuch.section": 1.0}, r"nosuch: unknown key"),
+        ({"plant.mass": "heavy"}, r"plant\.mass must be a number, got a string"),
+        ({"plant.mass": True}, r"plant\.mass must be a number, got a boolean"),
+        ({"control.eso": 1}, r"control\.eso must be true or false"),
+        ({"sim.plant_substeps": 2.5}, r"sim\.plant_substeps must be an integer"),
+        ({"sim.plant_substeps": 0}, r"sim\.plant_substeps = 0 is out of range: allowed \[1, 1000\]"),
+        ({"sim.control_period": 0.0}, r"sim\.control_period = 0 is out of range: allowed \(0, 1\]"),
+        ({"control.outer.beta_01": -5.0}, r"control\.outer\.beta_01 = -5 is out of range: allowed \(0, inf\)"),
+        ({"control.inner.beta_1": 450.0}, r"control\.inner\.beta_1 .*unstable at h = 0\.01"),
+        ({"control.td.h0": 0.001}, r"control\.td\.h0 .*allowed \[h, inf\)"),
+        ({"control.tilt_max_deg": 95.0}, r"control\.tilt_max_deg = 95 is out of range: allowed \(0, 90\)"),
+        ({"plant.gravity": float("inf")}, r"plant\.gravity = inf is out of range"),
+        ({"initial.position": [0.0, 1.0]}, r"initial\.position must be a list of 3 numbers"),
+        ({"initial.attitude_deg": [85.0, 0.0, 0.0]}, r"initial\.attitude_deg .*\(-80, 80\)"),
+        ({"control.outer": 3.0}, r"control\.outer is a section; expected a table"),
+        ({"plant..mass": 1.0}, r"not a dotted path"),
+    ],
+)
+def test_bad_overrides_are_refused_by_path(overrides, message):
+    with pytest.raises(ValueError, match=message) as info:
+        quadform.run_tracking("paper", overrides=overrides)
+    assert "tracking_paper.toml" in str(info.value) or "overrides" in str(info.value)
+
+
+def test_scenario_file_errors_name_the_file(tmp_path):
+    bad = tmp_path / "mine.toml"
+    bad.write_text("[plant]\nmass = -2.0\n")
+    with pytest.raises(ValueError, match=r"mine\.toml: plant\.mass = -2 is out of range"):
+        quadform.run_tracking(bad)
+    broken = tmp_path / "broken.toml"
+    broken.write_text("[plant\nmass = 1")
+    with pytest.raises(ValueError, match=r"broken\.toml: not valid TOML"):
+        quadform.run_tracking(broken)
+    with pytest.raises(ValueError, match=r"not a preset name \(paper, tuned\) nor an existing file"):
+        quadform.run_tracking("fastest")
+
+
+def test_a_partial_scenario_file_takes_the_defaults(tmp_path):
+    mine = tmp_path / "short.toml"
+    mine.write_text("[sim]\nduration = 2.0\n[reference]\nposition = [1.0, 0.0, 1.0]\n")
+    r = quadform.run_tracking(mine)
+    assert r.t[-1] == pytest.approx(2.0)
+    assert r.reference[0, :3].tolist() == [1.0, 0.0, 1.0]
+
+
+def test_parse_set_reads_toml_values():
+    assert scenarios.parse_set(["plant.mass=1.2", "control.eso=false", "initial.position=[1, 2, 3]"]) == {
+        "plant.mass": 1.2, "control.eso": False, "initial.position": [1, 2, 3]}
+    with pytest.raises(ValueError, match="expected path=value"):
+        scenarios.parse_set(["plant.mass"])
+    with pytest.raises(ValueError, match="is not a number"):
+        scenarios.parse_set(["plant.mass=heavy"])
