@@ -7,6 +7,7 @@ python_add_library(_core MODULE
   plant.cpp
   control.cpp
   sim.cpp
+  formation.cpp
   WITH_SOABI)
 target_link_libraries(_core PRIVATE quadform::quadform quadform_warnings pybind11::headers)
 target_compile_definitions(_core PRIVATE QUADFORM_VERSION="${PROJECT_VERSION}")

@@ -27,6 +27,7 @@ void bind_adrc(py::module_& m);
 void bind_plant(py::module_& m);
 void bind_control(py::module_& m);
 void bind_sim(py::module_& m);
+void bind_formation(py::module_& m);
 
 }  // namespace bindings
 }  // namespace quadform

@@ -8,4 +8,5 @@ PYBIND11_MODULE(_core, m) {
   quadform::bindings::bind_plant(m);
   quadform::bindings::bind_control(m);
   quadform::bindings::bind_sim(m);
+  quadform::bindings::bind_formation(m);
 }

@@ -14,7 +14,8 @@ void bind_sim(py::module_& m) {
       .def(py::init<>())
       .def_readwrite("duration", &S::duration, "[s] (0, 1e6]")
       .def_readwrite("control_period", &S::control_period, "[s] (0, 1]")
-      .def_readwrite("plant_substeps", &S::plant_substeps, "RK4 sub-steps per control period, [1, 1000]");
+      .def_readwrite("plant_substeps", &S::plant_substeps, "RK4 sub-steps per control period, [1, 1000]")
+      .def_readwrite("seed", &S::seed, "seed of the run's random numbers, [0, 2^63)");
 
   using In = InitialState<double>;
   py::class_<In>(m, "InitialState", "Section `initial` of a scenario.")

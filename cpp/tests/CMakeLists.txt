@@ -6,6 +6,7 @@ add_executable(quadform_tests
   test_plant.cpp
   test_control.cpp
   test_sim.cpp
+  test_formation.cpp
   test_instantiation.cpp)
 target_link_libraries(quadform_tests PRIVATE quadform::quadform quadform_warnings GTest::gtest_main)
 gtest_discover_tests(quadform_tests DISCOVERY_TIMEOUT 60)

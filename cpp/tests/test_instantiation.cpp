@@ -24,7 +24,14 @@ namespace quadform {
   template class TrackingController<S>;        \
   template struct TrackingScenario<S>;         \
   template struct TrackingRecord<S>;           \
-  template TrackingRecord<S> simulate_tracking(const TrackingScenario<S>&);
+  template TrackingRecord<S> simulate_tracking(const TrackingScenario<S>&);  \
+  template struct FormationParams<S>;                                       \
+  template class PairController<S>;                                         \
+  template class Link<S>;                                                   \
+  template struct LeaderTrajectory<S>;                                      \
+  template struct FormationScenario<S>;                                     \
+  template struct FormationRecord<S>;                                       \
+  template FormationRecord<S> simulate_formation(const FormationScenario<S>&);
 QUADFORM_INSTANTIATE(float)
 QUADFORM_INSTANTIATE(double)
 #undef QUADFORM_INSTANTIATE

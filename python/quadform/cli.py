@@ -1,4 +1,5 @@
-"""The ``quadform`` command line: ``quadform tracking ...`` and ``quadform paper`` (the main job)."""
+"""The ``quadform`` command line: ``tracking`` (Simulation 1), ``formation`` (Simulation 2) and ``paper`` (the
+main job: both simulations with both presets, the predictor study and the leader failure)."""
 
 from __future__ import annotations
 
@@ -9,42 +10,66 @@ from pathlib import Path
 
 import numpy as np
 
-from .api import TrackingResult, run_tracking
+from .api import FormationResult, TrackingResult, run_formation, run_tracking
+from .metrics import worst_case
 from .scenarios import parse_set
 
-
-def _save_series(result: TrackingResult, path: Path) -> None:
-    np.savez_compressed(
-        path, t=result.t, state=result.state, reference=result.reference, control=result.control,
-        rotor_speed=result.rotor_speed,
-    )
+PREDICTOR_TAU_SCALES = (1.0, 2.0, 3.0)  #: the delays of the predictor study, as multiples of the paper's
+FAILURE_AT = 20.0                       #: [s] when the leader fails in the main job's failure run
 
 
-def _tracking_pair(preset: str, overrides: dict) -> tuple[TrackingResult, TrackingResult]:
-    return run_tracking(preset, eso=True, overrides=overrides), run_tracking(preset, eso=False, overrides=overrides)
+def _save_series(result, path: Path) -> None:
+    arrays = {k: getattr(result, k) for k in ("t", "state", "reference", "control", "rotor_speed")}
+    if isinstance(result, FormationResult):
+        arrays.update(lam=result.lam, lam_ref=result.lam_ref, leader=result.leader)
+    np.savez_compressed(path, **arrays)
 
 
-def _write_tracking(out: Path, preset: str, with_eso: TrackingResult, without_eso: TrackingResult) -> None:
+def _write_json(path: Path, metrics: dict) -> None:
+    path.write_text(json.dumps(metrics, indent=2) + "\n")
+
+
+def _write_tracking(out: Path, stem: str, with_eso: TrackingResult, without_eso: TrackingResult) -> None:
     from .plotting import figure_tracking
 
-    stem = Path(preset).stem
     out.mkdir(parents=True, exist_ok=True)
     figure_tracking(with_eso, without_eso, out / f"fig2_tracking_{stem}.png",
                     title=f"Simulation 1, preset '{stem}': with / without ESO")
     for r in (with_eso, without_eso):
         tag = "eso" if r.eso else "no_eso"
         _save_series(r, out / f"tracking_{stem}_{tag}.npz")
-        (out / f"tracking_{stem}_{tag}.json").write_text(json.dumps(r.metrics, indent=2) + "\n")
+        _write_json(out / f"tracking_{stem}_{tag}.json", r.metrics)
+
+
+def _write_formation(out: Path, stem: str, result: FormationResult) -> None:
+    from .plotting import figure_formation_errors, figure_formation_paths
+
+    out.mkdir(parents=True, exist_ok=True)
+    what = f"Simulation 2, '{stem}'" + ("" if not result.diverged else f" (diverged at {result.diverged_at:.2f} s)")
+    figure_formation_errors(result, out / f"fig3_formation_errors_{stem}.png", title=f"{what}: formation errors")
+    figure_formation_paths(result, out / f"fig4_formation_{stem}.png", title=f"{what}: positions")
+    _save_series(result, out / f"formation_{stem}.npz")
+    _write_json(out / f"formation_{stem}.json", result.metrics)
 
 
 def _cmd_tracking(args: argparse.Namespace) -> int:
     overrides = parse_set(args.set)
-    with_eso, without_eso = _tracking_pair(args.preset, overrides)
-    chosen = without_eso if args.no_eso else with_eso
+    with_eso = run_tracking(args.preset, eso=True, overrides=overrides)
+    without_eso = run_tracking(args.preset, eso=False, overrides=overrides)
     if args.out:
-        _write_tracking(Path(args.out), args.preset, with_eso, without_eso)
+        _write_tracking(Path(args.out), Path(str(args.preset)).stem, with_eso, without_eso)
     if args.json or not args.out:
-        print(json.dumps(chosen.metrics, indent=2))
+        print(json.dumps((without_eso if args.no_eso else with_eso).metrics, indent=2))
+    return 0
+
+
+def _cmd_formation(args: argparse.Namespace) -> int:
+    result = run_formation(args.preset, predictor=not args.no_predictor, leader_failure_at=args.leader_failure_at,
+                           overrides=parse_set(args.set), tau_scale=args.tau_scale)
+    if args.out:
+        _write_formation(Path(args.out), Path(str(args.preset)).stem, result)
+    if args.json or not args.out:
+        print(json.dumps(result.metrics, indent=2))
     return 0
 
 
@@ -56,31 +81,65 @@ def _fmt(x, digits=4) -> str:
     return f"{x:.{digits}g}"
 
 
+def _table(head: list[str], rows: list[list]) -> str:
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    lines += ["| " + " | ".join(_fmt(v) if not isinstance(v, str) else v for v in row) + " |" for row in rows]
+    return "\n".join(lines) + "\n"
+
+
 def tracking_table(results: list[TrackingResult]) -> str:
-    """Markdown table of the Simulation-1 metrics, one row per run."""
-    head = ("| preset | ESO | diverged | x p2p [m] | y p2p [m] | z p2p [m] | psi p2p [deg] | x settle [s] "
-            "| z settle [s] | max tilt [deg] | thrust [N] |")
-    lines = [head, "|" + "---|" * (head.count("|") - 1)]
+    """Markdown table of Simulation-1 metrics, one row per run."""
+    rows = []
     for r in results:
         m, a = r.metrics, r.metrics["axes"]
-        lines.append(
-            f"| {r.preset} | {_fmt(r.eso)} | {_fmt(m['diverged'])} | {_fmt(a['x']['p2p_ss'])} | "
-            f"{_fmt(a['y']['p2p_ss'])} | {_fmt(a['z']['p2p_ss'])} | {_fmt(a['psi']['p2p_ss'])} | "
-            f"{_fmt(a['x']['settling_time_2pct'])} | {_fmt(a['z']['settling_time_2pct'])} | "
-            f"{_fmt(m['max_tilt_deg'])} | {_fmt(m['thrust_min'])}..{_fmt(m['thrust_max'])} |"
-        )
-    return "\n".join(lines) + "\n"
+        rows.append([r.preset, r.eso, m["diverged"], a["x"]["p2p_ss"], a["y"]["p2p_ss"], a["z"]["p2p_ss"],
+                     a["psi"]["p2p_ss"], a["x"]["settling_time_2pct"], a["z"]["settling_time_2pct"],
+                     m["max_tilt_deg"], f"{_fmt(m['thrust_min'])}..{_fmt(m['thrust_max'])}"])
+    return _table(["preset", "ESO", "diverged", "x p2p [m]", "y p2p [m]", "z p2p [m]", "psi p2p [deg]",
+                   "x settle [s]", "z settle [s]", "max tilt [deg]", "thrust [N]"], rows)
+
+
+def formation_table(runs: list[tuple[str, FormationResult]]) -> str:
+    """Markdown table of Simulation-2 runs: the worst value over every pair, interval and axis x, y, z."""
+    rows = []
+    for label, r in runs:
+        w = worst_case(r.metrics)
+        rows.append([label, r.diverged, r.diverged_at, w["t_within_coarse"], w["t_within_fine"], w["rms_last5"],
+                     w["overshoot"], r.metrics["min_separation"]])
+    return _table(["run", "diverged", "at [s]", "worst t to 0.1 m [s]", "worst t to 0.02 m [s]",
+                   "worst last-5-s RMS [m]", "worst overshoot [m]", "min separation [m]"], rows)
 
 
 def _cmd_paper(args: argparse.Namespace) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    runs: list[TrackingResult] = []
+    parts = ["# quadform: the paper's simulations\n", "## Simulation 1: trajectory tracking\n"]
+    tracking: list[TrackingResult] = []
     for preset in ("paper", "tuned"):
-        with_eso, without_eso = _tracking_pair(preset, {})
-        _write_tracking(out, preset, with_eso, without_eso)
-        runs += [with_eso, without_eso]
-    summary = "# quadform: the paper's simulations\n\n## Simulation 1: trajectory tracking\n\n" + tracking_table(runs)
+        pair = run_tracking(preset, eso=True), run_tracking(preset, eso=False)
+        _write_tracking(out, preset, *pair)
+        tracking += pair
+    parts.append(tracking_table(tracking))
+
+    parts.append("\n## Simulation 2: formation (tau = 0.15 s and 0.10 s)\n")
+    formation = []
+    for preset in ("paper", "tuned"):
+        r = run_formation(preset)
+        _write_formation(out, preset, r)
+        formation.append((preset, r))
+    failure = run_formation("tuned", leader_failure_at=FAILURE_AT)
+    _write_formation(out, "tuned_leader_failure", failure)
+    formation.append((f"tuned, leader fails at {FAILURE_AT:g} s (new leader: {failure.new_leader})", failure))
+    parts.append(formation_table(formation))
+
+    parts.append("\n## The delay predictor (eq 10-12), tuned preset\n")
+    study = []
+    for scale in PREDICTOR_TAU_SCALES:
+        for predictor in (True, False):
+            r = run_formation("tuned", predictor=predictor, tau_scale=scale)
+            study.append((f"tau x{scale:g}, predictor {'on' if predictor else 'off'}", r))
+    parts.append(formation_table(study))
+    summary = "\n".join(parts)
     (out / "summary.md").write_text(summary)
     print(summary)
     print(f"figures, time series and metrics written to {out}/")
@@ -91,16 +150,26 @@ def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="quadform", description=__doc__)
     sub = p.add_subparsers(dest="command", required=True)
 
+    def common(s: argparse.ArgumentParser) -> None:
+        s.add_argument("--preset", default="paper", help="paper, tuned, or a scenario TOML file (default: paper)")
+        s.add_argument("--scenario", dest="preset", help="a scenario TOML file (same as --preset FILE)")
+        s.add_argument("--set", action="append", metavar="PATH=VALUE", help="override a field, e.g. plant.mass=1.2")
+        s.add_argument("--out", help="write the figures, time series and metrics into this folder")
+        s.add_argument("--json", action="store_true", help="print the metrics as JSON")
+
     t = sub.add_parser("tracking", help="Simulation 1: one vehicle tracking a step with gusts")
-    t.add_argument("--preset", default="paper", help="paper, tuned, or a scenario TOML file (default: paper)")
-    t.add_argument("--scenario", dest="preset", help="a scenario TOML file (same as --preset FILE)")
+    common(t)
     t.add_argument("--no-eso", action="store_true", help="report the run without ESO")
-    t.add_argument("--set", action="append", metavar="PATH=VALUE", help="override a field, e.g. plant.mass=1.2")
-    t.add_argument("--out", help="write the figure, time series and metrics into this folder")
-    t.add_argument("--json", action="store_true", help="print the metrics as JSON")
     t.set_defaults(func=_cmd_tracking)
 
-    a = sub.add_parser("paper", help="the main job: the paper's simulations, both presets, figures and metrics")
+    f = sub.add_parser("formation", help="Simulation 2: leader-follower formation with delays")
+    common(f)
+    f.add_argument("--no-predictor", action="store_true", help="switch the delay predictor (eq 10-12) off")
+    f.add_argument("--tau-scale", type=float, default=1.0, metavar="S", help="multiply every link delay by S")
+    f.add_argument("--leader-failure-at", type=float, metavar="T", help="the leader fails at T seconds")
+    f.set_defaults(func=_cmd_formation)
+
+    a = sub.add_parser("paper", help="the main job: both simulations, both presets, figures and metrics")
     a.add_argument("--out", default="out", help="output folder (default: out)")
     a.set_defaults(func=_cmd_paper)
     return p

@@ -81,3 +81,100 @@ def tracking_metrics(
         "thrust_max": float(np.nanmax(control[:, 0])) if t.size else None,
         "rotor_limit_hits": int(np.count_nonzero(at_limit.any(axis=1))),
     }
+
+
+# Formation (Simulation 2), per pair, per axis, per interval of the schedule: error = lambda - lambda_ref.
+COARSE = {"x": 0.1, "y": 0.1, "z": 0.1, "psi": 1.0}    #: [m, deg] "within 0.1 m (1 deg for psi)"
+FINE = {"x": 0.02, "y": 0.02, "z": 0.02, "psi": 0.2}   #: [m, deg] "within 0.02 m (0.2 deg)"
+LAST = 5.0                                              #: [s] RMS window at the end of each interval
+CHANNELS = ("x", "y", "z", "psi")
+
+
+def overshoot(error: np.ndarray, fine: float) -> float:
+    """How far the error goes past zero, on the side opposite to where it starts; for a channel that starts
+    within the fine band (nothing to converge, e.g. z when only x and y switch), its largest excursion |e|."""
+    if error.size == 0:
+        return 0.0
+    e0 = error[0]
+    if abs(e0) <= fine:
+        return float(np.abs(error).max())
+    return float(max(0.0, np.max(-np.sign(e0) * error)))
+
+
+def interval_axes(t: np.ndarray, error: np.ndarray, t0: float, t1: float) -> dict:
+    """The metrics of one interval of one pair; `error` is (rows, 4) in m and deg."""
+    out = {}
+    rel = t - t0
+    for c, name in enumerate(CHANNELS):
+        e = error[:, c]
+        last = e[t >= t1 - LAST]
+        out[name] = {
+            "overshoot": overshoot(e, FINE[name]),
+            "t_within_coarse": settling_time(rel, e, COARSE[name]),
+            "t_within_fine": settling_time(rel, e, FINE[name]),
+            "rms_last5": float(np.sqrt(np.mean(last**2))) if last.size else None,
+        }
+    return out
+
+
+def min_separation(state: np.ndarray) -> float | None:
+    """The smallest distance between any two vehicles over the run; state is (n, N, 12)."""
+    pos = state[:, :, :3]
+    best = np.inf
+    for i in range(pos.shape[1]):
+        for j in range(i + 1, pos.shape[1]):
+            best = min(best, float(np.nanmin(np.linalg.norm(pos[:, i] - pos[:, j], axis=1))))
+    return None if not np.isfinite(best) else best
+
+
+def formation_metrics(
+    t: np.ndarray,
+    state: np.ndarray,
+    lam: np.ndarray,
+    lam_ref: np.ndarray,
+    leader: np.ndarray,
+    interval_starts: list[float],
+    delays: list[float],
+    duration: float,
+    diverged_at: float | None,
+    failed_at: float | None = None,
+) -> dict:
+    """The metrics dict of a formation run; vehicles are numbered from 1 as in the paper."""
+    bounds = sorted({*interval_starts, *([failed_at] if failed_at is not None else [])})
+    end = float(t[-1]) if diverged_at is not None and t.size else duration
+    bounds = [b for b in bounds if b < end] + [end]
+    scale = np.array([1.0, 1.0, 1.0, math.degrees(1.0)])
+    error = (lam - lam_ref) * scale
+    pairs: dict[tuple[int, int], dict] = {}
+    for j in range(len(bounds) - 1):
+        t0, t1 = bounds[j], bounds[j + 1]
+        in_iv = (t >= t0) & ((t < t1) | ((t <= t1) & (j == len(bounds) - 2)))
+        for i in range(lam.shape[1]):
+            rows = in_iv & np.isfinite(lam[:, i, 0])
+            if not rows.any():
+                continue
+            lead = int(leader[rows][0])
+            key = (lead + 1, i + 1)
+            pair = pairs.setdefault(key, {"leader": lead + 1, "follower": i + 1, "tau": delays[i], "intervals": []})
+            pair["intervals"].append({"t0": t0, "t1": t1, "axes": interval_axes(t[rows], error[rows, i], t0, t1)})
+    return {
+        "diverged": diverged_at is not None,
+        "diverged_at": diverged_at,
+        "min_separation": min_separation(state),
+        "pairs": [pairs[k] for k in sorted(pairs, key=lambda k: (k[0] != int(leader[0]) + 1, k))],
+    }
+
+
+def worst_case(metrics: dict, axes: tuple[str, ...] = ("x", "y", "z")) -> dict:
+    """The worst value of each formation metric over every pair, interval and axis of `axes`; a time that is
+    never reached makes the worst time ``None`` (never within the band)."""
+    worst: dict = {"t_within_coarse": 0.0, "t_within_fine": 0.0, "rms_last5": 0.0, "overshoot": 0.0}
+    for pair in metrics["pairs"]:
+        for interval in pair["intervals"]:
+            for axis in axes:
+                a = interval["axes"][axis]
+                for key in worst:
+                    if worst[key] is None:
+                        continue
+                    worst[key] = None if a[key] is None else max(worst[key], a[key])
+    return worst

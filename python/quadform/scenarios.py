@@ -51,14 +51,26 @@ def apply_overrides(doc: dict, overrides: Mapping[str, Any] | None, source: str 
         if not isinstance(dotted, str) or not dotted or any(not part for part in dotted.split(".")):
             raise ScenarioError(f"{source}: {dotted!r} is not a dotted path such as 'plant.mass'")
         *parents, leaf = dotted.split(".")
-        table = out
+        table: Any = out
         for i, part in enumerate(parents):
+            where = ".".join(parents[: i + 1])
+            if isinstance(table, list):  # an entry of an array of tables: vehicles.1.delay
+                table = _list_entry(table, part, where, source)
+                continue
             nxt = table.setdefault(part, {})
-            if not isinstance(nxt, dict):
-                raise ScenarioError(f"{source}: {'.'.join(parents[: i + 1])} is a value, not a section")
+            if not isinstance(nxt, (dict, list)):
+                raise ScenarioError(f"{source}: {where} is a value, not a section")
             table = nxt
+        if isinstance(table, list):
+            raise ScenarioError(f"{source}: {dotted}: set a field of an entry, e.g. vehicles.1.delay")
         table[leaf] = value
     return out
+
+
+def _list_entry(entries: list, part: str, where: str, source: str) -> dict:
+    if not part.isdigit() or int(part) >= len(entries) or not isinstance(entries[int(part)], dict):
+        raise ScenarioError(f"{source}: {where}: no such entry (there are {len(entries)}, numbered from 0)")
+    return entries[int(part)]
 
 
 def parse_set(items: list[str] | None) -> dict[str, Any]:
@@ -85,6 +97,12 @@ def fill(target: Any, doc: Mapping[str, Any], source: str, path: str = "") -> An
         if key not in _fields(target):
             raise ScenarioError(f"{source}: {dotted}: unknown key; known here: {', '.join(_fields(target))}")
         current = getattr(target, key)
+        if isinstance(current, list) and current and _is_section(current[0]):  # an array of tables
+            if not isinstance(value, list) or not all(isinstance(v, Mapping) for v in value):
+                raise ScenarioError(f"{source}: {dotted} must be an array of tables ([[{key}]] entries)")
+            element = type(current[0])
+            setattr(target, key, [fill(element(), v, source, f"{dotted}[{i}]") for i, v in enumerate(value)])
+            continue
         if _is_section(current):
             if not isinstance(value, Mapping):
                 raise ScenarioError(f"{source}: {dotted} is a section; expected a table, got {_kind(value)}")
@@ -105,18 +123,15 @@ def build(core_type: type, doc: Mapping[str, Any], source: str) -> Any:
     return obj
 
 
-def to_plain(obj: Any) -> dict:
+def to_plain(obj: Any) -> Any:
     """The compiled struct as nested dicts of plain Python values (the scenario as it was run)."""
-    out = {}
-    for name in _fields(obj):
-        value = getattr(obj, name)
-        if _is_section(value):
-            out[name] = to_plain(value)
-        elif isinstance(value, np.ndarray):
-            out[name] = value.tolist()
-        else:
-            out[name] = value
-    return out
+    if _is_section(obj):
+        return {name: to_plain(getattr(obj, name)) for name in _fields(obj)}
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, (list, tuple)):
+        return [to_plain(v) for v in obj]
+    return obj
 
 
 def _fields(obj: Any) -> list[str]:
@@ -136,6 +151,14 @@ def _kind(value: Any) -> str:
 
 
 def _converted(current: Any, value: Any, source: str, dotted: str) -> Any:
+    if isinstance(current, str):
+        if not isinstance(value, str):
+            raise ScenarioError(f"{source}: {dotted} must be a string, got {_kind(value)} {value!r}")
+        return value
+    if isinstance(current, list):  # a list of numbers, or of rows of numbers
+        if not isinstance(value, list) or not all(_is_number_or_row(v) for v in value):
+            raise ScenarioError(f"{source}: {dotted} must be a list of numbers (or of rows of numbers), got {value!r}")
+        return value
     if isinstance(current, bool):
         if not isinstance(value, bool):
             raise ScenarioError(f"{source}: {dotted} must be true or false, got {_kind(value)} {value!r}")
@@ -160,5 +183,16 @@ def _converted(current: Any, value: Any, source: str, dotted: str) -> Any:
     raise ScenarioError(f"{source}: {dotted}: cannot set a field of type {type(current).__name__}")
 
 
-def _deep_copy(doc: Mapping[str, Any]) -> dict:
-    return {k: _deep_copy(v) if isinstance(v, Mapping) else v for k, v in doc.items()}
+def _is_number_or_row(v: Any) -> bool:
+    def number(x: Any) -> bool:
+        return isinstance(x, (int, float)) and not isinstance(x, bool)
+
+    return number(v) or (isinstance(v, list) and all(number(x) for x in v))
+
+
+def _deep_copy(value: Any) -> Any:
+    if isinstance(value, Mapping):
+        return {k: _deep_copy(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_deep_copy(v) for v in value]
+    return value

@@ -9,6 +9,15 @@ The controller is plain functions on a dict of NumPy arrays (its memory, made by
 
 * position TDs: x, y, z;           attitude TDs (``r_xi``) and rate TDs (``r_omega``): phi, theta, psi;
 * outer ESOs (eq 23): u, v;         inner ESOs (eq 27): z, phi, theta, psi.
+
+Two reference modes (docs/algorithm.md sections 3 and 5):
+
+* setpoint mode (Simulation 1): ``setpoint = (x_sp, y_sp, z_sp, psi_sp)`` is arranged by the position
+  TDs and the yaw TD of Table 1;
+* feed-forward mode (Simulation 2, every vehicle of a formation): ``feedforward`` is the received
+  reference packet ``(p_ref[3], v_ref[3], a_ref[3], psi_ref, r_ref, r_ref')`` and bypasses the position
+  TDs (``x_d, x_d', x_d'' = p_ref, v_ref, a_ref``) and the yaw TD (``psi_d, psi_d', psi_d'' = psi_ref,
+  r_ref, r_ref'``); the attitude TDs on ``phi_d, theta_d`` of eq 25 stay as in setpoint mode.
 """
 
 from __future__ import annotations
@@ -35,6 +44,7 @@ __all__ = [
     "check_observer_stability",
     "controller_reset",
     "controller_step",
+    "FEEDFORWARD_SIZE",
     "is_diverged",
     "simulate_tracking",
 ]
@@ -45,6 +55,9 @@ _YAW_WRAP = np.array([False, False, True])
 #: Tilt beyond which a vehicle is diverged, and the floor of the thrust denominator (step 7).
 _TILT_DIVERGED = math.radians(80.0)
 _COS_TILT_FLOOR = math.cos(_TILT_DIVERGED)
+
+#: Length of a feed-forward reference ``(p_ref[3], v_ref[3], a_ref[3], psi_ref, r_ref, r_ref')``.
+FEEDFORWARD_SIZE = 12
 
 
 # --------------------------------------------------------------------------------------------
@@ -175,10 +188,15 @@ def controller_reset(state0) -> dict:
     }
 
 
-def controller_step(memory: dict, state, setpoint, params: dict, eso: bool = True):
+def controller_step(memory: dict, state, setpoint, params: dict, eso: bool = True, feedforward=None):
     """One control period at ``t_k`` (docs/algorithm.md section 3, steps 1-9).
 
     ``state`` is the measured state (12,), ``setpoint`` is ``(x_sp, y_sp, z_sp, psi_sp)``.
+    ``feedforward`` (section 5, "The vehicles"), when given, is the received reference
+    ``(p_ref[3], v_ref[3], a_ref[3], psi_ref, r_ref, r_ref')`` (12,); it replaces the position TDs
+    and the yaw TD, and ``setpoint`` is then ignored (may be None).  The attitude TDs on
+    ``phi_d, theta_d`` are stepped in both modes; in feed-forward mode the yaw TDs are still stepped
+    (on ``psi_ref``) but their output is not used.
     Returns ``(new_memory, out)`` with ``out`` holding ``rotor_speed`` (4,), ``wrench`` (the applied
     ``F, tau_phi, tau_theta, tau_psi``), ``wrench_commanded``, ``phi_d``, ``theta_d`` (eq 25) and the
     arranged references.
@@ -191,8 +209,15 @@ def controller_step(memory: dict, state, setpoint, params: dict, eso: bool = Tru
 
     s = np.asarray(state, dtype=float)
     x, y, z, u, v, w, phi, theta, psi, p, q, r = (float(c) for c in s)
-    sp = np.asarray(setpoint, dtype=float)
     new = {key: value.copy() for key, value in memory.items()}
+    if feedforward is None:
+        sp = np.asarray(setpoint, dtype=float)
+        ff = None
+    else:
+        ff = np.asarray(feedforward, dtype=float)
+        if ff.shape != (FEEDFORWARD_SIZE,):
+            raise ValueError(f"feedforward must have {FEEDFORWARD_SIZE} numbers, got shape {ff.shape}")
+        sp = np.array([ff[0], ff[1], ff[2], ff[9]])
 
     # Disturbance estimates from the previous step (predictor form, step 9); zero without ESO.
     if eso:
@@ -201,11 +226,16 @@ def controller_step(memory: dict, state, setpoint, params: dict, eso: bool = Tru
     else:
         zx2 = zy2 = sigma_z = sigma_phi = sigma_theta = sigma_psi = 0.0
 
-    # 1. Position references: TDs of eq 11 (Table 1: r_xy for x, y; r_z for z).
-    r_pos = np.array([td["r_xy"], td["r_xy"], td["r_z"]])
-    new["pos_td_x1"], new["pos_td_x2"], pos_dd = td_step(
-        memory["pos_td_x1"], memory["pos_td_x2"], sp[0:3], r_pos, h0, h
-    )
+    # 1. Position references: TDs of eq 11 (Table 1: r_xy for x, y; r_z for z), or, in
+    #    feed-forward mode, the received p_ref, v_ref, a_ref (the TDs are bypassed; their memory is
+    #    set to the packet so that it stays meaningful).
+    if ff is None:
+        r_pos = np.array([td["r_xy"], td["r_xy"], td["r_z"]])
+        new["pos_td_x1"], new["pos_td_x2"], pos_dd = td_step(
+            memory["pos_td_x1"], memory["pos_td_x2"], sp[0:3], r_pos, h0, h
+        )
+    else:
+        new["pos_td_x1"], new["pos_td_x2"], pos_dd = ff[0:3].copy(), ff[3:6].copy(), ff[6:9].copy()
     x_d, y_d, z_d = new["pos_td_x1"]
     x_d1, y_d1, z_d1 = new["pos_td_x2"]
     x_d2, y_d2, z_d2 = pos_dd
@@ -244,6 +274,10 @@ def controller_step(memory: dict, state, setpoint, params: dict, eso: bool = Tru
     ang_d = new["att_td_x1"]
     ang_d1 = new["att_td_x2"]
     ang_d2 = new["rate_td_x2"]
+    if ff is not None:
+        # Feed-forward mode: the yaw TD is bypassed by the packet's psi_ref, r_ref, r_ref'.
+        ang_d, ang_d1, ang_d2 = ang_d.copy(), ang_d1.copy(), ang_d2.copy()
+        ang_d[2], ang_d1[2], ang_d2[2] = ff[9], ff[10], ff[11]
 
     # 6. Attitude, back-stepping (eq 29-31): e1 = angle - a_d, rate_d = -k1 e1 + a_d'.
     def attitude_torque(angle, rate, idx, k1, k2, inertia, coriolis, sigma, wrap=False):

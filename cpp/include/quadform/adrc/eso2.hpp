@@ -7,6 +7,7 @@
 #include <Eigen/Core>
 
 #include "quadform/adrc/fal.hpp"
+#include "quadform/detail/math.hpp"
 #include "quadform/detail/stability.hpp"
 #include "quadform/detail/validate.hpp"
 
@@ -54,11 +55,13 @@ template <typename Scalar>
 class Eso2 {
  public:
   Eso2() = default;
-  explicit Eso2(const Eso2Params<Scalar>& p) noexcept { set(p); }
+  /// With `wrap_error`, the error z1 - y is wrapped to (-pi, pi] (for an angle measurement).
+  explicit Eso2(const Eso2Params<Scalar>& p, bool wrap_error = false) noexcept : wrap_(wrap_error) { set(p); }
 
-  Validation configure(const Eso2Params<Scalar>& p) {
+  Validation configure(const Eso2Params<Scalar>& p, bool wrap_error = false) {
     if (auto err = p.validate()) return err;
     set(p);
+    wrap_ = wrap_error;
     return std::nullopt;
   }
 
@@ -71,7 +74,7 @@ class Eso2 {
   /// state if an input is not finite.
   bool step(Scalar y, Scalar b) noexcept {
     if (!std::isfinite(y) || !std::isfinite(b)) return false;
-    const Scalar e = z1_ - y;
+    const Scalar e = wrap_ ? wrap_angle(z1_ - y) : z1_ - y;
     const Scalar z2 = z2_;
     z2_ -= p_.h * p_.beta2 * fal_(e);
     z1_ += p_.h * (-p_.beta1 * e + b + z2);
@@ -89,6 +92,7 @@ class Eso2 {
   }
   Eso2Params<Scalar> p_{};
   Fal<Scalar> fal_{};
+  bool wrap_{false};
   Scalar z1_{0}, z2_{0};
 };
 

@@ -50,6 +50,13 @@ class TrackingDifferentiator {
     a_ = Scalar(0);
   }
 
+  /// Overwrites the state (a reference given from outside, e.g. fed forward): x1, x2 and the acceleration.
+  void set(Scalar x1, Scalar x2, Scalar acceleration) noexcept {
+    x1_ = x1;
+    x2_ = x2;
+    a_ = acceleration;
+  }
+
   /// One sample with input v. Returns false (and leaves the state unchanged) if v is not finite.
   bool step(Scalar v) noexcept {
     if (!std::isfinite(v)) return false;

@@ -25,6 +25,10 @@ class PositionArranger {
   void step(const Vector3<Scalar>& position_sp) noexcept {
     for (int i = 0; i < 3; ++i) td_[i].step(position_sp(i));
   }
+  /// A reference fed forward bypasses the TDs; they take its value, so that arranging later starts from it.
+  void set(const Vector3<Scalar>& p, const Vector3<Scalar>& v, const Vector3<Scalar>& a) noexcept {
+    for (int i = 0; i < 3; ++i) td_[i].set(p(i), v(i), a(i));
+  }
   HorizontalReference<Scalar> horizontal() const noexcept {
     HorizontalReference<Scalar> r;
     for (int i = 0; i < 2; ++i) {
@@ -64,6 +68,11 @@ class AttitudeArranger {
       angle_[i].step(attitude_sp(i));
       rate_[i].step(angle_[i].x2());
     }
+  }
+  /// A yaw reference fed forward bypasses the yaw TDs (roll and pitch stay arranged).
+  void set_yaw(Scalar yaw, Scalar rate, Scalar acceleration) noexcept {
+    angle_[2].set(yaw, rate, Scalar(0));
+    rate_[2].set(rate, acceleration, Scalar(0));
   }
   ChannelReference<Scalar> channel(int i) const noexcept {
     return ChannelReference<Scalar>{angle_[i].x1(), angle_[i].x2(), rate_[i].x2()};

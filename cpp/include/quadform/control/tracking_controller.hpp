@@ -18,10 +18,24 @@
 
 namespace quadform {
 
+/// What the controller tracks. Arranged (the default): position and yaw are setpoints that the TDs of Table 1
+/// arrange. Fed forward (`feedforward = true`, e.g. a formation reference): position, velocity, acceleration,
+/// yaw, yaw rate and yaw acceleration are a trajectory used as is (the position and yaw TDs are bypassed).
 template <typename Scalar>
 struct TrackingSetpoint {
-  Vector3<Scalar> position{Vector3<Scalar>::Zero()};  ///< [m] x_sp, y_sp, z_sp (arranged by the TDs)
-  Scalar yaw{0};                                      ///< [rad] psi_sp (arranged by a TD)
+  Vector3<Scalar> position{Vector3<Scalar>::Zero()};      ///< [m]
+  Scalar yaw{0};                                          ///< [rad]
+  bool feedforward{false};
+  Vector3<Scalar> velocity{Vector3<Scalar>::Zero()};      ///< [m/s] feed-forward only
+  Vector3<Scalar> acceleration{Vector3<Scalar>::Zero()};  ///< [m/s^2] feed-forward only
+  Scalar yaw_rate{0};                                     ///< [rad/s] feed-forward only
+  Scalar yaw_acceleration{0};                             ///< [rad/s^2] feed-forward only
+
+  bool all_finite() const noexcept {
+    return position.allFinite() && std::isfinite(yaw) &&
+           (!feedforward || (velocity.allFinite() && acceleration.allFinite() && std::isfinite(yaw_rate) &&
+                             std::isfinite(yaw_acceleration)));
+  }
 };
 
 template <typename Scalar>
@@ -76,14 +90,18 @@ class TrackingController {
   /// setpoint gives `valid = false` and every rotor at hover speed, with the internal state left unchanged.
   TrackingOutput<Scalar> step(const State12<Scalar>& s, const TrackingSetpoint<Scalar>& sp) noexcept {
     TrackingOutput<Scalar> out;
-    if (!s.allFinite() || !sp.position.allFinite() || !std::isfinite(sp.yaw)) {
+    if (!s.allFinite() || !sp.all_finite()) {
       out.rotor_speed.setConstant(plant_.hover_rotor_speed());
       out.wrench = mixer_.wrench(out.rotor_speed);
       return out;
     }
     const bool eso = p_.eso;
-    // 1-2. Position references and the DI outer loop (eq 24).
-    positions_.step(sp.position);
+    // 1-2. Position references (arranged by the TDs, or fed forward) and the DI outer loop (eq 24).
+    if (sp.feedforward) {
+      positions_.set(sp.position, sp.velocity, sp.acceleration);
+    } else {
+      positions_.step(sp.position);
+    }
     const auto u = outer_.virtual_control(s, positions_.horizontal(), eso);
     // 3. Altitude back-stepping (eq 29-31).
     const Scalar a_z = inner_.vertical_acceleration(s, positions_.vertical(), eso);
@@ -92,6 +110,7 @@ class TrackingController {
     out.attitude_ref = Vector3<Scalar>(att.phi, att.theta, sp.yaw);
     // 5-6. Attitude references and back-stepping torques (eq 31).
     attitudes_.step(out.attitude_ref);
+    if (sp.feedforward) attitudes_.set_yaw(sp.yaw, sp.yaw_rate, sp.yaw_acceleration);
     const auto tau = inner_.torques(s, attitudes_.channel(0), attitudes_.channel(1), attitudes_.channel(2), eso);
     for (int i = 0; i < 3; ++i) out.rate_ref(i) = attitudes_.channel(i).rate;
     // 7. Thrust, eq 31 first row, with the input gain cos(theta) cos(phi) / m (erratum 3).

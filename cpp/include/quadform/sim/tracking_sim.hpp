@@ -19,12 +19,14 @@ struct SimParams {
   Scalar duration{Scalar(30)};         ///< [s] (0, 1e6]
   Scalar control_period{Scalar(0.01)}; ///< [s] h, (0, 1]
   int plant_substeps{1};               ///< RK4 sub-steps per control period, [1, 1000]
+  long long seed{0};                   ///< seed of the run's random numbers (noise, link faults), [0, 2^63)
 
   Validation validate() const {
     detail::Checker c;
     c.in_range("duration", duration, 0.0, 1e6, true, false);
     c.in_range("control_period", control_period, 0.0, 1.0, true, false);
     c.in_range("plant_substeps", plant_substeps, 1, 1000, false, false);
+    c.require(seed >= 0, "seed", "= " + std::to_string(seed) + " is out of range: allowed [0, 2^63)");
     c.require(duration >= control_period, "duration",
               "= " + std::to_string(double(duration)) + " is out of range: allowed [control_period, 1e6]");
     return c.result();

@@ -1,0 +1,80 @@
+// The leader's mission trajectory (Section V: a ramp; also a circle and timed waypoints).
+#pragma once
+
+#include <array>
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "quadform/comm/link.hpp"
+#include "quadform/detail/math.hpp"
+#include "quadform/detail/validate.hpp"
+#include "quadform/plant/types.hpp"
+
+namespace quadform {
+
+template <typename Scalar>
+struct LeaderTrajectory {
+  std::string trajectory{"ramp"};                                          ///< "ramp" | "circle" | "waypoints"
+  Vector3<Scalar> start{Vector3<Scalar>::Zero()};                          ///< [m] ramp: p(0)
+  Vector3<Scalar> velocity{Scalar(0.3), Scalar(0.4), Scalar(0.2)};         ///< [m/s] ramp: slope
+  Vector3<Scalar> center{Vector3<Scalar>::Zero()};                         ///< [m] circle: centre
+  Scalar radius{Scalar(5)};                                                ///< [m] circle, (0, inf)
+  Scalar angular_rate{Scalar(0.1)};                                        ///< [rad/s] circle, finite
+  std::vector<std::array<Scalar, 4>> waypoints{};                          ///< waypoints: [t, x, y, z] rows
+  Scalar psi_deg{Scalar(0)};                                               ///< [deg] yaw, constant
+
+  Validation validate() const {
+    detail::Checker c;
+    c.require(trajectory == "ramp" || trajectory == "circle" || trajectory == "waypoints", "trajectory",
+              "= '" + trajectory + "' is not one of: ramp, circle, waypoints");
+    c.require(start.allFinite(), "start", "must be 3 finite numbers");
+    c.require(velocity.allFinite(), "velocity", "must be 3 finite numbers");
+    c.require(center.allFinite(), "center", "must be 3 finite numbers");
+    c.finite("psi_deg", psi_deg);
+    if (trajectory == "circle") c.positive("radius", radius).finite("angular_rate", angular_rate);
+    if (trajectory == "waypoints") {
+      c.require(!waypoints.empty(), "waypoints", "needs at least one [t, x, y, z] row");
+      for (std::size_t i = 0; i < waypoints.size() && c.ok(); ++i) {
+        bool finite = true;
+        for (Scalar v : waypoints[i]) finite = finite && std::isfinite(double(v));
+        c.require(finite, "waypoints", "row " + std::to_string(i) + " has a non-finite number");
+        c.require(i == 0 || waypoints[i][0] > waypoints[i - 1][0], "waypoints",
+                  "row " + std::to_string(i) + ": times must increase strictly");
+      }
+    }
+    return c.result();
+  }
+
+  /// The reference at time t (yaw rate and acceleration zero).
+  ReferencePacket<Scalar> sample(Scalar t) const noexcept {
+    ReferencePacket<Scalar> r;
+    r.stamp = t;
+    r.yaw = deg_to_rad(psi_deg);
+    if (trajectory == "circle") {
+      const Scalar wt = angular_rate * t, c = std::cos(wt), s = std::sin(wt);
+      r.position = center + radius * Vector3<Scalar>(c, s, Scalar(0));
+      r.velocity = radius * angular_rate * Vector3<Scalar>(-s, c, Scalar(0));
+      r.acceleration = -radius * angular_rate * angular_rate * Vector3<Scalar>(c, s, Scalar(0));
+    } else if (trajectory == "waypoints") {
+      const auto at = [&](std::size_t i) {
+        return Vector3<Scalar>(waypoints[i][1], waypoints[i][2], waypoints[i][3]);
+      };
+      std::size_t i = 0;
+      while (i + 1 < waypoints.size() && waypoints[i + 1][0] <= t) ++i;
+      if (i + 1 >= waypoints.size() || t < waypoints[0][0]) {
+        r.position = at(t < waypoints[0][0] ? 0 : i);  // before the first and after the last: held
+      } else {
+        const Scalar dt = waypoints[i + 1][0] - waypoints[i][0];
+        r.velocity = (at(i + 1) - at(i)) / dt;
+        r.position = at(i) + r.velocity * (t - waypoints[i][0]);
+      }
+    } else {  // ramp
+      r.position = start + velocity * t;
+      r.velocity = velocity;
+    }
+    return r;
+  }
+};
+
+}  // namespace quadform

@@ -1,0 +1,257 @@
+// Formation layer: relative motion (eq 1-3, 7, erratum 4), the pair controller (eq 8-12), eq 13, the link,
+// the schedule, leader selection, and Simulation 2 closed in C++.
+#include <cmath>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "quadform/comm/link.hpp"
+#include "quadform/formation/pair_controller.hpp"
+#include "quadform/formation/relative_motion.hpp"
+#include "quadform/formation/schedule.hpp"
+#include "quadform/formation/trajectory.hpp"
+#include "quadform/sim/formation_sim.hpp"
+
+namespace qf = quadform;
+using State = qf::State12<double>;
+
+namespace {
+// A smooth motion of a vehicle: position, velocity, yaw and yaw rate consistent with each other.
+State motion(double t, double phase) {
+  State s = State::Zero();
+  s(qf::kX) = std::sin(0.7 * t + phase) * 3.0;
+  s(qf::kY) = std::cos(0.4 * t) * 2.0 + phase;
+  s(qf::kZ) = 0.3 * t * t;
+  s(qf::kU) = 0.7 * 3.0 * std::cos(0.7 * t + phase);
+  s(qf::kV) = -0.4 * 2.0 * std::sin(0.4 * t);
+  s(qf::kW) = 0.6 * t;
+  s(qf::kPsi) = 0.5 * std::sin(0.9 * t + phase);
+  s(qf::kR) = 0.45 * std::cos(0.9 * t + phase);
+  return s;
+}
+}  // namespace
+
+TEST(RelativeMotion, Eq3IsTheDerivativeOfEq2) {
+  for (double t : {0.3, 1.7, 4.2}) {
+    const double dt = 1e-6;
+    const auto ahead = qf::relative_state(motion(t + dt, 0.0), motion(t + dt, 1.0));
+    const auto behind = qf::relative_state(motion(t - dt, 0.0), motion(t - dt, 1.0));
+    const qf::Vector4<double> fd = (ahead - behind) / (2 * dt);
+    EXPECT_LT((qf::relative_rate(motion(t, 0.0), motion(t, 1.0)) - fd).norm(), 1e-6) << t;
+  }
+}
+
+// Eq 7: lambda' = f(lambda) + u with f as derived from eq 2 (erratum 4), exactly; the printed second row of f
+// (cos psi1 u1 instead of sin psi1 u1) does not give eq 3.
+TEST(RelativeMotion, Eq7HoldsWithErratum4Fixed) {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> d(-2.0, 2.0);
+  for (int i = 0; i < 100; ++i) {
+    State l, f;
+    for (int j = 0; j < 12; ++j) {
+      l(j) = d(rng);
+      f(j) = d(rng);
+    }
+    const auto lam = qf::relative_state(l, f);
+    const qf::Vector4<double> rhs = qf::formation_f(lam, l) + qf::follower_input(l, f);
+    EXPECT_LT((qf::relative_rate(l, f) - rhs).norm(), 1e-12);
+    qf::Vector4<double> printed = qf::formation_f(lam, l);
+    printed(1) += -std::sin(l(qf::kPsi)) * l(qf::kU) + std::cos(l(qf::kPsi)) * l(qf::kU);
+    if (std::abs(l(qf::kU) * (std::cos(l(qf::kPsi)) - std::sin(l(qf::kPsi)))) > 1e-3) {
+      EXPECT_GT((qf::relative_rate(l, f) - printed - qf::follower_input(l, f)).norm(), 1e-4);
+    }
+  }
+}
+
+TEST(RelativeMotion, Eq13InvertsEq7sInput) {
+  State l = State::Zero(), f = State::Zero();
+  l(qf::kPsi) = 0.7;
+  f(qf::kU) = 1.3;
+  f(qf::kV) = -0.4;
+  f(qf::kW) = 0.2;
+  const auto u = qf::follower_input(l, f);
+  const auto back = qf::to_earth_frame(u, 0.7);
+  EXPECT_NEAR((back - f.segment<3>(qf::kU)).norm(), 0.0, 1e-14);
+  EXPECT_NEAR((qf::to_leader_frame(back, 0.0, 0.7).head<3>() - u.head<3>()).norm(), 0.0, 1e-14);
+}
+
+// The ESO of eq 8 on lambda' = U + d with a constant unknown d (the pair loop without delay): lambda reaches
+// its reference and s2 estimates d.
+TEST(PairController, ConvergesAndEstimatesTheDisturbance) {
+  qf::FormationParams<double> p;
+  p.beta_1.setConstant(30.0);
+  p.k.setConstant(0.7);
+  ASSERT_FALSE(p.validate(0.01));
+  qf::PairController<double> pc;
+  pc.configure(p, 0.01, 0.0);
+  qf::Vector4<double> lam(1.0, -2.0, 0.5, 0.1);
+  const qf::Vector4<double> ref(-1.0, 1.0, 0.0, 0.0), d(0.3, -0.2, 0.1, 0.05);
+  pc.reset(lam);
+  for (int k = 0; k < 3000; ++k) {
+    const auto cmd = pc.step(lam, ref);
+    lam += 0.01 * (cmd.u + d);
+  }
+  EXPECT_LT((lam - ref).norm(), 1e-3);
+  EXPECT_LT((pc.disturbance_estimate() - d).norm(), 1e-2);
+}
+
+// Erratum/DESIGN item 8: Table 2's beta_1 = 200 at h = 0.01 puts the ESO closed with law (9) outside the unit
+// circle, though the observer alone is inside it.
+TEST(PairController, TableTwoInternalLoopIsUnstable) {
+  const qf::FormationParams<double> paper;
+  EXPECT_FALSE(paper.validate(0.01));  // the observer alone is accepted (radius 0.9987)
+  EXPECT_LT(paper.eso(0, 0.01).spectral_radius(), 1.0);
+  EXPECT_GT(paper.eso(0, 0.01).spectral_radius(), 0.99);
+  EXPECT_LT(paper.internal_loop_multiplier(0, 0.01), -1.0);
+  qf::FormationParams<double> tuned = paper;
+  tuned.beta_1.setConstant(30.0);
+  EXPECT_LT(std::abs(tuned.internal_loop_multiplier(0, 0.01)), 1.0);
+}
+
+TEST(PairController, PredictorAddsTauTimesTheRate) {
+  qf::FormationParams<double> p;
+  p.beta_1.setConstant(30.0);
+  qf::PairController<double> with, without;
+  with.configure(p, 0.01, 0.15);
+  p.predictor = false;
+  without.configure(p, 0.01, 0.15);
+  const qf::Vector4<double> lam = qf::Vector4<double>::Zero(), ref(2.0, 0.0, -1.0, 0.0);
+  with.reset(lam);
+  without.reset(lam);
+  for (int k = 0; k < 20; ++k) {
+    const auto a = with.step(lam, ref);
+    const auto b = without.step(lam, ref);
+    // Same TD state (the predictor only changes the output): u_with - u_without = tau x2 = tau u_rate_without.
+    EXPECT_LT((a.u - b.u - 0.15 * b.u_rate).norm(), 1e-12);
+  }
+}
+
+TEST(Link, DelaysByTheRoundedUpNumberOfSamples) {
+  for (auto [tau, steps] : {std::pair{0.15, 15L}, {0.10, 10L}, {0.105, 11L}, {0.0, 0L}, {0.3, 30L}}) {
+    qf::Link<double> link;
+    ASSERT_FALSE(qf::Link<double>::validate_delay(tau, 0.01));
+    link.configure(tau, 0.01);
+    EXPECT_EQ(link.delay_steps(), steps) << tau;
+    qf::ReferencePacket<double> got;
+    got.stamp = -1.0;
+    long first = -1;
+    for (long k = 0; k < 60; ++k) {
+      qf::ReferencePacket<double> p;
+      p.stamp = 0.01 * double(k);
+      p.position << double(k), 0.0, 0.0;
+      link.send(p, k);
+      if (link.receive(k, got) && first < 0) first = k;
+      if (k >= steps) {
+        EXPECT_DOUBLE_EQ(got.position(0), double(k - steps)) << "tau " << tau << " k " << k;
+      }
+    }
+    EXPECT_EQ(first, steps);
+  }
+  EXPECT_TRUE(qf::Link<double>::validate_delay(3.0, 0.01));
+  EXPECT_EQ(qf::Link<double>::validate_delay(-0.1, 0.01)->field, "delay");
+}
+
+TEST(Schedule, LookupAndValidation) {
+  const qf::FormationScenario<double> sc;
+  EXPECT_EQ(qf::interval_at(sc.schedule, 0.0), 0u);
+  EXPECT_EQ(qf::interval_at(sc.schedule, 14.999), 0u);
+  EXPECT_EQ(qf::interval_at(sc.schedule, 15.0), 1u);
+  EXPECT_EQ(qf::interval_at(sc.schedule, 49.0), 2u);
+  EXPECT_FALSE(qf::validate_schedule(sc.schedule, 2));
+  auto err = qf::validate_schedule(sc.schedule, 3);
+  ASSERT_TRUE(err);
+  EXPECT_EQ(err->field, "schedule[0].lambda_x");
+  auto bad = sc.schedule;
+  bad[2].t0 = 10.0;
+  EXPECT_EQ(qf::validate_schedule(bad, 2)->field, "schedule[2].t0");
+}
+
+TEST(LeaderSelection, NearestSlotWinsTiesGoLow) {
+  qf::FormationInterval<double> iv{0.0, {0.0, 0.0, 3.0}, {-3.0, -6.0, 0.0}, {2.0, 4.0, 0.0}, {0.0, 0.0, 0.0}};
+  EXPECT_EQ(qf::select_new_leader(iv, {true, true, true}), 2);  // |(3,0,0)| = 3 < |(0,-3,2)| = 3.6
+  iv.lambda_z[0] = 0.0;                                         // now 3 = 3: the lower number wins
+  EXPECT_EQ(qf::select_new_leader(iv, {true, true, true}), 0);
+  EXPECT_EQ(qf::select_new_leader(iv, {false, true, false}), 1);
+  EXPECT_EQ(qf::select_new_leader(iv, {false, false, false}), -1);
+}
+
+TEST(Trajectory, RampCircleAndWaypoints) {
+  qf::LeaderTrajectory<double> tr;
+  auto p = tr.sample(10.0);
+  EXPECT_NEAR((p.position - qf::Vector3<double>(3.0, 4.0, 2.0)).norm(), 0.0, 1e-12);
+  tr.trajectory = "circle";
+  tr.radius = 2.0;
+  tr.angular_rate = 0.5;
+  p = tr.sample(1.0);
+  EXPECT_NEAR(p.velocity.norm(), 1.0, 1e-12);
+  EXPECT_NEAR(p.acceleration.norm(), 0.5, 1e-12);
+  tr.trajectory = "waypoints";
+  tr.waypoints = {{0.0, 0.0, 0.0, 1.0}, {10.0, 5.0, 0.0, 1.0}, {20.0, 5.0, 5.0, 1.0}};
+  ASSERT_FALSE(tr.validate());
+  p = tr.sample(15.0);
+  EXPECT_NEAR((p.position - qf::Vector3<double>(5.0, 2.5, 1.0)).norm(), 0.0, 1e-12);
+  EXPECT_NEAR((p.velocity - qf::Vector3<double>(0.0, 0.5, 0.0)).norm(), 0.0, 1e-12);
+  EXPECT_NEAR((tr.sample(25.0).position - qf::Vector3<double>(5.0, 5.0, 1.0)).norm(), 0.0, 1e-12);
+  tr.trajectory = "spiral";
+  EXPECT_EQ(tr.validate()->field, "trajectory");
+}
+
+namespace {
+qf::FormationScenario<double> tuned_scenario() {
+  qf::FormationScenario<double> sc;
+  auto& c = sc.control;
+  c.td.r_xi = 10;
+  c.td.r_omega = 20;
+  c.outer.k_x1 = c.outer.k_y1 = 5;
+  c.outer.k_x2 = c.outer.k_y2 = 6;
+  c.inner.k_phi1 = c.inner.k_phi2 = 10;
+  c.outer.beta_01 = 180;
+  c.outer.beta_02 = 6000;
+  c.tilt_max_deg = 20;
+  sc.formation.beta_1.setConstant(30.0);
+  sc.formation.k.setConstant(0.7);
+  return sc;
+}
+}  // namespace
+
+TEST(Simulation2, PaperPresetDivergesAsItsInternalLoopPredicts) {
+  const qf::FormationScenario<double> sc;
+  ASSERT_FALSE(sc.validate());
+  const auto rec = qf::simulate_formation(sc);
+  EXPECT_TRUE(rec.diverged);
+  EXPECT_EQ(rec.rows, rec.t.size());
+}
+
+TEST(Simulation2, TunedFormsEveryFormation) {
+  const auto sc = tuned_scenario();
+  ASSERT_FALSE(sc.validate());
+  const auto rec = qf::simulate_formation(sc);
+  ASSERT_FALSE(rec.diverged);
+  for (double t_check : {14.9, 29.9, 50.0}) {
+    const long k = std::lround(t_check / 0.01);
+    for (int i = 1; i < 3; ++i) {
+      for (int c = 0; c < 3; ++c) {
+        EXPECT_NEAR(rec.lambda(k, 4 * i + c), rec.lambda_ref(k, 4 * i + c), 0.02) << t_check << " " << i << " " << c;
+      }
+    }
+    EXPECT_TRUE(std::isnan(rec.lambda(k, 0)));  // the leader has no lambda
+  }
+}
+
+TEST(Simulation2, LeaderFailureHandsOverToTheNearestFollower) {
+  auto sc = tuned_scenario();
+  sc.events.leader_failure_at = 20.0;
+  const auto rec = qf::simulate_formation(sc);
+  ASSERT_FALSE(rec.diverged);
+  EXPECT_EQ(rec.failed_leader, 0);
+  EXPECT_EQ(rec.new_leader, 1);  // vehicle 2: offset (0, -3, 2) is nearer than (0, -6, 4)
+  EXPECT_EQ(rec.leader(1999), 0);
+  EXPECT_EQ(rec.leader(2000), 1);
+  // Vehicle 3 re-forms on vehicle 2 at (0,-6,4) - (0,-3,2) = (0,-3,2) within 10 s.
+  const long k = 3000 - 1;
+  EXPECT_NEAR(rec.lambda_ref(k, 8 + 1), -3.0, 1e-12);
+  EXPECT_NEAR(rec.lambda_ref(k, 8 + 2), 2.0, 1e-12);
+  for (int c = 0; c < 3; ++c) EXPECT_NEAR(rec.lambda(k, 8 + c), rec.lambda_ref(k, 8 + c), 0.1) << c;
+  // The failed leader holds its position.
+  EXPECT_NEAR(rec.state(4000, 0) - rec.state(2001, 0), 0.0, 0.05);
+}

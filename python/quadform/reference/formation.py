@@ -1,0 +1,688 @@
+"""Leader-follower formation control and Simulation 2 (paper Sections II.A, III, V; Table 2).
+
+Written from the paper and docs/algorithm.md section 5 only (independent of the compiled core):
+
+* relative motion: :func:`relative_state` (eq 1-2), :func:`relative_rate` (eq 3),
+  :func:`formation_f` (eq 7's ``f`` with erratum 4 fixed; :func:`formation_f_as_printed` is the
+  printed one, kept to pin the erratum), :func:`follower_input` (eq 7's ``u``),
+  :func:`to_leader_frame` / :func:`to_earth_frame` (eq 7's ``u`` from velocities and its inverse,
+  eq 13);
+* the per-channel pair controller of the ground station: :func:`pair_reset`, :func:`pair_step`
+  (ESO eq 8, law eq 9, TD eq 11, predictor eq 12 with the predictor switch);
+* the radio link: :func:`link_delay_steps`, :class:`Link`;
+* leader trajectories (:func:`leader_reference`: ramp, circle, waypoints), the formation schedule
+  (:func:`schedule_index`, :func:`schedule_table`), leader failure (:func:`select_new_leader`,
+  :func:`remap_offsets`);
+* :func:`simulate_formation`: the whole of Simulation 2.
+
+Channels are ordered ``x, y, z, psi``; every per-channel quantity is a NumPy array of shape (4,).
+Vehicles are 0-based here (the paper numbers them from 1); vehicle 0 is the initial leader and the
+schedule's entries are, in order, the followers 1..N-1.
+
+Measurement noise (optional, off in the paper and in the presets): when ``noise.position_std`` or
+``noise.yaw_std_deg`` is nonzero, the generator is ``numpy.random.default_rng(sim.seed)`` and each
+control period draws one ``standard_normal((N, 4))`` array (x, y, z, psi per vehicle, in vehicle
+order), scaled by ``position_std`` [m] for x, y, z and by ``yaw_std_deg`` (converted to rad) for psi,
+added to the ground station's measurement only (the vehicles fly on their true state).  The C++ uses
+another generator, so runs with noise are comparable only statistically.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+
+import numpy as np
+
+from .adrc import eso_spectral_radius_2, fal, fhan, wrap_angle
+from .plant import rk4_step
+from .tracking import (
+    check_observer_stability,
+    controller_reset,
+    controller_step,
+    is_diverged,
+    load_scenario,
+    tracking_params,
+)
+
+__all__ = [
+    "relative_state",
+    "relative_rate",
+    "formation_f",
+    "formation_f_as_printed",
+    "follower_input",
+    "to_leader_frame",
+    "to_earth_frame",
+    "pair_params",
+    "check_formation_stability",
+    "pair_reset",
+    "pair_step",
+    "link_delay_steps",
+    "Link",
+    "LINK_CAPACITY",
+    "leader_reference",
+    "schedule_index",
+    "schedule_table",
+    "select_new_leader",
+    "remap_offsets",
+    "formation_params",
+    "simulate_formation",
+]
+
+#: Only the psi channel (the 4th) is an angle: its errors are wrapped to (-pi, pi].
+_PSI = np.array([False, False, False, True])
+
+#: Fixed capacity of a link buffer, in packets (docs/algorithm.md section 5, "What crosses the radio").
+LINK_CAPACITY = 256
+
+#: Tolerance on times (schedule switches, the failure step), against rounding of ``k h``.
+_T_EPS = 1e-9
+
+
+# --------------------------------------------------------------------------------------------
+# Relative motion (eq 1-3, 7, 13)
+# --------------------------------------------------------------------------------------------
+
+
+def relative_state(leader_state, follower_state) -> np.ndarray:
+    """``lambda = (lambda_x, lambda_y, lambda_z, lambda_psi)`` of eq 2, in the leader's frame M (eq 1).
+
+    ::
+
+        lambda_x   = (x_F - x_L) cos psi_L + (y_F - y_L) sin psi_L
+        lambda_y   = (y_F - y_L) cos psi_L - (x_F - x_L) sin psi_L
+        lambda_z   = z_F - z_L
+        lambda_psi = psi_F - psi_L,   wrapped to (-pi, pi]
+    """
+    sl = np.asarray(leader_state, dtype=float)
+    sf = np.asarray(follower_state, dtype=float)
+    c, s = math.cos(sl[8]), math.sin(sl[8])
+    dx, dy = sf[0] - sl[0], sf[1] - sl[1]
+    return np.array(
+        [dx * c + dy * s, dy * c - dx * s, sf[2] - sl[2], wrap_angle(sf[8] - sl[8])]
+    )
+
+
+def relative_rate(leader_state, follower_state) -> np.ndarray:
+    """``lambda'`` of eq 3 (the time derivative of eq 2 along the motion of both vehicles).
+
+    ::
+
+        lambda_x'   =  lambda_y r_L + cos psi_L (u_F - u_L) + sin psi_L (v_F - v_L)
+        lambda_y'   = -lambda_x r_L + cos psi_L (v_F - v_L) - sin psi_L (u_F - u_L)
+        lambda_z'   = w_F - w_L
+        lambda_psi' = r_F - r_L
+    """
+    sl = np.asarray(leader_state, dtype=float)
+    sf = np.asarray(follower_state, dtype=float)
+    lam = relative_state(sl, sf)
+    c, s = math.cos(sl[8]), math.sin(sl[8])
+    du, dv = sf[3] - sl[3], sf[4] - sl[4]
+    r_l = sl[11]
+    return np.array(
+        [lam[1] * r_l + c * du + s * dv, -lam[0] * r_l + c * dv - s * du, sf[5] - sl[5], sf[11] - r_l]
+    )
+
+
+def formation_f(lambda_, leader_state) -> np.ndarray:
+    """``f(lambda)`` of eq 7 with erratum 4 fixed (second row ``+ sin psi_L u_L``).
+
+    ::
+
+        f = ( lambda_y r_L - cos psi_L u_L - sin psi_L v_L,
+             -lambda_x r_L - cos psi_L v_L + sin psi_L u_L,
+             -w_L,
+             -r_L )
+
+    so that ``lambda' = f(lambda) + u`` (eq 7 without delay and Delta) equals eq 3 exactly.
+    """
+    lam = np.asarray(lambda_, dtype=float)
+    sl = np.asarray(leader_state, dtype=float)
+    c, s = math.cos(sl[8]), math.sin(sl[8])
+    u_l, v_l, w_l, r_l = sl[3], sl[4], sl[5], sl[11]
+    return np.array(
+        [lam[1] * r_l - c * u_l - s * v_l, -lam[0] * r_l - c * v_l + s * u_l, -w_l, -r_l]
+    )
+
+
+def formation_f_as_printed(lambda_, leader_state) -> np.ndarray:
+    """``f(lambda)`` of eq 7 exactly as printed: second row ``-lambda_x r_L - cos psi_L v_L + cos psi_L u_L``.
+
+    Wrong (erratum 4); kept only so that a test can show it disagrees with eq 3.
+    """
+    lam = np.asarray(lambda_, dtype=float)
+    sl = np.asarray(leader_state, dtype=float)
+    c, s = math.cos(sl[8]), math.sin(sl[8])
+    u_l, v_l, w_l, r_l = sl[3], sl[4], sl[5], sl[11]
+    return np.array(
+        [lam[1] * r_l - c * u_l - s * v_l, -lam[0] * r_l - c * v_l + c * u_l, -w_l, -r_l]
+    )
+
+
+def to_leader_frame(velocity4, psi_leader: float) -> np.ndarray:
+    """Eq 7's ``u`` from an earth-frame ``(u, v, w, r)``: ``(c u + s v, c v - s u, w, r)``, ``psi_L``."""
+    v = np.asarray(velocity4, dtype=float)
+    c, s = math.cos(psi_leader), math.sin(psi_leader)
+    return np.array([c * v[0] + s * v[1], c * v[1] - s * v[0], v[2], v[3]])
+
+
+def to_earth_frame(u, psi_leader: float) -> np.ndarray:
+    """Eq 13: the follower's earth-frame ``(u_2, v_2, w_2, r_2)`` from ``(u_x, u_y, u_z, u_psi)``.
+
+    ::
+
+        u_2 = u_x cos psi_L - u_y sin psi_L
+        v_2 = u_x sin psi_L + u_y cos psi_L
+        w_2 = u_z,   r_2 = u_psi
+
+    The inverse of :func:`to_leader_frame` (eq 7's ``u``).  Applied to ``u'`` it gives ``a_ref`` and
+    ``r_ref'`` (the rotation's own rate ``r_L`` is neglected, as the paper assumes).
+    """
+    uu = np.asarray(u, dtype=float)
+    c, s = math.cos(psi_leader), math.sin(psi_leader)
+    return np.array([uu[0] * c - uu[1] * s, uu[0] * s + uu[1] * c, uu[2], uu[3]])
+
+
+def follower_input(leader_state, follower_state) -> np.ndarray:
+    """Eq 7's ``u = (cos psi_L u_F + sin psi_L v_F, cos psi_L v_F - sin psi_L u_F, w_F, r_F)``."""
+    sl = np.asarray(leader_state, dtype=float)
+    sf = np.asarray(follower_state, dtype=float)
+    return to_leader_frame(sf[[3, 4, 5, 11]], float(sl[8]))
+
+
+# --------------------------------------------------------------------------------------------
+# The pair controller (eq 8-12)
+# --------------------------------------------------------------------------------------------
+
+
+def _vec4(value, name: str) -> np.ndarray:
+    arr = np.asarray(value, dtype=float)
+    if arr.ndim == 0:
+        return np.full(4, float(arr))
+    if arr.shape != (4,):
+        raise ValueError(f"formation.{name} must be a number or 4 numbers (x, y, z, psi), got {value!r}")
+    return arr.copy()
+
+
+def pair_params(formation: dict, h: float) -> dict:
+    """The pair-controller parameters from the ``[formation]`` section (arrays over x, y, z, psi)."""
+    return {
+        "h": float(h),
+        "alpha_ob": float(formation["alpha_ob"]),
+        "delta_ob": float(formation["delta_ob"]),
+        "beta_1": _vec4(formation["beta_1"], "beta_1"),
+        "beta_2": _vec4(formation["beta_2"], "beta_2"),
+        "alpha": _vec4(formation["alpha"], "alpha"),
+        "delta": _vec4(formation["delta"], "delta"),
+        "k": _vec4(formation["k"], "k"),
+        "td_r": _vec4(formation["td_r"], "td_r"),
+        "td_h0": _vec4(formation["td_h0"], "td_h0"),
+        "predictor": bool(formation.get("predictor", True)),
+    }
+
+
+def check_formation_stability(pp: dict) -> np.ndarray:
+    """Spectral radius of each channel's linearised formation ESO (section 1); refuse >= 1."""
+    radii = np.array(
+        [
+            eso_spectral_radius_2(pp["beta_1"][c], pp["beta_2"][c], pp["alpha_ob"], pp["delta_ob"], pp["h"])
+            for c in range(4)
+        ]
+    )
+    for c, name in enumerate("x y z psi".split()):
+        if radii[c] >= 1.0:
+            raise ValueError(
+                f"formation ESO ({name} channel) unstable at h={pp['h']}: beta_1={pp['beta_1'][c]}, "
+                f"beta_2={pp['beta_2'][c]}, alpha_ob={pp['alpha_ob']}, delta_ob={pp['delta_ob']} give "
+                f"spectral radius {radii[c]:.4f} >= 1"
+            )
+    return radii
+
+
+def pair_reset(lambda_measured, td_x1=None) -> dict:
+    """Initial pair-controller memory: ESO ``s1 = lambda`` measured, ``s2 = 0``; TD ``x1`` (0 unless
+    given, e.g. the follower's last commanded velocity after a leader change), ``x2 = 0``."""
+    return {
+        "s1": np.asarray(lambda_measured, dtype=float).copy(),
+        "s2": np.zeros(4),
+        "x1": np.zeros(4) if td_x1 is None else np.asarray(td_x1, dtype=float).copy(),
+        "x2": np.zeros(4),
+    }
+
+
+def pair_step(memory: dict, lambda_measured, lambda_ref, pp: dict, tau: float, predictor: bool | None = None):
+    """One control period of the pair controller, all four channels (docs/algorithm.md section 5).
+
+    ::
+
+        e   = lambda_ref - s1                         (psi: wrapped)
+        U   = k fal(e, alpha, delta) - s2             (eq 9)
+        a   = fhan(x1 - U, x2, td_r, td_h0);  x1 <- x1 + h x2;  x2 <- x2 + h a      (eq 11)
+        u   = x1 + tau x2,  u' = x2 + tau a           with the predictor (eq 12)
+        u   = x1,           u' = x2                   without
+        e_o = s1 - lambda                             (psi: wrapped)
+        s1 <- s1 + h (-beta_1 e_o + U + s2);  s2 <- s2 - h beta_2 fal(e_o, alpha_ob, delta_ob)   (eq 8)
+
+    The ESO update uses the values before the step and is fed ``U`` (the virtual control
+    ``U(t) = u(t - tau)``).  ``predictor=None`` takes ``pp["predictor"]``.
+    Returns ``(new_memory, out)``, ``out`` with ``U``, ``u``, ``u_dot``, ``e`` (each (4,)).
+    """
+    if predictor is None:
+        predictor = pp["predictor"]
+    h = pp["h"]
+    lam = np.asarray(lambda_measured, dtype=float)
+    ref = np.asarray(lambda_ref, dtype=float)
+    s1, s2, x1, x2 = memory["s1"], memory["s2"], memory["x1"], memory["x2"]
+
+    e = ref - s1
+    e = np.where(_PSI, wrap_angle(e), e)
+    U = pp["k"] * np.asarray(fal(e, pp["alpha"], pp["delta"])) - s2
+
+    a = np.asarray(fhan(x1 - U, x2, pp["td_r"], pp["td_h0"]))
+    x1_new = x1 + h * x2
+    x2_new = x2 + h * a
+    if predictor:
+        u = x1_new + tau * x2_new
+        u_dot = x2_new + tau * a
+    else:
+        u = x1_new.copy()
+        u_dot = x2_new.copy()
+
+    e_o = s1 - lam
+    e_o = np.where(_PSI, wrap_angle(e_o), e_o)
+    s1_new = s1 + h * (-pp["beta_1"] * e_o + U + s2)
+    s2_new = s2 - h * pp["beta_2"] * np.asarray(fal(e_o, pp["alpha_ob"], pp["delta_ob"]))
+
+    new = {"s1": s1_new, "s2": s2_new, "x1": x1_new, "x2": x2_new}
+    return new, {"U": U, "u": u, "u_dot": u_dot, "e": e}
+
+
+# --------------------------------------------------------------------------------------------
+# The radio link
+# --------------------------------------------------------------------------------------------
+
+
+def link_delay_steps(tau: float, h: float) -> int:
+    """Delay of a link in control periods: ``ceil(tau / h - 1e-9)`` (0 for ``tau = 0``)."""
+    if tau < 0.0 or not math.isfinite(tau):
+        raise ValueError(f"link delay must be finite and >= 0, got {tau}")
+    return max(0, int(math.ceil(tau / h - 1e-9)))
+
+
+class Link:
+    """One vehicle's radio link: packets sent at step k arrive at step ``k + n``.
+
+    A packet is an array ``[stamp, p_ref(3), v_ref(3), a_ref(3), psi_ref, r_ref, r_ref']``.  The
+    buffer holds at most :data:`LINK_CAPACITY` packets in flight.  :meth:`receive` delivers every
+    packet due and returns the newest one received so far (by stamp); before the first arrives it
+    returns ``initial`` (the vehicle's initial position and yaw, zero rates).
+    """
+
+    def __init__(self, n_delay: int, initial, capacity: int = LINK_CAPACITY):
+        if n_delay >= capacity:
+            raise ValueError(f"link delay of {n_delay} steps exceeds the buffer capacity of {capacity} packets")
+        self.n_delay = int(n_delay)
+        self.capacity = int(capacity)
+        self.current = np.asarray(initial, dtype=float).copy()
+        self._queue: deque = deque()
+
+    def send(self, k: int, packet) -> None:
+        if len(self._queue) >= self.capacity:
+            raise RuntimeError("link buffer full")
+        self._queue.append((k + self.n_delay, np.asarray(packet, dtype=float).copy()))
+
+    def receive(self, k: int) -> np.ndarray:
+        while self._queue and self._queue[0][0] <= k:
+            _, packet = self._queue.popleft()
+            if packet[0] >= self.current[0]:
+                self.current = packet
+        return self.current
+
+
+def _initial_packet(state0) -> np.ndarray:
+    s = np.asarray(state0, dtype=float)
+    packet = np.zeros(13)
+    packet[0] = -math.inf
+    packet[1:4] = s[0:3]
+    packet[10] = s[8]
+    return packet
+
+
+# --------------------------------------------------------------------------------------------
+# Leader trajectory, schedule, leader failure
+# --------------------------------------------------------------------------------------------
+
+
+def leader_reference(leader: dict, t: float) -> np.ndarray:
+    """The mission trajectory at ``t`` as a feed-forward reference ``(p, v, a, psi, r, r')`` (12,).
+
+    ``leader.trajectory``:
+
+    * ``"ramp"``: ``p = start + velocity t``, ``v = velocity``, ``a = 0``;
+    * ``"circle"``: ``p = center + radius (cos wt, sin wt, 0)``, ``w = angular_rate``, v and a exact;
+    * ``"waypoints"``: ``leader.waypoints = [[t, x, y, z], ...]`` (times increasing), piecewise linear,
+      ``v`` the slope of the segment containing ``t`` (``[t_i, t_i+1)``), ``a = 0``; held at the first
+      point before it and at the last point after it (``v = 0``).
+
+    Yaw: ``psi_deg`` (or ``psi`` in rad), constant; ``r = r' = 0``.
+    """
+    kind = str(leader.get("trajectory", "ramp"))
+    p = np.zeros(3)
+    v = np.zeros(3)
+    a = np.zeros(3)
+    if kind == "ramp":
+        start = np.asarray(leader.get("start", [0.0, 0.0, 0.0]), dtype=float)
+        vel = np.asarray(leader.get("velocity", [0.0, 0.0, 0.0]), dtype=float)
+        p, v = start + vel * t, vel.copy()
+    elif kind == "circle":
+        center = np.asarray(leader.get("center", [0.0, 0.0, 0.0]), dtype=float)
+        radius = float(leader["radius"])
+        w = float(leader["angular_rate"])
+        c, s = math.cos(w * t), math.sin(w * t)
+        p = center + radius * np.array([c, s, 0.0])
+        v = radius * w * np.array([-s, c, 0.0])
+        a = -radius * w * w * np.array([c, s, 0.0])
+    elif kind == "waypoints":
+        pts = np.asarray(leader.get("waypoints", leader.get("points")), dtype=float)
+        if pts.ndim != 2 or pts.shape[1] != 4 or len(pts) < 1:
+            raise ValueError("leader.waypoints must be a list of [t, x, y, z]")
+        times = pts[:, 0]
+        if np.any(np.diff(times) <= 0.0):
+            raise ValueError("leader.waypoints times must be strictly increasing")
+        if t < times[0]:
+            p = pts[0, 1:].copy()
+        elif t >= times[-1]:
+            p = pts[-1, 1:].copy()
+        else:
+            i = int(np.searchsorted(times, t, side="right")) - 1
+            slope = (pts[i + 1, 1:] - pts[i, 1:]) / (times[i + 1] - times[i])
+            p = pts[i, 1:] + slope * (t - times[i])
+            v = slope
+    else:
+        raise ValueError(f"leader.trajectory must be ramp, circle or waypoints, got {kind!r}")
+    psi = math.radians(float(leader["psi_deg"])) if "psi_deg" in leader else float(leader.get("psi", 0.0))
+    return np.concatenate([p, v, a, [psi, 0.0, 0.0]])
+
+
+def schedule_index(t0s, t: float) -> int:
+    """Index of the schedule interval containing ``t``: the last one with ``t0 <= t`` (to 1e-9 s)."""
+    t0s = np.asarray(t0s, dtype=float)
+    return max(0, int(np.searchsorted(t0s, t + _T_EPS, side="right")) - 1)
+
+
+def schedule_table(schedule: list, n_vehicles: int) -> tuple[np.ndarray, np.ndarray]:
+    """``(t0s (n_int,), offsets (n_int, N, 4))`` from the ``[[schedule]]`` entries.
+
+    Each entry lists, per follower (vehicles 1..N-1 in order), ``lambda_x, lambda_y, lambda_z`` [m] and
+    ``lambda_psi_deg``; ``offsets[i, j]`` is vehicle j's ``lambda_ref`` (psi in rad) in interval i,
+    NaN for the leader (vehicle 0).
+    """
+    if not schedule:
+        raise ValueError("schedule must have at least one interval")
+    n_f = n_vehicles - 1
+    t0s = np.array([float(entry["t0"]) for entry in schedule])
+    if t0s[0] != 0.0 or np.any(np.diff(t0s) <= 0.0):
+        raise ValueError(f"schedule t0 must start at 0 and increase strictly, got {t0s.tolist()}")
+    offsets = np.full((len(schedule), n_vehicles, 4), np.nan)
+    for i, entry in enumerate(schedule):
+        cols = []
+        for key in ("lambda_x", "lambda_y", "lambda_z"):
+            cols.append(np.asarray(entry[key], dtype=float))
+        if "lambda_psi_deg" in entry:
+            cols.append(np.radians(np.asarray(entry["lambda_psi_deg"], dtype=float)))
+        else:
+            cols.append(np.asarray(entry.get("lambda_psi", [0.0] * n_f), dtype=float))
+        for name, col in zip(("lambda_x", "lambda_y", "lambda_z", "lambda_psi"), cols):
+            if col.shape != (n_f,):
+                raise ValueError(f"schedule[{i}].{name} must have one entry per follower ({n_f})")
+        offsets[i, 1:, :] = np.stack(cols, axis=1)
+    return t0s, offsets
+
+
+def select_new_leader(offsets_now, candidates) -> int:
+    """The new leader after a failure: among ``candidates`` (0-based vehicle indices, surviving
+    followers), the one with the smallest ``|(lambda_x, lambda_y, lambda_z)|`` of its offset in the
+    current interval (``offsets_now`` (N, 4)); ties go to the lowest index."""
+    offsets_now = np.asarray(offsets_now, dtype=float)
+    best, best_norm = None, math.inf
+    for j in sorted(int(c) for c in candidates):
+        norm = float(np.sqrt(np.sum(offsets_now[j, 0:3] ** 2)))
+        if norm < best_norm:
+            best, best_norm = j, norm
+    if best is None:
+        raise ValueError("no surviving follower can take over as leader")
+    return best
+
+
+def remap_offsets(offsets, new_leader: int, failed=()) -> np.ndarray:
+    """Offsets re-centred on the new leader: ``lambda_ref_j - lambda_ref_new`` in every interval
+    (component-wise, psi wrapped); NaN rows for the new leader and the failed vehicles.
+
+    ``offsets`` is (n_int, N, 4) or (N, 4)."""
+    off = np.asarray(offsets, dtype=float)
+    squeeze = off.ndim == 2
+    if squeeze:
+        off = off[None]
+    out = off - off[:, new_leader : new_leader + 1, :]
+    out[..., 3] = wrap_angle(out[..., 3])
+    out[:, new_leader, :] = np.nan
+    for f in failed:
+        out[:, int(f), :] = np.nan
+    return out[0] if squeeze else out
+
+
+# --------------------------------------------------------------------------------------------
+# Simulation 2
+# --------------------------------------------------------------------------------------------
+
+
+def formation_params(scenario) -> dict:
+    """Everything Simulation 2 needs from a scenario shaped like ``presets/formation_paper.toml``."""
+    sc = load_scenario(scenario)
+    tp = tracking_params(sc)  # plant, h, substeps, the vehicles' tracking-controller gains
+    sim = sc.get("sim", {})
+    h = tp["h"]
+    vehicles = sc.get("vehicles", [])
+    n = len(vehicles)
+    if n < 2:
+        raise ValueError("a formation needs at least 2 vehicles")
+    state0 = np.zeros((n, 12))
+    delay = np.zeros(n)
+    for i, veh in enumerate(vehicles):
+        state0[i, 0:3] = veh.get("position", [0.0, 0.0, 0.0])
+        state0[i, 3:6] = veh.get("velocity", [0.0, 0.0, 0.0])
+        state0[i, 8] = math.radians(float(veh["psi_deg"])) if "psi_deg" in veh else float(veh.get("psi", 0.0))
+        delay[i] = float(veh.get("delay", 0.0))
+    t0s, offsets = schedule_table(sc.get("schedule", []), n)
+    noise = sc.get("noise", {})
+    events = sc.get("events", {})
+    return {
+        "tracking": tp,
+        "h": h,
+        "duration": float(sim.get("duration", 50.0)),
+        "seed": int(sim.get("seed", 0)),
+        "pair": pair_params(sc["formation"], h),
+        "leader": dict(sc.get("leader", {})),
+        "state0": state0,
+        "delay": delay,
+        "delay_steps": np.array([link_delay_steps(tau, h) for tau in delay], dtype=int),
+        "t0s": t0s,
+        "offsets": offsets,
+        "position_std": float(noise.get("position_std", 0.0)),
+        "yaw_std": math.radians(float(noise.get("yaw_std_deg", 0.0))),
+        "leader_failure_at": float(events.get("leader_failure_at", math.inf)),
+    }
+
+
+def simulate_formation(scenario, predictor: bool = True, leader_failure_at: float | None = None) -> dict:
+    """Simulation 2 of the paper (Section V) on the NumPy reference (docs/algorithm.md section 5).
+
+    ``scenario``: nested dict (as parsed from ``presets/formation_paper.toml``), dict with dotted keys,
+    or a TOML path.  ``predictor`` overrides ``formation.predictor``; ``leader_failure_at`` [s] overrides
+    ``events.leader_failure_at`` when not None (inf: never).
+
+    Rows ``k = 0..K``, ``K = round(duration / h)``, ``t_k = k h``; each row follows the step order of
+    section 5 (measure; ground station: per follower the pair controller, eq 13 and the reference
+    integration, the leader's packet from its trajectory; links deliver; every vehicle's tracking
+    controller in feed-forward mode on its true state; record; integrate).  A diverged vehicle (rule of
+    section 4) ends the arrays at its row.
+
+    Returns a dict: ``t`` (n,), ``state`` (n, N, 12), ``reference`` (n, N, 12: ``p_ref, v_ref, phi_d,
+    theta_d, psi_ref, 0, 0, r_ref``), ``control`` (n, N, 4 applied wrench), ``rotor_speed`` (n, N, 4),
+    ``lam`` and ``lam_ref`` (n, N, 4: true lambda and its reference w.r.t. the current leader, psi in
+    rad; NaN rows for the current leader and a failed vehicle), ``leader`` (n,) int (0-based),
+    ``diverged_at`` (float or None), and extras: ``u_formation`` (n, N, 4: eq 12's u sent to each
+    follower, NaN otherwise), ``delay_steps`` (N,), ``failure_step`` (int or None).
+    """
+    fp = formation_params(scenario)
+    tp = fp["tracking"]
+    pp = fp["pair"]
+    pp["predictor"] = bool(predictor)
+    eso = tp["eso"]
+    if eso:
+        check_observer_stability(tp)
+    check_formation_stability(pp)
+
+    h = fp["h"]
+    n_steps = int(round(fp["duration"] / h))
+    n_veh = fp["state0"].shape[0]
+    t_fail = fp["leader_failure_at"] if leader_failure_at is None else float(leader_failure_at)
+    k_fail = int(math.ceil(t_fail / h - _T_EPS)) if math.isfinite(t_fail) else None
+    if k_fail is not None:
+        k_fail = max(k_fail, 0)
+
+    noisy = fp["position_std"] != 0.0 or fp["yaw_std"] != 0.0
+    rng = np.random.default_rng(fp["seed"]) if noisy else None
+
+    rows = n_steps + 1
+    t_rec = np.empty(rows)
+    state_rec = np.empty((rows, n_veh, 12))
+    ref_rec = np.empty((rows, n_veh, 12))
+    control_rec = np.empty((rows, n_veh, 4))
+    rotor_rec = np.empty((rows, n_veh, 4))
+    lam_rec = np.full((rows, n_veh, 4), np.nan)
+    lam_ref_rec = np.full((rows, n_veh, 4), np.nan)
+    u_rec = np.full((rows, n_veh, 4), np.nan)
+    leader_rec = np.empty(rows, dtype=int)
+
+    state = fp["state0"].copy()
+    memories = [controller_reset(state[i]) for i in range(n_veh)]
+    links = [Link(int(fp["delay_steps"][i]), _initial_packet(state[i])) for i in range(n_veh)]
+    offsets = fp["offsets"].copy()
+    p_ref = state[:, 0:3].copy()           # the ground station's integrated follower references
+    psi_ref = state[:, 8].copy()
+    v_cmd_last = np.zeros((n_veh, 4))      # last commanded (v_ref, r_ref), earth frame
+    pair_mem: list[dict | None] = [None] * n_veh
+    leader = 0
+    failed: list[int] = []
+    hold: dict[int, np.ndarray] = {}       # fixed references of failed vehicles
+    shift = np.zeros(4)                    # mission-trajectory shift (p, psi) after a leader change
+    diverged_at = None
+    n_rows = rows
+    failure_step = None
+
+    with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
+        for k in range(rows):
+            t_k = k * h
+            diverged = any(is_diverged(state[i]) for i in range(n_veh))
+            try:
+                # 1. Measurements of the ground station.
+                meas = state.copy()
+                if noisy:
+                    draw = rng.standard_normal((n_veh, 4))
+                    meas[:, 0:3] += fp["position_std"] * draw[:, 0:3]
+                    meas[:, 8] += fp["yaw_std"] * draw[:, 3]
+
+                # Leader failure: the old leader holds, a new one is chosen, offsets re-centred.
+                if k_fail is not None and k == k_fail and failure_step is None:
+                    failure_step = k
+                    old = leader
+                    hold[old] = np.concatenate(
+                        [state[old, 0:3], np.zeros(6), [state[old, 8], 0.0, 0.0]]
+                    )
+                    failed.append(old)
+                    iv = schedule_index(fp["t0s"], t_k)
+                    candidates = [j for j in range(n_veh) if j != old and j not in failed]
+                    leader = select_new_leader(offsets[iv], candidates)
+                    offsets = remap_offsets(offsets, leader, failed)
+                    traj = leader_reference(fp["leader"], t_k)
+                    shift = np.array(
+                        [*(p_ref[leader] - traj[0:3]), psi_ref[leader] - traj[9]]
+                    )
+                    for j in range(n_veh):
+                        if j == leader or j in failed:
+                            pair_mem[j] = None
+                            continue
+                        lam_m = relative_state(meas[leader], meas[j])
+                        pair_mem[j] = pair_reset(lam_m, to_leader_frame(v_cmd_last[j], meas[leader, 8]))
+
+                # 2. Ground station: the pair controllers, eq 13, the reference integration.
+                iv = schedule_index(fp["t0s"], t_k)
+                psi_l = float(meas[leader, 8])
+                followers = [j for j in range(n_veh) if j != leader and j not in failed]
+                for j in followers:
+                    lam_m = relative_state(meas[leader], meas[j])
+                    if pair_mem[j] is None:
+                        pair_mem[j] = pair_reset(lam_m)
+                    pair_mem[j], pout = pair_step(pair_mem[j], lam_m, offsets[iv, j], pp, fp["delay"][j])
+                    vel = to_earth_frame(pout["u"], psi_l)
+                    acc = to_earth_frame(pout["u_dot"], psi_l)
+                    packet = np.concatenate([[t_k], p_ref[j], vel[0:3], acc[0:3], [psi_ref[j], vel[3], acc[3]]])
+                    links[j].send(k, packet)
+                    p_ref[j] = p_ref[j] + h * vel[0:3]
+                    psi_ref[j] = psi_ref[j] + h * vel[3]
+                    v_cmd_last[j] = vel
+                    u_rec[k, j] = pout["u"]
+                traj = leader_reference(fp["leader"], t_k)
+                traj[0:3] += shift[0:3]
+                traj[9] += shift[3]
+                links[leader].send(k, np.concatenate([[t_k], traj]))
+                p_ref[leader], psi_ref[leader] = traj[0:3], traj[9]
+                v_cmd_last[leader] = traj[[3, 4, 5, 10]]
+
+                # 3-4. Links deliver; every vehicle's tracking controller on its own true state.
+                for i in range(n_veh):
+                    ff = hold[i] if i in hold else links[i].receive(k)[1:]
+                    memories[i], out = controller_step(memories[i], state[i], None, tp, eso=eso, feedforward=ff)
+                    ref_rec[k, i] = [ff[0], ff[1], ff[2], ff[3], ff[4], ff[5],
+                                     out["phi_d"], out["theta_d"], ff[9], 0.0, 0.0, ff[10]]
+                    control_rec[k, i] = out["wrench"]
+                    rotor_rec[k, i] = out["rotor_speed"]
+            except (ValueError, OverflowError):  # math domain errors on a non-finite state
+                if not diverged:
+                    raise
+                ref_rec[k] = np.nan
+                control_rec[k] = np.nan
+                rotor_rec[k] = np.nan
+                followers = [j for j in range(n_veh) if j != leader and j not in failed]
+                iv = schedule_index(fp["t0s"], t_k)
+
+            # 5. Record (true lambda w.r.t. the current leader) and integrate.
+            t_rec[k] = t_k
+            state_rec[k] = state
+            leader_rec[k] = leader
+            for j in followers:
+                lam_rec[k, j] = relative_state(state[leader], state[j])
+                lam_ref_rec[k, j] = offsets[iv, j]
+            if diverged:
+                diverged_at = t_k
+                n_rows = k + 1
+                break
+            if k < n_steps:
+                for i in range(n_veh):
+                    state[i] = rk4_step(state[i], control_rec[k, i], t_k, h, tp["plant"], tp["substeps"])
+
+    return {
+        "t": t_rec[:n_rows],
+        "state": state_rec[:n_rows],
+        "reference": ref_rec[:n_rows],
+        "control": control_rec[:n_rows],
+        "rotor_speed": rotor_rec[:n_rows],
+        "lam": lam_rec[:n_rows],
+        "lam_ref": lam_ref_rec[:n_rows],
+        "leader": leader_rec[:n_rows],
+        "diverged_at": diverged_at,
+        "u_formation": u_rec[:n_rows],
+        "delay_steps": fp["delay_steps"].copy(),
+        "failure_step": failure_step,
+    }
