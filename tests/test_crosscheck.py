@@ -35,3 +35,24 @@ def test_a_diverging_run_agrees_on_where_it_stops():
     assert fast.diverged and slow["diverged_at"] is not None
     assert fast.diverged_at == pytest.approx(slow["diverged_at"])
     assert np.max(np.abs(fast.state - slow["state"])) < 1e-6
+
+
+@pytest.mark.parametrize("predictor, failure", [(True, None), (False, 20.0)])
+def test_simulation2_agrees_with_the_reference(predictor, failure):
+    fast = quadform.run_formation("tuned", predictor=predictor, leader_failure_at=failure)
+    slow = ref.simulate_formation(fast.scenario, predictor=predictor, leader_failure_at=failure)
+    assert fast.state.shape == slow["state"].shape
+    assert np.max(np.abs(fast.state - slow["state"])) < 1e-6
+    assert np.max(np.abs(fast.reference - slow["reference"])) < 1e-6
+    assert np.max(np.abs(fast.control - slow["control"])) < 1e-6
+    np.testing.assert_allclose(fast.lam, slow["lam"], atol=1e-6)  # NaN where the reference has NaN
+    np.testing.assert_allclose(fast.lam_ref, slow["lam_ref"], atol=1e-12)
+    np.testing.assert_array_equal(fast.leader, slow["leader"])
+
+
+def test_the_diverging_paper_formation_agrees_until_chaos_takes_over():
+    fast = quadform.run_formation("paper")
+    slow = ref.simulate_formation(fast.scenario)
+    assert fast.diverged_at == pytest.approx(slow["diverged_at"])
+    early = fast.t <= 15.0
+    assert np.max(np.abs(fast.state[early] - slow["state"][early])) < 1e-6

@@ -99,11 +99,12 @@ def tracking_table(results: list[TrackingResult]) -> str:
                    "x settle [s]", "z settle [s]", "max tilt [deg]", "thrust [N]"], rows)
 
 
-def formation_table(runs: list[tuple[str, FormationResult]]) -> str:
-    """Markdown table of Simulation-2 runs: the worst value over every pair, interval and axis x, y, z."""
+def formation_table(runs: list[tuple[str, FormationResult, float]]) -> str:
+    """Markdown table of Simulation-2 runs: the worst value over every pair, axis x, y, z and every interval
+    that starts at or after the run's third element (0: all of them)."""
     rows = []
-    for label, r in runs:
-        w = worst_case(r.metrics)
+    for label, r, since in runs:
+        w = worst_case(r.metrics, since=since)
         rows.append([label, r.diverged, r.diverged_at, w["t_within_coarse"], w["t_within_fine"], w["rms_last5"],
                      w["overshoot"], r.metrics["min_separation"]])
     return _table(["run", "diverged", "at [s]", "worst t to 0.1 m [s]", "worst t to 0.02 m [s]",
@@ -126,10 +127,11 @@ def _cmd_paper(args: argparse.Namespace) -> int:
     for preset in ("paper", "tuned"):
         r = run_formation(preset)
         _write_formation(out, preset, r)
-        formation.append((preset, r))
+        formation.append((preset, r, 0.0))
     failure = run_formation("tuned", leader_failure_at=FAILURE_AT)
     _write_formation(out, "tuned_leader_failure", failure)
-    formation.append((f"tuned, leader fails at {FAILURE_AT:g} s (new leader: {failure.new_leader})", failure))
+    formation.append((f"tuned, after the leader fails at {FAILURE_AT:g} s (new leader: vehicle {failure.new_leader})",
+                      failure, FAILURE_AT))
     parts.append(formation_table(formation))
 
     parts.append("\n## The delay predictor (eq 10-12), tuned preset\n")
@@ -137,7 +139,7 @@ def _cmd_paper(args: argparse.Namespace) -> int:
     for scale in PREDICTOR_TAU_SCALES:
         for predictor in (True, False):
             r = run_formation("tuned", predictor=predictor, tau_scale=scale)
-            study.append((f"tau x{scale:g}, predictor {'on' if predictor else 'off'}", r))
+            study.append((f"tau x{scale:g}, predictor {'on' if predictor else 'off'}", r, 0.0))
     parts.append(formation_table(study))
     summary = "\n".join(parts)
     (out / "summary.md").write_text(summary)

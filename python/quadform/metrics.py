@@ -165,12 +165,14 @@ def formation_metrics(
     }
 
 
-def worst_case(metrics: dict, axes: tuple[str, ...] = ("x", "y", "z")) -> dict:
-    """The worst value of each formation metric over every pair, interval and axis of `axes`; a time that is
-    never reached makes the worst time ``None`` (never within the band)."""
+def worst_case(metrics: dict, axes: tuple[str, ...] = ("x", "y", "z"), since: float = 0.0) -> dict:
+    """The worst value of each formation metric over every pair, every interval starting at or after `since`
+    and every axis of `axes`; a time that is never reached makes the worst time ``None``."""
     worst: dict = {"t_within_coarse": 0.0, "t_within_fine": 0.0, "rms_last5": 0.0, "overshoot": 0.0}
     for pair in metrics["pairs"]:
         for interval in pair["intervals"]:
+            if interval["t0"] < since - 1e-9:
+                continue
             for axis in axes:
                 a = interval["axes"][axis]
                 for key in worst:

@@ -1,0 +1,160 @@
+"""Simulation 2: the formation API, its scenario validation, the paper's claims, N followers, leader failure."""
+
+import json
+
+import numpy as np
+import pytest
+
+import quadform
+from quadform import cli
+from quadform.metrics import worst_case
+
+
+@pytest.fixture(scope="module")
+def tuned():
+    return quadform.run_formation("tuned")
+
+
+def test_result_has_the_documented_arrays(tuned):
+    n = tuned.t.size
+    assert n == 5001
+    assert tuned.state.shape == (n, 3, 12) and tuned.reference.shape == (n, 3, 12)
+    assert tuned.control.shape == (n, 3, 4) and tuned.rotor_speed.shape == (n, 3, 4)
+    assert tuned.lam.shape == (n, 3, 4) and tuned.lam_ref.shape == (n, 3, 4)
+    assert np.all(np.isnan(tuned.lam[:, 0])) and np.all(np.isfinite(tuned.lam[:, 1:]))
+    assert np.all(tuned.leader == 0)
+    m = tuned.metrics
+    assert m["preset"] == "tuned" and m["predictor"] is True and m["diverged"] is False
+    assert [(p["leader"], p["follower"], p["tau"]) for p in m["pairs"]] == [(1, 2, 0.15), (1, 3, 0.1)]
+    iv = m["pairs"][0]["intervals"]
+    assert [(i["t0"], i["t1"]) for i in iv] == [(0.0, 15.0), (15.0, 30.0), (30.0, 50.0)]
+    assert set(iv[0]["axes"]) == {"x", "y", "z", "psi"}
+    assert set(iv[0]["axes"]["x"]) == {"overshoot", "t_within_coarse", "t_within_fine", "rms_last5"}
+    assert m["min_separation"] > 1.0 and m["leader_after_failure"] is None
+    json.dumps(m)  # plain JSON all the way down
+
+
+def test_tuned_meets_the_formation_targets(tuned):
+    w = worst_case(tuned.metrics)
+    assert w["t_within_coarse"] is not None and w["t_within_coarse"] <= 8.0
+    assert w["t_within_fine"] is not None and w["t_within_fine"] <= 12.0
+    assert w["rms_last5"] <= 0.02
+    assert w["overshoot"] <= 0.15
+
+
+def test_the_follower_with_the_longer_delay_is_slower(tuned):
+    pairs = {p["follower"]: p for p in tuned.metrics["pairs"]}
+    slow = pairs[2]["intervals"][1]["axes"]["z"]["t_within_fine"]  # tau = 0.15 s, 2 m climb
+    assert slow is not None and slow > 0
+
+
+def test_paper_preset_reports_its_divergence():
+    r = quadform.run_formation("paper")
+    assert r.diverged and r.metrics["diverged"]
+    assert 30.0 < r.diverged_at < 45.0
+    assert r.t[-1] == pytest.approx(r.diverged_at)
+    # Why: Table 2's beta_1 = 200 at h = 0.01 s puts the ESO closed with law (9) outside the unit circle.
+    assert all(abs(m) > 1.0 for m in r.metrics["formation_internal_multiplier"])
+    tuned_m = quadform.run_formation("tuned", overrides={"sim.duration": 1.0}).metrics
+    assert all(abs(m) < 1.0 for m in tuned_m["formation_internal_multiplier"])
+
+
+def test_leader_failure_picks_a_new_leader_and_reforms():
+    r = quadform.run_formation("tuned", leader_failure_at=20.0)
+    m = r.metrics
+    assert not r.diverged
+    assert m["failed_leader"] == 1 and m["leader_after_failure"] == 2 and r.new_leader == 2
+    assert m["failed_at"] == pytest.approx(20.0)
+    after = [p for p in m["pairs"] if p["leader"] == 2]
+    assert [p["follower"] for p in after] == [3]
+    first = after[0]["intervals"][0]
+    assert first["t0"] == pytest.approx(20.0)
+    for axis in ("x", "y", "z"):
+        t = first["axes"][axis]["t_within_coarse"]
+        assert t is not None and t <= 10.0, axis
+    # The failed vehicle holds where it failed.
+    k20 = int(np.searchsorted(r.t, 20.0))
+    assert np.linalg.norm(r.state[-1, 0, :3] - r.state[k20, 0, :3]) < 0.1
+
+
+def test_five_followers_in_a_wedge():
+    vehicles = [{"position": [0.0, 0.0, 0.0], "psi_deg": 0.0, "delay": 0.0}]
+    offsets = [(-3.0, -3.0), (3.0, -3.0), (-6.0, -6.0), (6.0, -6.0), (0.0, -6.0)]
+    for i, (x, y) in enumerate(offsets):
+        vehicles.append({"position": [x + 0.5, y - 0.5, 0.0], "psi_deg": 0.0, "delay": 0.05 + 0.02 * i})
+    schedule = [
+        {"t0": 0.0, "lambda_x": [o[0] for o in offsets], "lambda_y": [o[1] for o in offsets],
+         "lambda_z": [0.0] * 5, "lambda_psi_deg": [0.0] * 5},
+        {"t0": 15.0, "lambda_x": [o[0] / 2 for o in offsets], "lambda_y": [o[1] / 2 for o in offsets],
+         "lambda_z": [1.0, 1.0, 2.0, 2.0, 3.0], "lambda_psi_deg": [0.0] * 5},
+    ]
+    r = quadform.run_formation("tuned", overrides={"vehicles": vehicles, "schedule": schedule, "sim.duration": 30.0})
+    assert r.state.shape[1] == 6 and not r.diverged
+    assert len(r.metrics["pairs"]) == 5
+    err = np.abs(r.lam[-1, 1:, :3] - r.lam_ref[-1, 1:, :3])
+    assert err.max() < 0.02
+    assert r.metrics["min_separation"] > 1.0
+
+
+def test_other_leader_trajectories():
+    circle = quadform.run_formation("tuned", overrides={
+        "leader.trajectory": "circle", "leader.radius": 10.0, "leader.angular_rate": 0.05,
+        "leader.center": [-10.0, 0.0, 2.0], "sim.duration": 30.0})
+    assert not circle.diverged
+    way = quadform.run_formation("tuned", overrides={
+        "leader.trajectory": "waypoints", "leader.waypoints": [[0.0, 0.0, 0.0, 0.0], [10.0, 5.0, 0.0, 2.0],
+                                                               [20.0, 5.0, 5.0, 2.0]], "sim.duration": 25.0})
+    assert not way.diverged
+    np.testing.assert_allclose(way.reference[-1, 0, :3], [5.0, 5.0, 2.0], atol=1e-12)
+
+
+@pytest.mark.parametrize(
+    "overrides, message",
+    [
+        ({"vehicles": [{"position": [0.0, 0.0, 0.0]}]}, r"vehicles has 1 entries: needs a leader and at least one"),
+        ({"vehicles.1.delay": -0.1}, r"vehicles\[1\]\.delay = -0\.1 is out of range: allowed \[0, 2\.55\]"),
+        ({"vehicles.7.delay": 0.1}, r"vehicles\.7: no such entry \(there are 3"),
+        ({"vehicles.1.wings": 2}, r"vehicles\[1\]\.wings: unknown key"),
+        ({"schedule.1.lambda_x": [0.0]}, r"schedule\[1\]\.lambda_x has 1 entries: needs one per follower \(2\)"),
+        ({"schedule.2.t0": 10.0}, r"schedule\[2\]\.t0 = 10.*must increase"),
+        ({"schedule.0.t0": 1.0}, r"schedule\[0\]\.t0 = 1.*must start at 0"),
+        ({"formation.beta_1": [200.0, 200.0, -1.0, 200.0]}, r"formation\.beta_1 \[2\] \(z\) = -1"),
+        ({"formation.beta_1": [300.0] * 4}, r"formation\.beta_1 \[0\] \(x\): .*unstable at h = 0\.01"),
+        ({"formation.k": "fast"}, r"formation\.k must be a list of 4 numbers"),
+        ({"formation.td_h0": 0.001}, r"formation\.td_h0 .*allowed \[h, inf\)"),
+        ({"leader.trajectory": "spiral"}, r"leader\.trajectory = 'spiral' is not one of: ramp, circle, waypoints"),
+        ({"leader.trajectory": "waypoints", "leader.waypoints": [[1.0, 0, 0, 0], [0.5, 1, 1, 1]]},
+         r"leader\.waypoints row 1: times must increase"),
+        ({"noise.position_std": -1.0}, r"noise\.position_std = -1 is out of range: allowed \[0, inf\)"),
+        ({"events.leader_failure_at": -5.0}, r"events\.leader_failure_at = -5.* allowed \[0, inf\]"),
+        ({"link.loss": 0.5}, r"link: unknown key"),
+    ],
+)
+def test_bad_formation_input_is_refused_by_path(overrides, message):
+    with pytest.raises(ValueError, match=message):
+        quadform.run_formation("tuned", overrides=overrides)
+
+
+def test_tau_scale_and_noise():
+    r = quadform.run_formation("tuned", tau_scale=2.0, overrides={"sim.duration": 1.0})
+    assert [p["tau"] for p in r.metrics["pairs"]] == [0.3, 0.2]
+    with pytest.raises(ValueError, match="tau_scale"):
+        quadform.run_formation("tuned", tau_scale=-1.0)
+    noisy = quadform.run_formation("tuned", overrides={"noise.position_std": 0.01, "sim.seed": 4, "sim.duration": 20.0})
+    again = quadform.run_formation("tuned", overrides={"noise.position_std": 0.01, "sim.seed": 4, "sim.duration": 20.0})
+    other = quadform.run_formation("tuned", overrides={"noise.position_std": 0.01, "sim.seed": 5, "sim.duration": 20.0})
+    np.testing.assert_array_equal(noisy.state, again.state)
+    assert not np.array_equal(noisy.state, other.state)
+    assert not noisy.diverged
+
+
+def test_formation_cli_json_and_out(tmp_path, capsys):
+    assert cli.main(["formation", "--preset", "tuned", "--no-predictor", "--tau-scale", "2", "--json",
+                     "--set", "sim.duration=20"]) == 0
+    m = json.loads(capsys.readouterr().out)
+    assert m["predictor"] is False and m["pairs"][0]["tau"] == pytest.approx(0.3)
+    assert cli.main(["formation", "--preset", "tuned", "--leader-failure-at", "20", "--out", str(tmp_path)]) == 0
+    names = {p.name for p in tmp_path.iterdir()}
+    assert {"fig3_formation_errors_tuned.png", "fig4_formation_tuned.png", "formation_tuned.npz",
+            "formation_tuned.json"} <= names
+    assert json.loads((tmp_path / "formation_tuned.json").read_text())["leader_after_failure"] == 2
