@@ -14,9 +14,11 @@ option(QUADFORM_BUILD_TESTS "Build the GoogleTest suite" ${_quadform_top_level})
 option(QUADFORM_BUILD_EXAMPLES "Build the C++ example programs in cpp/src" ${_quadform_top_level})
 option(QUADFORM_BUILD_PYTHON "Build the pybind11 extension quadform._core" ${SKBUILD})
 option(QUADFORM_SANITIZE "Build the tests with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(QUADFORM_BUILD_BENCHMARKS "Build the Google Benchmark suite in cpp/bench" OFF)
 
 include(GNUInstallDirs)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(Threads REQUIRED)  # sim/batch.hpp runs batches on std::thread
 
 add_library(quadform INTERFACE)
 add_library(quadform::quadform ALIAS quadform)
@@ -24,7 +26,7 @@ target_include_directories(quadform INTERFACE
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_features(quadform INTERFACE cxx_std_17)
-target_link_libraries(quadform INTERFACE Eigen3::Eigen)
+target_link_libraries(quadform INTERFACE Eigen3::Eigen Threads::Threads)
 
 # Flags for the project's own compiled code (tests, examples, bindings).
 add_library(quadform_warnings INTERFACE)
@@ -58,6 +60,10 @@ endif()
 if(QUADFORM_BUILD_TESTS)
   enable_testing()
   add_subdirectory(cpp/tests)
+endif()
+
+if(QUADFORM_BUILD_BENCHMARKS)
+  add_subdirectory(cpp/bench)
 endif()
 
 if(QUADFORM_BUILD_PYTHON)

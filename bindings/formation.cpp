@@ -8,10 +8,33 @@
 #include "quadform/formation/relative_motion.hpp"
 #include "quadform/formation/schedule.hpp"
 #include "quadform/formation/trajectory.hpp"
+#include "quadform/sim/batch.hpp"
 #include "quadform/sim/formation_sim.hpp"
 
 namespace quadform {
 namespace bindings {
+
+namespace {
+py::dict to_dict(FormationRecord<double>&& rec) {
+  py::dict out;
+  out["t"] = std::move(rec.t);
+  out["state"] = std::move(rec.state);
+  out["reference"] = std::move(rec.reference);
+  out["control"] = std::move(rec.control);
+  out["rotor_speed"] = std::move(rec.rotor_speed);
+  out["lam"] = std::move(rec.lambda);
+  out["lam_ref"] = std::move(rec.lambda_ref);
+  out["leader"] = std::move(rec.leader);
+  out["separation"] = std::move(rec.separation);
+  out["vehicles"] = rec.vehicles;
+  out["diverged"] = rec.diverged;
+  out["diverged_at"] = rec.diverged ? py::object(py::float_(rec.diverged_at)) : py::object(py::none());
+  out["failed_leader"] = rec.failed_leader;
+  out["new_leader"] = rec.new_leader;
+  out["failed_at"] = rec.failed_leader >= 0 ? py::object(py::float_(rec.failed_at)) : py::object(py::none());
+  return out;
+}
+}  // namespace
 
 void bind_formation(py::module_& m) {
   m.def("relative_state", &relative_state<double>, py::arg("leader"), py::arg("follower"),
@@ -107,6 +130,7 @@ void bind_formation(py::module_& m) {
   using S = FormationScenario<double>;
   py::class_<S>(m, "FormationScenario", "One Simulation-2 run; the defaults are the paper's set-up.")
       .def(py::init<>())
+      .def(py::init<const S&>(), py::arg("other"), "A copy.")
       .def_readwrite("sim", &S::sim)
       .def_readwrite("plant", &S::plant)
       .def_readwrite("control", &S::control)
@@ -128,22 +152,7 @@ void bind_formation(py::module_& m) {
           py::gil_scoped_release release;
           rec = simulate_formation(sc);
         }
-        py::dict out;
-        out["t"] = std::move(rec.t);
-        out["state"] = std::move(rec.state);
-        out["reference"] = std::move(rec.reference);
-        out["control"] = std::move(rec.control);
-        out["rotor_speed"] = std::move(rec.rotor_speed);
-        out["lam"] = std::move(rec.lambda);
-        out["lam_ref"] = std::move(rec.lambda_ref);
-        out["leader"] = std::move(rec.leader);
-        out["vehicles"] = rec.vehicles;
-        out["diverged"] = rec.diverged;
-        out["diverged_at"] = rec.diverged ? py::object(py::float_(rec.diverged_at)) : py::object(py::none());
-        out["failed_leader"] = rec.failed_leader;
-        out["new_leader"] = rec.new_leader;
-        out["failed_at"] = rec.failed_leader >= 0 ? py::object(py::float_(rec.failed_at)) : py::object(py::none());
-        return out;
+        return to_dict(std::move(rec));
       },
       py::arg("scenario"), R"doc(Run Simulation 2 in the compiled engine.
 
@@ -158,6 +167,22 @@ dict
     2-D arrays with the vehicles side by side (``state`` (n, 12 N), ``lam`` (n, 4 N), ...), ``leader`` (n,)
     0-based, ``diverged``, ``diverged_at``, ``failed_leader``, ``new_leader``, ``failed_at``.
 )doc");
+
+  m.def(
+      "simulate_formation_batch",
+      [](const std::vector<S>& scenarios, unsigned threads) {
+        for (std::size_t i = 0; i < scenarios.size(); ++i) raise_if_invalid(scenarios[i].validate(), "run " + std::to_string(i) + ": ");
+        std::vector<FormationRecord<double>> recs;
+        {
+          py::gil_scoped_release release;
+          recs = simulate_formation_batch(scenarios, threads);
+        }
+        py::list out;
+        for (auto& r : recs) out.append(to_dict(std::move(r)));
+        return out;
+      },
+      py::arg("scenarios"), py::arg("threads") = 0u,
+      "Simulation 2 for each scenario on a pool of threads (0: all); results do not depend on the thread count.");
 }
 
 }  // namespace bindings

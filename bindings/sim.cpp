@@ -3,10 +3,27 @@
 #include <pybind11/stl.h>
 
 #include "common.hpp"
+#include "quadform/sim/batch.hpp"
 #include "quadform/sim/tracking_sim.hpp"
 
 namespace quadform {
 namespace bindings {
+
+namespace {
+py::dict to_dict(TrackingRecord<double>&& rec) {
+  py::dict out;
+  out["t"] = std::move(rec.t);
+  out["state"] = std::move(rec.state);
+  out["reference"] = std::move(rec.reference);
+  out["control"] = std::move(rec.control);
+  out["rotor_speed"] = std::move(rec.rotor_speed);
+  out["disturbance_estimate_x"] = std::move(rec.disturbance_estimate_x);
+  out["diverged"] = rec.diverged;
+  out["diverged_at"] = rec.diverged ? py::object(py::float_(rec.diverged_at)) : py::object(py::none());
+  out["saturated_steps"] = rec.saturated_steps;
+  return out;
+}
+}  // namespace
 
 void bind_sim(py::module_& m) {
   using S = SimParams<double>;
@@ -35,6 +52,7 @@ void bind_sim(py::module_& m) {
   using T = TrackingScenario<double>;
   py::class_<T>(m, "TrackingScenario", "One Simulation-1 run; the sections mirror the scenario file.")
       .def(py::init<>())
+      .def(py::init<const T&>(), py::arg("other"), "A copy.")
       .def_readwrite("sim", &T::sim)
       .def_readwrite("plant", &T::plant)
       .def_readwrite("control", &T::control)
@@ -53,17 +71,7 @@ void bind_sim(py::module_& m) {
           py::gil_scoped_release release;
           rec = simulate_tracking(sc);
         }
-        py::dict out;
-        out["t"] = std::move(rec.t);
-        out["state"] = std::move(rec.state);
-        out["reference"] = std::move(rec.reference);
-        out["control"] = std::move(rec.control);
-        out["rotor_speed"] = std::move(rec.rotor_speed);
-        out["disturbance_estimate_x"] = std::move(rec.disturbance_estimate_x);
-        out["diverged"] = rec.diverged;
-        out["diverged_at"] = rec.diverged ? py::object(py::float_(rec.diverged_at)) : py::object(py::none());
-        out["saturated_steps"] = rec.saturated_steps;
-        return out;
+        return to_dict(std::move(rec));
       },
       py::arg("scenario"), R"doc(Run Simulation 1 in the compiled engine.
 
@@ -77,6 +85,33 @@ Returns
 dict
     ``t`` (n,), ``state`` (n, 12), ``reference`` (n, 12), ``control`` (n, 4, applied F and torques),
     ``rotor_speed`` (n, 4), ``diverged``, ``diverged_at``, ``saturated_steps``.
+)doc");
+
+  m.def(
+      "simulate_tracking_batch",
+      [](const std::vector<T>& scenarios, unsigned threads) {
+        for (std::size_t i = 0; i < scenarios.size(); ++i) raise_if_invalid(scenarios[i].validate(), "run " + std::to_string(i) + ": ");
+        std::vector<TrackingRecord<double>> recs;
+        {
+          py::gil_scoped_release release;
+          recs = simulate_tracking_batch(scenarios, threads);
+        }
+        py::list out;
+        for (auto& r : recs) out.append(to_dict(std::move(r)));
+        return out;
+      },
+      py::arg("scenarios"), py::arg("threads") = 0u, R"doc(Simulation 1 for each scenario on a pool of threads.
+
+Parameters
+----------
+scenarios : list of TrackingScenario
+threads : int
+    0: all hardware threads. The results do not depend on it.
+
+Returns
+-------
+list of dict
+    As :func:`simulate_tracking`, in the order of `scenarios`.
 )doc");
 }
 

@@ -1,21 +1,27 @@
-"""The public runs: ``run_tracking`` (Simulation 1), ``run_formation`` (Simulation 2) and their result objects."""
+"""The public runs: ``run_tracking`` (Simulation 1), ``run_formation`` (Simulation 2), ``run_batch`` (many of
+either on the compiled thread pool), and their result objects."""
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Iterable, Mapping
 
 import numpy as np
 
 from . import _core
 from .metrics import formation_metrics, tracking_metrics
-from .scenarios import ScenarioError, apply_overrides, build, load_document, preset_path, to_plain
+from .scenarios import ScenarioError, apply_overrides, build, fill, load_document, preset_path, to_plain
+
+KINDS = {"tracking": _core.TrackingScenario, "formation": _core.FormationScenario}
+BATCH_CHUNK = 64  #: runs handed to the compiled pool at once (bounds the memory of a large batch)
 
 
 @dataclass
 class TrackingResult:
-    """One Simulation-1 run. Arrays are rows k = 0..n-1 at ``t = k h``.
+    """One Simulation-1 run. Arrays are rows k = 0..n-1 at ``t = k h`` (``None`` when a batch dropped them).
 
     Attributes
     ----------
@@ -29,29 +35,108 @@ class TrackingResult:
     scenario : dict, every field of the scenario as run
     """
 
-    t: np.ndarray
-    state: np.ndarray
-    reference: np.ndarray
-    control: np.ndarray
-    rotor_speed: np.ndarray
-    disturbance_estimate_x: np.ndarray
+    t: np.ndarray | None
+    state: np.ndarray | None
+    reference: np.ndarray | None
+    control: np.ndarray | None
+    rotor_speed: np.ndarray | None
+    disturbance_estimate_x: np.ndarray | None
     diverged: bool
     diverged_at: float | None
     metrics: dict
     preset: str
     eso: bool
-    scenario: dict = field(repr=False)
+    core: Any = field(repr=False)  #: the compiled scenario that was run
+
+    @cached_property
+    def scenario(self) -> dict:
+        return to_plain(self.core)
 
 
-def tracking_scenario(
-    preset: str | Path = "paper", eso: bool = True, overrides: Mapping[str, Any] | None = None
-) -> tuple[_core.TrackingScenario, str]:
+@dataclass
+class FormationResult:
+    """One Simulation-2 run with N vehicles (vehicle 1 of the paper is index 0 here).
+
+    Attributes
+    ----------
+    t : (n,) time [s]
+    state, reference : (n, N, 12) columns as in TrackingResult; the reference is what each vehicle tracks
+    control, rotor_speed : (n, N, 4)
+    lam, lam_ref : (n, N, 4) each vehicle relative to the current leader (eq 2; psi in rad); NaN for the leader
+    leader : (n,) 0-based index of the leader
+    separation : (n,) the smallest distance between two vehicles [m]
+    metrics : dict, see :mod:`quadform.metrics`
+    diverged, diverged_at; failed_leader, new_leader : 1-based vehicle numbers or None
+    """
+
+    t: np.ndarray | None
+    state: np.ndarray | None
+    reference: np.ndarray | None
+    control: np.ndarray | None
+    rotor_speed: np.ndarray | None
+    lam: np.ndarray | None
+    lam_ref: np.ndarray | None
+    leader: np.ndarray | None
+    separation: np.ndarray | None
+    diverged: bool
+    diverged_at: float | None
+    failed_leader: int | None
+    new_leader: int | None
+    metrics: dict
+    preset: str
+    predictor: bool
+    core: Any = field(repr=False)  #: the compiled scenario that was run
+
+    @cached_property
+    def scenario(self) -> dict:
+        return to_plain(self.core)
+
+
+@functools.lru_cache(maxsize=32)
+def _base(kind: str, path: str, mtime_ns: int) -> Any:
+    """The validated compiled scenario of a file, parsed once per version of the file."""
+    file = Path(path)
+    return build(KINDS[kind], load_document(file), file.name)
+
+
+def scenario(kind: str, preset: str | Path, overrides: Mapping[str, Any] | None = None,
+             tau_scale: float = 1.0) -> tuple[Any, str]:
+    """The validated compiled scenario of `kind` from a preset or file with `overrides`, and the preset's name.
+
+    The file is parsed and checked once (cached by path and modification time); each call copies it and sets
+    only the overridden fields, so that building thousands of variants for a batch is cheap.
+    """
+    path = preset_path(kind, preset).resolve()
+    obj = KINDS[kind](_base(kind, str(path), path.stat().st_mtime_ns))
+    if overrides:
+        fill(obj, apply_overrides({}, overrides), f"{path.name} overrides")
+    if tau_scale != 1.0:
+        if isinstance(tau_scale, bool) or not isinstance(tau_scale, (int, float)) or not tau_scale >= 0.0:
+            raise ScenarioError(f"tau_scale = {tau_scale!r} is out of range: allowed [0, inf)")
+        vehicles = obj.vehicles
+        for v in vehicles:
+            v.delay *= tau_scale
+        obj.vehicles = vehicles
+    problem = obj.validate()
+    if problem is not None:
+        raise ScenarioError(f"{path.name}: {problem[0]} {problem[1]}")
+    return obj, str(preset)
+
+
+def tracking_scenario(preset: str | Path = "paper", eso: bool = True,
+                      overrides: Mapping[str, Any] | None = None) -> tuple[_core.TrackingScenario, str]:
     """The validated compiled scenario of a tracking run, and the name of its source."""
-    path = preset_path("tracking", preset)
-    doc = load_document(path)
-    doc = apply_overrides(doc, {"control.eso": eso})
-    doc = apply_overrides(doc, overrides)
-    return build(_core.TrackingScenario, doc, path.name), str(preset)
+    return scenario("tracking", preset, {"control.eso": eso, **(overrides or {})})
+
+
+def formation_scenario(preset: str | Path = "paper", predictor: bool = True, leader_failure_at: float | None = None,
+                       overrides: Mapping[str, Any] | None = None,
+                       tau_scale: float = 1.0) -> tuple[_core.FormationScenario, str]:
+    """The validated compiled scenario of a formation run, and the name of its source."""
+    flags: dict[str, Any] = {"formation.predictor": predictor}
+    if leader_failure_at is not None:
+        flags["events.leader_failure_at"] = leader_failure_at
+    return scenario("formation", preset, {**flags, **(overrides or {})}, tau_scale)
 
 
 def run_tracking(
@@ -77,77 +162,8 @@ def run_tracking(
     ValueError
         A bad preset, unknown path, wrong type or value out of range, naming the path and the allowed range.
     """
-    scenario, name = tracking_scenario(preset, eso, overrides)
-    return _tracking_result(scenario, name, _core.simulate_tracking(scenario))
-
-
-def _tracking_result(scenario: _core.TrackingScenario, name: str, raw: dict) -> TrackingResult:
-    plant = scenario.plant
-    metrics = tracking_metrics(
-        raw["t"], raw["state"], raw["reference"], raw["control"], raw["rotor_speed"],
-        (plant.rotor_speed_min, plant.rotor_speed_max), raw["diverged_at"],
-    )
-    metrics = {"preset": name, "eso": scenario.control.eso, **metrics}
-    return TrackingResult(
-        t=raw["t"], state=raw["state"], reference=raw["reference"], control=raw["control"],
-        rotor_speed=raw["rotor_speed"], disturbance_estimate_x=raw["disturbance_estimate_x"],
-        diverged=raw["diverged"], diverged_at=raw["diverged_at"], metrics=metrics, preset=name,
-        eso=scenario.control.eso, scenario=to_plain(scenario),
-    )
-
-
-@dataclass
-class FormationResult:
-    """One Simulation-2 run with N vehicles (vehicle 1 of the paper is index 0 here).
-
-    Attributes
-    ----------
-    t : (n,) time [s]
-    state, reference : (n, N, 12) columns as in TrackingResult; the reference is what each vehicle tracks
-    control, rotor_speed : (n, N, 4)
-    lam, lam_ref : (n, N, 4) each vehicle relative to the current leader (eq 2; psi in rad); NaN for the leader
-    leader : (n,) 0-based index of the leader
-    metrics : dict, see :mod:`quadform.metrics`
-    diverged, diverged_at; failed_leader, new_leader : 1-based vehicle numbers or None
-    """
-
-    t: np.ndarray
-    state: np.ndarray
-    reference: np.ndarray
-    control: np.ndarray
-    rotor_speed: np.ndarray
-    lam: np.ndarray
-    lam_ref: np.ndarray
-    leader: np.ndarray
-    diverged: bool
-    diverged_at: float | None
-    failed_leader: int | None
-    new_leader: int | None
-    metrics: dict
-    preset: str
-    predictor: bool
-    scenario: dict = field(repr=False)
-
-
-def formation_scenario(
-    preset: str | Path = "paper",
-    predictor: bool = True,
-    leader_failure_at: float | None = None,
-    overrides: Mapping[str, Any] | None = None,
-    tau_scale: float = 1.0,
-) -> tuple[_core.FormationScenario, str]:
-    """The validated compiled scenario of a formation run, and the name of its source."""
-    path = preset_path("formation", preset)
-    doc = apply_overrides(load_document(path), {"formation.predictor": predictor})
-    if leader_failure_at is not None:
-        doc = apply_overrides(doc, {"events.leader_failure_at": leader_failure_at})
-    doc = apply_overrides(doc, overrides)
-    if tau_scale != 1.0:
-        if isinstance(tau_scale, bool) or not isinstance(tau_scale, (int, float)) or not tau_scale >= 0.0:
-            raise ScenarioError(f"tau_scale = {tau_scale!r} is out of range: allowed [0, inf)")
-        scenario = build(_core.FormationScenario, doc, path.name)  # the delays as the file gives them
-        doc["vehicles"] = [dict(v, delay=v["delay"] * tau_scale) for v in to_plain(scenario)["vehicles"]]
-    return build(_core.FormationScenario, doc, path.name), str(preset)
+    sc, name = tracking_scenario(preset, eso, overrides)
+    return _tracking_result(sc, name, _core.simulate_tracking(sc))
 
 
 def run_formation(
@@ -181,29 +197,104 @@ def run_formation(
     ValueError
         A bad preset, unknown path, wrong type or value out of range, naming the path and the allowed range.
     """
-    scenario, name = formation_scenario(preset, predictor, leader_failure_at, overrides, tau_scale)
-    return _formation_result(scenario, name, _core.simulate_formation(scenario))
+    sc, name = formation_scenario(preset, predictor, leader_failure_at, overrides, tau_scale)
+    return _formation_result(sc, name, _core.simulate_formation(sc))
 
 
-def _formation_result(scenario: _core.FormationScenario, name: str, raw: dict) -> FormationResult:
+def run_batch(
+    kind: str = "tracking",
+    preset: str | Path = "paper",
+    overrides: Iterable[Mapping[str, Any]] = ({},),
+    threads: int | None = None,
+    keep_arrays: bool = True,
+    progress: Any = None,
+) -> list:
+    """Many runs of one kind in the compiled engine at once, on a pool of threads with the GIL released.
+
+    Parameters
+    ----------
+    kind : {"tracking", "formation"}
+    preset : {"paper", "tuned"} or path
+    overrides : iterable of dict
+        One run per dict, each as ``overrides`` of :func:`run_tracking` / :func:`run_formation` (dotted paths;
+        ``control.eso`` and ``formation.predictor`` switch the ESOs and the predictor).
+    threads : int, optional
+        Worker threads; ``None`` uses every core. The results are identical whatever the number.
+    keep_arrays : bool
+        False drops each run's time series once its metrics are computed (the arrays are then ``None``), so
+        that very large batches fit in memory.
+    progress : callable, optional
+        Called as ``progress(done, total)`` after each chunk of runs.
+
+    Returns
+    -------
+    list of TrackingResult or FormationResult, in the order of `overrides`.
+    """
+    if kind not in KINDS:
+        raise ScenarioError(f"kind = {kind!r} is not one of: {', '.join(KINDS)}")
+    if threads is not None and (isinstance(threads, bool) or not isinstance(threads, int) or threads < 1):
+        raise ScenarioError(f"threads = {threads!r} is out of range: allowed an integer >= 1, or None (all cores)")
+    runs = [scenario(kind, preset, o) for o in overrides]
+    simulate = _core.simulate_tracking_batch if kind == "tracking" else _core.simulate_formation_batch
+    convert = _tracking_result if kind == "tracking" else _formation_result
+    results: list = []
+    for start in range(0, len(runs), BATCH_CHUNK):
+        chunk = runs[start:start + BATCH_CHUNK]
+        raws = simulate([sc for sc, _ in chunk], threads or 0)
+        for (sc, name), raw in zip(chunk, raws):
+            r = convert(sc, name, raw)
+            if not keep_arrays:
+                _drop_arrays(r)
+            results.append(r)
+        if progress is not None:
+            progress(len(results), len(runs))
+    return results
+
+
+_ARRAYS = ("t", "state", "reference", "control", "rotor_speed", "disturbance_estimate_x", "lam", "lam_ref",
+           "leader", "separation")
+
+
+def _drop_arrays(result) -> None:
+    for name in _ARRAYS:
+        if hasattr(result, name):
+            setattr(result, name, None)
+
+
+def _tracking_result(sc: _core.TrackingScenario, name: str, raw: dict) -> TrackingResult:
+    plant = sc.plant
+    metrics = tracking_metrics(
+        raw["t"], raw["state"], raw["reference"], raw["control"], raw["rotor_speed"],
+        (plant.rotor_speed_min, plant.rotor_speed_max), raw["diverged_at"],
+    )
+    metrics = {"preset": name, "eso": sc.control.eso, **metrics}
+    return TrackingResult(
+        t=raw["t"], state=raw["state"], reference=raw["reference"], control=raw["control"],
+        rotor_speed=raw["rotor_speed"], disturbance_estimate_x=raw["disturbance_estimate_x"],
+        diverged=raw["diverged"], diverged_at=raw["diverged_at"], metrics=metrics, preset=name,
+        eso=sc.control.eso, core=sc,
+    )
+
+
+def _formation_result(sc: _core.FormationScenario, name: str, raw: dict) -> FormationResult:
     n, nv = raw["t"].size, raw["vehicles"]
     shaped = {k: raw[k].reshape(n, nv, -1) for k in ("state", "reference", "control", "rotor_speed", "lam", "lam_ref")}
-    plain = to_plain(scenario)
+    h = sc.sim.control_period
+    fp = sc.formation
     metrics = formation_metrics(
-        raw["t"], shaped["state"], shaped["lam"], shaped["lam_ref"], raw["leader"],
-        [iv["t0"] for iv in plain["schedule"]], [v["delay"] for v in plain["vehicles"]],
-        plain["sim"]["duration"], raw["diverged_at"], raw["failed_at"],
+        raw["t"], raw["separation"], shaped["lam"], shaped["lam_ref"], raw["leader"],
+        [iv.t0 for iv in sc.schedule], [v.delay for v in sc.vehicles],
+        sc.sim.duration, raw["diverged_at"], raw["failed_at"],
     )
     failed = raw["failed_leader"] + 1 if raw["failed_leader"] >= 0 else None
     new = raw["new_leader"] + 1 if raw["new_leader"] >= 0 else None
-    h = plain["sim"]["control_period"]
-    fp = scenario.formation
     metrics = {
         "preset": name, "predictor": fp.predictor, **metrics,
         "failed_leader": failed, "failed_at": raw["failed_at"], "leader_after_failure": new,
         "formation_internal_multiplier": [fp.internal_loop_multiplier(c, h) for c in range(4)],
     }
     return FormationResult(
-        t=raw["t"], **shaped, leader=raw["leader"], diverged=raw["diverged"], diverged_at=raw["diverged_at"],
-        failed_leader=failed, new_leader=new, metrics=metrics, preset=name, predictor=fp.predictor, scenario=plain,
+        t=raw["t"], **shaped, leader=raw["leader"], separation=raw["separation"], diverged=raw["diverged"],
+        diverged_at=raw["diverged_at"], failed_leader=failed, new_leader=new, metrics=metrics, preset=name,
+        predictor=fp.predictor, core=sc,
     )

@@ -117,19 +117,9 @@ def interval_axes(t: np.ndarray, error: np.ndarray, t0: float, t1: float) -> dic
     return out
 
 
-def min_separation(state: np.ndarray) -> float | None:
-    """The smallest distance between any two vehicles over the run; state is (n, N, 12)."""
-    pos = state[:, :, :3]
-    best = np.inf
-    for i in range(pos.shape[1]):
-        for j in range(i + 1, pos.shape[1]):
-            best = min(best, float(np.nanmin(np.linalg.norm(pos[:, i] - pos[:, j], axis=1))))
-    return None if not np.isfinite(best) else best
-
-
 def formation_metrics(
     t: np.ndarray,
-    state: np.ndarray,
+    separation: np.ndarray,
     lam: np.ndarray,
     lam_ref: np.ndarray,
     leader: np.ndarray,
@@ -160,7 +150,7 @@ def formation_metrics(
     return {
         "diverged": diverged_at is not None,
         "diverged_at": diverged_at,
-        "min_separation": min_separation(state),
+        "min_separation": float(np.nanmin(separation)) if np.isfinite(separation).any() else None,
         "pairs": [pairs[k] for k in sorted(pairs, key=lambda k: (k[0] != int(leader[0]) + 1, k))],
     }
 

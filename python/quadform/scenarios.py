@@ -7,6 +7,7 @@ errors that name the file, the dotted path and the problem.
 
 from __future__ import annotations
 
+import functools
 import tomllib
 from pathlib import Path
 from typing import Any, Mapping
@@ -94,14 +95,11 @@ def fill(target: Any, doc: Mapping[str, Any], source: str, path: str = "") -> An
     """Set the fields of the compiled struct `target` from the nested dict `doc`, checking names and types."""
     for key, value in doc.items():
         dotted = f"{path}.{key}" if path else key
-        if key not in _fields(target):
+        if key not in _class_fields(type(target)):
             raise ScenarioError(f"{source}: {dotted}: unknown key; known here: {', '.join(_fields(target))}")
         current = getattr(target, key)
         if isinstance(current, list) and current and _is_section(current[0]):  # an array of tables
-            if not isinstance(value, list) or not all(isinstance(v, Mapping) for v in value):
-                raise ScenarioError(f"{source}: {dotted} must be an array of tables ([[{key}]] entries)")
-            element = type(current[0])
-            setattr(target, key, [fill(element(), v, source, f"{dotted}[{i}]") for i, v in enumerate(value)])
+            setattr(target, key, _filled_entries(current, value, source, dotted, key))
             continue
         if _is_section(current):
             if not isinstance(value, Mapping):
@@ -111,6 +109,24 @@ def fill(target: Any, doc: Mapping[str, Any], source: str, path: str = "") -> An
             continue
         setattr(target, key, _converted(current, value, source, dotted))
     return target
+
+
+def _filled_entries(current: list, value: Any, source: str, dotted: str, key: str) -> list:
+    """A new list for an array of tables: a list of tables replaces it; a table keyed by entry numbers
+    (``{"1": {"delay": 0.2}}``, from the override ``vehicles.1.delay``) changes those entries."""
+    element = type(current[0])
+    if isinstance(value, list) and all(isinstance(v, Mapping) for v in value):
+        return [fill(element(), v, source, f"{dotted}[{i}]") for i, v in enumerate(value)]
+    if isinstance(value, Mapping) and all(isinstance(k, str) for k in value):
+        entries = list(current)
+        for k, v in value.items():
+            if not k.isdigit() or int(k) >= len(entries):
+                raise ScenarioError(f"{source}: {dotted}.{k}: no such entry (there are {len(entries)}, numbered from 0)")
+            if not isinstance(v, Mapping):
+                raise ScenarioError(f"{source}: {dotted}.{k} is an entry; expected a table")
+            entries[int(k)] = fill(entries[int(k)], v, source, f"{dotted}[{k}]")  # the getter gave copies
+        return entries
+    raise ScenarioError(f"{source}: {dotted} must be an array of tables ([[{key}]] entries)")
 
 
 def build(core_type: type, doc: Mapping[str, Any], source: str) -> Any:
@@ -136,7 +152,11 @@ def to_plain(obj: Any) -> Any:
 
 def _fields(obj: Any) -> list[str]:
     """The data fields of a compiled struct: its read-write properties (methods are not fields)."""
-    cls = type(obj)
+    return _class_fields(type(obj))
+
+
+@functools.lru_cache(maxsize=None)
+def _class_fields(cls: type) -> list[str]:
     return [n for n in dir(cls) if not n.startswith("_") and isinstance(getattr(cls, n), property)]
 
 

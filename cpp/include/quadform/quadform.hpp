@@ -25,3 +25,4 @@
 #include "quadform/formation/schedule.hpp"
 #include "quadform/formation/trajectory.hpp"
 #include "quadform/sim/formation_sim.hpp"
+#include "quadform/sim/batch.hpp"

@@ -17,11 +17,11 @@ class Fal {
  public:
   Fal() = default;
   Fal(Scalar alpha, Scalar delta) noexcept
-      : alpha_(alpha), delta_(delta), linear_gain_(std::pow(delta, alpha - Scalar(1))) {}
+      : alpha_(alpha), delta_(delta), linear_gain_(std::pow(delta, alpha - Scalar(1))), kind_(kind_of(alpha)) {}
 
   Scalar operator()(Scalar e) const noexcept {
     const Scalar ae = std::abs(e);
-    if (ae > delta_) return std::pow(ae, alpha_) * sign(e);
+    if (ae > delta_) return power(ae) * sign(e);
     return e * linear_gain_;
   }
 
@@ -31,9 +31,37 @@ class Fal {
   Scalar delta() const noexcept { return delta_; }
 
  private:
+  // |e|^alpha by square roots where alpha is 1/2, 1/4, 3/4 or 1 (Table 1 and 2 use all but 1): a few ns
+  // instead of pow's tens, equal to pow within an ulp or two.
+  enum class Kind { kGeneral, kOne, kHalf, kQuarter, kThreeQuarters };
+  static Kind kind_of(Scalar alpha) noexcept {
+    if (alpha == Scalar(1)) return Kind::kOne;
+    if (alpha == Scalar(0.5)) return Kind::kHalf;
+    if (alpha == Scalar(0.25)) return Kind::kQuarter;
+    if (alpha == Scalar(0.75)) return Kind::kThreeQuarters;
+    return Kind::kGeneral;
+  }
+  Scalar power(Scalar x) const noexcept {
+    switch (kind_) {
+      case Kind::kOne:
+        return x;
+      case Kind::kHalf:
+        return std::sqrt(x);
+      case Kind::kQuarter:
+        return std::sqrt(std::sqrt(x));
+      case Kind::kThreeQuarters: {
+        const Scalar r = std::sqrt(x);
+        return r * std::sqrt(r);
+      }
+      default:
+        return std::pow(x, alpha_);
+    }
+  }
+
   Scalar alpha_{Scalar(0.5)};
   Scalar delta_{Scalar(0.5)};
   Scalar linear_gain_{Scalar(1.4142135623730951)};
+  Kind kind_{Kind::kHalf};
 };
 
 /// fal(e, alpha, delta) of paper eq 8. Requires delta > 0.

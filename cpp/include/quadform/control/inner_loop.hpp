@@ -7,6 +7,7 @@
 
 #include "quadform/adrc/eso3.hpp"
 #include "quadform/control/tracking_params.hpp"
+#include "quadform/detail/attitude_trig.hpp"
 #include "quadform/detail/math.hpp"
 #include "quadform/plant/quadrotor_params.hpp"
 #include "quadform/plant/types.hpp"
@@ -67,10 +68,11 @@ class InnerLoop {
 
   /// Eq 27 for each channel, fed the measured state and the wrench actually applied (erratum 3: the z input
   /// gain is cos(theta) cos(phi) / m; the paper prints it inverted).
-  void update_observers(const State12<Scalar>& s, const Wrench<Scalar>& applied) noexcept {
+  void update_observers(const State12<Scalar>& s, const detail::AttitudeTrig<Scalar>& trig,
+                        const Wrench<Scalar>& applied) noexcept {
     const Scalar ix = plant_.inertia_x, iy = plant_.inertia_y, iz = plant_.inertia_z;
     const Scalar p = s(kP), q = s(kQ), r = s(kR);
-    eso_[kChZ].step(s(kZ), -plant_.gravity + std::cos(s(kTheta)) * std::cos(s(kPhi)) * applied(0) / plant_.mass);
+    eso_[kChZ].step(s(kZ), -plant_.gravity + trig.tilt_cos() * applied(0) / plant_.mass);
     eso_[kChPhi].step(s(kPhi), (iy - iz) / ix * q * r + applied(1) / ix);
     eso_[kChTheta].step(s(kTheta), (iz - ix) / iy * p * r + applied(2) / iy);
     eso_[kChPsi].step(s(kPsi), (ix - iy) / iz * p * q + applied(3) / iz);

@@ -7,6 +7,7 @@
 
 #include "quadform/adrc/eso2.hpp"
 #include "quadform/control/tracking_params.hpp"
+#include "quadform/detail/attitude_trig.hpp"
 #include "quadform/plant/types.hpp"
 
 namespace quadform {
@@ -35,28 +36,27 @@ class OuterLoop {
   }
 
   /// G1(psi) of eq 22: (u', v') = G1 (U1, U2) + Delta f.
-  static Eigen::Matrix<Scalar, 2, 2> g1(Scalar psi) noexcept {
-    const Scalar sp = std::sin(psi), cp = std::cos(psi);
+  static Eigen::Matrix<Scalar, 2, 2> g1(Scalar spsi, Scalar cpsi) noexcept {
     Eigen::Matrix<Scalar, 2, 2> g;
-    g << sp, cp, -cp, sp;
+    g << spsi, cpsi, -cpsi, spsi;
     return g;
   }
 
   /// Eq 24: U = G1^-1 (nu - z2), nu = x_d'' - k1 (x' - x_d') - k2 (x - x_d). G1^-1 = G1^T since |G1| = 1.
-  Vector2 virtual_control(const State12<Scalar>& s, const HorizontalReference<Scalar>& ref,
-                          bool use_eso) const noexcept {
+  Vector2 virtual_control(const State12<Scalar>& s, const detail::AttitudeTrig<Scalar>& trig,
+                          const HorizontalReference<Scalar>& ref, bool use_eso) const noexcept {
     Vector2 nu;
     nu(0) = ref.acceleration(0) - p_.k_x1 * (s(kU) - ref.velocity(0)) - p_.k_x2 * (s(kX) - ref.position(0));
     nu(1) = ref.acceleration(1) - p_.k_y1 * (s(kV) - ref.velocity(1)) - p_.k_y2 * (s(kY) - ref.position(1));
     if (use_eso) nu -= disturbance();
-    return g1(s(kPsi)).transpose() * nu;
+    return g1(trig.spsi, trig.cpsi).transpose() * nu;
   }
 
   /// Eq 23 for x and y, fed the measured velocity and eq 21 evaluated on the applied thrust and measured attitude.
-  void update_observers(const State12<Scalar>& s, Scalar applied_thrust, Scalar mass) noexcept {
-    const Scalar sphi = std::sin(s(kPhi)), cphi = std::cos(s(kPhi));
-    Vector2 u_applied(applied_thrust * sphi / mass, applied_thrust * std::sin(s(kTheta)) * cphi / mass);
-    const Vector2 b = g1(s(kPsi)) * u_applied;
+  void update_observers(const State12<Scalar>& s, const detail::AttitudeTrig<Scalar>& trig, Scalar applied_thrust,
+                        Scalar mass) noexcept {
+    const Vector2 u_applied(applied_thrust * trig.sphi / mass, applied_thrust * trig.sth * trig.cphi / mass);
+    const Vector2 b = g1(trig.spsi, trig.cpsi) * u_applied;
     eso_x_.step(s(kU), b(0));
     eso_y_.step(s(kV), b(1));
   }

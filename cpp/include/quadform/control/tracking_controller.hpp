@@ -96,13 +96,14 @@ class TrackingController {
       return out;
     }
     const bool eso = p_.eso;
+    const detail::AttitudeTrig<Scalar> trig(s);
     // 1-2. Position references (arranged by the TDs, or fed forward) and the DI outer loop (eq 24).
     if (sp.feedforward) {
       positions_.set(sp.position, sp.velocity, sp.acceleration);
     } else {
       positions_.step(sp.position);
     }
-    const auto u = outer_.virtual_control(s, positions_.horizontal(), eso);
+    const auto u = outer_.virtual_control(s, trig, positions_.horizontal(), eso);
     // 3. Altitude back-stepping (eq 29-31).
     const Scalar a_z = inner_.vertical_acceleration(s, positions_.vertical(), eso);
     // 4. Tilt limit and eq 25.
@@ -115,7 +116,7 @@ class TrackingController {
     for (int i = 0; i < 3; ++i) out.rate_ref(i) = attitudes_.channel(i).rate;
     // 7. Thrust, eq 31 first row, with the input gain cos(theta) cos(phi) / m (erratum 3).
     const Scalar cos_floor = Scalar(0.17364817766693033);  // cos(80 deg)
-    const Scalar tilt_cos = std::max(std::cos(s(kTheta)) * std::cos(s(kPhi)), cos_floor);
+    const Scalar tilt_cos = std::max(trig.tilt_cos(), cos_floor);
     Wrench<Scalar> cmd;
     cmd << plant_.mass * a_z / tilt_cos, tau;
     // 8. Mixing with saturation; the applied wrench is what the clamped rotor speeds give.
@@ -125,8 +126,8 @@ class TrackingController {
     out.saturated = rotor_sat || att.tilt_limited;
     // 9. Observers, fed the measurement and the input actually applied.
     if (eso) {
-      outer_.update_observers(s, out.wrench(0), plant_.mass);
-      inner_.update_observers(s, out.wrench);
+      outer_.update_observers(s, trig, out.wrench(0), plant_.mass);
+      inner_.update_observers(s, trig, out.wrench);
     }
     out.valid = out.rotor_speed.allFinite();
     return out;

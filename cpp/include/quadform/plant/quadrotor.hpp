@@ -3,6 +3,7 @@
 
 #include <cmath>
 
+#include "quadform/detail/attitude_trig.hpp"
 #include "quadform/plant/mixer.hpp"
 #include "quadform/plant/quadrotor_params.hpp"
 #include "quadform/plant/types.hpp"
@@ -20,11 +21,8 @@ class Quadrotor {
   /// `d` = (Delta f_x, Delta f_y, Delta f_z) and the wrench u = (F, tau_phi, tau_theta, tau_psi).
   State12<Scalar> derivative(const State12<Scalar>& s, const Wrench<Scalar>& u,
                              const Vector3<Scalar>& d) const noexcept {
-    using std::cos;
-    using std::sin;
-    const Scalar sphi = sin(s(kPhi)), cphi = cos(s(kPhi));
-    const Scalar sth = sin(s(kTheta)), cth = cos(s(kTheta));
-    const Scalar spsi = sin(s(kPsi)), cpsi = cos(s(kPsi));
+    const detail::AttitudeTrig<Scalar> a(s);
+    const Scalar sphi = a.sphi, cphi = a.cphi, sth = a.sth, cth = a.cth, spsi = a.spsi, cpsi = a.cpsi;
     const Scalar f_m = u(0) / p_.mass;
     const Scalar ix = p_.inertia_x, iy = p_.inertia_y, iz = p_.inertia_z;
     const Scalar p = s(kP), q = s(kQ), r = s(kR);

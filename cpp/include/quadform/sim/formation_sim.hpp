@@ -2,7 +2,9 @@
 // loop at a fixed step, recorded into preallocated arrays (docs/algorithm.md section 5).
 #pragma once
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <random>
 #include <string>
@@ -114,6 +116,7 @@ struct FormationRecord {
   Rows state, reference, control, rotor_speed;
   Rows lambda, lambda_ref;  ///< each vehicle relative to the current leader; NaN for the leader and a failed one
   Eigen::Matrix<int, Eigen::Dynamic, 1> leader;  ///< 0-based index of the leader at each row
+  Eigen::Matrix<Scalar, Eigen::Dynamic, 1> separation;  ///< [m] the smallest distance between two vehicles
   long rows{0};
   bool diverged{false};
   Scalar diverged_at{std::numeric_limits<Scalar>::quiet_NaN()};
@@ -131,6 +134,7 @@ struct FormationRecord {
     lambda.resize(n, 4 * nv);
     lambda_ref.resize(n, 4 * nv);
     leader.resize(n);
+    separation.resize(n);
   }
   void shrink(long n) {
     t.conservativeResize(n);
@@ -141,124 +145,162 @@ struct FormationRecord {
     lambda.conservativeResize(n, Eigen::NoChange);
     lambda_ref.conservativeResize(n, Eigen::NoChange);
     leader.conservativeResize(n);
+    separation.conservativeResize(n);
   }
 };
 
-/// Simulation 2 (docs/algorithm.md section 5). Requires `sc.validate()` to pass. Set-up allocates; the loop
-/// does not.
+/// The closed loop of Simulation 2 (docs/algorithm.md section 5), set up once: vehicles, links, the ground
+/// station. Requires `sc.validate()` to pass. The constructor allocates; `run()` does not (the record must have
+/// been allocated with `rows_needed()` rows and `vehicles()` vehicles).
 template <typename Scalar>
-FormationRecord<Scalar> simulate_formation(const FormationScenario<Scalar>& sc) {
-  const Scalar h = sc.sim.control_period;
-  const long n_steps = sc.sim.steps();
-  const std::size_t nv = sc.vehicles.size();
-  const Scalar nan = std::numeric_limits<Scalar>::quiet_NaN();
-  FormationRecord<Scalar> rec;
-  rec.resize(n_steps + 1, static_cast<long>(nv));
-
-  // Vehicles: plant, on-board controller, link, the reference in use.
-  const Quadrotor<Scalar> plant(sc.plant);
-  std::vector<TrackingController<Scalar>> ctrl(nv);
-  std::vector<Link<Scalar>> link(nv);
-  std::vector<State12<Scalar>> state(nv, State12<Scalar>::Zero());
-  std::vector<ReferencePacket<Scalar>> onboard(nv);
-  std::vector<bool> failed(nv, false);
-  // Ground station: one pair controller and one integrated reference per vehicle (used while it follows).
-  std::vector<PairController<Scalar>> pair(nv);
-  std::vector<ReferencePacket<Scalar>> commanded(nv);
-  std::vector<State12<Scalar>> measured(nv);
-  std::vector<std::size_t> slot(nv, 0);  // follower slot of each vehicle in the schedule lists
-  for (std::size_t i = 0; i < nv; ++i) {
-    const auto& v = sc.vehicles[i];
-    state[i].template segment<3>(kX) = v.position;
-    state[i](kPsi) = deg_to_rad(v.psi_deg);
-    ctrl[i].configure(sc.plant, sc.control, h);
-    ctrl[i].reset(state[i]);
-    link[i].configure(v.delay, h);
-    onboard[i].position = v.position;  // held until the first packet arrives
-    onboard[i].yaw = state[i](kPsi);
-    commanded[i] = onboard[i];
-    pair[i].configure(sc.formation, h, v.delay);
-    slot[i] = i == 0 ? 0 : i - 1;
+class FormationSimulation {
+ public:
+  explicit FormationSimulation(const FormationScenario<Scalar>& sc)
+      : sc_(sc),
+        plant_(sc.plant),
+        nv_(sc.vehicles.size()),
+        ctrl_(nv_),
+        link_(nv_),
+        state_(nv_),
+        onboard_(nv_),
+        commanded_(nv_),
+        measured_(nv_),
+        pair_(nv_),
+        failed_(nv_),
+        alive_(nv_ - 1) {
+    for (std::size_t i = 0; i < nv_; ++i) {
+      ctrl_[i].configure(sc.plant, sc.control, sc.sim.control_period);
+      link_[i].configure(sc.vehicles[i].delay, sc.sim.control_period);
+      pair_[i].configure(sc.formation, sc.sim.control_period, sc.vehicles[i].delay);
+    }
   }
-  std::size_t leader = 0;
-  int remap_base = -1;  // after a failure: offsets are taken relative to this follower slot
-  Vector3<Scalar> trajectory_shift = Vector3<Scalar>::Zero();
-  Scalar yaw_shift = Scalar(0);
-  for (std::size_t i = 1; i < nv; ++i) pair[i].reset(relative_state(state[0], state[i]));
 
-  std::mt19937_64 rng(static_cast<std::uint64_t>(sc.sim.seed));
-  std::normal_distribution<double> normal(0.0, 1.0);
-  const bool noisy = sc.noise.position_std > Scalar(0) || sc.noise.yaw_std_deg > Scalar(0);
-  const Scalar yaw_std = deg_to_rad(sc.noise.yaw_std_deg);
+  long rows_needed() const { return sc_.sim.steps() + 1; }
+  long vehicles() const { return static_cast<long>(nv_); }
 
-  const auto offset_of = [&](std::size_t iv, std::size_t i) {
-    Vector4<Scalar> off = sc.schedule[iv].offset(slot[i]);
-    if (remap_base >= 0) off -= sc.schedule[iv].offset(static_cast<std::size_t>(remap_base));
+  void run(FormationRecord<Scalar>& rec) noexcept {
+    reset();
+    const Scalar h = sc_.sim.control_period;
+    const long n_steps = sc_.sim.steps();
+    rec.diverged = false;
+    rec.failed_leader = rec.new_leader = -1;
+    long k = 0;
+    for (; k <= n_steps; ++k) {
+      const Scalar t = Scalar(k) * h;
+      const std::size_t iv = interval_at(sc_.schedule, t);
+      if (rec.failed_leader < 0 && t + kEventTimeTolerance<Scalar> >= sc_.events.leader_failure_at) {
+        fail_leader(rec, iv, t);
+      }
+      measure();
+      ground_station(k, iv, t);
+      const bool diverged = fly_and_record(rec, k, iv, t);
+      if (diverged) {
+        rec.diverged = true;
+        rec.diverged_at = t;
+        ++k;
+        break;
+      }
+      if (k < n_steps) {
+        for (std::size_t i = 0; i < nv_; ++i) {
+          const RotorSpeeds<Scalar> w = rec.rotor_speed.row(k).segment(static_cast<long>(4 * i), 4).transpose();
+          plant_.integrate(state_[i], w, t, h, sc_.sim.plant_substeps, sc_.disturbance);
+        }
+      }
+    }
+    rec.rows = k;
+  }
+
+ private:
+  void reset() noexcept {
+    for (std::size_t i = 0; i < nv_; ++i) {
+      const auto& v = sc_.vehicles[i];
+      state_[i].setZero();
+      state_[i].template segment<3>(kX) = v.position;
+      state_[i](kPsi) = deg_to_rad(v.psi_deg);
+      ctrl_[i].reset(state_[i]);
+      link_[i].reset();
+      onboard_[i] = ReferencePacket<Scalar>{};
+      onboard_[i].position = v.position;  // held until the first packet arrives
+      onboard_[i].yaw = state_[i](kPsi);
+      commanded_[i] = onboard_[i];
+      failed_[i] = false;
+    }
+    for (std::size_t i = 1; i < nv_; ++i) pair_[i].reset(relative_state(state_[0], state_[i]));
+    leader_ = 0;
+    remap_base_ = -1;
+    trajectory_shift_.setZero();
+    yaw_shift_ = Scalar(0);
+    rng_.seed(static_cast<std::uint64_t>(sc_.sim.seed));
+    normal_.reset();
+  }
+
+  /// Follower slot of vehicle i in the schedule lists (vehicle 0, the first leader, has none).
+  static std::size_t slot(std::size_t i) noexcept { return i - 1; }
+
+  Vector4<Scalar> offset_of(std::size_t iv, std::size_t i) const noexcept {
+    Vector4<Scalar> off = sc_.schedule[iv].offset(slot(i));
+    if (remap_base_ >= 0) off -= sc_.schedule[iv].offset(static_cast<std::size_t>(remap_base_));
     return off;
-  };
+  }
 
-  long k = 0;
-  for (; k <= n_steps; ++k) {
-    const Scalar t = Scalar(k) * h;
-    const std::size_t iv = interval_at(sc.schedule, t);
-
-    // Leader failure: the leader holds where it is; the ground station picks and remaps (section 5).
-    if (rec.failed_leader < 0 && t + kEventTimeTolerance<Scalar> >= sc.events.leader_failure_at) {
-      failed[leader] = true;
-      ReferencePacket<Scalar> hold;
-      hold.stamp = t;
-      hold.position = state[leader].template segment<3>(kX);
-      hold.yaw = state[leader](kPsi);
-      onboard[leader] = hold;
-      std::vector<bool> alive(nv - 1, false);
-      for (std::size_t i = 0; i < nv; ++i) {
-        if (!failed[i] && i != leader) alive[slot[i]] = true;
-      }
-      const int chosen_slot = select_new_leader(sc.schedule[iv], alive);
-      rec.failed_leader = static_cast<int>(leader);
-      rec.failed_at = t;
-      if (chosen_slot >= 0) {
-        for (std::size_t i = 0; i < nv; ++i) {
-          if (i != leader && slot[i] == static_cast<std::size_t>(chosen_slot)) rec.new_leader = static_cast<int>(i);
-        }
-        leader = static_cast<std::size_t>(rec.new_leader);
-        remap_base = chosen_slot;
-        const ReferencePacket<Scalar> traj = sc.leader.sample(t);
-        // p_ref of the new leader at this step (its command of the last step, integrated once more).
-        trajectory_shift = commanded[leader].position + h * commanded[leader].velocity - traj.position;
-        yaw_shift = commanded[leader].yaw + h * commanded[leader].yaw_rate - traj.yaw;
-        for (std::size_t i = 0; i < nv; ++i) {
-          if (failed[i] || i == leader) continue;
-          const Scalar psi_l = state[leader](kPsi);
-          pair[i].reset(relative_state(state[leader], state[i]),
-                        to_leader_frame(commanded[i].velocity, commanded[i].yaw_rate, psi_l));
-        }
-      }
+  /// The leader holds where it is; the ground station picks the new leader and remaps (section 5).
+  void fail_leader(FormationRecord<Scalar>& rec, std::size_t iv, Scalar t) noexcept {
+    const Scalar h = sc_.sim.control_period;
+    failed_[leader_] = true;
+    ReferencePacket<Scalar> hold;
+    hold.stamp = t;
+    hold.position = state_[leader_].template segment<3>(kX);
+    hold.yaw = state_[leader_](kPsi);
+    onboard_[leader_] = hold;
+    rec.failed_leader = static_cast<int>(leader_);
+    rec.failed_at = t;
+    for (std::size_t i = 1; i < nv_; ++i) alive_[slot(i)] = !failed_[i];
+    const int chosen = select_new_leader(sc_.schedule[iv], alive_);
+    if (chosen < 0) return;
+    rec.new_leader = chosen + 1;
+    leader_ = static_cast<std::size_t>(chosen) + 1;
+    remap_base_ = chosen;
+    const ReferencePacket<Scalar> traj = sc_.leader.sample(t);
+    // p_ref of the new leader at this step (its command of the last step, integrated once more).
+    trajectory_shift_ = commanded_[leader_].position + h * commanded_[leader_].velocity - traj.position;
+    yaw_shift_ = commanded_[leader_].yaw + h * commanded_[leader_].yaw_rate - traj.yaw;
+    for (std::size_t i = 0; i < nv_; ++i) {
+      if (failed_[i] || i == leader_) continue;
+      const Scalar psi_l = state_[leader_](kPsi);
+      pair_[i].reset(relative_state(state_[leader_], state_[i]),
+                     to_leader_frame(commanded_[i].velocity, commanded_[i].yaw_rate, psi_l));
     }
+  }
 
-    // 1. Measurements at the ground station.
-    for (std::size_t i = 0; i < nv; ++i) {
-      measured[i] = state[i];
+  /// 1. What the ground station measures (with the configured noise).
+  void measure() noexcept {
+    const bool noisy = sc_.noise.position_std > Scalar(0) || sc_.noise.yaw_std_deg > Scalar(0);
+    const Scalar yaw_std = deg_to_rad(sc_.noise.yaw_std_deg);
+    for (std::size_t i = 0; i < nv_; ++i) {
+      measured_[i] = state_[i];
       if (noisy) {
-        for (int a = 0; a < 3; ++a) measured[i](kX + a) += sc.noise.position_std * Scalar(normal(rng));
-        measured[i](kPsi) += yaw_std * Scalar(normal(rng));
+        for (int a = 0; a < 3; ++a) measured_[i](kX + a) += sc_.noise.position_std * Scalar(normal_(rng_));
+        measured_[i](kPsi) += yaw_std * Scalar(normal_(rng_));
       }
     }
-    // 2. The leader's reference and each follower's pair controller, eq 13, integration; send.
-    for (std::size_t i = 0; i < nv; ++i) {
-      if (failed[i]) continue;
-      if (i == leader) {
-        ReferencePacket<Scalar> p = sc.leader.sample(t);
-        p.position += trajectory_shift;
-        p.yaw += yaw_shift;
-        commanded[i] = p;
+  }
+
+  /// 2. The leader's reference, each follower's pair controller, eq 13 and the integration; every packet sent.
+  void ground_station(long k, std::size_t iv, Scalar t) noexcept {
+    const Scalar h = sc_.sim.control_period;
+    for (std::size_t i = 0; i < nv_; ++i) {
+      if (failed_[i]) continue;
+      ReferencePacket<Scalar>& p = commanded_[i];
+      if (i == leader_) {
+        p = sc_.leader.sample(t);
+        p.position += trajectory_shift_;
+        p.yaw += yaw_shift_;
       } else {
-        const Vector4<Scalar> lam = relative_state(measured[leader], measured[i]);
-        const PairCommand<Scalar> cmd = pair[i].step(lam, offset_of(iv, i));
-        const Scalar psi_l = measured[leader](kPsi);
-        ReferencePacket<Scalar>& p = commanded[i];
+        const Vector4<Scalar> lam = relative_state(measured_[leader_], measured_[i]);
+        const PairCommand<Scalar> cmd = pair_[i].step(lam, offset_of(iv, i));
+        const Scalar psi_l = measured_[leader_](kPsi);
         p.stamp = t;
-        if (k > 0) {  // integrate the previous step's command: p_ref(k) = p_ref(k-1) + h v_ref(k-1)
+        if (k > 0) {  // p_ref(k) = p_ref(k-1) + h v_ref(k-1)
           p.position += h * p.velocity;
           p.yaw += h * p.yaw_rate;
         }
@@ -267,13 +309,17 @@ FormationRecord<Scalar> simulate_formation(const FormationScenario<Scalar>& sc) 
         p.yaw_rate = cmd.u(3);
         p.yaw_acceleration = cmd.u_rate(3);
       }
-      link[i].send(commanded[i], k);
+      link_[i].send(p, k);
     }
-    // 3-4. Links deliver; each vehicle tracks its newest reference.
-    auto row_ref = rec.reference.row(k);
-    for (std::size_t i = 0; i < nv; ++i) {
-      if (!failed[i]) link[i].receive(k, onboard[i]);
-      const ReferencePacket<Scalar>& r = onboard[i];
+  }
+
+  /// 3-5. Links deliver, each vehicle tracks its newest reference, the row is recorded. True if any diverged.
+  bool fly_and_record(FormationRecord<Scalar>& rec, long k, std::size_t iv, Scalar t) noexcept {
+    const Scalar nan = std::numeric_limits<Scalar>::quiet_NaN();
+    bool diverged = false;
+    for (std::size_t i = 0; i < nv_; ++i) {
+      if (!failed_[i]) link_[i].receive(k, onboard_[i]);
+      const ReferencePacket<Scalar>& r = onboard_[i];
       TrackingSetpoint<Scalar> sp;
       sp.feedforward = true;
       sp.position = r.position;
@@ -282,11 +328,10 @@ FormationRecord<Scalar> simulate_formation(const FormationScenario<Scalar>& sc) 
       sp.yaw = r.yaw;
       sp.yaw_rate = r.yaw_rate;
       sp.yaw_acceleration = r.yaw_acceleration;
-      const TrackingOutput<Scalar> out = ctrl[i].step(state[i], sp);
-      // 5. Record.
+      const TrackingOutput<Scalar> out = ctrl_[i].step(state_[i], sp);
       const long c12 = static_cast<long>(12 * i), c4 = static_cast<long>(4 * i);
-      rec.state.row(k).segment(c12, 12) = state[i].transpose();
-      auto ref = row_ref.segment(c12, 12);
+      rec.state.row(k).segment(c12, 12) = state_[i].transpose();
+      auto ref = rec.reference.row(k).segment(c12, 12);
       ref.setZero();
       ref.segment(kX, 3) = r.position.transpose();
       ref.segment(kU, 3) = r.velocity.transpose();
@@ -296,34 +341,55 @@ FormationRecord<Scalar> simulate_formation(const FormationScenario<Scalar>& sc) 
       ref(kR) = r.yaw_rate;
       rec.control.row(k).segment(c4, 4) = out.wrench.transpose();
       rec.rotor_speed.row(k).segment(c4, 4) = out.rotor_speed.transpose();
-      if (failed[i] || i == leader) {
+      if (failed_[i] || i == leader_) {
         rec.lambda.row(k).segment(c4, 4).setConstant(nan);
         rec.lambda_ref.row(k).segment(c4, 4).setConstant(nan);
       } else {
-        rec.lambda.row(k).segment(c4, 4) = relative_state(state[leader], state[i]).transpose();
+        rec.lambda.row(k).segment(c4, 4) = relative_state(state_[leader_], state_[i]).transpose();
         rec.lambda_ref.row(k).segment(c4, 4) = offset_of(iv, i).transpose();
       }
+      diverged = diverged || is_diverged(state_[i]);
     }
-    rec.t(k) = t;
-    rec.leader(k) = static_cast<int>(leader);
-    bool diverged = false;
-    for (std::size_t i = 0; i < nv; ++i) diverged = diverged || is_diverged(state[i]);
-    if (diverged) {
-      rec.diverged = true;
-      rec.diverged_at = t;
-      ++k;
-      break;
-    }
-    if (k < n_steps) {
-      for (std::size_t i = 0; i < nv; ++i) {
-        const long c4 = static_cast<long>(4 * i);
-        const RotorSpeeds<Scalar> w = rec.rotor_speed.row(k).segment(c4, 4).transpose();
-        plant.integrate(state[i], w, t, h, sc.sim.plant_substeps, sc.disturbance);
+    Scalar closest = std::numeric_limits<Scalar>::infinity();
+    for (std::size_t i = 0; i < nv_; ++i) {
+      for (std::size_t j = i + 1; j < nv_; ++j) {
+        closest = std::min(closest, (state_[i].template head<3>() - state_[j].template head<3>()).squaredNorm());
       }
     }
+    rec.separation(k) = std::sqrt(closest);
+    rec.t(k) = t;
+    rec.leader(k) = static_cast<int>(leader_);
+    return diverged;
   }
-  rec.rows = k;
-  if (k < n_steps + 1) rec.shrink(k);
+
+  FormationScenario<Scalar> sc_;
+  Quadrotor<Scalar> plant_;
+  std::size_t nv_;
+  std::vector<TrackingController<Scalar>> ctrl_;
+  std::vector<Link<Scalar>> link_;
+  std::vector<State12<Scalar>> state_;
+  std::vector<ReferencePacket<Scalar>> onboard_;    // the reference each vehicle flies
+  std::vector<ReferencePacket<Scalar>> commanded_;  // what the ground station last sent each vehicle
+  std::vector<State12<Scalar>> measured_;
+  std::vector<PairController<Scalar>> pair_;
+  std::vector<bool> failed_;
+  std::vector<bool> alive_;  // per follower slot, for leader selection
+  std::size_t leader_{0};
+  int remap_base_{-1};  // after a failure: offsets are taken relative to this follower slot
+  Vector3<Scalar> trajectory_shift_{Vector3<Scalar>::Zero()};
+  Scalar yaw_shift_{0};
+  std::mt19937_64 rng_{0};
+  std::normal_distribution<double> normal_{0.0, 1.0};
+};
+
+/// Runs Simulation 2: allocates the record, runs the loop (which allocates nothing), trims a diverged run.
+template <typename Scalar>
+FormationRecord<Scalar> simulate_formation(const FormationScenario<Scalar>& sc) {
+  FormationSimulation<Scalar> sim(sc);
+  FormationRecord<Scalar> rec;
+  rec.resize(sim.rows_needed(), sim.vehicles());
+  sim.run(rec);
+  if (rec.rows < sim.rows_needed()) rec.shrink(rec.rows);
   return rec;
 }
 

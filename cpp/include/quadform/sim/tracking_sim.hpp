@@ -140,51 +140,69 @@ struct TrackingRecord {
   }
 };
 
-/// Runs Simulation 1 (docs/algorithm.md section 4). Requires `sc.validate()` to pass. All memory is allocated
-/// before the loop; the loop itself allocates nothing.
+/// The closed loop of Simulation 1 (docs/algorithm.md section 4), set up once. Requires `sc.validate()` to pass.
+/// `run()` allocates nothing: the record must have been allocated for `rows_needed()` rows.
+template <typename Scalar>
+class TrackingSimulation {
+ public:
+  explicit TrackingSimulation(const TrackingScenario<Scalar>& sc) : sc_(sc), plant_(sc.plant) {
+    ctrl_.configure(sc.plant, sc.control, sc.sim.control_period);
+  }
+
+  long rows_needed() const { return sc_.sim.steps() + 1; }
+
+  void run(TrackingRecord<Scalar>& rec) noexcept {
+    const Scalar h = sc_.sim.control_period;
+    const long n_steps = sc_.sim.steps();
+    State12<Scalar> s = sc_.initial.state();
+    ctrl_.reset(s);
+    TrackingSetpoint<Scalar> sp;
+    sp.position = sc_.reference.position;
+    sp.yaw = deg_to_rad(sc_.reference.psi_deg);
+    rec.diverged = false;
+    rec.saturated_steps = 0;
+    long k = 0;
+    for (; k <= n_steps; ++k) {
+      const Scalar t = Scalar(k) * h;
+      const bool diverged = is_diverged(s);
+      const TrackingOutput<Scalar> out = ctrl_.step(s, sp);
+      rec.t(k) = t;
+      rec.state.row(k) = s.transpose();
+      auto ref = rec.reference.row(k);
+      ref.setZero();
+      ref.template segment<3>(kX) = sp.position.transpose();
+      ref(kPhi) = out.attitude_ref(0);
+      ref(kTheta) = out.attitude_ref(1);
+      ref(kPsi) = sp.yaw;
+      rec.control.row(k) = out.wrench.transpose();
+      rec.rotor_speed.row(k) = out.rotor_speed.transpose();
+      rec.disturbance_estimate_x(k) = ctrl_.outer().eso_x().z2();
+      rec.saturated_steps += out.saturated ? 1 : 0;
+      if (diverged) {  // the diverged state is the last row
+        rec.diverged = true;
+        rec.diverged_at = t;
+        ++k;
+        break;
+      }
+      if (k < n_steps) plant_.integrate(s, out.rotor_speed, t, h, sc_.sim.plant_substeps, sc_.disturbance);
+    }
+    rec.rows = k;
+  }
+
+ private:
+  TrackingScenario<Scalar> sc_;
+  Quadrotor<Scalar> plant_;
+  TrackingController<Scalar> ctrl_;
+};
+
+/// Runs Simulation 1: allocates the record, runs the loop (which allocates nothing), trims a diverged run.
 template <typename Scalar>
 TrackingRecord<Scalar> simulate_tracking(const TrackingScenario<Scalar>& sc) {
-  const Scalar h = sc.sim.control_period;
-  const long n_steps = sc.sim.steps();
+  TrackingSimulation<Scalar> sim(sc);
   TrackingRecord<Scalar> rec;
-  rec.allocate(n_steps + 1);
-
-  const Quadrotor<Scalar> plant(sc.plant);
-  TrackingController<Scalar> ctrl;
-  ctrl.configure(sc.plant, sc.control, h);
-  State12<Scalar> s = sc.initial.state();
-  ctrl.reset(s);
-  TrackingSetpoint<Scalar> sp;
-  sp.position = sc.reference.position;
-  sp.yaw = deg_to_rad(sc.reference.psi_deg);
-
-  long k = 0;
-  for (; k <= n_steps; ++k) {
-    const Scalar t = Scalar(k) * h;
-    const bool diverged = is_diverged(s);
-    const TrackingOutput<Scalar> out = ctrl.step(s, sp);
-    rec.t(k) = t;
-    rec.state.row(k) = s.transpose();
-    auto ref = rec.reference.row(k);
-    ref.setZero();
-    ref.template segment<3>(kX) = sp.position.transpose();
-    ref(kPhi) = out.attitude_ref(0);
-    ref(kTheta) = out.attitude_ref(1);
-    ref(kPsi) = sp.yaw;
-    rec.control.row(k) = out.wrench.transpose();
-    rec.rotor_speed.row(k) = out.rotor_speed.transpose();
-    rec.disturbance_estimate_x(k) = ctrl.outer().eso_x().z2();
-    rec.saturated_steps += out.saturated ? 1 : 0;
-    if (diverged) {  // the diverged state is the last row
-      rec.diverged = true;
-      rec.diverged_at = t;
-      ++k;
-      break;
-    }
-    if (k < n_steps) plant.integrate(s, out.rotor_speed, t, h, sc.sim.plant_substeps, sc.disturbance);
-  }
-  rec.rows = k;
-  if (k < n_steps + 1) rec.shrink(k);
+  rec.allocate(sim.rows_needed());
+  sim.run(rec);
+  if (rec.rows < sim.rows_needed()) rec.shrink(rec.rows);
   return rec;
 }
 
