@@ -52,6 +52,7 @@ void bind_control(py::module_& m) {
       .def(py::init<>())
       .def_readwrite("eso", &C::eso, "Use the ESO estimates (the paper's with/without ESO).")
       .def_readwrite("tilt_max_deg", &C::tilt_max_deg, "[deg] commanded tilt limit, (0, 90)")
+      .def_readwrite("yaw_rate_max_deg", &C::yaw_rate_max_deg, "[deg/s] yaw-rate reference limit, (0, inf]")
       .def_readwrite("td", &C::td)
       .def_readwrite("outer", &C::outer)
       .def_readwrite("inner", &C::inner);

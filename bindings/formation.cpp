@@ -26,6 +26,7 @@ py::dict to_dict(FormationRecord<double>&& rec) {
   out["lam_ref"] = std::move(rec.lambda_ref);
   out["leader"] = std::move(rec.leader);
   out["separation"] = std::move(rec.separation);
+  out["failsafe"] = std::move(rec.failsafe);
   out["vehicles"] = rec.vehicles;
   out["diverged"] = rec.diverged;
   out["diverged_at"] = rec.diverged ? py::object(py::float_(rec.diverged_at)) : py::object(py::none());
@@ -57,6 +58,7 @@ void bind_formation(py::module_& m) {
       .def_readwrite("td_r", &F::td_r)
       .def_readwrite("td_h0", &F::td_h0)
       .def_readwrite("predictor", &F::predictor)
+      .def_readwrite("reference_leash", &F::reference_leash, "[m] anti-windup of the integrated reference; inf: off")
       .def("internal_loop_multiplier", &F::internal_loop_multiplier, py::arg("channel"), py::arg("h"),
            "1 - h beta_1 - h k delta^(alpha-1): the ESO closed with law (9); |.| >= 1 grows without bound.")
       .def("validate", [](const F& p, double h) { return validation_to_python(p.validate(h)); }, py::arg("h"));
@@ -64,7 +66,7 @@ void bind_formation(py::module_& m) {
   py::class_<PairController<double>>(m, "PairController", "The ground station's controller of one pair (eq 8-12).")
       .def(py::init([](const F& p, double h, double tau) {
              raise_if_invalid(p.validate(h), "formation.");
-             raise_if_invalid(Link<double>::validate_delay(tau, h));
+             raise_if_invalid(Link<double>::validate_delay(tau, h), "tau: ");
              PairController<double> c;
              c.configure(p, h, tau);
              return c;
@@ -109,7 +111,16 @@ void bind_formation(py::module_& m) {
   using E = EventParams<double>;
   py::class_<E>(m, "EventParams", "Section `events`.")
       .def(py::init<>())
-      .def_readwrite("leader_failure_at", &E::leader_failure_at, "[s] inf: never");
+      .def_readwrite("leader_failure_at", &E::leader_failure_at, "[s] inf: never")
+      .def_readwrite("link_outages", &E::link_outages, "[[vehicle, start, end], ...], vehicles numbered from 1");
+
+  using LP = LinkParams<double>;
+  py::class_<LP>(m, "LinkParams", "Section `link`: faults of every radio link, and the vehicles' failsafe.")
+      .def(py::init<>())
+      .def_readwrite("loss_probability", &LP::loss_probability, "[0, 1)")
+      .def_readwrite("loss_burst_length", &LP::loss_burst_length, "mean packets per run of losses, [1, inf)")
+      .def_readwrite("jitter_max", &LP::jitter_max, "[s] delay tau + U[0, jitter_max]")
+      .def_readwrite("failsafe_timeout", &LP::failsafe_timeout, "[s] silence before a vehicle holds position");
 
   using V = VehicleConfig<double>;
   py::class_<V>(m, "VehicleConfig", "One entry of `vehicles` (the first is the leader).")
@@ -138,6 +149,7 @@ void bind_formation(py::module_& m) {
       .def_readwrite("formation", &S::formation)
       .def_readwrite("leader", &S::leader)
       .def_readwrite("noise", &S::noise)
+      .def_readwrite("link", &S::link)
       .def_readwrite("events", &S::events)
       .def_readwrite("vehicles", &S::vehicles)
       .def_readwrite("schedule", &S::schedule)

@@ -2,16 +2,58 @@
 #include <pybind11/eigen.h>
 #include <pybind11/stl.h>
 
+#include <cmath>
+
 #include "common.hpp"
 #include "quadform/sim/batch.hpp"
+#include "quadform/sim/tracking_metrics.hpp"
 #include "quadform/sim/tracking_sim.hpp"
 
 namespace quadform {
 namespace bindings {
 
 namespace {
-py::dict to_dict(TrackingRecord<double>&& rec) {
+py::object none_if_nan(double x) { return std::isnan(x) ? py::object(py::none()) : py::object(py::float_(x)); }
+
+/// The metrics dict of docs (the "axes" part and the whole-run numbers); the caller adds preset and flags.
+py::dict metrics_to_dict(const TrackingMetrics<double>& m, const TrackingRecord<double>& rec) {
+  static const char* names[4] = {"x", "y", "z", "psi"};
+  py::dict axes;
+  for (int a = 0; a < 4; ++a) {
+    py::dict ax;
+    ax["settling_time_2pct"] = none_if_nan(m.axes[a].settling_time_2pct);
+    ax["p2p_ss"] = none_if_nan(m.axes[a].p2p_ss);
+    ax["max_abs_ss"] = none_if_nan(m.axes[a].max_abs_ss);
+    ax["rms"] = none_if_nan(m.axes[a].rms);
+    axes[names[a]] = ax;
+  }
   py::dict out;
+  out["diverged"] = rec.diverged;
+  out["diverged_at"] = rec.diverged ? py::object(py::float_(rec.diverged_at)) : py::object(py::none());
+  out["axes"] = axes;
+  out["max_tilt_deg"] = none_if_nan(m.max_tilt_deg);
+  out["thrust_min"] = none_if_nan(m.thrust_min);
+  out["thrust_max"] = none_if_nan(m.thrust_max);
+  out["rotor_limit_hits"] = m.rotor_limit_hits;
+  return out;
+}
+
+/// A finished run: its metrics (computed by the caller, on a worker thread in a batch) and its arrays.
+struct TrackingRun {
+  TrackingRecord<double> record;
+  TrackingMetrics<double> metrics;
+};
+
+TrackingRun finished(const TrackingScenario<double>& sc, TrackingRecord<double>&& rec) {
+  TrackingRun run{std::move(rec), {}};
+  run.metrics = tracking_metrics(run.record, sc.plant.rotor_speed_min, sc.plant.rotor_speed_max);
+  return run;
+}
+
+py::dict to_dict(TrackingRun&& run) {
+  TrackingRecord<double>& rec = run.record;
+  py::dict out;
+  out["metrics"] = metrics_to_dict(run.metrics, rec);
   out["t"] = std::move(rec.t);
   out["state"] = std::move(rec.state);
   out["reference"] = std::move(rec.reference);
@@ -66,12 +108,12 @@ void bind_sim(py::module_& m) {
       "simulate_tracking",
       [](const T& sc) {
         raise_if_invalid(sc.validate());
-        TrackingRecord<double> rec;
+        TrackingRun run;
         {
           py::gil_scoped_release release;
-          rec = simulate_tracking(sc);
+          run = finished(sc, simulate_tracking(sc));
         }
-        return to_dict(std::move(rec));
+        return to_dict(std::move(run));
       },
       py::arg("scenario"), R"doc(Run Simulation 1 in the compiled engine.
 
@@ -84,20 +126,22 @@ Returns
 -------
 dict
     ``t`` (n,), ``state`` (n, 12), ``reference`` (n, 12), ``control`` (n, 4, applied F and torques),
-    ``rotor_speed`` (n, 4), ``diverged``, ``diverged_at``, ``saturated_steps``.
+    ``rotor_speed`` (n, 4), ``diverged``, ``diverged_at``, ``saturated_steps``, ``metrics`` (the metrics
+    dict of the README, computed in C++).
 )doc");
 
   m.def(
       "simulate_tracking_batch",
       [](const std::vector<T>& scenarios, unsigned threads) {
         for (std::size_t i = 0; i < scenarios.size(); ++i) raise_if_invalid(scenarios[i].validate(), "run " + std::to_string(i) + ": ");
-        std::vector<TrackingRecord<double>> recs;
+        std::vector<TrackingRun> runs(scenarios.size());
         {
           py::gil_scoped_release release;
-          recs = simulate_tracking_batch(scenarios, threads);
+          parallel_for(scenarios.size(), threads,
+                       [&](std::size_t i) { runs[i] = finished(scenarios[i], simulate_tracking(scenarios[i])); });
         }
         py::list out;
-        for (auto& r : recs) out.append(to_dict(std::move(r)));
+        for (auto& r : runs) out.append(to_dict(std::move(r)));
         return out;
       },
       py::arg("scenarios"), py::arg("threads") = 0u, R"doc(Simulation 1 for each scenario on a pool of threads.

@@ -56,3 +56,15 @@ def test_the_diverging_paper_formation_agrees_until_chaos_takes_over():
     assert fast.diverged_at == pytest.approx(slow["diverged_at"])
     early = fast.t <= 15.0
     assert np.max(np.abs(fast.state[early] - slow["state"][early])) < 1e-6
+
+
+def test_simulation2_with_a_link_outage_agrees_with_the_reference():
+    """Vehicle 3's link down 20-22 s (no loss, no jitter): dead reckoning, the failsafe, the leash."""
+    fast = quadform.run_formation("tuned", overrides={"events.link_outages": [[3, 20.0, 22.0]]})
+    slow = ref.simulate_formation(fast.scenario)
+    assert fast.state.shape == slow["state"].shape
+    assert np.max(np.abs(fast.state - slow["state"])) < 1e-6
+    assert np.max(np.abs(fast.reference - slow["reference"])) < 1e-6
+    assert np.max(np.abs(fast.control - slow["control"])) < 1e-6
+    np.testing.assert_array_equal(fast.failsafe, slow["failsafe"])
+    assert slow["failsafe"][:, 2].any()  # the failsafe did engage

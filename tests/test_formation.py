@@ -127,7 +127,15 @@ def test_other_leader_trajectories():
          r"leader\.waypoints row 1: times must increase"),
         ({"noise.position_std": -1.0}, r"noise\.position_std = -1 is out of range: allowed \[0, inf\)"),
         ({"events.leader_failure_at": -5.0}, r"events\.leader_failure_at = -5.* allowed \[0, inf\]"),
-        ({"link.loss": 0.5}, r"link: unknown key"),
+        ({"link.loss": 0.5}, r"link\.loss: unknown key; known here: .*loss_probability"),
+        ({"link.loss_probability": 1.0}, r"link\.loss_probability = 1 is out of range: allowed \[0, 1\)"),
+        ({"link.loss_probability": 0.5, "link.loss_burst_length": 0.5}, r"link\.loss_burst_length = 0\.5 is out"),
+        ({"link.jitter_max": 3.0}, r"link\.jitter_max = 3 is out of range: allowed \[0, 2\.4"),
+        ({"link.failsafe_timeout": 0.0}, r"link\.failsafe_timeout = 0 is out of range: allowed \(0, inf\]"),
+        ({"events.link_outages": [[4.0, 1.0, 2.0]]}, r"events\.link_outages row 0: vehicle = 4 is out of range"),
+        ({"events.link_outages": [[2.0, 3.0, 2.0]]}, r"events\.link_outages row 0: needs 0 <= start <= end"),
+        ({"formation.reference_leash": 0.0}, r"formation\.reference_leash = 0 is out of range: allowed \(0, inf\]"),
+        ({"control.yaw_rate_max_deg": -1.0}, r"control\.yaw_rate_max_deg = -1 is out of range"),
     ],
 )
 def test_bad_formation_input_is_refused_by_path(overrides, message):

@@ -3,7 +3,9 @@
 They pin the relative motion (eq 2, 3, 7 with erratum 4, eq 13), the pair controller (ESO eq 8, law
 eq 9, TD eq 11, predictor eq 12), the link delay, the leader trajectories, the schedule, leader
 selection and remapping, the feed-forward mode of the tracking controller, and whole Simulation-2
-runs (short ones, and one 50 s run of a converging tuned-like variant).
+runs (short ones, and one 50 s run of a converging tuned-like variant), and the link faults (loss
+model, jitter, outages with dead reckoning and the failsafe, the reference leash: one 30 s run with an
+outage and one 50 s run with loss and jitter, both on the tuned preset).
 """
 
 import copy
@@ -17,6 +19,7 @@ import pytest
 
 from quadform.reference import (
     Link,
+    LossModel,
     check_formation_stability,
     controller_reset,
     controller_step,
@@ -24,8 +27,11 @@ from quadform.reference import (
     follower_input,
     formation_f,
     formation_f_as_printed,
+    gilbert_elliott_probabilities,
     leader_reference,
     link_delay_steps,
+    link_rng,
+    loss_pattern,
     pair_params,
     pair_reset,
     pair_step,
@@ -333,11 +339,20 @@ def test_feedforward_bypasses_position_and_yaw_tds(tuned_like):
     np.testing.assert_array_equal(out["position_d"], ff[0:3])
     np.testing.assert_array_equal(new["pos_td_x2"], ff[3:6])
     assert out["attitude_d"][2] == ff[9]
-    # The yaw torque follows the packet's psi_ref, r_ref, r_ref' (eq 31 with psi_d'' = r_ref').
+    # The yaw torque follows the packet's psi_ref, r_ref, r_ref' (eq 31 with psi_d'' = r_ref'), with
+    # r_d = -k1 e1 + r_ref clamped to +-yaw_rate_max (section 3 step 6; here 7.05 rad/s -> 200 deg/s).
     Iz, k1, k2 = params["plant"]["Iz"], params["inner"]["k_psi1"], params["inner"]["k_psi2"]
     e1 = wrap_angle(0.0 - ff[9])
-    tau_psi = Iz * (ff[11] - e1 - k1 * (0.0 - ff[10]) - k2 * (0.0 - (-k1 * e1 + ff[10])))
+    r_d = -k1 * e1 + ff[10]
+    r_max = math.radians(tuned_like["control"]["yaw_rate_max_deg"])
+    assert r_d > r_max
+    tau_psi = Iz * (ff[11] - e1 - k1 * (0.0 - ff[10]) - k2 * (0.0 - r_max))
     assert out["wrench_commanded"][3] == pytest.approx(tau_psi, rel=1e-12)
+    unlimited = dict(params, yaw_rate_max=math.inf)
+    out_inf = controller_step(mem, s, None, unlimited, eso=True, feedforward=ff)[1]
+    tau_psi_inf = Iz * (ff[11] - e1 - k1 * (0.0 - ff[10]) - k2 * (0.0 - r_d))
+    assert out_inf["wrench_commanded"][3] == pytest.approx(tau_psi_inf, rel=1e-12)
+    np.testing.assert_array_equal(out_inf["wrench_commanded"][0:3], out["wrench_commanded"][0:3])
     # The outer loop uses the fed-forward references (eq 24 with x_d'' = a_ref, ...).
     setpoint_out = controller_step(mem, s, [1.0, 2.0, 3.0, 0.7], params, eso=True)[1]
     assert not np.allclose(setpoint_out["U"], out["U"])
@@ -486,3 +501,219 @@ def test_full_50s_run_converging_variant(tuned_like):
     for t_switch in (15.0, 30.0):
         k = int(round(t_switch / 0.01)) + 1
         assert np.max(np.abs(err[k, 1:, 0:3])) > 1.0
+
+
+# ------------------------------------------------------------------------------------ link faults
+
+
+@pytest.fixture(scope="module")
+def tuned():
+    return _load("formation_tuned.toml")
+
+
+def _bursts(pattern):
+    """Lengths of the runs of True in a bool array."""
+    padded = np.concatenate([[False], pattern, [False]]).astype(int)
+    edges = np.diff(padded)
+    return np.flatnonzero(edges == -1) - np.flatnonzero(edges == 1)
+
+
+def test_independent_loss_rate_and_no_memory():
+    n, L = 100_000, 0.3
+    lost = loss_pattern(L, 1.0, n, np.random.default_rng(3))
+    assert lost.shape == (n,) and lost.dtype == bool
+    assert abs(lost.mean() - L) < 0.01
+    # Independent: a loss is followed by a loss as often as by chance; bursts are geometric, mean 1/(1-L).
+    assert abs(lost[1:][lost[:-1]].mean() - L) < 0.02
+    assert abs(_bursts(lost).mean() - 1.0 / (1.0 - L)) < 0.05
+    assert not loss_pattern(0.0, 1.0, 1000, 0).any()
+    assert not loss_pattern(0.0, 4.0, 1000, 0).any()
+
+
+def test_gilbert_elliott_long_run_loss_and_mean_burst():
+    enter, leave = gilbert_elliott_probabilities(0.2, 5.0)
+    assert leave == pytest.approx(0.2) and enter == pytest.approx(0.2 / (5.0 * 0.8))
+    assert enter / (enter + leave) == pytest.approx(0.2)  # the stationary lossy fraction is L
+    n = 200_000
+    for L, B in [(0.2, 5.0), (0.05, 3.0), (0.3, 2.0)]:
+        lost = loss_pattern(L, B, n, np.random.default_rng(17))
+        bursts = _bursts(lost)
+        assert abs(lost.mean() - L) < 0.1 * L + 0.005, (L, B)
+        assert abs(bursts.mean() - B) < 0.08 * B, (L, B)
+        # A loss is followed by another with probability 1 - 1/B, far above L: really bursts.
+        assert abs(lost[1:][lost[:-1]].mean() - (1.0 - 1.0 / B)) < 0.03, (L, B)
+    for bad in [(1.0, 1.0), (-0.1, 1.0), (0.2, 0.5), (0.9, 2.0)]:  # (0.9, 2): enter = 4.5 > 1
+        with pytest.raises(ValueError):
+            LossModel(*bad)
+
+
+def test_loss_pattern_is_reproducible_with_the_seed():
+    a = loss_pattern(0.2, 4.0, 5000, np.random.default_rng(9))
+    b = loss_pattern(0.2, 4.0, 5000, np.random.default_rng(9))
+    c = loss_pattern(0.2, 4.0, 5000, np.random.default_rng(10))
+    np.testing.assert_array_equal(a, b)
+    assert not np.array_equal(a, c)
+    # Each vehicle's link has its own stream.
+    assert link_rng(0, 2).random() == link_rng(0, 2).random() != link_rng(0, 3).random()
+
+
+def test_link_with_jitter_keeps_the_newest_and_ignores_late_older_packets():
+    initial = np.zeros(13)
+    initial[0] = -math.inf
+    h, tau, jitter = 0.01, 0.05, 0.2
+    link = Link(link_delay_steps(tau, h), initial, tau=tau, h=h, jitter_max=jitter, rng=np.random.default_rng(4))
+    stamps, fresh, arrivals = [], [], []
+    for k in range(400):
+        link.send(k, np.full(13, float(k)))
+        stamps.append(link.receive(k)[0])
+        fresh.append(link.fresh)
+        arrivals.append(link.arrival_step)
+    stamps = np.array(stamps)
+    seen = stamps[np.isfinite(stamps)]
+    assert np.all(np.diff(seen) >= 0)          # never goes back to an older packet
+    lag = np.arange(400)[np.isfinite(stamps)] - seen
+    assert lag.min() >= 5 and lag.max() <= 25  # tau / h .. (tau + jitter_max) / h
+    assert 0.2 < np.mean(fresh) < 0.9          # packets overtake one another: not one new every step
+    # arrival_step is the step at which the current packet came in.
+    for k in range(1, 400):
+        assert arrivals[k] == (k if fresh[k] else arrivals[k - 1])
+    with pytest.raises(ValueError):            # tau + jitter_max beyond the 256-packet buffer
+        Link(5, initial, tau=0.05, h=h, jitter_max=2.51, rng=np.random.default_rng(0))
+
+
+def test_link_loss_drops_packets():
+    initial = np.zeros(13)
+    initial[0] = -math.inf
+    link = Link(2, initial, loss=LossModel(0.5, 1.0), rng=np.random.default_rng(1))
+    sent, got = [], []
+    for k in range(2000):
+        sent.append(link.send(k, np.full(13, float(k))))
+        got.append(link.receive(k)[0])
+    assert 0.45 < 1.0 - np.mean(sent) < 0.55
+    # What arrives is exactly what was not lost, 2 steps later.
+    got = np.array(got)
+    kept = np.flatnonzero(sent)
+    np.testing.assert_array_equal(np.unique(got[np.isfinite(got)]), kept[kept <= 1997])
+
+
+def test_reference_leash_bounds_the_integrated_reference(tuned):
+    """The tuned preset (leash 1 m): the followers start 5 m and more from their places, so the integrated
+    reference runs ahead of them; the leash holds it to 1 m, without it it runs further."""
+    sc = copy.deepcopy(tuned)
+    sc["sim"]["duration"] = 1.5
+    on = simulate_formation(sc)
+    sc["formation"]["reference_leash"] = math.inf
+    off = simulate_formation(sc)
+    lead_on = np.linalg.norm(on["ground_reference"][:, 1:, 0:3] - on["state"][:, 1:, 0:3], axis=2)
+    lead_off = np.linalg.norm(off["ground_reference"][:, 1:, 0:3] - off["state"][:, 1:, 0:3], axis=2)
+    assert np.max(lead_on) <= 1.0 + 1e-9
+    assert np.max(lead_on) > 1.0 - 1e-9        # it does bind
+    assert np.max(lead_off) > 1.1
+    assert np.all(np.isnan(on["ground_reference"][:, 0]))  # the leader has no integrated reference
+    # The yaw reference is not leashed.
+    k = np.argmax(np.any(lead_on > 1.0 - 1e-9, axis=1))
+    np.testing.assert_array_equal(on["ground_reference"][: k + 1, 1:, 3], off["ground_reference"][: k + 1, 1:, 3])
+
+
+@pytest.fixture(scope="module")
+def outage_run(tuned):
+    """The tuned preset, vehicle 3's link down from 20 s to 22 s, cut at 30 s (before the last switch)."""
+    sc = copy.deepcopy(tuned)
+    sc["events"]["link_outages"] = [[3, 20.0, 22.0]]
+    sc["sim"]["duration"] = 30.0
+    return simulate_formation(sc)
+
+
+def test_outage_engages_the_failsafe_until_the_link_returns(outage_run):
+    res, h = outage_run, 0.01
+    assert res["diverged_at"] is None and len(res["t"]) == 3001
+    fs = res["failsafe"]
+    assert fs.shape == (3001, 3) and fs.dtype == bool
+    assert not fs[:, 0:2].any()
+    # Vehicle 3 (tau = 0.10 s): its last packet, sent at 19.99 s, arrives at 20.09 s; nothing new for
+    # 0.5 s -> the failsafe from 20.59 s; the first packet after the outage (sent at 22.00 s) at 22.10 s.
+    on = np.flatnonzero(fs[:, 2])
+    np.testing.assert_array_equal(on, np.arange(2059, 2210))
+    ref, state = res["reference"][:, 2], res["state"][:, 2]
+    # Between 20.09 and 20.58 s it flies the last packet on at its velocity (dead reckoning).
+    dr = slice(2009, 2059)
+    np.testing.assert_array_equal(ref[dr, 3:6], np.tile(ref[2009, 3:6], (50, 1)))
+    np.testing.assert_allclose(ref[dr, 0:3], ref[2009, 0:3] + (np.arange(50) * h)[:, None] * ref[2009, 3:6],
+                               atol=1e-12)
+    np.testing.assert_allclose(ref[dr, 8], ref[2009, 8] + np.arange(50) * h * ref[2009, 11], atol=1e-12)
+    assert np.linalg.norm(ref[2058, 0:3] - ref[2009, 0:3]) > 0.2  # it did move on
+    # In the failsafe it holds its true position and yaw of 20.59 s, zero velocity and yaw rate.
+    np.testing.assert_array_equal(ref[on, 0:3], np.tile(state[2059, 0:3], (len(on), 1)))
+    np.testing.assert_array_equal(ref[on, 8], state[2059, 8])
+    np.testing.assert_array_equal(ref[on][:, [3, 4, 5, 11]], 0.0)
+    # Rejoined: the packet of 22.00 s, which the ground station integrated on meanwhile.
+    assert np.linalg.norm(ref[2210, 0:3] - state[2059, 0:3]) > 0.5
+    assert np.any(ref[2210, 3:6] != 0.0)
+
+
+def test_outage_follower_rejoins_and_the_leash_holds(outage_run):
+    res, t = outage_run, outage_run["t"]
+    err = np.linalg.norm((res["lam"] - res["lam_ref"])[:, :, 0:3], axis=2)
+    assert np.max(err[(t > 20.0) & (t < 23.0), 2]) > 0.5       # the outage did throw vehicle 3 out
+    assert np.max(err[(t > 19.0) & (t < 30.0 - 1e-9), 1]) < 0.5  # vehicle 2 flies on undisturbed
+    # Back within 0.1 m of its formation reference within 10 s of the link's return (22.10 s), and it
+    # stays there until the next switch (30 s).
+    ok = (err[:, 2] < 0.1) | (t >= 30.0 - 1e-9)
+    late = np.flatnonzero(~ok)
+    k_back = late[-1] + 1
+    assert t[k_back] > 22.1 and t[k_back] <= 32.1
+    # The leash: each follower's integrated reference within 1 m of where the station measures it
+    # (no noise: the true state), and it did bind during the outage.
+    lead = np.linalg.norm(res["ground_reference"][:, 1:, 0:3] - res["state"][:, 1:, 0:3], axis=2)
+    assert np.max(lead) <= 1.0 + 1e-9
+    assert np.max(lead[(t > 20.5) & (t < 22.2), 1]) > 1.0 - 1e-9
+    # What the vehicle flies is the leashed p_ref sent at row k-10, delayed by its 10 steps.
+    ref = res["reference"][:, 2, 0:3]
+    fresh = np.flatnonzero(~res["failsafe"][:, 2])
+    fresh = fresh[(fresh > 10) & ((fresh < 2009) | (fresh >= 2210))]
+    np.testing.assert_array_equal(ref[fresh], res["ground_reference"][fresh - 10, 2, 0:3])
+
+
+def test_loss_and_jitter_do_not_diverge_the_tuned_run(tuned):
+    sc = copy.deepcopy(tuned)
+    sc["link"].update(loss_probability=0.3, jitter_max=0.3)
+    res = simulate_formation(sc)
+    assert res["diverged_at"] is None and len(res["t"]) == 5001
+    assert np.all(np.isfinite(res["state"]))
+    t = res["t"]
+    err = np.linalg.norm((res["lam"] - res["lam_ref"])[:, :, 0:3], axis=2)
+    for t1 in (15.0, 30.0, 50.0):
+        window = (t > t1 - 1.0) & (t < t1 - 1e-9)
+        assert np.max(err[window, 1:]) < 0.1, t1
+    # The faults really act: many steps without a new packet (the follower's v_ref repeats exactly),
+    # and between packets the vehicle dead-reckons (its position reference moves at that v_ref).
+    ref = res["reference"]
+    for j in (1, 2):
+        stale = np.all(ref[1:, j, 3:6] == ref[:-1, j, 3:6], axis=1)[100:]
+        assert 0.25 < np.mean(stale) < 0.9, j
+        k = 100 + np.flatnonzero(stale)[:50] + 1
+        np.testing.assert_allclose(ref[k, j, 0:3] - ref[k - 1, j, 0:3], 0.01 * ref[k, j, 3:6], atol=1e-12)
+
+
+def test_link_faults_are_reproducible_with_the_seed(tuned):
+    sc = copy.deepcopy(tuned)
+    sc["sim"]["duration"] = 2.0
+    sc["link"].update(loss_probability=0.2, loss_burst_length=3.0, jitter_max=0.2)
+    a, b = simulate_formation(sc), simulate_formation(sc)
+    for key in ("state", "reference", "control", "failsafe"):
+        np.testing.assert_array_equal(a[key], b[key])
+    sc["sim"]["seed"] = 1
+    c = simulate_formation(sc)
+    assert not np.allclose(a["reference"][50:], c["reference"][50:])
+    sc["link"].update(loss_probability=0.0, jitter_max=0.0)
+    clean = simulate_formation(sc)
+    assert not np.allclose(a["state"][-1], clean["state"][-1])
+
+
+def test_link_outage_rows_are_checked(tuned):
+    sc = copy.deepcopy(tuned)
+    sc["sim"]["duration"] = 0.05
+    for bad in ([[4, 1.0, 2.0]], [[0, 1.0, 2.0]], [[2, 3.0, 1.0]], [[2, 1.0]]):
+        sc["events"]["link_outages"] = bad
+        with pytest.raises(ValueError):
+            simulate_formation(sc)

@@ -7,6 +7,8 @@
 namespace quadform {
 #define QUADFORM_INSTANTIATE(S)                \
   template class Fal<S>;                       \
+  template struct FhanConstants<S>;            \
+  template TrackingMetrics<S> tracking_metrics(const TrackingRecord<S>&, S, S); \
   template class TrackingDifferentiator<S>;    \
   template class Eso2<S>;                      \
   template class Eso3<S>;                      \

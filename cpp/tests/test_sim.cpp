@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include "quadform/sim/tracking_metrics.hpp"
 #include "quadform/sim/tracking_sim.hpp"
 
 namespace qf = quadform;
@@ -71,4 +72,35 @@ TEST(Simulation1, ScenarioRefusesBadFieldsByPath) {
   sc = qf::TrackingScenario<double>{};
   sc.sim.plant_substeps = 0;
   EXPECT_EQ(sc.validate()->field, "sim.plant_substeps");
+}
+
+// The metric definitions on a record made by hand: x sits at 0 until t = 2 s, then at the 1 m setpoint (in
+// the 2 % band from t = 2 s on); after 15 s it oscillates +-0.01 m; yaw has no step (no settling time).
+TEST(TrackingMetrics, DefinitionsOnAKnownRecord) {
+  qf::TrackingRecord<double> rec;
+  const long n = 2001;  // 20 s at 0.01 s
+  rec.allocate(n);
+  rec.rows = n;
+  rec.state.setZero();
+  rec.reference.setZero();
+  rec.control.setConstant(9.81);
+  rec.rotor_speed.setConstant(211.0);
+  for (long k = 0; k < n; ++k) {
+    const double t = 0.01 * double(k);
+    rec.t(k) = t;
+    rec.reference(k, qf::kX) = 1.0;
+    rec.state(k, qf::kX) = k < 200 ? 0.0 : 1.0 + (t >= 15.0 ? 0.01 * (k % 2 ? 1.0 : -1.0) : 0.0);
+  }
+  rec.rotor_speed(5, 2) = 350.0;
+  rec.state(7, qf::kPhi) = qf::deg_to_rad(3.0);
+  const auto m = qf::tracking_metrics(rec, 0.0, 350.0);
+  EXPECT_NEAR(m.axes[0].settling_time_2pct, 2.0, 1e-12);
+  EXPECT_NEAR(m.axes[0].p2p_ss, 0.02, 1e-12);
+  EXPECT_NEAR(m.axes[0].max_abs_ss, 0.01, 1e-12);
+  EXPECT_GT(m.axes[0].rms, 0.0);
+  EXPECT_TRUE(std::isnan(m.axes[3].settling_time_2pct));
+  EXPECT_EQ(m.axes[3].p2p_ss, 0.0);
+  EXPECT_EQ(m.rotor_limit_hits, 1);
+  EXPECT_NEAR(m.max_tilt_deg, 3.0, 1e-9);
+  EXPECT_EQ(m.thrust_min, 9.81);
 }

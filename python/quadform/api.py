@@ -12,7 +12,7 @@ from typing import Any, Iterable, Mapping
 import numpy as np
 
 from . import _core
-from .metrics import formation_metrics, tracking_metrics
+from .metrics import formation_metrics
 from .scenarios import ScenarioError, apply_overrides, build, fill, load_document, preset_path, to_plain
 
 KINDS = {"tracking": _core.TrackingScenario, "formation": _core.FormationScenario}
@@ -65,6 +65,7 @@ class FormationResult:
     lam, lam_ref : (n, N, 4) each vehicle relative to the current leader (eq 2; psi in rad); NaN for the leader
     leader : (n,) 0-based index of the leader
     separation : (n,) the smallest distance between two vehicles [m]
+    failsafe : (n, N) bool, True while a vehicle's link failsafe holds it in place
     metrics : dict, see :mod:`quadform.metrics`
     diverged, diverged_at; failed_leader, new_leader : 1-based vehicle numbers or None
     """
@@ -78,6 +79,7 @@ class FormationResult:
     lam_ref: np.ndarray | None
     leader: np.ndarray | None
     separation: np.ndarray | None
+    failsafe: np.ndarray | None
     diverged: bool
     diverged_at: float | None
     failed_leader: int | None
@@ -252,7 +254,7 @@ def run_batch(
 
 
 _ARRAYS = ("t", "state", "reference", "control", "rotor_speed", "disturbance_estimate_x", "lam", "lam_ref",
-           "leader", "separation")
+           "leader", "separation", "failsafe")
 
 
 def _drop_arrays(result) -> None:
@@ -262,12 +264,7 @@ def _drop_arrays(result) -> None:
 
 
 def _tracking_result(sc: _core.TrackingScenario, name: str, raw: dict) -> TrackingResult:
-    plant = sc.plant
-    metrics = tracking_metrics(
-        raw["t"], raw["state"], raw["reference"], raw["control"], raw["rotor_speed"],
-        (plant.rotor_speed_min, plant.rotor_speed_max), raw["diverged_at"],
-    )
-    metrics = {"preset": name, "eso": sc.control.eso, **metrics}
+    metrics = {"preset": name, "eso": sc.control.eso, **raw["metrics"]}  # computed by the compiled engine
     return TrackingResult(
         t=raw["t"], state=raw["state"], reference=raw["reference"], control=raw["control"],
         rotor_speed=raw["rotor_speed"], disturbance_estimate_x=raw["disturbance_estimate_x"],
@@ -294,7 +291,8 @@ def _formation_result(sc: _core.FormationScenario, name: str, raw: dict) -> Form
         "formation_internal_multiplier": [fp.internal_loop_multiplier(c, h) for c in range(4)],
     }
     return FormationResult(
-        t=raw["t"], **shaped, leader=raw["leader"], separation=raw["separation"], diverged=raw["diverged"],
+        t=raw["t"], **shaped, leader=raw["leader"], separation=raw["separation"],
+        failsafe=raw["failsafe"].astype(bool), diverged=raw["diverged"],
         diverged_at=raw["diverged_at"], failed_leader=failed, new_leader=new, metrics=metrics, preset=name,
         predictor=fp.predictor, core=sc,
     )

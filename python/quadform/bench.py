@@ -48,14 +48,15 @@ TARGETS = {
 
 # Google Benchmark names (cpp/bench) shown in the table, with the ADRC-step target where it applies.
 _CPP_ROWS = [
-    ("BM_Fal/alpha_x100:50/outer:1", "fal, alpha 0.5, |e| > delta", "adrc"),
-    ("BM_Fal/alpha_x100:50/outer:0", "fal, alpha 0.5, |e| <= delta", "adrc"),
-    ("BM_Fal/alpha_x100:65/outer:1", "fal, alpha 0.65, |e| > delta", "adrc"),
-    ("BM_Fal/alpha_x100:65/outer:0", "fal, alpha 0.65, |e| <= delta", "adrc"),
+    ("BM_Fal/alpha_x100:50/outer:1", "fal, alpha 0.5, abs(e) > delta", "adrc"),
+    ("BM_Fal/alpha_x100:50/outer:0", "fal, alpha 0.5, abs(e) <= delta", "adrc"),
+    ("BM_Fal/alpha_x100:65/outer:1", "fal, alpha 0.65, abs(e) > delta", "adrc"),
+    ("BM_Fal/alpha_x100:65/outer:0", "fal, alpha 0.65, abs(e) <= delta", "adrc"),
     ("BM_FalFreeFunction/alpha_x100:50", "fal(e, alpha, delta) free function, alpha 0.5", None),
     ("BM_FalFreeFunction/alpha_x100:65", "fal(e, alpha, delta) free function, alpha 0.65", None),
     ("BM_Fhan", "fhan", "adrc"),
-    ("BM_TdStep", "TD step (eq 11)", "adrc"),
+    ("BM_TdStep", "TD step (eq 11), one TD: a serial chain, its latency", "adrc"),
+    ("BM_TdStepThreeInterleaved", "TD step, 3 independent TDs stepped together (time of 3)", "adrc_td3"),
     ("BM_Eso2Step", "ESO2 step (eq 23, Table 1)", "adrc"),
     ("BM_Eso3Step", "ESO3 step (eq 27, Table 1)", "adrc"),
     ("BM_TrackingControllerStepArranged", "TrackingController::step, arranged setpoint", None),
@@ -407,6 +408,9 @@ def _targets(r: dict) -> list[dict]:
         if kind == "adrc":
             v = cpp.get(key, {}).get("time_s")
             add(f"C++ {label}", None if v is None else v * 1e9, TARGETS["adrc_step_ns"], True, "ns")
+        elif kind == "adrc_td3":
+            v = cpp.get(key, {}).get("per_td")
+            add(f"C++ {label}", None if v is None else v * 1e9, TARGETS["adrc_step_ns"], True, "ns per TD")
     v = r["per_vehicle_step"]["quadform_google_benchmark_per_step_s"]
     add("C++ closed loop per vehicle per control period", None if v is None else v * 1e6,
         TARGETS["closed_loop_step_us"], True, "us")
@@ -437,7 +441,7 @@ def _cpp_rows(cpp_json: dict) -> dict:
         row: dict[str, Any] = {"label": label, "time_s": t}
         for b in cpp_json.get("benchmarks", []):
             if b.get("name") == key:
-                for counter in ("per_step", "per_vehicle_step", "items_per_second"):
+                for counter in ("per_step", "per_vehicle_step", "per_td", "items_per_second"):
                     if counter in b:
                         row[counter] = float(b[counter])
         out[key] = row
@@ -471,10 +475,11 @@ def markdown(r: dict) -> str:
         if c is None:
             continue
         value = _fmt_time(c["time_s"])
-        for counter in ("per_step", "per_vehicle_step"):
+        per = {"per_step": "step", "per_vehicle_step": "vehicle-step", "per_td": "TD"}
+        for counter, what in per.items():
             if counter in c:
-                value += f" ({_fmt_time(c[counter])} per {'vehicle-' if counter == 'per_vehicle_step' else ''}step)"
-        name = f"C++ {label}" if kind == "adrc" else (
+                value += f" ({_fmt_time(c[counter])} per {what})"
+        name = f"C++ {label}" if kind in ("adrc", "adrc_td3") else (
             "C++ closed loop per vehicle per control period" if kind == "closed_loop" else None)
         row(f"C++ (Google Benchmark): {label}", value, name)
     if not r["cpp"]:
@@ -514,17 +519,18 @@ def markdown(r: dict) -> str:
             f"({_fmt_time(b['threads_2_s'])})")
         row("run_batch speed-up, 2 threads vs 1", _fmt_ratio(b["speedup_2_vs_1"]), bname)
         if "serial_compiled_runs_s" in b:
-          row(f"the same {b['runs']} runs one by one: scenarios built in Python / compiled runs / metrics and "
-            "results", " / ".join(_fmt_time(b[k]) for k in ("serial_build_scenarios_s", "serial_compiled_runs_s",
-                                                              "serial_metrics_results_s")))
+            parts = ("serial_build_scenarios_s", "serial_compiled_runs_s", "serial_metrics_results_s")
+            row(f"the same {b['runs']} runs one by one, 1 thread: scenarios built in Python / compiled runs / "
+                "metrics and results", " / ".join(_fmt_time(b[k]) for k in parts))
     else:
         row(f"run_batch, {b['runs']} Simulation-1 runs, 1 and 2 threads", b["note"], bname)
     b10 = r["batch_10000"]
+    b10_name = "10,000 Simulation-1 runs through run_batch"
     if b10.get("available"):
-        row("10,000 Simulation-1 runs through run_batch (all cores)",
-            f"{_fmt_time(b10['seconds'])} ({b10['runs_per_s']:,.0f} runs/s)", "10,000 Simulation-1 runs through run_batch")
+        row(f"{b10_name} (all cores, keep_arrays=False)",
+            f"{_fmt_time(b10['seconds'])} ({b10['runs_per_s']:,.0f} runs/s)", b10_name)
     else:
-        row("10,000 Simulation-1 runs through run_batch", b10["note"], "10,000 Simulation-1 runs through run_batch")
+        row(b10_name, b10["note"], b10_name)
 
     f = r["formation_100"]
     ftag = f"leader + {f['followers']} followers, {f['duration_s']:g} s"

@@ -1,9 +1,11 @@
-"""The ``quadform`` command line: ``tracking`` (Simulation 1), ``formation`` (Simulation 2) and ``paper`` (the
-main job: both simulations with both presets, the predictor study and the leader failure)."""
+"""The ``quadform`` command line: ``tracking`` (Simulation 1), ``formation`` (Simulation 2), ``paper`` (the
+main job: both simulations with both presets, the predictor study and the leader failure), ``sweep`` (grids of
+runs on the batch engine, :mod:`quadform.sweep`) and ``bench`` (:mod:`quadform.bench`)."""
 
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
 import sys
 from pathlib import Path
@@ -174,11 +176,22 @@ def build_parser() -> argparse.ArgumentParser:
     a = sub.add_parser("paper", help="the main job: both simulations, both presets, figures and metrics")
     a.add_argument("--out", default="out", help="output folder (default: out)")
     a.set_defaults(func=_cmd_paper)
+
+    # Commands with a parser of their own: every argument after the command name is forwarded to it.
+    for name, module, text in (("sweep", "sweep", "grids of runs on the batch engine (quadform sweep --help)"),
+                               ("bench", "bench", "timings of the compiled engine (quadform bench --help)")):
+        s = sub.add_parser(name, help=text, add_help=False)
+        s.set_defaults(func=lambda args, m=module: importlib.import_module(f"quadform.{m}").main(args.rest))
     return p
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    parser = build_parser()
+    args, rest = parser.parse_known_args(argv)
+    if args.command in ("sweep", "bench"):
+        args.rest = rest
+    elif rest:
+        parser.error(f"unrecognized arguments: {' '.join(rest)}")
     try:
         return args.func(args)
     except ValueError as exc:  # bad input: one clear line, no traceback

@@ -26,3 +26,4 @@
 #include "quadform/formation/trajectory.hpp"
 #include "quadform/sim/formation_sim.hpp"
 #include "quadform/sim/batch.hpp"
+#include "quadform/sim/tracking_metrics.hpp"

@@ -9,7 +9,8 @@ Written from the paper and docs/algorithm.md section 5 only (independent of the 
   eq 13);
 * the per-channel pair controller of the ground station: :func:`pair_reset`, :func:`pair_step`
   (ESO eq 8, law eq 9, TD eq 11, predictor eq 12 with the predictor switch);
-* the radio link: :func:`link_delay_steps`, :class:`Link`;
+* the radio link: :func:`link_delay_steps`, :class:`Link` (delay, jitter, newest packet by stamp),
+  :class:`LossModel` / :func:`loss_pattern` (independent or Gilbert-Elliott burst loss), :func:`link_rng`;
 * leader trajectories (:func:`leader_reference`: ramp, circle, waypoints), the formation schedule
   (:func:`schedule_index`, :func:`schedule_table`), leader failure (:func:`select_new_leader`,
   :func:`remap_offsets`);
@@ -25,6 +26,12 @@ control period draws one ``standard_normal((N, 4))`` array (x, y, z, psi per veh
 order), scaled by ``position_std`` [m] for x, y, z and by ``yaw_std_deg`` (converted to rad) for psi,
 added to the ground station's measurement only (the vehicles fly on their true state).  The C++ uses
 another generator, so runs with noise are comparable only statistically.
+
+Link faults (section ``link`` and ``events.link_outages``, off in the presets): each vehicle's link has
+its own generator, ``numpy.random.default_rng((sim.seed, vehicle number from 1))``, drawn once per
+packet sent for the loss (if ``loss_probability > 0``) and then once for the jitter (if
+``jitter_max > 0``); nothing is drawn for a packet not sent (an outage).  Again the C++ draws from
+another generator: only runs without loss and jitter are compared bit for bit.
 """
 
 from __future__ import annotations
@@ -58,6 +65,10 @@ __all__ = [
     "pair_reset",
     "pair_step",
     "link_delay_steps",
+    "gilbert_elliott_probabilities",
+    "LossModel",
+    "loss_pattern",
+    "link_rng",
     "Link",
     "LINK_CAPACITY",
     "leader_reference",
@@ -309,33 +320,140 @@ def link_delay_steps(tau: float, h: float) -> int:
     return max(0, int(math.ceil(tau / h - 1e-9)))
 
 
+def gilbert_elliott_probabilities(loss_probability: float, burst_length: float) -> tuple[float, float]:
+    """``(enter, leave)`` of the two-state burst-loss chain for a long-run loss ``L`` and a mean burst ``B``.
+
+    ``leave = 1 / B`` (the lossy state is left with that probability per packet, so a burst lasts ``B``
+    packets on average) and ``enter = L / (B (1 - L))`` (so that the stationary lossy fraction
+    ``enter / (enter + leave)`` is ``L``).  Needs ``enter <= 1``, i.e. ``L <= B / (1 + B)``.
+    """
+    L, B = float(loss_probability), float(burst_length)
+    if not (0.0 <= L < 1.0):
+        raise ValueError(f"link.loss_probability must be in [0, 1), got {L}")
+    if not (B >= 1.0) or not math.isfinite(B):
+        raise ValueError(f"link.loss_burst_length must be finite and >= 1, got {B}")
+    enter, leave = L / (B * (1.0 - L)), 1.0 / B
+    if enter > 1.0:
+        raise ValueError(f"link.loss_probability {L} is not reachable with bursts of mean length {B} "
+                         f"(needs L <= B / (1 + B))")
+    return enter, leave
+
+
+class LossModel:
+    """Packet loss of one link (docs/algorithm.md section 5, "Link faults").
+
+    ``burst_length == 1``: each packet is lost independently with probability ``L`` (``u < L``).
+    ``burst_length B > 1``: Gilbert-Elliott, a good and a lossy state; per packet the chain first moves
+    (lossy -> good with ``1 / B``, good -> lossy with ``L / (B (1 - L))``), then the packet is lost iff the
+    chain is in the lossy state.  The chain starts in the good state.  One uniform ``u`` in [0, 1) per
+    packet (:meth:`lost`).
+    """
+
+    def __init__(self, loss_probability: float = 0.0, burst_length: float = 1.0):
+        self.enter, self.leave = gilbert_elliott_probabilities(loss_probability, burst_length)
+        self.probability = float(loss_probability)
+        self.independent = float(burst_length) == 1.0
+        self.bad = False
+
+    @property
+    def active(self) -> bool:
+        return self.probability > 0.0
+
+    def lost(self, u: float) -> bool:
+        if self.independent:
+            return bool(u < self.probability)
+        if self.bad:
+            self.bad = not (u < self.leave)
+        else:
+            self.bad = bool(u < self.enter)
+        return self.bad
+
+
+def loss_pattern(loss_probability: float, burst_length: float, n: int, rng) -> np.ndarray:
+    """``n`` packets through a fresh :class:`LossModel`: bool (n,), True where a packet is lost.
+
+    ``rng``: a ``numpy.random.Generator`` (or a seed), one ``rng.random()`` per packet."""
+    if not isinstance(rng, np.random.Generator):
+        rng = np.random.default_rng(rng)
+    model = LossModel(loss_probability, burst_length)
+    return np.array([model.lost(u) for u in rng.random(int(n))], dtype=bool)
+
+
+def link_rng(seed: int, vehicle_number: int) -> np.random.Generator:
+    """The generator of vehicle ``vehicle_number``'s link (numbered from 1): ``default_rng((seed, number))``.
+
+    (The compiled engine uses another generator: runs with loss or jitter agree only statistically.)"""
+    return np.random.default_rng((int(seed), int(vehicle_number)))
+
+
 class Link:
     """One vehicle's radio link: packets sent at step k arrive at step ``k + n``.
 
-    A packet is an array ``[stamp, p_ref(3), v_ref(3), a_ref(3), psi_ref, r_ref, r_ref']``.  The
-    buffer holds at most :data:`LINK_CAPACITY` packets in flight.  :meth:`receive` delivers every
-    packet due and returns the newest one received so far (by stamp); before the first arrives it
-    returns ``initial`` (the vehicle's initial position and yaw, zero rates).
+    A packet is an array ``[stamp, p_ref(3), v_ref(3), a_ref(3), psi_ref, r_ref, r_ref']``.  Without
+    faults ``n = n_delay`` for every packet.  With ``jitter_max > 0`` (needs ``tau`` and ``h``) each packet
+    gets its own ``n = ceil((tau + U[0, jitter_max]) / h - 1e-9)``; with a :class:`LossModel` some are
+    dropped.  Per packet sent, the link draws (from ``rng``) first the loss uniform (if loss is on), then
+    the jitter uniform (if jitter is on; drawn for a lost packet too).  The buffer holds at most
+    :data:`LINK_CAPACITY` packets in flight (the largest delay must be below it).
+
+    :meth:`receive` delivers every packet due and returns the newest one received so far (by stamp; an
+    older one arriving late is ignored); before the first arrives it returns ``initial`` (the vehicle's
+    initial position and yaw, zero rates).  ``arrival_step`` is the step at which the current packet was
+    received (0 before the first), ``fresh`` whether the last :meth:`receive` brought a newer packet.
     """
 
-    def __init__(self, n_delay: int, initial, capacity: int = LINK_CAPACITY):
-        if n_delay >= capacity:
-            raise ValueError(f"link delay of {n_delay} steps exceeds the buffer capacity of {capacity} packets")
+    def __init__(self, n_delay: int, initial, capacity: int = LINK_CAPACITY, *, tau: float | None = None,
+                 h: float | None = None, jitter_max: float = 0.0, loss: LossModel | None = None, rng=None):
         self.n_delay = int(n_delay)
         self.capacity = int(capacity)
+        self.jitter_max = float(jitter_max)
+        if self.jitter_max < 0.0 or not math.isfinite(self.jitter_max):
+            raise ValueError(f"link.jitter_max must be finite and >= 0, got {jitter_max}")
+        if self.jitter_max > 0.0:
+            if tau is None or h is None:
+                raise ValueError("a link with jitter needs its tau and h")
+            self.tau, self.h = float(tau), float(h)
+            n_max = link_delay_steps(self.tau + self.jitter_max, self.h)
+        else:
+            n_max = self.n_delay
+        if n_max >= capacity:
+            raise ValueError(f"link delay of {n_max} steps exceeds the buffer capacity of {capacity} packets")
+        self.loss = loss if loss is not None and loss.active else None
+        if (self.loss is not None or self.jitter_max > 0.0) and rng is None:
+            raise ValueError("a link with loss or jitter needs a generator")
+        self.rng = rng
         self.current = np.asarray(initial, dtype=float).copy()
-        self._queue: deque = deque()
+        self.arrival_step = 0
+        self.fresh = False
+        self._queue: list = []  # (arrival step, packet), in sending order
 
-    def send(self, k: int, packet) -> None:
+    def send(self, k: int, packet) -> bool:
+        """Hand the packet of step ``k`` to the link; False if it is lost."""
+        lost = self.loss.lost(self.rng.random()) if self.loss is not None else False
+        if self.jitter_max > 0.0:
+            n = link_delay_steps(self.tau + self.jitter_max * self.rng.random(), self.h)
+        else:
+            n = self.n_delay
+        if lost:
+            return False
         if len(self._queue) >= self.capacity:
             raise RuntimeError("link buffer full")
-        self._queue.append((k + self.n_delay, np.asarray(packet, dtype=float).copy()))
+        self._queue.append((k + n, np.asarray(packet, dtype=float).copy()))
+        return True
 
     def receive(self, k: int) -> np.ndarray:
-        while self._queue and self._queue[0][0] <= k:
-            _, packet = self._queue.popleft()
-            if packet[0] >= self.current[0]:
-                self.current = packet
+        self.fresh = False
+        if self._queue:
+            keep = []
+            for due, packet in self._queue:
+                if due > k:
+                    keep.append((due, packet))
+                elif packet[0] > self.current[0]:
+                    self.current = packet
+                    self.fresh = True
+            self._queue = keep
+        if self.fresh:
+            self.arrival_step = k
         return self.current
 
 
@@ -496,6 +614,23 @@ def formation_params(scenario) -> dict:
     t0s, offsets = schedule_table(sc.get("schedule", []), n)
     noise = sc.get("noise", {})
     events = sc.get("events", {})
+    link = sc.get("link", {})
+    leash = float(sc["formation"].get("reference_leash", math.inf))
+    if not (leash > 0.0):
+        raise ValueError(f"formation.reference_leash must be > 0 (inf: off), got {leash}")
+    timeout = float(link.get("failsafe_timeout", 0.5))
+    if not (timeout > 0.0):
+        raise ValueError(f"link.failsafe_timeout must be > 0, got {timeout}")
+    outages = []
+    for row in events.get("link_outages", []) or []:
+        if len(row) != 3:
+            raise ValueError(f"events.link_outages rows are [vehicle, start, end], got {row!r}")
+        number, start, end = float(row[0]), float(row[1]), float(row[2])
+        if number != int(number) or not (1 <= int(number) <= n):
+            raise ValueError(f"events.link_outages: vehicle {row[0]!r} is not one of 1..{n}")
+        if not (end >= start):
+            raise ValueError(f"events.link_outages: end {end} before start {start}")
+        outages.append((int(number) - 1, start, end))
     return {
         "tracking": tp,
         "h": h,
@@ -511,6 +646,12 @@ def formation_params(scenario) -> dict:
         "position_std": float(noise.get("position_std", 0.0)),
         "yaw_std": math.radians(float(noise.get("yaw_std_deg", 0.0))),
         "leader_failure_at": float(events.get("leader_failure_at", math.inf)),
+        "reference_leash": leash,
+        "loss_probability": float(link.get("loss_probability", 0.0)),
+        "loss_burst_length": float(link.get("loss_burst_length", 1.0)),
+        "jitter_max": float(link.get("jitter_max", 0.0)),
+        "failsafe_timeout": timeout,
+        "link_outages": outages,  # (0-based vehicle, start, end)
     }
 
 
@@ -532,7 +673,21 @@ def simulate_formation(scenario, predictor: bool = True, leader_failure_at: floa
     ``lam`` and ``lam_ref`` (n, N, 4: true lambda and its reference w.r.t. the current leader, psi in
     rad; NaN rows for the current leader and a failed vehicle), ``leader`` (n,) int (0-based),
     ``diverged_at`` (float or None), and extras: ``u_formation`` (n, N, 4: eq 12's u sent to each
-    follower, NaN otherwise), ``delay_steps`` (N,), ``failure_step`` (int or None).
+    follower, NaN otherwise), ``delay_steps`` (N,), ``failure_step`` (int or None), ``failsafe`` (n, N)
+    bool (True while a vehicle's link failsafe holds it), ``ground_reference`` (n, N, 4: the ground
+    station's integrated ``p_ref, psi_ref`` of each follower as sent at row k, after the leash; NaN for
+    the leader and failed vehicles).
+
+    Link faults (docs/algorithm.md section 5): no packet is sent to a vehicle while
+    ``start <= t_k < end`` of one of its ``events.link_outages`` rows (to 1e-9 s); packets are lost and
+    jittered per :class:`Link`.  A vehicle flies its newest packet (by stamp) on from the sample time it
+    arrived, ``p = p_ref + (t_k - t_arrival) v_ref``, ``psi = psi_ref + (t_k - t_arrival) r_ref`` (the
+    recorded reference is this flown one).  Failsafe: when nothing new has arrived for
+    ``link.failsafe_timeout`` (``t_k - t_last > timeout - 1e-9``, ``t_last`` the arrival of the newest
+    packet, 0 before the first), it holds its true position and yaw of the step it engages (zero
+    velocity, acceleration and rates) until a newer packet arrives; a failed leader holds anyway and is
+    never in failsafe.  Leash (``formation.reference_leash``): before it is sent at step k, a follower's
+    ``p_ref(k)`` is pulled to ``p_meas(k) + lead leash / |lead|`` when ``|lead| = |p_ref - p_meas| > leash``.
     """
     fp = formation_params(scenario)
     tp = fp["tracking"]
@@ -567,7 +722,25 @@ def simulate_formation(scenario, predictor: bool = True, leader_failure_at: floa
 
     state = fp["state0"].copy()
     memories = [controller_reset(state[i]) for i in range(n_veh)]
-    links = [Link(int(fp["delay_steps"][i]), _initial_packet(state[i])) for i in range(n_veh)]
+    links = [
+        Link(int(fp["delay_steps"][i]), _initial_packet(state[i]), tau=float(fp["delay"][i]), h=h,
+             jitter_max=fp["jitter_max"], loss=LossModel(fp["loss_probability"], fp["loss_burst_length"]),
+             rng=link_rng(fp["seed"], i + 1))
+        for i in range(n_veh)
+    ]
+    leash = fp["reference_leash"]
+    timeout = fp["failsafe_timeout"]
+    failsafe_hold: list[np.ndarray | None] = [None] * n_veh  # the failsafe's fixed reference, while on
+    failsafe_rec = np.zeros((rows, n_veh), dtype=bool)
+    ground_rec = np.full((rows, n_veh, 4), np.nan)  # the station's p_ref, psi_ref after step k (followers)
+
+    def link_down(i: int, t: float) -> bool:
+        return any(v == i and t >= start - _T_EPS and not (t >= end - _T_EPS) for v, start, end in
+                   fp["link_outages"])
+
+    def send(i: int, k: int, packet) -> None:
+        if not link_down(i, k * h):
+            links[i].send(k, packet)
     offsets = fp["offsets"].copy()
     p_ref = state[:, 0:3].copy()           # the ground station's integrated follower references
     psi_ref = state[:, 8].copy()
@@ -627,8 +800,16 @@ def simulate_formation(scenario, predictor: bool = True, leader_failure_at: floa
                     pair_mem[j], pout = pair_step(pair_mem[j], lam_m, offsets[iv, j], pp, fp["delay"][j])
                     vel = to_earth_frame(pout["u"], psi_l)
                     acc = to_earth_frame(pout["u_dot"], psi_l)
+                    # The leash: the reference sent at step k stays within `leash` of the follower as
+                    # measured at step k (docs/algorithm.md section 5).
+                    lead = p_ref[j] - meas[j, 0:3]
+                    dist = math.sqrt(float(lead @ lead))
+                    if dist > leash:
+                        p_ref[j] = meas[j, 0:3] + lead * (leash / dist)
                     packet = np.concatenate([[t_k], p_ref[j], vel[0:3], acc[0:3], [psi_ref[j], vel[3], acc[3]]])
-                    links[j].send(k, packet)
+                    send(j, k, packet)
+                    ground_rec[k, j, 0:3] = p_ref[j]
+                    ground_rec[k, j, 3] = psi_ref[j]
                     p_ref[j] = p_ref[j] + h * vel[0:3]
                     psi_ref[j] = psi_ref[j] + h * vel[3]
                     v_cmd_last[j] = vel
@@ -636,13 +817,31 @@ def simulate_formation(scenario, predictor: bool = True, leader_failure_at: floa
                 traj = leader_reference(fp["leader"], t_k)
                 traj[0:3] += shift[0:3]
                 traj[9] += shift[3]
-                links[leader].send(k, np.concatenate([[t_k], traj]))
+                send(leader, k, np.concatenate([[t_k], traj]))
                 p_ref[leader], psi_ref[leader] = traj[0:3], traj[9]
                 v_cmd_last[leader] = traj[[3, 4, 5, 10]]
 
-                # 3-4. Links deliver; every vehicle's tracking controller on its own true state.
+                # 3-4. Links deliver (newest packet by stamp, dead reckoning between packets, the
+                # failsafe); every vehicle's tracking controller on its own true state.
                 for i in range(n_veh):
-                    ff = hold[i] if i in hold else links[i].receive(k)[1:]
+                    if i in hold:  # a failed leader: its fixed reference, never the failsafe
+                        ff = hold[i]
+                    else:
+                        ff = links[i].receive(k)[1:].copy()
+                        if links[i].fresh:
+                            failsafe_hold[i] = None
+                        elif t_k - links[i].arrival_step * h > timeout - _T_EPS:
+                            if failsafe_hold[i] is None:
+                                failsafe_hold[i] = np.concatenate(
+                                    [state[i, 0:3], np.zeros(6), [state[i, 8], 0.0, 0.0]]
+                                )
+                        if failsafe_hold[i] is not None:
+                            ff = failsafe_hold[i].copy()
+                            failsafe_rec[k, i] = True
+                        else:
+                            dt = t_k - links[i].arrival_step * h
+                            ff[0:3] = ff[0:3] + dt * ff[3:6]
+                            ff[9] = ff[9] + dt * ff[10]
                     memories[i], out = controller_step(memories[i], state[i], None, tp, eso=eso, feedforward=ff)
                     ref_rec[k, i] = [ff[0], ff[1], ff[2], ff[3], ff[4], ff[5],
                                      out["phi_d"], out["theta_d"], ff[9], 0.0, 0.0, ff[10]]
@@ -685,4 +884,6 @@ def simulate_formation(scenario, predictor: bool = True, leader_failure_at: floa
         "u_formation": u_rec[:n_rows],
         "delay_steps": fp["delay_steps"].copy(),
         "failure_step": failure_step,
+        "failsafe": failsafe_rec[:n_rows],
+        "ground_reference": ground_rec[:n_rows],
     }

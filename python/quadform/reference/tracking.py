@@ -111,6 +111,8 @@ def tracking_params(scenario) -> dict:
         "substeps": int(sim.get("plant_substeps", 1)),
         "eso": bool(control.get("eso", True)),
         "tilt_max": math.radians(float(control.get("tilt_max_deg", 30.0))),
+        # section 3 step 6: the yaw channel's r_d is clamped to +-yaw_rate_max (no limit when not given)
+        "yaw_rate_max": math.radians(float(control.get("yaw_rate_max_deg", math.inf))),
         "td": {k: float(v) for k, v in control["td"].items()},
         "outer": {k: float(v) for k, v in control["outer"].items()},
         "inner": {k: float(v) for k, v in control["inner"].items()},
@@ -279,12 +281,17 @@ def controller_step(memory: dict, state, setpoint, params: dict, eso: bool = Tru
         ang_d, ang_d1, ang_d2 = ang_d.copy(), ang_d1.copy(), ang_d2.copy()
         ang_d[2], ang_d1[2], ang_d2[2] = ff[9], ff[10], ff[11]
 
-    # 6. Attitude, back-stepping (eq 29-31): e1 = angle - a_d, rate_d = -k1 e1 + a_d'.
+    # 6. Attitude, back-stepping (eq 29-31): e1 = angle - a_d, rate_d = -k1 e1 + a_d'; the yaw
+    #    channel's r_d clamped to +-yaw_rate_max (not in the paper).
+    yaw_rate_max = params.get("yaw_rate_max", math.inf)
+
     def attitude_torque(angle, rate, idx, k1, k2, inertia, coriolis, sigma, wrap=False):
         e1 = angle - ang_d[idx]
         if wrap:
             e1 = float(wrap_angle(e1))
         rate_d = -k1 * e1 + ang_d1[idx]
+        if idx == 2:
+            rate_d = min(yaw_rate_max, max(-yaw_rate_max, rate_d))
         return inertia * (
             coriolis - sigma + ang_d2[idx] - e1 - k1 * (rate - ang_d1[idx]) - k2 * (rate - rate_d)
         )

@@ -19,8 +19,8 @@ struct TdParams {
     detail::Checker c;
     c.positive("r", r).positive("h", h).positive("h0", h0);
     c.require(h0 >= h, "h0",
-              "= " + std::to_string(double(h0)) + " is out of range: allowed [h, inf) with h = " +
-                  std::to_string(double(h)) + " s (a filter factor below the sample period chatters)");
+              "= " + detail::num(double(h0)) + " is out of range: allowed [h, inf) with h = " +
+                  detail::num(double(h)) + " s (a filter factor below the sample period chatters)");
     return c.result();
   }
 };
@@ -34,12 +34,13 @@ class TrackingDifferentiator {
  public:
   TrackingDifferentiator() = default;
   explicit TrackingDifferentiator(const TdParams<Scalar>& p, bool wrap_error = false) noexcept
-      : p_(p), wrap_(wrap_error) {}
+      : p_(p), fhan_(p.r, p.h0), wrap_(wrap_error) {}
 
   /// Keeps the previous parameters and returns the error if `p` is invalid.
   Validation configure(const TdParams<Scalar>& p, bool wrap_error = false) {
     if (auto err = p.validate()) return err;
     p_ = p;
+    fhan_ = FhanConstants<Scalar>(p.r, p.h0);
     wrap_ = wrap_error;
     return std::nullopt;
   }
@@ -62,7 +63,7 @@ class TrackingDifferentiator {
     if (!std::isfinite(v)) return false;
     Scalar e = x1_ - v;
     if (wrap_) e = wrap_angle(e);
-    a_ = fhan(e, x2_, p_.r, p_.h0);
+    a_ = fhan_(e, x2_);
     x1_ += p_.h * x2_;
     x2_ += p_.h * a_;
     return true;
@@ -75,6 +76,7 @@ class TrackingDifferentiator {
 
  private:
   TdParams<Scalar> p_{};
+  FhanConstants<Scalar> fhan_{Scalar(1), Scalar(0.05)};
   bool wrap_{false};
   Scalar x1_{0}, x2_{0}, a_{0};
 };

@@ -2,6 +2,8 @@
 #pragma once
 
 #include <cmath>
+#include <cstdint>
+#include <random>
 #include <string>
 
 #include "quadform/detail/validate.hpp"
@@ -21,38 +23,85 @@ struct ReferencePacket {
   Scalar yaw_acceleration{0};                             ///< [rad/s^2]
 };
 
+/// Faults of a link (section `link` of a scenario): loss, in bursts or not, and jitter; and how long a vehicle
+/// waits without hearing anything before its failsafe holds position. All off by default (the paper's link).
+template <typename Scalar>
+struct LinkParams {
+  Scalar loss_probability{0};   ///< fraction of packets lost in the long run, [0, 1)
+  Scalar loss_burst_length{1};  ///< mean number of packets in a run of losses, [1, inf); 1: independent losses
+  Scalar jitter_max{0};         ///< [s] each packet's delay is tau + U[0, jitter_max], [0, inf)
+  Scalar failsafe_timeout{Scalar(0.5)};  ///< [s] silence after which a vehicle holds its position, (0, inf]
+
+  Validation validate() const {
+    detail::Checker c;
+    c.in_range("loss_probability", loss_probability, 0.0, 1.0, false, true);
+    c.in_range("loss_burst_length", loss_burst_length, 1.0, INFINITY, false, true);
+    c.non_negative("jitter_max", jitter_max);
+    c.require(failsafe_timeout > Scalar(0), "failsafe_timeout",
+              "= " + detail::num(double(failsafe_timeout)) + " is out of range: allowed (0, inf]");
+    if (c.ok() && loss_burst_length > Scalar(1)) {
+      // Gilbert-Elliott: leave the lossy state with q = 1/B, enter it with p = L q / (1 - L) <= 1.
+      const double q = 1.0 / double(loss_burst_length);
+      const double p = double(loss_probability) * q / (1.0 - double(loss_probability));
+      c.require(p <= 1.0, "loss_burst_length",
+                "= " + detail::num(double(loss_burst_length)) + " is too short for loss_probability = " +
+                    detail::num(double(loss_probability)) + ": allowed [L / (1 - L), inf)");
+    }
+    return c.result();
+  }
+};
+
 /// A one-way link with delay `tau`: a packet sent at step k is delivered at step `k + ceil(tau/h - 1e-9)`
-/// (the first sample at or after `t_k + tau`). The receiver takes the newest packet by stamp among those
-/// delivered. Each packet carries its own delivery step, so per-packet delays (jitter) and drops (loss) fit
-/// without changing the receiving side. A full buffer drops its oldest packet.
+/// (the first sample at or after `t_k + tau`), or with jitter `j ~ U[0, jitter_max]` at
+/// `k + ceil((tau + j)/h - 1e-9)`; the loss model may drop it. The receiver takes the newest packet by stamp
+/// among those delivered, so packets that arrive out of order never replace a newer one. A full buffer drops
+/// its oldest packet. The faults draw from the link's own generator, seeded at configuration.
 template <typename Scalar, int Capacity = 256>
 class Link {
  public:
   static constexpr int capacity = Capacity;
 
-  /// Validation of a delay for this link's capacity at control period h.
-  static Validation validate_delay(Scalar tau, Scalar h) {
+  /// Validation of a delay (plus the largest jitter) for this link's capacity at control period h.
+  static Validation validate_delay(Scalar tau, Scalar h, Scalar jitter_max = Scalar(0)) {
     detail::Checker c;
-    c.in_range("delay", tau, 0.0, double(Capacity - 1) * double(h), false, false);
+    const double cap = double(Capacity - 1) * double(h);
+    c.in_range("delay", tau, 0.0, cap - double(jitter_max), false, false);
     return c.result();
   }
 
-  /// Requires validate_delay(tau, h) to pass.
-  void configure(Scalar tau, Scalar h) noexcept {
-    delay_steps_ = static_cast<long>(std::ceil(double(tau) / double(h) - 1e-9));
-    if (delay_steps_ < 0) delay_steps_ = 0;
+  /// Requires validate_delay(tau, h, faults.jitter_max) and faults.validate() to pass. `seed` seeds the faults.
+  void configure(Scalar tau, Scalar h, const LinkParams<Scalar>& faults = LinkParams<Scalar>{},
+                 std::uint64_t seed = 0) noexcept {
+    h_ = h;
+    tau_ = tau;
+    delay_steps_ = steps_for(tau);
+    faults_ = faults;
+    const double q = 1.0 / double(faults.loss_burst_length);
+    leave_bad_ = q;
+    enter_bad_ = double(faults.loss_probability) * q / (1.0 - double(faults.loss_probability));
+    seed_ = seed;
     reset();
   }
   void reset() noexcept {
     head_ = 0;
     count_ = 0;
     have_newest_ = false;
+    bad_ = false;
+    rng_.seed(seed_);
+    uniform_.reset();
   }
 
   long delay_steps() const noexcept { return delay_steps_; }
 
-  /// Sends at step k; delivered at step k + delay_steps().
-  void send(const ReferencePacket<Scalar>& p, long k) noexcept { push(p, k + delay_steps_); }
+  /// Sends at step k: delivered at step k + delay_steps() (plus its jitter), unless the loss model drops it.
+  void send(const ReferencePacket<Scalar>& p, long k) noexcept {
+    if (faults_.loss_probability > Scalar(0) && lost()) return;
+    long steps = delay_steps_;
+    if (faults_.jitter_max > Scalar(0)) {
+      steps = steps_for(tau_ + faults_.jitter_max * Scalar(uniform_(rng_)));
+    }
+    push(p, k + steps);
+  }
 
   /// The newest packet (by stamp) delivered by step k, into `out`. False if nothing newer than what was
   /// already received arrived (`out` is then untouched: the receiver keeps its last packet).
@@ -77,6 +126,17 @@ class Link {
   }
 
  private:
+  long steps_for(Scalar delay) const noexcept {
+    const long n = static_cast<long>(std::ceil(double(delay) / double(h_) - 1e-9));
+    return n < 0 ? 0 : n;
+  }
+  /// The loss model: independent (burst length 1) or Gilbert-Elliott with mean burst length B.
+  bool lost() noexcept {
+    if (faults_.loss_burst_length <= Scalar(1)) return uniform_(rng_) < double(faults_.loss_probability);
+    bad_ = bad_ ? uniform_(rng_) >= leave_bad_ : uniform_(rng_) < enter_bad_;
+    return bad_;
+  }
+
   struct Slot {
     ReferencePacket<Scalar> packet;
     long arrival{0};
@@ -97,6 +157,14 @@ class Link {
   Slot slots_[Capacity]{};
   int head_{0}, count_{0};
   long delay_steps_{0};
+  Scalar h_{Scalar(0.01)};
+  Scalar tau_{0};
+  LinkParams<Scalar> faults_{};
+  double enter_bad_{0}, leave_bad_{1};
+  bool bad_{false};
+  std::uint64_t seed_{0};
+  std::mt19937_64 rng_{0};
+  std::uniform_real_distribution<double> uniform_{0.0, 1.0};
   Scalar newest_stamp_{0};
   bool have_newest_{false};
 };

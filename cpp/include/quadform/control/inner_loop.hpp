@@ -1,7 +1,9 @@
 // Inner loop: back-stepping on altitude and attitude (eq 26-31) with one 3rd-order ESO per channel (eq 27).
 #pragma once
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include <Eigen/Core>
 
@@ -26,9 +28,12 @@ class InnerLoop {
   enum Channel : int { kChZ = 0, kChPhi, kChTheta, kChPsi };
 
   /// Requires `p.validate(h)` and `plant.validate()` to pass.
-  void configure(const InnerLoopParams<Scalar>& p, const QuadrotorParams<Scalar>& plant, Scalar h) {
+  /// `yaw_rate_max` [rad/s] limits the yaw-rate reference r_d of the back-stepping law (documented saturation).
+  void configure(const InnerLoopParams<Scalar>& p, const QuadrotorParams<Scalar>& plant, Scalar h,
+                 Scalar yaw_rate_max = std::numeric_limits<Scalar>::infinity()) {
     p_ = p;
     plant_ = plant;
+    yaw_rate_max_ = yaw_rate_max;
     for (auto& e : eso_) e = Eso3<Scalar>(p.eso(h));
   }
 
@@ -62,7 +67,7 @@ class InnerLoop {
     tau(1) = iy * ((ix - iz) / iy * p * r - sigma(kChTheta) +
                    channel_law(s(kTheta) - theta.value, q, theta, p_.k_theta1, p_.k_theta2));
     tau(2) = iz * ((iy - ix) / iz * p * q - sigma(kChPsi) +
-                   channel_law(wrap_angle(s(kPsi) - psi.value), r, psi, p_.k_psi1, p_.k_psi2));
+                   channel_law(wrap_angle(s(kPsi) - psi.value), r, psi, p_.k_psi1, p_.k_psi2, yaw_rate_max_));
     return tau;
   }
 
@@ -81,15 +86,17 @@ class InnerLoop {
   const Eso3<Scalar>& eso(Channel ch) const noexcept { return eso_[ch]; }
 
  private:
-  /// The common part of eq 31: x_d'' - e1 - k1 (rate - x_d') - k2 (rate - rate_d), rate_d = -k1 e1 + x_d'.
-  static Scalar channel_law(Scalar e1, Scalar rate, const ChannelReference<Scalar>& ref, Scalar k1,
-                            Scalar k2) noexcept {
-    const Scalar rate_d = -k1 * e1 + ref.rate;
+  /// The common part of eq 31: x_d'' - e1 - k1 (rate - x_d') - k2 (rate - rate_d), rate_d = -k1 e1 + x_d'
+  /// (clamped to +-rate_limit).
+  static Scalar channel_law(Scalar e1, Scalar rate, const ChannelReference<Scalar>& ref, Scalar k1, Scalar k2,
+                            Scalar rate_limit = std::numeric_limits<Scalar>::infinity()) noexcept {
+    const Scalar rate_d = std::min(rate_limit, std::max(-rate_limit, -k1 * e1 + ref.rate));
     return ref.acceleration - e1 - k1 * (rate - ref.rate) - k2 * (rate - rate_d);
   }
 
   InnerLoopParams<Scalar> p_{};
   QuadrotorParams<Scalar> plant_{};
+  Scalar yaw_rate_max_{std::numeric_limits<Scalar>::infinity()};
   Eso3<Scalar> eso_[4]{};
 };
 

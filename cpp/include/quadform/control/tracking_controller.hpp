@@ -74,7 +74,7 @@ class TrackingController {
     positions_.configure(p.td, h);
     attitudes_.configure(p.td, h);
     outer_.configure(p.outer, h);
-    inner_.configure(p.inner, plant, h);
+    inner_.configure(p.inner, plant, h, deg_to_rad(p.yaw_rate_max_deg));
     return std::nullopt;
   }
 

@@ -92,6 +92,7 @@ template <typename Scalar>
 struct TrackingControllerParams {
   bool eso{true};                   ///< use the ESO estimates (the paper's "with ESO" / "without ESO")
   Scalar tilt_max_deg{Scalar(30)};  ///< [deg] limit on the commanded tilt, (0, 90); not in the paper
+  Scalar yaw_rate_max_deg{Scalar(200)};  ///< [deg/s] limit on the yaw-rate reference r_d, (0, inf]; not in the paper
   TdSetParams<Scalar> td{};
   OuterLoopParams<Scalar> outer{};
   InnerLoopParams<Scalar> inner{};
@@ -100,10 +101,12 @@ struct TrackingControllerParams {
   Validation validate(Scalar h) const {
     detail::Checker c;
     c.in_range("tilt_max_deg", tilt_max_deg, 0.0, 90.0, true, true);
+    c.require(yaw_rate_max_deg > Scalar(0), "yaw_rate_max_deg",
+              "= " + detail::num(double(yaw_rate_max_deg)) + " is out of range: allowed (0, inf]");
     c.nested("td", td.validate());
     c.require(!(td.h0 < h), "td.h0",
-              "= " + std::to_string(double(td.h0)) + " is out of range: allowed [h, inf) with the control period h = " +
-                  std::to_string(double(h)) + " s (a filter factor below the sample period chatters)");
+              "= " + detail::num(double(td.h0)) + " is out of range: allowed [h, inf) with the control period h = " +
+                  detail::num(double(h)) + " s (a filter factor below the sample period chatters)");
     c.nested("outer", outer.validate(h)).nested("inner", inner.validate(h));
     return c.result();
   }

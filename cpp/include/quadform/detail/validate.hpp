@@ -21,6 +21,14 @@ using Validation = std::optional<ParamError>;
 
 namespace detail {
 
+/// A number as a message shows it: shortest natural form ("0.15", "0", "-1", "inf"), not std::to_string's.
+inline std::string num(double v) {
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
+
 /// Collects the first failed check. Usage: `Checker c; c.positive("mass", mass); ...; return c.result();`
 class Checker {
  public:

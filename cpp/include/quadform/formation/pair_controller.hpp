@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cmath>
+#include <limits>
 #include <sstream>
 #include <string>
 
@@ -27,6 +28,8 @@ struct FormationParams {
   Scalar td_r{Scalar(20)};                     ///< speed factor of the TD of eq 11 on U, (0, inf)
   Scalar td_h0{Scalar(0.05)};                  ///< [s] its filter factor, [h, inf)
   bool predictor{true};                        ///< eq 10-12: u = x1 + tau x2 (else u = x1)
+  Scalar reference_leash{std::numeric_limits<Scalar>::infinity()};  ///< [m] not in the paper: how far the
+      ///< integrated position reference may run ahead of the measured follower, (0, inf]; inf: off
 
   Eso2Params<Scalar> eso(int c, Scalar h) const {
     return Eso2Params<Scalar>{beta_1(c), beta_2(c), alpha_ob, delta_ob, h};
@@ -48,20 +51,22 @@ struct FormationParams {
     for (int i = 0; i < 4; ++i) {
       const std::string idx = std::string("[") + std::to_string(i) + "] (" + names[i] + ")";
       c.require(std::isfinite(double(beta_1(i))) && beta_1(i) > 0, "beta_1",
-                idx + " = " + std::to_string(double(beta_1(i))) + " is out of range: allowed (0, inf)");
+                idx + " = " + detail::num(double(beta_1(i))) + " is out of range: allowed (0, inf)");
       c.require(std::isfinite(double(beta_2(i))) && beta_2(i) > 0, "beta_2",
-                idx + " = " + std::to_string(double(beta_2(i))) + " is out of range: allowed (0, inf)");
+                idx + " = " + detail::num(double(beta_2(i))) + " is out of range: allowed (0, inf)");
       c.require(std::isfinite(double(alpha(i))) && alpha(i) > 0 && alpha(i) <= 1, "alpha",
-                idx + " = " + std::to_string(double(alpha(i))) + " is out of range: allowed (0, 1]");
+                idx + " = " + detail::num(double(alpha(i))) + " is out of range: allowed (0, 1]");
       c.require(std::isfinite(double(delta(i))) && delta(i) > 0, "delta",
-                idx + " = " + std::to_string(double(delta(i))) + " is out of range: allowed (0, inf)");
+                idx + " = " + detail::num(double(delta(i))) + " is out of range: allowed (0, inf)");
       c.require(std::isfinite(double(k(i))) && k(i) > 0, "k",
-                idx + " = " + std::to_string(double(k(i))) + " is out of range: allowed (0, inf)");
+                idx + " = " + detail::num(double(k(i))) + " is out of range: allowed (0, inf)");
     }
     c.positive("td_r", td_r).positive("td_h0", td_h0);
+    c.require(reference_leash > Scalar(0), "reference_leash",
+              "= " + detail::num(double(reference_leash)) + " is out of range: allowed (0, inf]");
     c.require(td_h0 >= h, "td_h0",
-              "= " + std::to_string(double(td_h0)) + " is out of range: allowed [h, inf) with the control period h = " +
-                  std::to_string(double(h)) + " s");
+              "= " + detail::num(double(td_h0)) + " is out of range: allowed [h, inf) with the control period h = " +
+                  detail::num(double(h)) + " s");
     for (int i = 0; i < 4 && c.ok(); ++i) {
       if (auto err = eso(i, h).validate()) {
         c.require(false, "beta_1", std::string("[") + std::to_string(i) + "] (" + names[i] + "): " + err->message);
@@ -77,6 +82,7 @@ struct PairCommand {
   Vector4<Scalar> u{Vector4<Scalar>::Zero()};           ///< eq 12: (u_x, u_y, u_z, u_psi), velocities
   Vector4<Scalar> u_rate{Vector4<Scalar>::Zero()};      ///< its derivative (feed-forward accelerations)
   Vector4<Scalar> virtual_control{Vector4<Scalar>::Zero()};  ///< U of eq 9
+  bool valid{true};  ///< false: a non-finite input; the command is the last valid one
 };
 
 template <typename Scalar>
@@ -100,11 +106,16 @@ class PairController {
       eso_[c].reset(lambda(c));
       td_[c].reset(command(c));
     }
+    last_ = PairCommand<Scalar>{};
+    last_.u = command;
   }
 
   /// One sample (docs/algorithm.md section 5): law (9) on the ESO state, TD (11) on U, predictor (12), then
   /// the ESO (8) fed the measurement and U.
+  /// A non-finite lambda or lambda_ref leaves the state unchanged and repeats the last command, with
+  /// `valid = false` (the documented safe output: the follower keeps doing what it was doing).
   PairCommand<Scalar> step(const Vector4<Scalar>& lambda, const Vector4<Scalar>& lambda_ref) noexcept {
+    if (!lambda.allFinite() || !lambda_ref.allFinite()) return held();
     PairCommand<Scalar> out;
     for (int c = 0; c < 4; ++c) {
       Scalar e = lambda_ref(c) - eso_[c].z1();
@@ -117,6 +128,9 @@ class PairController {
       out.virtual_control(c) = u_virtual;
       eso_[c].step(lambda(c), u_virtual);                            // eq 8
     }
+    out.valid = out.u.allFinite() && out.u_rate.allFinite();
+    if (!out.valid) return held();  // cannot happen with finite inputs and valid parameters; a guard
+    last_ = out;
     return out;
   }
 
@@ -128,11 +142,18 @@ class PairController {
   Scalar tau() const noexcept { return tau_; }
 
  private:
+  PairCommand<Scalar> held() const noexcept {
+    PairCommand<Scalar> h = last_;
+    h.valid = false;
+    return h;
+  }
+
   FormationParams<Scalar> p_{};
   Scalar tau_{0};
   Eso2<Scalar> eso_[4]{};
   TrackingDifferentiator<Scalar> td_[4]{};
   Fal<Scalar> law_[4]{};
+  PairCommand<Scalar> last_{};
 };
 
 }  // namespace quadform

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -15,6 +16,7 @@
 #include "quadform/comm/link.hpp"
 #include "quadform/control/tracking_controller.hpp"
 #include "quadform/detail/math.hpp"
+#include "quadform/detail/seed.hpp"
 #include "quadform/detail/validate.hpp"
 #include "quadform/formation/pair_controller.hpp"
 #include "quadform/formation/relative_motion.hpp"
@@ -33,11 +35,11 @@ struct VehicleConfig {
   Scalar psi_deg{0};                                  ///< [deg] initial yaw
   Scalar delay{0};                                    ///< [s] tau of its link, [0, 2.55] at h = 0.01 s
 
-  Validation validate(Scalar h) const {
+  Validation validate(Scalar h, Scalar jitter_max) const {
     detail::Checker c;
     c.require(position.allFinite(), "position", "must be 3 finite numbers");
     c.finite("psi_deg", psi_deg);
-    c.adopt(Link<Scalar>::validate_delay(delay, h));
+    c.adopt(Link<Scalar>::validate_delay(delay, h, jitter_max));
     return c.result();
   }
 };
@@ -58,12 +60,30 @@ struct NoiseParams {
 template <typename Scalar>
 struct EventParams {
   Scalar leader_failure_at{std::numeric_limits<Scalar>::infinity()};  ///< [s] [0, inf]; inf: never
+  /// Link outages: rows [vehicle (numbered from 1), start [s], end [s]]; nothing reaches that vehicle meanwhile.
+  std::vector<std::array<Scalar, 3>> link_outages{};
 
-  Validation validate() const {
+  Validation validate(std::size_t vehicles) const {
     detail::Checker c;
     c.require(leader_failure_at >= Scalar(0), "leader_failure_at",
-              "= " + std::to_string(double(leader_failure_at)) + " is out of range: allowed [0, inf]");
+              "= " + detail::num(double(leader_failure_at)) + " is out of range: allowed [0, inf]");
+    for (std::size_t i = 0; i < link_outages.size() && c.ok(); ++i) {
+      const auto& o = link_outages[i];
+      const std::string row = "row " + std::to_string(i);
+      c.require(o[0] >= Scalar(1) && o[0] <= Scalar(vehicles) && std::floor(o[0]) == o[0], "link_outages",
+                row + ": vehicle = " + detail::num(double(o[0])) + " is out of range: allowed 1.." +
+                    std::to_string(vehicles));
+      c.require(std::isfinite(double(o[1])) && o[1] >= Scalar(0) && o[2] >= o[1], "link_outages",
+                row + ": needs 0 <= start <= end");
+    }
     return c.result();
+  }
+
+  bool in_outage(std::size_t vehicle, Scalar t) const noexcept {
+    for (const auto& o : link_outages) {
+      if (std::size_t(o[0]) == vehicle + 1 && t >= o[1] && t < o[2]) return true;
+    }
+    return false;
   }
 };
 
@@ -78,6 +98,7 @@ struct FormationScenario {
   FormationParams<Scalar> formation{};
   LeaderTrajectory<Scalar> leader{};
   NoiseParams<Scalar> noise{};
+  LinkParams<Scalar> link{};
   EventParams<Scalar> events{};
   std::vector<VehicleConfig<Scalar>> vehicles{
       {Vector3<Scalar>::Zero(), Scalar(10), Scalar(0)},
@@ -95,11 +116,19 @@ struct FormationScenario {
     const Scalar h = sim.control_period;
     c.adopt(TrackingController<Scalar>::validate(plant, control, h));
     c.nested("disturbance", disturbance.validate()).nested("formation", formation.validate(h));
-    c.nested("leader", leader.validate()).nested("noise", noise.validate()).nested("events", events.validate());
+    c.nested("leader", leader.validate()).nested("noise", noise.validate()).nested("link", link.validate());
+    c.nested("events", events.validate(vehicles.size()));
+    Scalar largest_delay = Scalar(0);
+    for (const auto& v : vehicles) largest_delay = std::max(largest_delay, v.delay);
+    const Scalar room = Scalar(Link<Scalar>::capacity - 1) * h - largest_delay;
+    c.require(!(link.jitter_max > room), "link.jitter_max",
+              "= " + detail::num(double(link.jitter_max)) + " is out of range: allowed [0, " +
+                  detail::num(double(room)) + "] (the link buffer holds " +
+                  std::to_string(Link<Scalar>::capacity) + " samples, less the largest delay)");
     c.require(vehicles.size() >= 2, "vehicles",
               "has " + std::to_string(vehicles.size()) + " entries: needs a leader and at least one follower");
     for (std::size_t i = 0; i < vehicles.size() && c.ok(); ++i) {
-      c.nested(("vehicles[" + std::to_string(i) + "]").c_str(), vehicles[i].validate(h));
+      c.nested(("vehicles[" + std::to_string(i) + "]").c_str(), vehicles[i].validate(h, link.jitter_max));
     }
     if (c.ok()) c.adopt(validate_schedule(schedule, vehicles.size() - 1));
     return c.result();
@@ -117,6 +146,7 @@ struct FormationRecord {
   Rows lambda, lambda_ref;  ///< each vehicle relative to the current leader; NaN for the leader and a failed one
   Eigen::Matrix<int, Eigen::Dynamic, 1> leader;  ///< 0-based index of the leader at each row
   Eigen::Matrix<Scalar, Eigen::Dynamic, 1> separation;  ///< [m] the smallest distance between two vehicles
+  Eigen::Matrix<std::int8_t, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> failsafe;  ///< 1: holding (n x N)
   long rows{0};
   bool diverged{false};
   Scalar diverged_at{std::numeric_limits<Scalar>::quiet_NaN()};
@@ -135,6 +165,7 @@ struct FormationRecord {
     lambda_ref.resize(n, 4 * nv);
     leader.resize(n);
     separation.resize(n);
+    failsafe.resize(n, nv);
   }
   void shrink(long n) {
     t.conservativeResize(n);
@@ -146,6 +177,7 @@ struct FormationRecord {
     lambda_ref.conservativeResize(n, Eigen::NoChange);
     leader.conservativeResize(n);
     separation.conservativeResize(n);
+    failsafe.conservativeResize(n, Eigen::NoChange);
   }
 };
 
@@ -167,10 +199,13 @@ class FormationSimulation {
         measured_(nv_),
         pair_(nv_),
         failed_(nv_),
+        holding_(nv_),
+        last_heard_(nv_),
         alive_(nv_ - 1) {
+    const auto seed = static_cast<std::uint64_t>(sc.sim.seed);
     for (std::size_t i = 0; i < nv_; ++i) {
       ctrl_[i].configure(sc.plant, sc.control, sc.sim.control_period);
-      link_[i].configure(sc.vehicles[i].delay, sc.sim.control_period);
+      link_[i].configure(sc.vehicles[i].delay, sc.sim.control_period, sc.link, detail::derive_seed(seed, i + 1));
       pair_[i].configure(sc.formation, sc.sim.control_period, sc.vehicles[i].delay);
     }
   }
@@ -224,13 +259,15 @@ class FormationSimulation {
       onboard_[i].yaw = state_[i](kPsi);
       commanded_[i] = onboard_[i];
       failed_[i] = false;
+      holding_[i] = false;
+      last_heard_[i] = Scalar(0);
     }
     for (std::size_t i = 1; i < nv_; ++i) pair_[i].reset(relative_state(state_[0], state_[i]));
     leader_ = 0;
     remap_base_ = -1;
     trajectory_shift_.setZero();
     yaw_shift_ = Scalar(0);
-    rng_.seed(static_cast<std::uint64_t>(sc_.sim.seed));
+    rng_.seed(detail::derive_seed(static_cast<std::uint64_t>(sc_.sim.seed), 0));
     normal_.reset();
   }
 
@@ -304,12 +341,17 @@ class FormationSimulation {
           p.position += h * p.velocity;
           p.yaw += h * p.yaw_rate;
         }
+        // Not in the paper (formation.reference_leash, off by default): the integrated reference may not run
+        // further than the leash ahead of where the follower is measured (anti-windup of the integration).
+        const Vector3<Scalar> lead = p.position - measured_[i].template head<3>();
+        const Scalar leash = sc_.formation.reference_leash;
+        if (lead.squaredNorm() > leash * leash) p.position = measured_[i].template head<3>() + lead * (leash / lead.norm());
         p.velocity = to_earth_frame(cmd.u, psi_l);
         p.acceleration = to_earth_frame(cmd.u_rate, psi_l);
         p.yaw_rate = cmd.u(3);
         p.yaw_acceleration = cmd.u_rate(3);
       }
-      link_[i].send(p, k);
+      if (!sc_.events.in_outage(i, t)) link_[i].send(p, k);
     }
   }
 
@@ -318,14 +360,16 @@ class FormationSimulation {
     const Scalar nan = std::numeric_limits<Scalar>::quiet_NaN();
     bool diverged = false;
     for (std::size_t i = 0; i < nv_; ++i) {
-      if (!failed_[i]) link_[i].receive(k, onboard_[i]);
+      if (!failed_[i]) hear(i, k, t);
       const ReferencePacket<Scalar>& r = onboard_[i];
       TrackingSetpoint<Scalar> sp;
       sp.feedforward = true;
-      sp.position = r.position;
+      // Between packets (loss, jitter) the last reference is flown on at its velocity from when it arrived.
+      const Scalar since = holding_[i] || failed_[i] ? Scalar(0) : t - last_heard_[i];
+      sp.position = r.position + since * r.velocity;
       sp.velocity = r.velocity;
       sp.acceleration = r.acceleration;
-      sp.yaw = r.yaw;
+      sp.yaw = r.yaw + since * r.yaw_rate;
       sp.yaw_rate = r.yaw_rate;
       sp.yaw_acceleration = r.yaw_acceleration;
       const TrackingOutput<Scalar> out = ctrl_[i].step(state_[i], sp);
@@ -333,11 +377,11 @@ class FormationSimulation {
       rec.state.row(k).segment(c12, 12) = state_[i].transpose();
       auto ref = rec.reference.row(k).segment(c12, 12);
       ref.setZero();
-      ref.segment(kX, 3) = r.position.transpose();
+      ref.segment(kX, 3) = sp.position.transpose();
       ref.segment(kU, 3) = r.velocity.transpose();
       ref(kPhi) = out.attitude_ref(0);
       ref(kTheta) = out.attitude_ref(1);
-      ref(kPsi) = r.yaw;
+      ref(kPsi) = sp.yaw;
       ref(kR) = r.yaw_rate;
       rec.control.row(k).segment(c4, 4) = out.wrench.transpose();
       rec.rotor_speed.row(k).segment(c4, 4) = out.rotor_speed.transpose();
@@ -348,6 +392,7 @@ class FormationSimulation {
         rec.lambda.row(k).segment(c4, 4) = relative_state(state_[leader_], state_[i]).transpose();
         rec.lambda_ref.row(k).segment(c4, 4) = offset_of(iv, i).transpose();
       }
+      rec.failsafe(k, static_cast<long>(i)) = holding_[i] ? 1 : 0;
       diverged = diverged || is_diverged(state_[i]);
     }
     Scalar closest = std::numeric_limits<Scalar>::infinity();
@@ -362,6 +407,22 @@ class FormationSimulation {
     return diverged;
   }
 
+  /// The vehicle's side of the link: the newest packet, or after `link.failsafe_timeout` of silence the
+  /// failsafe: hold the position and yaw it has (zero velocity) until a packet arrives again.
+  void hear(std::size_t i, long k, Scalar t) noexcept {
+    if (link_[i].receive(k, onboard_[i])) {
+      last_heard_[i] = t;
+      holding_[i] = false;
+    } else if (!holding_[i] && t - last_heard_[i] > sc_.link.failsafe_timeout - kEventTimeTolerance<Scalar>) {
+      holding_[i] = true;
+      ReferencePacket<Scalar> hold;
+      hold.stamp = t;
+      hold.position = state_[i].template head<3>();
+      hold.yaw = state_[i](kPsi);
+      onboard_[i] = hold;
+    }
+  }
+
   FormationScenario<Scalar> sc_;
   Quadrotor<Scalar> plant_;
   std::size_t nv_;
@@ -373,6 +434,8 @@ class FormationSimulation {
   std::vector<State12<Scalar>> measured_;
   std::vector<PairController<Scalar>> pair_;
   std::vector<bool> failed_;
+  std::vector<bool> holding_;      // failsafe engaged
+  std::vector<Scalar> last_heard_;  // [s] when each vehicle last received a packet
   std::vector<bool> alive_;  // per follower slot, for leader selection
   std::size_t leader_{0};
   int remap_base_{-1};  // after a failure: offsets are taken relative to this follower slot

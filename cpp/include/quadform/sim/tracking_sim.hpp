@@ -28,7 +28,7 @@ struct SimParams {
     c.in_range("plant_substeps", plant_substeps, 1, 1000, false, false);
     c.require(seed >= 0, "seed", "= " + std::to_string(seed) + " is out of range: allowed [0, 2^63)");
     c.require(duration >= control_period, "duration",
-              "= " + std::to_string(double(duration)) + " is out of range: allowed [control_period, 1e6]");
+              "= " + detail::num(double(duration)) + " is out of range: allowed [control_period, 1e6]");
     return c.result();
   }
   long steps() const { return std::lround(double(duration) / double(control_period)); }

@@ -1,0 +1,11 @@
+# Google Benchmark suite of quadform (scripts/bench.sh builds and runs it). Configure the top-level project
+# with -DQUADFORM_BUILD_BENCHMARKS=ON. Optimised, without -march, so the numbers hold for any x86-64 (or other)
+# machine the binary could run on.
+find_package(benchmark REQUIRED)
+
+add_executable(quadform_bench bench_main.cpp)
+target_link_libraries(quadform_bench PRIVATE quadform::quadform benchmark::benchmark_main)
+target_compile_definitions(quadform_bench PRIVATE NDEBUG)
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  target_compile_options(quadform_bench PRIVATE -O3 -Wall -Wextra)
+endif()

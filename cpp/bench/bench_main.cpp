@@ -1,0 +1,477 @@
+// Google Benchmark suite of quadform: the ADRC building blocks, one controller step, one plant step, the
+// closed loop of one vehicle, and whole runs (Simulation 1, Simulation 2 tuned, a 100-follower formation).
+//
+// Inputs are realistic and vary from one iteration to the next (a slowly varying measurement, or the states a
+// real closed-loop run went through), cycled from precomputed tables so that the compiler can neither fold the
+// work away nor hoist it out of the loop. Every result goes through benchmark::DoNotOptimize.
+//
+// Counters: `items_per_second` is calls (or vehicle-steps) per second; `per_step`, `per_vehicle_step` are the
+// time of one control period (of one vehicle) in seconds (shown with an SI prefix in the console table).
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include <quadform/quadform.hpp>
+
+namespace qf = quadform;
+
+namespace {
+
+constexpr double kH = 0.01;               // control period of Table 1
+constexpr std::size_t kTable = 4096;      // length of the input tables (a power of two)
+constexpr std::size_t kMask = kTable - 1;
+constexpr double kPi = 3.14159265358979323846;
+// Angular frequencies that make a signal periodic over the table (no jump when it wraps).
+constexpr double omega(int cycles) { return 2.0 * kPi * cycles / (double(kTable) * kH); }
+
+// ---------------------------------------------------------------------------------------------------------
+// Scenarios
+
+/// Simulation 2 with the tuned gains (python/quadform/presets/formation_tuned.toml, departures from the C++
+/// defaults, which are the paper's). r_xy does not act (every vehicle is fed forward) but is set as the file says.
+qf::FormationScenario<double> tuned_formation() {
+  qf::FormationScenario<double> sc;
+  auto& c = sc.control;
+  c.td.r_xy = 0.5;
+  c.td.r_xi = 10;
+  c.td.r_omega = 20;
+  c.outer.k_x1 = c.outer.k_y1 = 5;
+  c.outer.k_x2 = c.outer.k_y2 = 6;
+  c.outer.beta_01 = 180;
+  c.outer.beta_02 = 6000;
+  c.inner.k_phi1 = c.inner.k_phi2 = 10;
+  c.tilt_max_deg = 20;
+  sc.formation.beta_1.setConstant(30.0);
+  sc.formation.k.setConstant(0.7);
+  return sc;
+}
+
+/// The tuned Simulation 2 with `followers` followers: the leader at the origin on the paper's ramp, the
+/// followers at rest on a grid behind it (10 per row, 4 m apart), one interval whose offsets are that grid
+/// (the formation is held while the leader accelerates to 0.54 m/s; minimum separation ~4 m), delays spread
+/// over 0.05 .. 0.15 s. (Offsets that ask the outer followers to move several metres with 0.15 s delay make
+/// some pairs oscillate with the tuned gains, so the grid is held, not reshaped.)
+qf::FormationScenario<double> big_formation(int followers, double duration) {
+  qf::FormationScenario<double> sc = tuned_formation();
+  sc.sim.duration = duration;
+  sc.vehicles.clear();
+  sc.vehicles.push_back({qf::Vector3<double>::Zero(), 0.0, 0.0});
+  qf::FormationInterval<double> iv;
+  iv.t0 = 0.0;
+  for (int j = 0; j < followers; ++j) {
+    const double col = double(j % 10) - 4.5, row = -1.0 - double(j / 10);
+    sc.vehicles.push_back({qf::Vector3<double>(4.0 * col, 4.0 * row, 0.0), 0.0, 0.05 + 0.01 * double(j % 11)});
+    iv.lambda_x.push_back(4.0 * col);
+    iv.lambda_y.push_back(4.0 * row);
+    iv.lambda_z.push_back(0.0);
+    iv.lambda_psi_deg.push_back(0.0);
+  }
+  sc.schedule = {iv};
+  return sc;
+}
+
+template <typename Scenario>
+bool usable(benchmark::State& state, const Scenario& sc) {
+  if (auto err = sc.validate()) {
+    state.SkipWithError(("invalid scenario: " + err->what()).c_str());
+    return false;
+  }
+  return true;
+}
+
+/// The states, rotor speeds, setpoints the paper's Simulation 1 went through (recorded once).
+const qf::TrackingRecord<double>& sim1_record() {
+  static const qf::TrackingRecord<double> rec = qf::simulate_tracking(qf::TrackingScenario<double>{});
+  return rec;
+}
+
+/// The tuned Simulation 2 (recorded once): follower 1 (vehicle 2 of the paper, delay 0.15 s) is used.
+const qf::FormationRecord<double>& sim2_record() {
+  static const qf::FormationRecord<double> rec = qf::simulate_formation(tuned_formation());
+  return rec;
+}
+
+std::vector<qf::State12<double>> states_of(const Eigen::Ref<const Eigen::MatrixXd>& block, long rows) {
+  std::vector<qf::State12<double>> out(static_cast<std::size_t>(rows));
+  for (long k = 0; k < rows; ++k) out[static_cast<std::size_t>(k)] = block.row(k).transpose();
+  return out;
+}
+
+void per_call_counters(benchmark::State& state) {
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations()));
+}
+
+// ---------------------------------------------------------------------------------------------------------
+// ADRC building blocks
+
+/// fal of eq 8 as the observers call it (parameters bound, delta^(alpha-1) precomputed). Args: alpha in
+/// hundredths, branch (1: |e| > delta, 0: |e| <= delta). delta = 0.5 (Table 1).
+void BM_Fal(benchmark::State& state) {
+  const double alpha = double(state.range(0)) / 100.0, delta = 0.5;
+  const bool outer = state.range(1) != 0;
+  std::vector<double> e(kTable);
+  for (std::size_t k = 0; k < kTable; ++k) {
+    const double s = std::sin(2.0 * kPi * double(k) / 256.0);
+    e[k] = outer ? (s < 0 ? -1.0 : 1.0) * delta * (1.02 + 2.0 * std::abs(s)) : 0.98 * delta * s;
+  }
+  const qf::Fal<double> fal(alpha, delta);
+  std::size_t k = 0;
+  for (auto _ : state) {
+    double y = fal(e[k++ & kMask]);
+    benchmark::DoNotOptimize(y);
+  }
+  state.SetLabel(std::string(outer ? "|e|>delta" : "|e|<=delta") + " alpha=" + std::to_string(alpha).substr(0, 4));
+  per_call_counters(state);
+}
+BENCHMARK(BM_Fal)->ArgNames({"alpha_x100", "outer"})->Args({50, 1})->Args({50, 0})->Args({65, 1})->Args({65, 0});
+
+/// The free function fal(e, alpha, delta), which recomputes delta^(alpha - 1) on every call (not the hot path).
+void BM_FalFreeFunction(benchmark::State& state) {
+  const double alpha = double(state.range(0)) / 100.0, delta = 0.5;
+  std::vector<double> e(kTable);
+  for (std::size_t k = 0; k < kTable; ++k) e[k] = 2.0 * delta * std::sin(2.0 * kPi * double(k) / 256.0);
+  std::size_t k = 0;
+  for (auto _ : state) {
+    double y = qf::fal(e[k++ & kMask], alpha, delta);
+    benchmark::DoNotOptimize(y);
+  }
+  per_call_counters(state);
+}
+BENCHMARK(BM_FalFreeFunction)->ArgName("alpha_x100")->Arg(50)->Arg(65);
+
+/// fhan on the (x1 - v, x2) pairs of a real TD transient (Table 1: r_z = 0.5, h0 = 0.05; a +-1 square wave
+/// every 5 s), so both of its branches are taken as often as in use.
+void BM_Fhan(benchmark::State& state) {
+  const double r = 0.5, h0 = 0.05;
+  std::vector<double> x1(kTable), x2(kTable);
+  qf::TrackingDifferentiator<double> td(qf::TdParams<double>{r, h0, kH});
+  for (std::size_t k = 0; k < kTable; ++k) {
+    const double v = (k / 500) % 2 == 0 ? 1.0 : -1.0;
+    x1[k] = td.x1() - v;
+    x2[k] = td.x2();
+    td.step(v);
+  }
+  std::size_t k = 0;
+  for (auto _ : state) {
+    const std::size_t i = k++ & kMask;
+    double a = qf::fhan(x1[i], x2[i], r, h0);
+    benchmark::DoNotOptimize(a);
+  }
+  per_call_counters(state);
+}
+BENCHMARK(BM_Fhan);
+
+/// One step of the tracking differentiator of eq 11 (Table 1: r_z = 0.5, h0 = 0.05, h = 0.01) on a slowly
+/// varying setpoint.
+void BM_TdStep(benchmark::State& state) {
+  std::vector<double> v(kTable);
+  for (std::size_t k = 0; k < kTable; ++k) {
+    const double t = double(k) * kH;
+    v[k] = 2.0 + 0.5 * std::sin(omega(2) * t) + 0.1 * std::sin(omega(15) * t);
+  }
+  qf::TrackingDifferentiator<double> td(qf::TdParams<double>{0.5, 0.05, kH});
+  td.reset(v[0]);
+  std::size_t k = 0;
+  for (auto _ : state) {
+    bool ok = td.step(v[k++ & kMask]);
+    benchmark::DoNotOptimize(ok);
+    double x1 = td.x1(), x2 = td.x2();
+    benchmark::DoNotOptimize(x1);
+    benchmark::DoNotOptimize(x2);
+  }
+  per_call_counters(state);
+}
+BENCHMARK(BM_TdStep);
+
+/// Three independent TDs stepped together (as the controller's x, y, z position TDs are): a single TD is a
+/// serial chain (sqrt and two divisions on its critical path), so BM_TdStep is its latency; this is the cost
+/// per TD when several are in flight. Counter `per_td`: time per TD step.
+void BM_TdStepThreeInterleaved(benchmark::State& state) {
+  std::vector<double> v(kTable);
+  for (std::size_t k = 0; k < kTable; ++k) {
+    const double t = double(k) * kH;
+    v[k] = 2.0 + 0.5 * std::sin(omega(2) * t) + 0.1 * std::sin(omega(15) * t);
+  }
+  qf::TrackingDifferentiator<double> td[3];
+  const double r[3] = {0.1, 0.1, 0.5};  // Table 1: r_xy, r_xy, r_z
+  for (int i = 0; i < 3; ++i) {
+    td[i] = qf::TrackingDifferentiator<double>(qf::TdParams<double>{r[i], 0.05, kH});
+    td[i].reset(v[0]);
+  }
+  std::size_t k = 0;
+  for (auto _ : state) {
+    const std::size_t j = k++;
+    for (int i = 0; i < 3; ++i) {
+      bool ok = td[i].step(v[(j + 700 * std::size_t(i)) & kMask]);
+      benchmark::DoNotOptimize(ok);
+    }
+    double x = td[0].x1() + td[1].x1() + td[2].x1();
+    benchmark::DoNotOptimize(x);
+  }
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations()) * 3);
+  state.counters["per_td"] =
+      benchmark::Counter(3.0, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+}
+BENCHMARK(BM_TdStepThreeInterleaved);
+
+/// One step of the second-order ESO of eq 23 (Table 1 outer loop: beta01 = 100, beta02 = 300, alpha 0.5,
+/// delta 0.5, h 0.01) on a slowly varying velocity measurement and known input.
+void BM_Eso2Step(benchmark::State& state) {
+  std::vector<double> y(kTable), b(kTable);
+  for (std::size_t k = 0; k < kTable; ++k) {
+    const double t = double(k) * kH;
+    y[k] = 0.3 * std::sin(omega(3) * t) + 0.05 * std::sin(omega(20) * t);
+    b[k] = 0.3 * omega(3) * std::cos(omega(3) * t);
+  }
+  qf::Eso2<double> eso(qf::Eso2Params<double>{100.0, 300.0, 0.5, 0.5, kH});
+  eso.reset(y[0]);
+  std::size_t k = 0;
+  for (auto _ : state) {
+    const std::size_t i = k++ & kMask;
+    bool ok = eso.step(y[i], b[i]);
+    benchmark::DoNotOptimize(ok);
+    double z1 = eso.z1(), z2 = eso.z2();
+    benchmark::DoNotOptimize(z1);
+    benchmark::DoNotOptimize(z2);
+  }
+  per_call_counters(state);
+}
+BENCHMARK(BM_Eso2Step);
+
+/// One step of the third-order ESO of eq 27 (Table 1 inner loop: beta 200, 600, 2000, alpha 0.5 and 0.25,
+/// delta 0.5, h 0.01) on a slowly varying altitude and known input.
+void BM_Eso3Step(benchmark::State& state) {
+  std::vector<double> y(kTable), b(kTable);
+  for (std::size_t k = 0; k < kTable; ++k) {
+    const double t = double(k) * kH;
+    y[k] = 2.0 + 0.5 * std::sin(omega(2) * t) + 0.02 * std::sin(omega(25) * t);
+    b[k] = -0.5 * omega(2) * omega(2) * std::sin(omega(2) * t);
+  }
+  qf::Eso3<double> eso(qf::Eso3Params<double>{200.0, 600.0, 2000.0, 0.5, 0.25, 0.5, kH});
+  eso.reset(y[0]);
+  std::size_t k = 0;
+  for (auto _ : state) {
+    const std::size_t i = k++ & kMask;
+    bool ok = eso.step(y[i], b[i]);
+    benchmark::DoNotOptimize(ok);
+    double z1 = eso.z1(), z2 = eso.z2(), z3 = eso.z3();
+    benchmark::DoNotOptimize(z1);
+    benchmark::DoNotOptimize(z2);
+    benchmark::DoNotOptimize(z3);
+  }
+  per_call_counters(state);
+}
+BENCHMARK(BM_Eso3Step);
+
+// ---------------------------------------------------------------------------------------------------------
+// Controllers and plant
+
+/// TrackingController<double>::step with the setpoint arranged by the TDs (Simulation 1, Table 1 gains), on
+/// the states the closed-loop Simulation 1 went through. The controller is reset when the states wrap around.
+void BM_TrackingControllerStepArranged(benchmark::State& state) {
+  const qf::TrackingScenario<double> sc;
+  if (!usable(state, sc)) return;
+  const auto& rec = sim1_record();
+  const auto states = states_of(rec.state, rec.rows);
+  qf::TrackingController<double> ctrl;
+  ctrl.configure(sc.plant, sc.control, sc.sim.control_period);
+  ctrl.reset(states[0]);
+  qf::TrackingSetpoint<double> sp;
+  sp.position = sc.reference.position;
+  sp.yaw = qf::deg_to_rad(sc.reference.psi_deg);
+  std::size_t k = 0;
+  for (auto _ : state) {
+    if (k == states.size()) {
+      k = 0;
+      ctrl.reset(states[0]);
+    }
+    auto out = ctrl.step(states[k++], sp);
+    benchmark::DoNotOptimize(out);
+  }
+  per_call_counters(state);
+}
+BENCHMARK(BM_TrackingControllerStepArranged);
+
+/// TrackingController<double>::step fed forward (as every formation vehicle is): the states and references
+/// follower 1 of the tuned Simulation 2 went through (accelerations by differencing the reference velocity).
+void BM_TrackingControllerStepFeedforward(benchmark::State& state) {
+  const auto sc = tuned_formation();
+  if (!usable(state, sc)) return;
+  const auto& rec = sim2_record();
+  const long n = rec.rows, c = 12;  // vehicle index 1
+  const auto states = states_of(rec.state.middleCols(c, 12), n);
+  std::vector<qf::TrackingSetpoint<double>> sps(static_cast<std::size_t>(n));
+  for (long k = 0; k < n; ++k) {
+    const long k1 = k + 1 < n ? k + 1 : k;
+    auto& sp = sps[static_cast<std::size_t>(k)];
+    sp.feedforward = true;
+    for (int a = 0; a < 3; ++a) {
+      sp.position(a) = rec.reference(k, c + qf::kX + a);
+      sp.velocity(a) = rec.reference(k, c + qf::kU + a);
+      sp.acceleration(a) = (rec.reference(k1, c + qf::kU + a) - rec.reference(k, c + qf::kU + a)) / kH;
+    }
+    sp.yaw = rec.reference(k, c + qf::kPsi);
+    sp.yaw_rate = rec.reference(k, c + qf::kR);
+    sp.yaw_acceleration = (rec.reference(k1, c + qf::kR) - rec.reference(k, c + qf::kR)) / kH;
+  }
+  qf::TrackingController<double> ctrl;
+  ctrl.configure(sc.plant, sc.control, sc.sim.control_period);
+  ctrl.reset(states[0]);
+  std::size_t k = 0;
+  for (auto _ : state) {
+    if (k == states.size()) {
+      k = 0;
+      ctrl.reset(states[0]);
+    }
+    auto out = ctrl.step(states[k], sps[k]);
+    ++k;
+    benchmark::DoNotOptimize(out);
+  }
+  per_call_counters(state);
+}
+BENCHMARK(BM_TrackingControllerStepFeedforward);
+
+/// PairController<double>::step (eq 8-12, the tuned Table 2 gains, tau = 0.15 s) on the lambda and lambda_ref
+/// follower 1 of the tuned Simulation 2 went through.
+void BM_PairControllerStep(benchmark::State& state) {
+  const auto sc = tuned_formation();
+  if (!usable(state, sc)) return;
+  const auto& rec = sim2_record();
+  const long n = rec.rows;
+  std::vector<qf::Vector4<double>> lam(static_cast<std::size_t>(n)), ref(static_cast<std::size_t>(n));
+  for (long k = 0; k < n; ++k) {
+    lam[static_cast<std::size_t>(k)] = rec.lambda.row(k).segment(4, 4).transpose();
+    ref[static_cast<std::size_t>(k)] = rec.lambda_ref.row(k).segment(4, 4).transpose();
+  }
+  qf::PairController<double> pair;
+  pair.configure(sc.formation, sc.sim.control_period, sc.vehicles[1].delay);
+  pair.reset(lam[0]);
+  std::size_t k = 0;
+  for (auto _ : state) {
+    if (k == lam.size()) {
+      k = 0;
+      pair.reset(lam[0]);
+    }
+    auto cmd = pair.step(lam[k], ref[k]);
+    ++k;
+    benchmark::DoNotOptimize(cmd);
+  }
+  per_call_counters(state);
+}
+BENCHMARK(BM_PairControllerStep);
+
+/// One classical RK4 sub-step of the plant (eq 5, 6) over 0.01 s with the gusts, from the states and rotor
+/// speeds of Simulation 1.
+void BM_PlantIntegrate(benchmark::State& state) {
+  const qf::TrackingScenario<double> sc;
+  const auto& rec = sim1_record();
+  const auto states = states_of(rec.state, rec.rows);
+  std::vector<qf::RotorSpeeds<double>> w(states.size());
+  for (std::size_t k = 0; k < w.size(); ++k) w[k] = rec.rotor_speed.row(static_cast<long>(k)).transpose();
+  const qf::Quadrotor<double> plant(sc.plant);
+  std::size_t k = 0;
+  for (auto _ : state) {
+    if (k == states.size()) k = 0;
+    qf::State12<double> s = states[k];
+    plant.integrate(s, w[k], double(k) * kH, kH, 1, sc.disturbance);
+    ++k;
+    benchmark::DoNotOptimize(s);
+  }
+  per_call_counters(state);
+}
+BENCHMARK(BM_PlantIntegrate);
+
+/// The closed loop of one vehicle for one control period: controller step + plant integrate (1 RK4 sub-step,
+/// gusts), Simulation 1 with Table 1 gains, without recording. Restarts from rest after each 30 s run.
+void BM_ClosedLoopPerVehicle(benchmark::State& state) {
+  const qf::TrackingScenario<double> sc;
+  if (!usable(state, sc)) return;
+  const long n_steps = sc.sim.steps();
+  const qf::Quadrotor<double> plant(sc.plant);
+  qf::TrackingController<double> ctrl;
+  ctrl.configure(sc.plant, sc.control, sc.sim.control_period);
+  const qf::State12<double> s0 = sc.initial.state();
+  qf::State12<double> s = s0;
+  ctrl.reset(s);
+  qf::TrackingSetpoint<double> sp;
+  sp.position = sc.reference.position;
+  sp.yaw = qf::deg_to_rad(sc.reference.psi_deg);
+  long k = 0;
+  for (auto _ : state) {
+    if (k == n_steps) {
+      k = 0;
+      s = s0;
+      ctrl.reset(s);
+    }
+    const auto out = ctrl.step(s, sp);
+    plant.integrate(s, out.rotor_speed, double(k) * kH, kH, 1, sc.disturbance);
+    ++k;
+    benchmark::DoNotOptimize(s);
+  }
+  if (!s.allFinite()) state.SkipWithError("the closed loop diverged");
+  per_call_counters(state);
+}
+BENCHMARK(BM_ClosedLoopPerVehicle);
+
+// ---------------------------------------------------------------------------------------------------------
+// Whole runs
+
+void run_counters(benchmark::State& state, double vehicle_steps, const char* per_name) {
+  state.SetItemsProcessed(static_cast<int64_t>(double(state.iterations()) * vehicle_steps));
+  state.counters[per_name] =
+      benchmark::Counter(vehicle_steps, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+}
+
+/// Simulation 1: simulate_tracking on the default TrackingScenario<double> (the paper's: 30 s, 3000 steps),
+/// recording included.
+void BM_Simulation1(benchmark::State& state) {
+  const qf::TrackingScenario<double> sc;
+  if (!usable(state, sc)) return;
+  bool diverged = false;
+  for (auto _ : state) {
+    auto rec = qf::simulate_tracking(sc);
+    benchmark::DoNotOptimize(rec.state.data());
+    benchmark::ClobberMemory();
+    diverged = rec.diverged;
+  }
+  if (diverged) state.SkipWithError("Simulation 1 diverged");
+  run_counters(state, double(sc.sim.steps()), "per_step");
+}
+BENCHMARK(BM_Simulation1)->Unit(benchmark::kMillisecond);
+
+/// Simulation 2 with the tuned gains (3 vehicles, 50 s, 5000 steps), recording included.
+void BM_Simulation2Tuned(benchmark::State& state) {
+  const auto sc = tuned_formation();
+  if (!usable(state, sc)) return;
+  bool diverged = false;
+  for (auto _ : state) {
+    auto rec = qf::simulate_formation(sc);
+    benchmark::DoNotOptimize(rec.state.data());
+    benchmark::ClobberMemory();
+    diverged = rec.diverged;
+  }
+  if (diverged) state.SkipWithError("Simulation 2 (tuned) diverged");
+  run_counters(state, double(sc.sim.steps()) * double(sc.vehicles.size()), "per_vehicle_step");
+}
+BENCHMARK(BM_Simulation2Tuned)->Unit(benchmark::kMillisecond);
+
+/// A leader and 100 followers, tuned gains, 50 s (5000 steps), recording included.
+void BM_Formation100Followers(benchmark::State& state) {
+  const auto sc = big_formation(static_cast<int>(state.range(0)), 50.0);
+  if (!usable(state, sc)) return;
+  bool diverged = false;
+  for (auto _ : state) {
+    auto rec = qf::simulate_formation(sc);
+    benchmark::DoNotOptimize(rec.state.data());
+    benchmark::ClobberMemory();
+    diverged = rec.diverged;
+  }
+  if (diverged) state.SkipWithError("the 100-follower formation diverged");
+  run_counters(state, double(sc.sim.steps()) * double(sc.vehicles.size()), "per_vehicle_step");
+}
+BENCHMARK(BM_Formation100Followers)->ArgName("followers")->Arg(100)->Unit(benchmark::kMillisecond);
+
+}  // namespace
