@@ -2,10 +2,12 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include <pybind11/pybind11.h>
 
 #include "quadform/detail/validate.hpp"
+#include "quadform/sim/batch.hpp"
 
 namespace quadform {
 namespace bindings {
@@ -21,6 +23,18 @@ inline void raise_if_invalid(const Validation& v, const std::string& prefix = ""
 inline py::object validation_to_python(const Validation& v) {
   if (!v) return py::none();
   return py::make_tuple(v->field, v->message);
+}
+
+/// Validates every scenario on `threads` worker threads (the GIL released); raises ValueError naming the first
+/// bad run by its index and the field.
+template <typename Scenario>
+void validate_all(const std::vector<Scenario>& scenarios, unsigned threads) {
+  std::vector<Validation> errors(scenarios.size());
+  {
+    py::gil_scoped_release release;
+    parallel_for(scenarios.size(), threads, [&](std::size_t i) { errors[i] = scenarios[i].validate(); });
+  }
+  for (std::size_t i = 0; i < errors.size(); ++i) raise_if_invalid(errors[i], "run " + std::to_string(i) + ": ");
 }
 
 void bind_adrc(py::module_& m);

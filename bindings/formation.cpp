@@ -182,8 +182,8 @@ dict
 
   m.def(
       "simulate_formation_batch",
-      [](const std::vector<S>& scenarios, unsigned threads) {
-        for (std::size_t i = 0; i < scenarios.size(); ++i) raise_if_invalid(scenarios[i].validate(), "run " + std::to_string(i) + ": ");
+      [](const std::vector<S>& scenarios, unsigned threads, bool validate) {
+        if (validate) validate_all(scenarios, threads);
         std::vector<FormationRecord<double>> recs;
         {
           py::gil_scoped_release release;
@@ -193,8 +193,10 @@ dict
         for (auto& r : recs) out.append(to_dict(std::move(r)));
         return out;
       },
-      py::arg("scenarios"), py::arg("threads") = 0u,
+      py::arg("scenarios"), py::arg("threads") = 0u, py::arg("validate") = true,
       "Simulation 2 for each scenario on a pool of threads (0: all); results do not depend on the thread count.");
+  m.def("validate_batch", &validate_all<S>, py::arg("scenarios"), py::arg("threads") = 0u,
+        "Validate every scenario in parallel; ValueError names the first bad run and its field.");
 }
 
 }  // namespace bindings

@@ -132,8 +132,8 @@ dict
 
   m.def(
       "simulate_tracking_batch",
-      [](const std::vector<T>& scenarios, unsigned threads) {
-        for (std::size_t i = 0; i < scenarios.size(); ++i) raise_if_invalid(scenarios[i].validate(), "run " + std::to_string(i) + ": ");
+      [](const std::vector<T>& scenarios, unsigned threads, bool validate) {
+        if (validate) validate_all(scenarios, threads);
         std::vector<TrackingRun> runs(scenarios.size());
         {
           py::gil_scoped_release release;
@@ -144,7 +144,7 @@ dict
         for (auto& r : runs) out.append(to_dict(std::move(r)));
         return out;
       },
-      py::arg("scenarios"), py::arg("threads") = 0u, R"doc(Simulation 1 for each scenario on a pool of threads.
+      py::arg("scenarios"), py::arg("threads") = 0u, py::arg("validate") = true, R"doc(Simulation 1 for each scenario on a pool of threads.
 
 Parameters
 ----------
@@ -157,6 +157,8 @@ Returns
 list of dict
     As :func:`simulate_tracking`, in the order of `scenarios`.
 )doc");
+  m.def("validate_batch", &validate_all<T>, py::arg("scenarios"), py::arg("threads") = 0u,
+        "Validate every scenario in parallel; ValueError names the first bad run and its field.");
 }
 
 }  // namespace bindings

@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Every test: the C++ GoogleTest suite (with the install-and-consume check) through ctest, then pytest.
+# Every test: the C++ GoogleTest suite (with the install-and-consume check) through ctest, the same suite
+# under ASan + UBSan, then pytest.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
@@ -8,5 +9,13 @@ export PATH="$PWD/.venv/bin:$PATH"
 cmake -S . -B build/cpp -G Ninja -DCMAKE_BUILD_TYPE=Release >/dev/null
 cmake --build build/cpp
 (cd build/cpp && ctest --output-on-failure -j2)
+
+# The same C++ tests built with AddressSanitizer and UndefinedBehaviorSanitizer (any report fails the run).
+# -O1 without debug info keeps the build short; the reports still name file and line through the symbolizer.
+cmake -S . -B build/cpp-sanitize -G Ninja -DCMAKE_BUILD_TYPE=None -DCMAKE_CXX_FLAGS="-O1" -DQUADFORM_SANITIZE=ON \
+  -DQUADFORM_BUILD_EXAMPLES=OFF >/dev/null
+cmake --build build/cpp-sanitize
+(cd build/cpp-sanitize && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
+  ctest --output-on-failure -j2 -E install_and_consume)
 
 python -m pytest -q

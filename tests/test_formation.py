@@ -119,7 +119,7 @@ def test_other_leader_trajectories():
         ({"schedule.2.t0": 10.0}, r"schedule\[2\]\.t0 = 10.*must increase"),
         ({"schedule.0.t0": 1.0}, r"schedule\[0\]\.t0 = 1.*must start at 0"),
         ({"formation.beta_1": [200.0, 200.0, -1.0, 200.0]}, r"formation\.beta_1 \[2\] \(z\) = -1"),
-        ({"formation.beta_1": [300.0] * 4}, r"formation\.beta_1 \[0\] \(x\): .*unstable at h = 0\.01"),
+        ({"formation.beta_1": [300.0] * 4}, r"formation\.beta_1 \[0\] \(x\) = 300: with beta_2\[0\] = 4.*unstable at h = 0\.01"),
         ({"formation.k": "fast"}, r"formation\.k must be a list of 4 numbers"),
         ({"formation.td_h0": 0.001}, r"formation\.td_h0 .*allowed \[h, inf\)"),
         ({"leader.trajectory": "spiral"}, r"leader\.trajectory = 'spiral' is not one of: ramp, circle, waypoints"),

@@ -102,7 +102,7 @@ def _base(kind: str, path: str, mtime_ns: int) -> Any:
 
 
 def scenario(kind: str, preset: str | Path, overrides: Mapping[str, Any] | None = None,
-             tau_scale: float = 1.0) -> tuple[Any, str]:
+             tau_scale: float = 1.0, validate: bool = True) -> tuple[Any, str]:
     """The validated compiled scenario of `kind` from a preset or file with `overrides`, and the preset's name.
 
     The file is parsed and checked once (cached by path and modification time); each call copies it and sets
@@ -119,9 +119,10 @@ def scenario(kind: str, preset: str | Path, overrides: Mapping[str, Any] | None 
         for v in vehicles:
             v.delay *= tau_scale
         obj.vehicles = vehicles
-    problem = obj.validate()
-    if problem is not None:
-        raise ScenarioError(f"{path.name}: {problem[0]} {problem[1]}")
+    if validate:
+        problem = obj.validate()
+        if problem is not None:
+            raise ScenarioError(f"{path.name}: {problem[0]} {problem[1]}")
     return obj, str(preset)
 
 
@@ -236,13 +237,19 @@ def run_batch(
         raise ScenarioError(f"kind = {kind!r} is not one of: {', '.join(KINDS)}")
     if threads is not None and (isinstance(threads, bool) or not isinstance(threads, int) or threads < 1):
         raise ScenarioError(f"threads = {threads!r} is out of range: allowed an integer >= 1, or None (all cores)")
-    runs = [scenario(kind, preset, o) for o in overrides]
+    # Names and types are checked here; the ranges and observer stability of every run in parallel, before any
+    # run starts (so that a bad run is refused at once, not after the ones before it have flown).
+    runs = [scenario(kind, preset, o, validate=False) for o in overrides]
+    try:
+        _core.validate_batch([sc for sc, _ in runs], threads or 0)
+    except ValueError as exc:
+        raise ScenarioError(f"{preset_path(kind, preset).name}: {exc}") from None
     simulate = _core.simulate_tracking_batch if kind == "tracking" else _core.simulate_formation_batch
     convert = _tracking_result if kind == "tracking" else _formation_result
     results: list = []
     for start in range(0, len(runs), BATCH_CHUNK):
         chunk = runs[start:start + BATCH_CHUNK]
-        raws = simulate([sc for sc, _ in chunk], threads or 0)
+        raws = simulate([sc for sc, _ in chunk], threads or 0, validate=False)
         for (sc, name), raw in zip(chunk, raws):
             r = convert(sc, name, raw)
             if not keep_arrays:

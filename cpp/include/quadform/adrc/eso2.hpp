@@ -30,17 +30,26 @@ struct Eso2Params {
   }
   Scalar spectral_radius() const { return detail::spectral_radius(linearised_error_matrix()); }
 
-  Validation validate() const {
+  /// The names the fields have where these parameters come from (e.g. Table 1's beta_01 for beta1), so that a
+  /// refusal names the field the user wrote.
+  struct Names {
+    const char* beta1 = "beta1";
+    const char* beta2 = "beta2";
+    const char* alpha = "alpha";
+    const char* delta = "delta";
+  };
+
+  Validation validate(const Names& n = Names{}) const {
     detail::Checker c;
-    c.positive("beta1", beta1).positive("beta2", beta2);
-    c.in_range("alpha", alpha, 0.0, 1.0, true, false).positive("delta", delta).positive("h", h);
+    c.positive(n.beta1, beta1).positive(n.beta2, beta2);
+    c.in_range(n.alpha, alpha, 0.0, 1.0, true, false).positive(n.delta, delta).positive("h", h);
     if (c.ok()) {
       const Scalar rho = spectral_radius();
       std::ostringstream s;
-      s << "= " << double(beta1) << ": with beta2 = " << double(beta2) << ", alpha = " << double(alpha)
-        << ", delta = " << double(delta) << " the observer is unstable at h = " << double(h)
-        << " s (spectral radius " << double(rho) << ", must be < 1)";
-      c.require(rho < Scalar(1), "beta1", s.str());
+      s << "= " << double(beta1) << ": with " << n.beta2 << " = " << double(beta2) << ", " << n.alpha << " = "
+        << double(alpha) << ", " << n.delta << " = " << double(delta) << " the observer is unstable at h = "
+        << double(h) << " s (spectral radius " << double(rho) << ", must be < 1)";
+      c.require(rho < Scalar(1), n.beta1, s.str());
     }
     return c.result();
   }

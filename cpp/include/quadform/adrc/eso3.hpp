@@ -32,19 +32,29 @@ struct Eso3Params {
   }
   Scalar spectral_radius() const { return detail::spectral_radius(linearised_error_matrix()); }
 
-  Validation validate() const {
+  /// The names the fields have where these parameters come from (see Eso2Params::Names).
+  struct Names {
+    const char* beta1 = "beta1";
+    const char* beta2 = "beta2";
+    const char* beta3 = "beta3";
+    const char* alpha1 = "alpha1";
+    const char* alpha2 = "alpha2";
+    const char* delta = "delta";
+  };
+
+  Validation validate(const Names& n = Names{}) const {
     detail::Checker c;
-    c.positive("beta1", beta1).positive("beta2", beta2).positive("beta3", beta3);
-    c.in_range("alpha1", alpha1, 0.0, 1.0, true, false).in_range("alpha2", alpha2, 0.0, 1.0, true, false);
-    c.positive("delta", delta).positive("h", h);
+    c.positive(n.beta1, beta1).positive(n.beta2, beta2).positive(n.beta3, beta3);
+    c.in_range(n.alpha1, alpha1, 0.0, 1.0, true, false).in_range(n.alpha2, alpha2, 0.0, 1.0, true, false);
+    c.positive(n.delta, delta).positive("h", h);
     if (c.ok()) {
       const Scalar rho = spectral_radius();
       std::ostringstream s;
-      s << "= " << double(beta1) << ": with beta2 = " << double(beta2) << ", beta3 = " << double(beta3)
-        << ", alpha1 = " << double(alpha1) << ", alpha2 = " << double(alpha2) << ", delta = " << double(delta)
-        << " the observer is unstable at h = " << double(h) << " s (spectral radius " << double(rho)
-        << ", must be < 1)";
-      c.require(rho < Scalar(1), "beta1", s.str());
+      s << "= " << double(beta1) << ": with " << n.beta2 << " = " << double(beta2) << ", " << n.beta3 << " = "
+        << double(beta3) << ", " << n.alpha1 << " = " << double(alpha1) << ", " << n.alpha2 << " = "
+        << double(alpha2) << ", " << n.delta << " = " << double(delta) << " the observer is unstable at h = "
+        << double(h) << " s (spectral radius " << double(rho) << ", must be < 1)";
+      c.require(rho < Scalar(1), n.beta1, s.str());
     }
     return c.result();
   }

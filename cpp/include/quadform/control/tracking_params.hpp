@@ -45,9 +45,7 @@ struct OuterLoopParams {
     c.positive("k_x1", k_x1).positive("k_x2", k_x2).positive("k_y1", k_y1).positive("k_y2", k_y2);
     c.in_range("alpha", alpha, 0.0, 1.0, true, false).positive("delta", delta);
     c.positive("beta_01", beta_01).positive("beta_02", beta_02);
-    if (c.ok()) {
-      if (auto err = eso(h).validate()) c.require(false, "beta_01", err->message);
-    }
+    if (c.ok()) c.adopt(eso(h).validate({"beta_01", "beta_02", "alpha", "delta"}));
     return c.result();
   }
 };
@@ -81,9 +79,7 @@ struct InnerLoopParams {
     c.positive("k_psi1", k_psi1).positive("k_psi2", k_psi2);
     c.in_range("alpha_1", alpha_1, 0.0, 1.0, true, false).in_range("alpha_2", alpha_2, 0.0, 1.0, true, false);
     c.positive("delta", delta).positive("beta_1", beta_1).positive("beta_2", beta_2).positive("beta_3", beta_3);
-    if (c.ok()) {
-      if (auto err = eso(h).validate()) c.require(false, "beta_1", err->message);
-    }
+    if (c.ok()) c.adopt(eso(h).validate({"beta_1", "beta_2", "beta_3", "alpha_1", "alpha_2", "delta"}));
     return c.result();
   }
 };

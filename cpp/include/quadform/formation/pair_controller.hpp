@@ -68,8 +68,9 @@ struct FormationParams {
               "= " + detail::num(double(td_h0)) + " is out of range: allowed [h, inf) with the control period h = " +
                   detail::num(double(h)) + " s");
     for (int i = 0; i < 4 && c.ok(); ++i) {
-      if (auto err = eso(i, h).validate()) {
-        c.require(false, "beta_1", std::string("[") + std::to_string(i) + "] (" + names[i] + "): " + err->message);
+      const std::string b2 = std::string("beta_2[") + std::to_string(i) + "]";
+      if (auto err = eso(i, h).validate({"beta_1", b2.c_str(), "alpha_ob", "delta_ob"})) {
+        c.require(false, "beta_1", std::string("[") + std::to_string(i) + "] (" + names[i] + ") " + err->message);
       }
     }
     return c.result();
