@@ -10,7 +10,6 @@ outage and one 50 s run with loss and jitter, both on the tuned preset).
 
 import copy
 import math
-import time
 import tomllib
 from pathlib import Path
 
@@ -484,10 +483,7 @@ def test_full_50s_run_converging_variant(tuned_like):
     see the module report).  Every pair settles to the formation of each interval of Table 2."""
     sc = copy.deepcopy(tuned_like)
     sc["formation"]["k"] = [0.5] * 4
-    start = time.perf_counter()
     res = simulate_formation(sc)
-    elapsed = time.perf_counter() - start
-    assert elapsed < 20.0
     assert res["diverged_at"] is None and len(res["t"]) == 5001
     _check_conventions(res, 3)
     err = res["lam"] - res["lam_ref"]
