@@ -127,3 +127,24 @@ def test_parse_set_reads_toml_values():
         scenarios.parse_set(["plant.mass"])
     with pytest.raises(ValueError, match="is not a number"):
         scenarios.parse_set(["plant.mass=heavy"])
+
+
+def test_formation_paper_preset_is_table_2_exactly():
+    doc = tomllib.loads((PRESETS / "formation_paper.toml").read_text())
+    f = doc["formation"]
+    assert (f["alpha_ob"], f["delta_ob"]) == (0.65, 0.005)
+    assert f["beta_1"][:3] == [200.0] * 3 and f["beta_2"][:3] == [4.0] * 3
+    assert f["alpha"] == [0.75, 0.75, 0.75, 0.85] and f["delta"] == [0.2, 0.2, 0.2, 0.1]
+    assert f["predictor"] is True and f["reference_leash"] == float("inf")
+    assert [v["delay"] for v in doc["vehicles"]] == [0.0, 0.15, 0.10]
+    assert [v["position"] for v in doc["vehicles"]] == [[0.0, 0.0, 0.0], [-3.0, 0.0, 0.0], [3.0, 0.0, 0.0]]
+    assert [v["psi_deg"] for v in doc["vehicles"]] == [10.0, 0.0, 0.0]
+    assert [iv["t0"] for iv in doc["schedule"]] == [0.0, 15.0, 30.0]
+    assert [(iv["lambda_x"], iv["lambda_y"], iv["lambda_z"]) for iv in doc["schedule"]] == [
+        ([-5.0, 5.0], [-5.0, -5.0], [0.0, 0.0]), ([0.0, 0.0], [-3.0, -6.0], [2.0, 4.0]),
+        ([5.0, -5.0], [-5.0, -5.0], [0.0, 0.0])]
+    assert doc["leader"]["velocity"] == [0.3, 0.4, 0.2] and doc["leader"]["psi_deg"] == 0.0
+    assert doc["link"]["loss_probability"] == 0.0 and doc["link"]["jitter_max"] == 0.0
+    # The vehicles fly the paper's tracking controller (Table 1), as in the tracking preset.
+    tracking = tomllib.loads((PRESETS / "tracking_paper.toml").read_text())
+    assert doc["control"] == tracking["control"] and doc["plant"] == tracking["plant"]
