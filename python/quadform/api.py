@@ -19,8 +19,19 @@ KINDS = {"tracking": _core.TrackingScenario, "formation": _core.FormationScenari
 BATCH_CHUNK = 64  #: runs handed to the compiled pool at once (bounds the memory of a large batch)
 
 
+class _RunResult:
+    """What every result has: the compiled scenario it ran (``core``) and that scenario as plain dicts."""
+
+    core: Any
+
+    @cached_property
+    def scenario(self) -> dict:
+        """Every field of the scenario as run, as nested dicts of plain values."""
+        return to_plain(self.core)
+
+
 @dataclass
-class TrackingResult:
+class TrackingResult(_RunResult):
     """One Simulation-1 run. Arrays are rows k = 0..n-1 at ``t = k h`` (``None`` when a batch dropped them).
 
     Attributes
@@ -48,13 +59,9 @@ class TrackingResult:
     eso: bool
     core: Any = field(repr=False)  #: the compiled scenario that was run
 
-    @cached_property
-    def scenario(self) -> dict:
-        return to_plain(self.core)
-
 
 @dataclass
-class FormationResult:
+class FormationResult(_RunResult):
     """One Simulation-2 run with N vehicles (vehicle 1 of the paper is index 0 here).
 
     Attributes
@@ -88,10 +95,6 @@ class FormationResult:
     preset: str
     predictor: bool
     core: Any = field(repr=False)  #: the compiled scenario that was run
-
-    @cached_property
-    def scenario(self) -> dict:
-        return to_plain(self.core)
 
 
 @functools.lru_cache(maxsize=32)

@@ -23,12 +23,6 @@ def settling_time(t: np.ndarray, error: np.ndarray, band: float) -> float | None
     return float(t[last + 1]) if last + 1 < t.size else None
 
 
-def tilt_deg(state: np.ndarray) -> np.ndarray:
-    """Tilt of the thrust axis from vertical, acos(cos phi cos theta), in degrees."""
-    c = np.clip(np.cos(state[..., 6]) * np.cos(state[..., 7]), -1.0, 1.0)
-    return np.degrees(np.arccos(c))
-
-
 # Formation (Simulation 2), per pair, per axis, per interval of the schedule: error = lambda - lambda_ref.
 COARSE = {"x": 0.1, "y": 0.1, "z": 0.1, "psi": 1.0}    #: [m, deg] "within 0.1 m (1 deg for psi)"
 FINE = {"x": 0.02, "y": 0.02, "z": 0.02, "psi": 0.2}   #: [m, deg] "within 0.02 m (0.2 deg)"

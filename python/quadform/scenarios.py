@@ -52,26 +52,19 @@ def apply_overrides(doc: dict, overrides: Mapping[str, Any] | None, source: str 
         if not isinstance(dotted, str) or not dotted or any(not part for part in dotted.split(".")):
             raise ScenarioError(f"{source}: {dotted!r} is not a dotted path such as 'plant.mass'")
         *parents, leaf = dotted.split(".")
-        table: Any = out
+        table = out
         for i, part in enumerate(parents):
-            where = ".".join(parents[: i + 1])
-            if isinstance(table, list):  # an entry of an array of tables: vehicles.1.delay
-                table = _list_entry(table, part, where, source)
-                continue
             nxt = table.setdefault(part, {})
-            if not isinstance(nxt, (dict, list)):
-                raise ScenarioError(f"{source}: {where} is a value, not a section")
+            if not isinstance(nxt, dict):
+                raise ScenarioError(f"{source}: {'.'.join(parents[: i + 1])} is a value, not a section")
             table = nxt
-        if isinstance(table, list):
-            raise ScenarioError(f"{source}: {dotted}: set a field of an entry, e.g. vehicles.1.delay")
-        table[leaf] = value
+        table[leaf] = value  # an entry number such as vehicles.1.delay stays a key; fill() resolves it
     return out
 
 
-def _list_entry(entries: list, part: str, where: str, source: str) -> dict:
-    if not part.isdigit() or int(part) >= len(entries) or not isinstance(entries[int(part)], dict):
-        raise ScenarioError(f"{source}: {where}: no such entry (there are {len(entries)}, numbered from 0)")
-    return entries[int(part)]
+def toml_value(text: str) -> Any:
+    """A value as the command line gives it, read as a TOML value (number, true/false, list, quoted string)."""
+    return tomllib.loads(f"v = {text.strip()}")["v"]
 
 
 def parse_set(items: list[str] | None) -> dict[str, Any]:
@@ -82,7 +75,7 @@ def parse_set(items: list[str] | None) -> dict[str, Any]:
         if not sep or not path.strip():
             raise ScenarioError(f"--set {item!r}: expected path=value, e.g. plant.mass=1.2")
         try:
-            value = tomllib.loads(f"v = {text.strip()}")["v"]
+            value = toml_value(text)
         except tomllib.TOMLDecodeError:
             raise ScenarioError(
                 f"--set {item!r}: {text.strip()!r} is not a number, true/false, a list or a quoted string"

@@ -43,7 +43,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Iterable, Mapping, Sequence
 
-from .scenarios import ScenarioError, parse_set
+from .scenarios import ScenarioError, parse_set, toml_value
 
 SPECIAL_AXES = ("tau_scale", "seed")
 FORMATION_METRICS = ("t_within_coarse", "t_within_fine", "rms_last5", "overshoot", "min_separation")
@@ -72,7 +72,7 @@ def parse_axis(text: str) -> Axis:
     if not sep or not path or not rest.strip():
         raise ScenarioError(f"--axis {text!r}: expected path=value,value,..., e.g. formation.k=0.5,0.6,0.7")
     try:
-        values = tomllib.loads(f"v = [{rest.strip()}]")["v"]
+        values = toml_value(f"[{rest.strip()}]")
     except tomllib.TOMLDecodeError:
         raise ScenarioError(
             f"--axis {text!r}: {rest.strip()!r} is not a comma-separated list of numbers, true/false, "
