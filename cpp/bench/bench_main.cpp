@@ -165,7 +165,8 @@ void BM_Fhan(benchmark::State& state) {
 BENCHMARK(BM_Fhan);
 
 /// One step of the tracking differentiator of eq 11 (Table 1: r_z = 0.5, h0 = 0.05, h = 0.01) on a slowly
-/// varying setpoint.
+/// varying setpoint. Each step needs the last one's state, so this is the step's latency. On this input fhan
+/// takes its square-root branch in 98 % of the steps and saturates (|fst| = r) in 37 %.
 void BM_TdStep(benchmark::State& state) {
   std::vector<double> v(kTable);
   for (std::size_t k = 0; k < kTable; ++k) {
@@ -187,7 +188,7 @@ void BM_TdStep(benchmark::State& state) {
 BENCHMARK(BM_TdStep);
 
 /// Three independent TDs stepped together (as the controller's x, y, z position TDs are): a single TD is a
-/// serial chain (sqrt and two divisions on its critical path), so BM_TdStep is its latency; this is the cost
+/// serial chain (a square root on its sample-to-sample path), so BM_TdStep is its latency; this is the cost
 /// per TD when several are in flight. Counter `per_td`: time per TD step.
 void BM_TdStepThreeInterleaved(benchmark::State& state) {
   std::vector<double> v(kTable);

@@ -48,7 +48,34 @@ double fhan_fsg(double x1, double x2, double r, double h0) {
   const double a = (a0 + y) * fsg(y, d) + a2 * (1.0 - fsg(y, d));
   return -r * (a / d) * fsg(a, d) - r * qf::sign(a) * (1.0 - fsg(a, d));
 }
+// The textbook form with d = r h0, d0 = h0 d, as fhan.hpp's note prints it (the library evaluates it
+// divided by d).
+double fhan_textbook(double x1, double x2, double r, double h0) {
+  const double d = r * h0, d0 = h0 * d;
+  const double y = x1 + h0 * x2;
+  const double a = std::abs(y) > d0 ? x2 + (std::sqrt(d * d + 8.0 * r * std::abs(y)) - d) / 2.0 * qf::sign(y)
+                                    : x2 + y / h0;
+  return std::abs(a) > d ? -r * qf::sign(a) : -r * a / d;
+}
 }  // namespace
+
+TEST(Fhan, EqualsTheTextbookFormToRounding) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> x(-5.0, 5.0), logr(-2.0, 2.0), h0(0.005, 0.2);
+  for (int i = 0; i < 200000; ++i) {
+    const double r = std::pow(10.0, logr(rng));
+    const double scale = std::pow(10.0, logr(rng) - 1.0);
+    const double a = x(rng) * scale, b = x(rng) * scale, hh = h0(rng);
+    const double f = qf::fhan(a, b, r, hh);
+    ASSERT_NEAR(f, fhan_textbook(a, b, r, hh), 1e-13 * r) << "x1=" << a << " x2=" << b << " r=" << r;
+    ASSERT_LE(std::abs(f), r);  // -r u with u clamped to [-1, 1]: the bound holds exactly
+  }
+  // On the zone boundaries: |y| = d0 (linear side) and |a| = d (the clamp is the identity there).
+  const double r = 0.5, hh = 0.05, d = r * hh, d0 = hh * d;
+  EXPECT_NEAR(qf::fhan(d0, 0.0, r, hh), fhan_textbook(d0, 0.0, r, hh), 1e-15);
+  EXPECT_NEAR(qf::fhan(0.0, d, r, hh), fhan_textbook(0.0, d, r, hh), 1e-15);
+  EXPECT_TRUE(std::isnan(qf::fhan(std::nan(""), 0.0, r, hh)));  // NaN in, NaN out: the TD refuses it first
+}
 
 TEST(Fhan, EqualsTheFsgFormOnRandomPoints) {
   std::mt19937 rng(42);

@@ -1,6 +1,7 @@
 // Han's time-optimal synthesis function fhan: the paper's `fst` of eq 11 (its reference [11]).
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 
 #include "quadform/detail/math.hpp"
@@ -8,22 +9,39 @@
 namespace quadform {
 
 /// The constants of fhan for fixed (r, h0), computed once (a TD steps with the same r and h0 every sample).
+///
+/// fhan is evaluated as `-r u` with the unit value `u = fhan / (-r)` in [-1, 1]: dividing the standard form
+/// (below) by d = r h0 gives, with k = 2 / (r h0^2),
+///   `u = x2/d + sign(y) (sqrt(1/4 + k |y|) - 1/2)` if `|y| > d0` else `(x2 + y / h0) / d`, clamped to [-1, 1]
+/// (`-r sign(a)` for `|a| > d`, `-r a / d` otherwise, is `-r clamp(a / d, -1, 1)`). It is the same function to
+/// rounding (a few ulp; a test pins it against the textbook form). The square root is the longest latency on
+/// a TD's sample-to-sample chain, so the work that does not need it (`x2/d - sign(y)/2`) is done beside it and
+/// only a sign copy, an add and the clamp follow it.
 template <typename Scalar>
 struct FhanConstants {
-  Scalar r{1}, h0{1}, d{1}, d0{1}, inv_h0{1}, inv_d{1}, d2{1}, r8{8};
+  Scalar r{1}, h0{1}, d0{1}, inv_h0{1}, inv_d{1}, k{2};
 
   FhanConstants() = default;
   FhanConstants(Scalar r_, Scalar h0_) noexcept
-      : r(r_), h0(h0_), d(r_ * h0_), d0(h0_ * r_ * h0_), inv_h0(Scalar(1) / h0_), inv_d(Scalar(1) / (r_ * h0_)),
-        d2(r_ * h0_ * r_ * h0_), r8(Scalar(8) * r_) {}
+      : r(r_), h0(h0_), d0(h0_ * r_ * h0_), inv_h0(Scalar(1) / h0_), inv_d(Scalar(1) / (r_ * h0_)),
+        k(Scalar(2) / (r_ * h0_ * h0_)) {}
 
-  /// fhan(x1, x2, r, h0) with these constants.
-  Scalar operator()(Scalar x1, Scalar x2) const noexcept {
+  /// fhan(x1, x2, r, h0) / (-r), in [-1, 1].
+  Scalar unit(Scalar x1, Scalar x2) const noexcept {
     const Scalar y = x1 + h0 * x2;
     const Scalar ay = std::abs(y);
-    const Scalar a = (ay > d0) ? x2 + (std::sqrt(d2 + r8 * ay) - d) * Scalar(0.5) * sign(y) : x2 + y * inv_h0;
-    return (std::abs(a) > d) ? -r * sign(a) : -r * a * inv_d;
+    Scalar u;
+    if (ay > d0) {
+      const Scalar beside = x2 * inv_d - std::copysign(Scalar(0.5), y);
+      u = beside + std::copysign(std::sqrt(Scalar(0.25) + k * ay), y);
+    } else {
+      u = (x2 + y * inv_h0) * inv_d;
+    }
+    return std::clamp(u, Scalar(-1), Scalar(1));
   }
+
+  /// fhan(x1, x2, r, h0) with these constants.
+  Scalar operator()(Scalar x1, Scalar x2) const noexcept { return -r * unit(x1, x2); }
 };
 
 /// fhan(x1, x2, r, h0): the acceleration, bounded by r, that drives the double integrator (x1, x2) to the

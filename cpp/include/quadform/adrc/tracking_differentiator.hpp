@@ -34,13 +34,14 @@ class TrackingDifferentiator {
  public:
   TrackingDifferentiator() = default;
   explicit TrackingDifferentiator(const TdParams<Scalar>& p, bool wrap_error = false) noexcept
-      : p_(p), fhan_(p.r, p.h0), wrap_(wrap_error) {}
+      : p_(p), fhan_(p.r, p.h0), minus_rh_(-p.r * p.h), wrap_(wrap_error) {}
 
   /// Keeps the previous parameters and returns the error if `p` is invalid.
   Validation configure(const TdParams<Scalar>& p, bool wrap_error = false) {
     if (auto err = p.validate()) return err;
     p_ = p;
     fhan_ = FhanConstants<Scalar>(p.r, p.h0);
+    minus_rh_ = -p.r * p.h;
     wrap_ = wrap_error;
     return std::nullopt;
   }
@@ -63,9 +64,10 @@ class TrackingDifferentiator {
     if (!std::isfinite(v)) return false;
     Scalar e = x1_ - v;
     if (wrap_) e = wrap_angle(e);
-    a_ = fhan_(e, x2_);
+    const Scalar u = fhan_.unit(e, x2_);  // fst = -r u
+    a_ = -p_.r * u;
     x1_ += p_.h * x2_;
-    x2_ += p_.h * a_;
+    x2_ += minus_rh_ * u;  // h fst, with -r h formed once: one multiply less on the sample-to-sample chain
     return true;
   }
 
@@ -77,6 +79,7 @@ class TrackingDifferentiator {
  private:
   TdParams<Scalar> p_{};
   FhanConstants<Scalar> fhan_{Scalar(1), Scalar(0.05)};
+  Scalar minus_rh_{Scalar(-0.01)};
   bool wrap_{false};
   Scalar x1_{0}, x2_{0}, a_{0};
 };
