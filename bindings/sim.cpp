@@ -16,7 +16,8 @@ namespace {
 py::object none_if_nan(double x) { return std::isnan(x) ? py::object(py::none()) : py::object(py::float_(x)); }
 
 /// The metrics dict of docs (the "axes" part and the whole-run numbers); the caller adds preset and flags.
-py::dict metrics_to_dict(const TrackingMetrics<double>& m, const TrackingRecord<double>& rec) {
+py::dict metrics_to_dict(const TrackingSummary<double>& run) {
+  const TrackingMetrics<double>& m = run.metrics;
   static const char* names[4] = {"x", "y", "z", "psi"};
   py::dict axes;
   for (int a = 0; a < 4; ++a) {
@@ -28,8 +29,8 @@ py::dict metrics_to_dict(const TrackingMetrics<double>& m, const TrackingRecord<
     axes[names[a]] = ax;
   }
   py::dict out;
-  out["diverged"] = rec.diverged;
-  out["diverged_at"] = rec.diverged ? py::object(py::float_(rec.diverged_at)) : py::object(py::none());
+  out["diverged"] = run.diverged;
+  out["diverged_at"] = run.diverged ? py::object(py::float_(run.diverged_at)) : py::object(py::none());
   out["axes"] = axes;
   out["max_tilt_deg"] = none_if_nan(m.max_tilt_deg);
   out["thrust_min"] = none_if_nan(m.thrust_min);
@@ -38,31 +39,39 @@ py::dict metrics_to_dict(const TrackingMetrics<double>& m, const TrackingRecord<
   return out;
 }
 
-/// A finished run: its metrics (computed by the caller, on a worker thread in a batch) and its arrays.
+/// A finished run: its summary (computed by the caller, on a worker thread in a batch) and its arrays.
 struct TrackingRun {
   TrackingRecord<double> record;
-  TrackingMetrics<double> metrics;
+  TrackingSummary<double> summary;
 };
 
 TrackingRun finished(const TrackingScenario<double>& sc, TrackingRecord<double>&& rec) {
   TrackingRun run{std::move(rec), {}};
-  run.metrics = tracking_metrics(run.record, sc.plant.rotor_speed_min, sc.plant.rotor_speed_max);
+  run.summary = summarize_tracking(sc, run.record);
   return run;
+}
+
+/// The dict of a run without its arrays (they are None).
+py::dict to_dict(const TrackingSummary<double>& run) {
+  py::dict out;
+  out["metrics"] = metrics_to_dict(run);
+  for (const char* name : {"t", "state", "reference", "control", "rotor_speed", "disturbance_estimate_x"})
+    out[name] = py::none();
+  out["diverged"] = run.diverged;
+  out["diverged_at"] = run.diverged ? py::object(py::float_(run.diverged_at)) : py::object(py::none());
+  out["saturated_steps"] = run.saturated_steps;
+  return out;
 }
 
 py::dict to_dict(TrackingRun&& run) {
   TrackingRecord<double>& rec = run.record;
-  py::dict out;
-  out["metrics"] = metrics_to_dict(run.metrics, rec);
+  py::dict out = to_dict(run.summary);
   out["t"] = std::move(rec.t);
   out["state"] = std::move(rec.state);
   out["reference"] = std::move(rec.reference);
   out["control"] = std::move(rec.control);
   out["rotor_speed"] = std::move(rec.rotor_speed);
   out["disturbance_estimate_x"] = std::move(rec.disturbance_estimate_x);
-  out["diverged"] = rec.diverged;
-  out["diverged_at"] = rec.diverged ? py::object(py::float_(rec.diverged_at)) : py::object(py::none());
-  out["saturated_steps"] = rec.saturated_steps;
   return out;
 }
 }  // namespace
@@ -132,25 +141,40 @@ dict
 
   m.def(
       "simulate_tracking_batch",
-      [](const std::vector<T>& scenarios, unsigned threads, bool validate) {
+      [](const std::vector<T>& scenarios, unsigned threads, bool validate, bool keep_arrays) {
         if (validate) validate_all(scenarios, threads);
+        py::list out;
+        if (!keep_arrays) {
+          std::vector<TrackingSummary<double>> summaries;
+          {
+            py::gil_scoped_release release;
+            summaries = summarize_tracking_batch(scenarios, threads);
+          }
+          for (const auto& s : summaries) out.append(to_dict(s));
+          return out;
+        }
         std::vector<TrackingRun> runs(scenarios.size());
         {
           py::gil_scoped_release release;
           parallel_for(scenarios.size(), threads,
                        [&](std::size_t i) { runs[i] = finished(scenarios[i], simulate_tracking(scenarios[i])); });
         }
-        py::list out;
         for (auto& r : runs) out.append(to_dict(std::move(r)));
         return out;
       },
-      py::arg("scenarios"), py::arg("threads") = 0u, py::arg("validate") = true, R"doc(Simulation 1 for each scenario on a pool of threads.
+      py::arg("scenarios"), py::arg("threads") = 0u, py::arg("validate") = true, py::arg("keep_arrays") = true,
+      R"doc(Simulation 1 for each scenario on a pool of threads.
 
 Parameters
 ----------
 scenarios : list of TrackingScenario
 threads : int
     0: all hardware threads. The results do not depend on it.
+validate : bool
+    False skips the validation (the caller has validated every scenario).
+keep_arrays : bool
+    False returns the metrics and flags only (the arrays are None): each thread then records into one buffer
+    that it reuses, so the batch allocates a record per thread instead of one per run.
 
 Returns
 -------

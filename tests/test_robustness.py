@@ -65,6 +65,20 @@ def test_run_batch_matches_single_runs_and_validates():
     assert batch[1].eso is False
     light = quadform.run_batch("tracking", "tuned", [{}], keep_arrays=False)[0]
     assert light.state is None and light.metrics["axes"]["x"]["p2p_ss"] > 0
+
+
+def test_run_batch_without_arrays_gives_the_metrics_of_the_full_runs():
+    # Without arrays each thread reuses one record: runs of different lengths (growing, then shorter than the
+    # buffer) and a diverging one must give exactly the metrics and flags of the runs with their arrays.
+    overrides = [{"sim.duration": d, "plant.mass": 0.95 + 0.02 * i} for i, d in enumerate((5.0, 20.0, 8.0, 30.0, 16.0))]
+    overrides.append({"initial.rates": [300.0, 0.0, 0.0]})  # spun up beyond what the loop holds
+    full = quadform.run_batch("tracking", "paper", overrides, threads=1)
+    assert full[-1].diverged and not any(r.diverged for r in full[:-1])
+    for threads in (1, 2):
+        light = quadform.run_batch("tracking", "paper", overrides, threads=threads, keep_arrays=False)
+        for a, b in zip(light, full):
+            assert a.t is None and a.state is None
+            assert (a.metrics, a.diverged, a.diverged_at) == (b.metrics, b.diverged, b.diverged_at)
     with pytest.raises(ValueError, match=r"plant\.mass = -1"):
         quadform.run_batch("tracking", "tuned", [{}, {"plant.mass": -1.0}])
     with pytest.raises(ValueError, match="kind = 'hover' is not one of"):

@@ -1,8 +1,13 @@
 // Simulation 1 of the paper, closed loop in C++.
+#include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <utility>
+#include <vector>
 
 #include <gtest/gtest.h>
 
+#include "quadform/sim/batch.hpp"
 #include "quadform/sim/tracking_metrics.hpp"
 #include "quadform/sim/tracking_sim.hpp"
 
@@ -103,4 +108,51 @@ TEST(TrackingMetrics, DefinitionsOnAKnownRecord) {
   EXPECT_EQ(m.rotor_limit_hits, 1);
   EXPECT_NEAR(m.max_tilt_deg, 3.0, 1e-9);
   EXPECT_EQ(m.thrust_min, 9.81);
+}
+
+TEST(Batch, ParallelForWithTakesEachIndexOnceAndMakesOneLocalPerThread) {
+  std::vector<int> taken(1000, 0);
+  std::atomic<int> locals{0};
+  qf::parallel_for_with(
+      taken.size(), 2, [&] { return ++locals; }, [&](int, std::size_t i) { ++taken[i]; });
+  EXPECT_EQ(std::count(taken.begin(), taken.end(), 1), 1000);
+  EXPECT_EQ(locals.load(), 2);
+  qf::parallel_for(taken.size(), 0, [&](std::size_t i) { --taken[i]; });  // 0: all hardware threads
+  EXPECT_EQ(std::count(taken.begin(), taken.end(), 0), 1000);
+}
+
+TEST(Batch, SummariesFromReusedBuffersEqualThoseOfSeparateRuns) {
+  // Runs of different lengths in an order that makes a thread's buffer grow and then hold more rows than the
+  // next run fills; one run diverges (its record ends early). Each summary must equal that of its own run.
+  std::vector<qf::TrackingScenario<double>> scs(6);
+  const double durations[6] = {5.0, 20.0, 8.0, 30.0, 16.0, 20.0};
+  for (int i = 0; i < 6; ++i) {
+    scs[i].sim.duration = durations[i];
+    scs[i].plant.mass = 0.95 + 0.02 * i;
+  }
+  scs[5].initial.rates << 300.0, 0.0, 0.0;  // spun up far beyond what the loop can hold: diverges
+  for (const auto& sc : scs) ASSERT_FALSE(sc.validate());
+  for (unsigned threads : {1u, 2u}) {
+    const auto summaries = qf::summarize_tracking_batch(scs, threads);
+    ASSERT_EQ(summaries.size(), scs.size());
+    for (std::size_t i = 0; i < scs.size(); ++i) {
+      const auto rec = qf::simulate_tracking(scs[i]);
+      const auto want = qf::summarize_tracking(scs[i], rec);
+      const auto& got = summaries[i];
+      EXPECT_EQ(got.rows, rec.rows) << i;
+      EXPECT_EQ(got.diverged, rec.diverged) << i;
+      EXPECT_EQ(got.saturated_steps, want.saturated_steps) << i;
+      EXPECT_EQ(got.metrics.max_tilt_deg, want.metrics.max_tilt_deg) << i;
+      EXPECT_EQ(got.metrics.rotor_limit_hits, want.metrics.rotor_limit_hits) << i;
+      for (int a = 0; a < 4; ++a) {
+        const auto &g = got.metrics.axes[a], &w = want.metrics.axes[a];
+        // NaN where the run is too short for a window: compare as bit patterns of "both NaN or equal".
+        for (auto [x, y] : {std::pair{g.p2p_ss, w.p2p_ss}, {g.rms, w.rms}, {g.settling_time_2pct, w.settling_time_2pct},
+                            {g.max_abs_ss, w.max_abs_ss}})
+          EXPECT_TRUE((std::isnan(x) && std::isnan(y)) || x == y) << "run " << i << " axis " << a;
+      }
+    }
+    EXPECT_TRUE(summaries[5].diverged);
+    EXPECT_TRUE(std::isnan(summaries[0].metrics.axes[0].p2p_ss));  // 5 s: no steady-state window
+  }
 }

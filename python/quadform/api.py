@@ -252,7 +252,10 @@ def run_batch(
     results: list = []
     for start in range(0, len(runs), BATCH_CHUNK):
         chunk = runs[start:start + BATCH_CHUNK]
-        raws = simulate([sc for sc, _ in chunk], threads or 0, validate=False)
+        if kind == "tracking":  # the metrics are computed in C++: without arrays, nothing is recorded per run
+            raws = simulate([sc for sc, _ in chunk], threads or 0, validate=False, keep_arrays=keep_arrays)
+        else:
+            raws = simulate([sc for sc, _ in chunk], threads or 0, validate=False)
         for (sc, name), raw in zip(chunk, raws):
             r = convert(sc, name, raw)
             if not keep_arrays:

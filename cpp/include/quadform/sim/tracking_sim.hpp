@@ -141,7 +141,7 @@ struct TrackingRecord {
 };
 
 /// The closed loop of Simulation 1 (docs/algorithm.md section 4), set up once. Requires `sc.validate()` to pass.
-/// `run()` allocates nothing: the record must have been allocated for `rows_needed()` rows.
+/// `run()` allocates nothing: the record must have been allocated for at least `rows_needed()` rows.
 template <typename Scalar>
 class TrackingSimulation {
  public:
