@@ -7,7 +7,7 @@ import pytest
 
 import quadform
 from quadform import cli
-from quadform.metrics import worst_case
+from quadform.metrics import interval_axes, worst_case
 
 
 @pytest.fixture(scope="module")
@@ -32,6 +32,26 @@ def test_result_has_the_documented_arrays(tuned):
     assert set(iv[0]["axes"]["x"]) == {"overshoot", "t_within_coarse", "t_within_fine", "rms_last5"}
     assert m["min_separation"] > 1.0 and m["leader_after_failure"] is None
     json.dumps(m)  # plain JSON all the way down
+
+
+def test_interval_metrics_follow_their_definitions():
+    # A known error per channel over an interval [10, 20) s sampled at 0.01 s (x, y, z in m, psi in deg):
+    # x decays from 1 m with a dip to -0.05 m, y stays 0.01 m (inside its fine band from the start), z never
+    # comes within 0.1 m, psi is NaN-free and 0.
+    t = 10.0 + 0.01 * np.arange(1000)
+    rel = t - 10.0
+    x = np.where(rel < 2.0, 1.0 - rel / 2.0, 0.0)
+    x[(rel >= 3.0) & (rel < 3.5)] = -0.05
+    e = np.column_stack([x, np.full_like(t, 0.01), np.full_like(t, 0.5), np.zeros_like(t)])
+    m = interval_axes(t, e, 10.0, 20.0)
+    assert m["x"]["overshoot"] == pytest.approx(0.05)        # past zero, opposite to where it starts
+    assert m["x"]["t_within_coarse"] == pytest.approx(1.8, abs=0.011)  # the dip stays inside 0.1 m
+    assert m["x"]["t_within_fine"] == pytest.approx(3.5)     # but not inside 0.02 m: its end is the last exit
+    assert m["x"]["rms_last5"] == 0.0
+    assert m["y"]["overshoot"] == pytest.approx(0.01)        # starts inside: its largest excursion
+    assert m["y"]["t_within_fine"] == 0.0 and m["y"]["rms_last5"] == pytest.approx(0.01)
+    assert m["z"]["t_within_coarse"] is None and m["z"]["rms_last5"] == pytest.approx(0.5)
+    assert m["psi"] == {"overshoot": 0.0, "t_within_coarse": 0.0, "t_within_fine": 0.0, "rms_last5": 0.0}
 
 
 def test_tuned_meets_the_formation_targets(tuned):

@@ -42,17 +42,18 @@ def overshoot(error: np.ndarray, fine: float) -> float:
 
 
 def interval_axes(t: np.ndarray, error: np.ndarray, t0: float, t1: float) -> dict:
-    """The metrics of one interval of one pair; `error` is (rows, 4) in m and deg."""
+    """The metrics of one interval of one pair; `t` ascending, `error` is (rows, 4) in m and deg."""
     out = {}
     rel = t - t0
+    last = int(np.searchsorted(t, t1 - LAST, side="left"))  # rows t >= t1 - LAST
     for c, name in enumerate(CHANNELS):
-        e = error[:, c]
-        last = e[t >= t1 - LAST]
+        e = np.ascontiguousarray(error[:, c])
+        tail = e[last:]
         out[name] = {
             "overshoot": overshoot(e, FINE[name]),
             "t_within_coarse": settling_time(rel, e, COARSE[name]),
             "t_within_fine": settling_time(rel, e, FINE[name]),
-            "rms_last5": float(np.sqrt(np.mean(last**2))) if last.size else None,
+            "rms_last5": math.sqrt(float(np.dot(tail, tail)) / tail.size) if tail.size else None,
         }
     return out
 
@@ -76,13 +77,18 @@ def formation_metrics(
     scale = np.array([1.0, 1.0, 1.0, math.degrees(1.0)])
     error = (lam - lam_ref) * scale
     pairs: dict[tuple[int, int], dict] = {}
+    finite = np.isfinite(lam[:, :, 0])  # (rows, vehicles): a follower's rows (NaN for the leader)
     for j in range(len(bounds) - 1):
         t0, t1 = bounds[j], bounds[j + 1]
-        in_iv = (t >= t0) & ((t < t1) | ((t <= t1) & (j == len(bounds) - 2)))
+        # rows t0 <= t < t1 (t <= t1 in the last interval); t is ascending
+        start = int(np.searchsorted(t, t0, side="left"))
+        stop = int(np.searchsorted(t, t1, side="right" if j == len(bounds) - 2 else "left"))
         for i in range(lam.shape[1]):
-            rows = in_iv & np.isfinite(lam[:, i, 0])
-            if not rows.any():
+            rows = start + np.flatnonzero(finite[start:stop, i])
+            if rows.size == 0:
                 continue
+            if rows.size == stop - start:  # every row of the interval: a view, not a copy
+                rows = slice(start, stop)
             lead = int(leader[rows][0])
             key = (lead + 1, i + 1)
             pair = pairs.setdefault(key, {"leader": lead + 1, "follower": i + 1, "tau": delays[i], "intervals": []})
