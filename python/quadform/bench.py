@@ -326,23 +326,28 @@ def bench_batch(n: int, quick: bool) -> dict:
 
 
 def _batch_breakdown(n: int) -> dict:
-    """Where a batch's time goes, from the public pieces it is made of: building the N scenarios in Python
-    (serial), the N compiled runs one after the other (what the thread pool divides), metrics and results
-    (serial)."""
+    """Where a 1-thread batch's time goes, from the pieces run_batch is made of: building the N scenarios in
+    Python (serial), validating them, the N compiled runs without arrays (what the thread pool divides), the
+    results (serial)."""
     from quadform import _core, api
 
     overrides = _batch_overrides(n)
     t0 = time.perf_counter()
-    scenarios = [api.tracking_scenario("paper", True, o)[0] for o in overrides]
+    runs = [api.scenario("tracking", "paper", o, validate=False) for o in overrides]
     t_build = time.perf_counter() - t0
+    scenarios = [sc for sc, _ in runs]
     t0 = time.perf_counter()
-    raws = [_core.simulate_tracking(sc) for sc in scenarios]
+    _core.validate_batch(scenarios, 1)
+    t_validate = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    raws = _core.simulate_tracking_batch(scenarios, 1, validate=False, keep_arrays=False)
     t_sim = time.perf_counter() - t0
     t0 = time.perf_counter()
-    for sc, raw in zip(scenarios, raws):
-        api._tracking_result(sc, "paper", raw)
+    for (sc, name), raw in zip(runs, raws):
+        api._tracking_result(sc, name, raw)
     t_results = time.perf_counter() - t0
-    return {"serial_build_scenarios_s": t_build, "serial_compiled_runs_s": t_sim, "serial_metrics_results_s": t_results}
+    return {"serial_build_scenarios_s": t_build, "serial_validate_s": t_validate,
+            "serial_compiled_runs_s": t_sim, "serial_metrics_results_s": t_results}
 
 
 def bench_batch_10000(quick: bool) -> dict:
@@ -519,9 +524,10 @@ def markdown(r: dict) -> str:
             f"({_fmt_time(b['threads_2_s'])})")
         row("run_batch speed-up, 2 threads vs 1", _fmt_ratio(b["speedup_2_vs_1"]), bname)
         if "serial_compiled_runs_s" in b:
-            parts = ("serial_build_scenarios_s", "serial_compiled_runs_s", "serial_metrics_results_s")
-            row(f"the same {b['runs']} runs one by one, 1 thread: scenarios built in Python / compiled runs / "
-                "metrics and results", " / ".join(_fmt_time(b[k]) for k in parts))
+            parts = ("serial_build_scenarios_s", "serial_validate_s", "serial_compiled_runs_s",
+                     "serial_metrics_results_s")
+            row(f"the same {b['runs']} runs, 1 thread: scenarios built in Python / validated / compiled runs "
+                "(no arrays) / results", " / ".join(_fmt_time(b[k]) for k in parts))
     else:
         row(f"run_batch, {b['runs']} Simulation-1 runs, 1 and 2 threads", b["note"], bname)
     b10 = r["batch_10000"]
