@@ -2,6 +2,8 @@
 #include <pybind11/eigen.h>
 #include <pybind11/stl.h>
 
+#include <cmath>
+
 #include "common.hpp"
 #include "quadform/comm/link.hpp"
 #include "quadform/formation/pair_controller.hpp"
@@ -9,14 +11,63 @@
 #include "quadform/formation/schedule.hpp"
 #include "quadform/formation/trajectory.hpp"
 #include "quadform/sim/batch.hpp"
+#include "quadform/sim/formation_metrics.hpp"
 #include "quadform/sim/formation_sim.hpp"
 
 namespace quadform {
 namespace bindings {
 
 namespace {
-py::dict to_dict(FormationRecord<double>&& rec) {
+/// The metrics dict of a run (docs: pairs, intervals, axes; vehicle numbers from 1); the caller adds presets
+/// and flags.
+py::dict metrics_to_dict(const FormationSummary<double>& run) {
+  using namespace py::literals;
+  static const char* names[4] = {"x", "y", "z", "psi"};
+  const FormationMetrics<double>& m = run.metrics;
+  py::list pairs;
+  for (const auto& p : m.pairs) {
+    py::list intervals;
+    for (const auto& iv : p.intervals) {
+      py::dict axes;
+      for (int c = 0; c < 4; ++c) {
+        const FormationAxisMetrics<double>& a = iv.axes[c];
+        py::dict ax;
+        ax["overshoot"] = a.overshoot;
+        ax["t_within_coarse"] = none_if_nan(a.t_within_coarse);
+        ax["t_within_fine"] = none_if_nan(a.t_within_fine);
+        ax["rms_last5"] = none_if_nan(a.rms_last5);
+        axes[names[c]] = ax;
+      }
+      intervals.append(py::dict("t0"_a = iv.t0, "t1"_a = iv.t1, "axes"_a = axes));
+    }
+    pairs.append(py::dict("leader"_a = p.leader, "follower"_a = p.follower, "tau"_a = p.tau, "intervals"_a = intervals));
+  }
   py::dict out;
+  out["diverged"] = run.diverged;
+  out["diverged_at"] = none_if_nan(run.diverged_at);
+  out["min_separation"] = none_if_nan(m.min_separation);
+  out["pairs"] = pairs;
+  return out;
+}
+
+}  // namespace
+
+py::dict to_dict(const FormationSummary<double>& run) {
+  py::dict out;
+  out["metrics"] = metrics_to_dict(run);
+  for (const char* name :
+       {"t", "state", "reference", "control", "rotor_speed", "lam", "lam_ref", "leader", "separation", "failsafe"})
+    out[name] = py::none();
+  out["vehicles"] = run.vehicles;
+  out["diverged"] = run.diverged;
+  out["diverged_at"] = none_if_nan(run.diverged_at);
+  out["failed_leader"] = run.failed_leader;
+  out["new_leader"] = run.new_leader;
+  out["failed_at"] = none_if_nan(run.failed_at);
+  return out;
+}
+
+void add_arrays(py::dict& out, FormationRecord<double>&& rec) {
   out["t"] = std::move(rec.t);
   out["state"] = std::move(rec.state);
   out["reference"] = std::move(rec.reference);
@@ -27,15 +78,7 @@ py::dict to_dict(FormationRecord<double>&& rec) {
   out["leader"] = std::move(rec.leader);
   out["separation"] = std::move(rec.separation);
   out["failsafe"] = std::move(rec.failsafe);
-  out["vehicles"] = rec.vehicles;
-  out["diverged"] = rec.diverged;
-  out["diverged_at"] = rec.diverged ? py::object(py::float_(rec.diverged_at)) : py::object(py::none());
-  out["failed_leader"] = rec.failed_leader;
-  out["new_leader"] = rec.new_leader;
-  out["failed_at"] = rec.failed_leader >= 0 ? py::object(py::float_(rec.failed_at)) : py::object(py::none());
-  return out;
 }
-}  // namespace
 
 void bind_formation(py::module_& m) {
   m.def("relative_state", &relative_state<double>, py::arg("leader"), py::arg("follower"),
@@ -157,15 +200,7 @@ void bind_formation(py::module_& m) {
 
   m.def(
       "simulate_formation",
-      [](const S& sc) {
-        raise_if_invalid(sc.validate());
-        FormationRecord<double> rec;
-        {
-          py::gil_scoped_release release;
-          rec = simulate_formation(sc);
-        }
-        return to_dict(std::move(rec));
-      },
+      &simulate_to_python<S>,
       py::arg("scenario"), R"doc(Run Simulation 2 in the compiled engine.
 
 Parameters
@@ -177,24 +212,16 @@ Returns
 -------
 dict
     2-D arrays with the vehicles side by side (``state`` (n, 12 N), ``lam`` (n, 4 N), ...), ``leader`` (n,)
-    0-based, ``diverged``, ``diverged_at``, ``failed_leader``, ``new_leader``, ``failed_at``.
+    0-based, ``diverged``, ``diverged_at``, ``failed_leader``, ``new_leader``, ``failed_at``, ``metrics`` (the
+    formation metrics dict of the README, computed in C++).
 )doc");
 
   m.def(
       "simulate_formation_batch",
-      [](const std::vector<S>& scenarios, unsigned threads, bool validate) {
-        if (validate) validate_all(scenarios, threads);
-        std::vector<FormationRecord<double>> recs;
-        {
-          py::gil_scoped_release release;
-          recs = simulate_formation_batch(scenarios, threads);
-        }
-        py::list out;
-        for (auto& r : recs) out.append(to_dict(std::move(r)));
-        return out;
-      },
-      py::arg("scenarios"), py::arg("threads") = 0u, py::arg("validate") = true,
-      "Simulation 2 for each scenario on a pool of threads (0: all); results do not depend on the thread count.");
+      &simulate_batch_to_python<S>,
+      py::arg("scenarios"), py::arg("threads") = 0u, py::arg("validate") = true, py::arg("keep_arrays") = true,
+      "Simulation 2 for each scenario on a pool of threads (0: all); results do not depend on the thread count. "
+      "keep_arrays=False returns the metrics and flags only (arrays None), each thread reusing one record.");
   m.def("validate_batch", &validate_all<S>, py::arg("scenarios"), py::arg("threads") = 0u,
         "Validate every scenario in parallel; ValueError names the first bad run and its field.");
 }

@@ -13,8 +13,6 @@ namespace quadform {
 namespace bindings {
 
 namespace {
-py::object none_if_nan(double x) { return std::isnan(x) ? py::object(py::none()) : py::object(py::float_(x)); }
-
 /// The metrics dict of docs (the "axes" part and the whole-run numbers); the caller adds preset and flags.
 py::dict metrics_to_dict(const TrackingSummary<double>& run) {
   const TrackingMetrics<double>& m = run.metrics;
@@ -30,7 +28,7 @@ py::dict metrics_to_dict(const TrackingSummary<double>& run) {
   }
   py::dict out;
   out["diverged"] = run.diverged;
-  out["diverged_at"] = run.diverged ? py::object(py::float_(run.diverged_at)) : py::object(py::none());
+  out["diverged_at"] = none_if_nan(run.diverged_at);
   out["axes"] = axes;
   out["max_tilt_deg"] = none_if_nan(m.max_tilt_deg);
   out["thrust_min"] = none_if_nan(m.thrust_min);
@@ -39,42 +37,27 @@ py::dict metrics_to_dict(const TrackingSummary<double>& run) {
   return out;
 }
 
-/// A finished run: its summary (computed by the caller, on a worker thread in a batch) and its arrays.
-struct TrackingRun {
-  TrackingRecord<double> record;
-  TrackingSummary<double> summary;
-};
+}  // namespace
 
-TrackingRun finished(const TrackingScenario<double>& sc, TrackingRecord<double>&& rec) {
-  TrackingRun run{std::move(rec), {}};
-  run.summary = summarize_tracking(sc, run.record);
-  return run;
-}
-
-/// The dict of a run without its arrays (they are None).
 py::dict to_dict(const TrackingSummary<double>& run) {
   py::dict out;
   out["metrics"] = metrics_to_dict(run);
   for (const char* name : {"t", "state", "reference", "control", "rotor_speed", "disturbance_estimate_x"})
     out[name] = py::none();
   out["diverged"] = run.diverged;
-  out["diverged_at"] = run.diverged ? py::object(py::float_(run.diverged_at)) : py::object(py::none());
+  out["diverged_at"] = none_if_nan(run.diverged_at);
   out["saturated_steps"] = run.saturated_steps;
   return out;
 }
 
-py::dict to_dict(TrackingRun&& run) {
-  TrackingRecord<double>& rec = run.record;
-  py::dict out = to_dict(run.summary);
+void add_arrays(py::dict& out, TrackingRecord<double>&& rec) {
   out["t"] = std::move(rec.t);
   out["state"] = std::move(rec.state);
   out["reference"] = std::move(rec.reference);
   out["control"] = std::move(rec.control);
   out["rotor_speed"] = std::move(rec.rotor_speed);
   out["disturbance_estimate_x"] = std::move(rec.disturbance_estimate_x);
-  return out;
 }
-}  // namespace
 
 void bind_sim(py::module_& m) {
   using S = SimParams<double>;
@@ -115,15 +98,7 @@ void bind_sim(py::module_& m) {
 
   m.def(
       "simulate_tracking",
-      [](const T& sc) {
-        raise_if_invalid(sc.validate());
-        TrackingRun run;
-        {
-          py::gil_scoped_release release;
-          run = finished(sc, simulate_tracking(sc));
-        }
-        return to_dict(std::move(run));
-      },
+      &simulate_to_python<T>,
       py::arg("scenario"), R"doc(Run Simulation 1 in the compiled engine.
 
 Parameters
@@ -141,27 +116,7 @@ dict
 
   m.def(
       "simulate_tracking_batch",
-      [](const std::vector<T>& scenarios, unsigned threads, bool validate, bool keep_arrays) {
-        if (validate) validate_all(scenarios, threads);
-        py::list out;
-        if (!keep_arrays) {
-          std::vector<TrackingSummary<double>> summaries;
-          {
-            py::gil_scoped_release release;
-            summaries = summarize_tracking_batch(scenarios, threads);
-          }
-          for (const auto& s : summaries) out.append(to_dict(s));
-          return out;
-        }
-        std::vector<TrackingRun> runs(scenarios.size());
-        {
-          py::gil_scoped_release release;
-          parallel_for(scenarios.size(), threads,
-                       [&](std::size_t i) { runs[i] = finished(scenarios[i], simulate_tracking(scenarios[i])); });
-        }
-        for (auto& r : runs) out.append(to_dict(std::move(r)));
-        return out;
-      },
+      &simulate_batch_to_python<T>,
       py::arg("scenarios"), py::arg("threads") = 0u, py::arg("validate") = true, py::arg("keep_arrays") = true,
       R"doc(Simulation 1 for each scenario on a pool of threads.
 

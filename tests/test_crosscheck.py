@@ -68,3 +68,41 @@ def test_simulation2_with_a_link_outage_agrees_with_the_reference():
     assert np.max(np.abs(fast.control - slow["control"])) < 1e-6
     np.testing.assert_array_equal(fast.failsafe, slow["failsafe"])
     assert slow["failsafe"][:, 2].any()  # the failsafe did engage
+
+
+def _same_metrics(a, b, path="metrics"):
+    """Nested dicts/lists equal, numbers to 1e-12 (relative above 1), None where the other has None."""
+    if isinstance(a, dict):
+        assert a.keys() == b.keys(), path
+        for k in a:
+            _same_metrics(a[k], b[k], f"{path}.{k}")
+    elif isinstance(a, list):
+        assert len(a) == len(b), path
+        for i, (x, y) in enumerate(zip(a, b)):
+            _same_metrics(x, y, f"{path}[{i}]")
+    elif a is None or b is None or isinstance(a, (bool, str)):
+        assert a == b, f"{path}: {a!r} != {b!r}"
+    else:
+        assert a == pytest.approx(b, rel=1e-12, abs=1e-12), path
+
+
+@pytest.mark.parametrize(
+    "preset, failure, overrides",
+    [
+        ("tuned", None, {}),
+        ("tuned", 20.0, {}),                                          # a new leader: a third pair, four intervals
+        ("paper", None, {}),                                          # diverges at 38.89 s: the last interval ends there
+        ("tuned", None, {"events.link_outages": [[3, 20.0, 22.0]]}),
+        ("tuned", None, {"noise.position_std": 0.01, "link.loss_probability": 0.3, "link.jitter_max": 0.3}),
+    ],
+)
+def test_formation_metrics_of_the_engine_agree_with_the_numpy_metrics(preset, failure, overrides):
+    """The compiled engine's formation metrics against the NumPy ones computed from the run's own arrays."""
+    from quadform.reference.metrics import formation_metrics
+
+    r = quadform.run_formation(preset, leader_failure_at=failure, overrides=overrides)
+    sc = r.core
+    want = formation_metrics(r.t, r.separation, r.lam, r.lam_ref, r.leader, [iv.t0 for iv in sc.schedule],
+                             [v.delay for v in sc.vehicles], sc.sim.duration, r.diverged_at, r.metrics["failed_at"])
+    _same_metrics({k: r.metrics[k] for k in want}, want)
+    assert len(r.metrics["pairs"]) == (3 if failure else 2)

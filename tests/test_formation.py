@@ -7,7 +7,8 @@ import pytest
 
 import quadform
 from quadform import cli
-from quadform.metrics import interval_axes, worst_case
+from quadform.metrics import worst_case
+from quadform.reference.metrics import interval_axes
 
 
 @pytest.fixture(scope="module")

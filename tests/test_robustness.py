@@ -79,6 +79,19 @@ def test_run_batch_without_arrays_gives_the_metrics_of_the_full_runs():
         for a, b in zip(light, full):
             assert a.t is None and a.state is None
             assert (a.metrics, a.diverged, a.diverged_at) == (b.metrics, b.diverged, b.diverged_at)
+
+
+def test_formation_batch_without_arrays_gives_the_metrics_of_the_full_runs():
+    overrides = [{"sim.duration": 8.0}, {"sim.duration": 30.0, "events.leader_failure_at": 20.0},
+                 {"sim.duration": 12.0, "vehicles.1.delay": 0.3}]
+    full = quadform.run_batch("formation", "tuned", overrides, threads=1)
+    assert full[1].new_leader == 2
+    for threads in (1, 2):
+        light = quadform.run_batch("formation", "tuned", overrides, threads=threads, keep_arrays=False)
+        for a, b in zip(light, full):
+            assert a.t is None and a.lam is None and a.failsafe is None
+            assert (a.metrics, a.diverged, a.failed_leader, a.new_leader) == \
+                (b.metrics, b.diverged, b.failed_leader, b.new_leader)
     with pytest.raises(ValueError, match=r"plant\.mass = -1"):
         quadform.run_batch("tracking", "tuned", [{}, {"plant.mass": -1.0}])
     with pytest.raises(ValueError, match="kind = 'hover' is not one of"):

@@ -2,6 +2,8 @@
 // the schedule, leader selection, and Simulation 2 closed in C++.
 #include <cmath>
 #include <random>
+#include <utility>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -10,7 +12,10 @@
 #include "quadform/formation/relative_motion.hpp"
 #include "quadform/formation/schedule.hpp"
 #include "quadform/formation/trajectory.hpp"
+#include "quadform/sim/batch.hpp"
+#include "quadform/sim/formation_metrics.hpp"
 #include "quadform/sim/formation_sim.hpp"
+#include "testing.hpp"
 
 namespace qf = quadform;
 using State = qf::State12<double>;
@@ -254,4 +259,98 @@ TEST(Simulation2, LeaderFailureHandsOverToTheNearestFollower) {
   for (int c = 0; c < 3; ++c) EXPECT_NEAR(rec.lambda(k, 8 + c), rec.lambda_ref(k, 8 + c), 0.1) << c;
   // The failed leader holds its position.
   EXPECT_NEAR(rec.state(4000, 0) - rec.state(2001, 0), 0.0, 0.05);
+}
+
+TEST(FormationMetrics, DefinitionsOnAKnownRecord) {
+  // Two vehicles, 10 s at 0.01 s, one interval. Follower (vehicle 2) error per channel: x decays from 1 m to 0
+  // over 2 s with a dip to -0.05 m at 3-3.5 s, y stays 0.01 m, z stays 0.5 m, psi is 0. The leader has NaN.
+  qf::FormationScenario<double> sc;
+  sc.sim.duration = 10.0;
+  sc.vehicles.resize(2);
+  sc.schedule = {{0.0, {0.0}, {0.0}, {0.0}, {0.0}}};
+  const long n = 1001;
+  qf::FormationRecord<double> rec;
+  rec.resize(n, 2);
+  rec.rows = n;
+  rec.lambda.setConstant(std::nan(""));
+  rec.lambda_ref.setZero();
+  rec.leader.setZero();
+  for (long k = 0; k < n; ++k) {
+    const double t = 0.01 * double(k);
+    rec.t(k) = t;
+    rec.separation(k) = 3.0 - 0.1 * std::sin(t);
+    double x = t < 2.0 ? 1.0 - t / 2.0 : 0.0;
+    if (t >= 3.0 && t < 3.5) x = -0.05;
+    rec.lambda.row(k).segment<4>(4) << x, 0.01, 0.5, 0.0;
+  }
+  const auto m = qf::formation_metrics(rec, sc);
+  ASSERT_EQ(m.pairs.size(), 1u);
+  EXPECT_EQ(m.pairs[0].leader, 1);
+  EXPECT_EQ(m.pairs[0].follower, 2);
+  ASSERT_EQ(m.pairs[0].intervals.size(), 1u);
+  const auto& iv = m.pairs[0].intervals[0];
+  EXPECT_EQ(iv.t0, 0.0);
+  EXPECT_EQ(iv.t1, 10.0);
+  const auto &x = iv.axes[0], &y = iv.axes[1], &z = iv.axes[2], &psi = iv.axes[3];
+  EXPECT_NEAR(x.overshoot, 0.05, 1e-12);           // past zero, opposite to where it starts
+  EXPECT_NEAR(x.t_within_coarse, 1.8, 0.011);      // the dip stays inside 0.1 m
+  EXPECT_NEAR(x.t_within_fine, 3.5, 1e-9);         // but not inside 0.02 m: its end is the last exit
+  EXPECT_EQ(x.rms_last5, 0.0);
+  EXPECT_NEAR(y.overshoot, 0.01, 1e-15);           // starts inside its fine band: its largest excursion
+  EXPECT_EQ(y.t_within_fine, 0.0);
+  EXPECT_NEAR(y.rms_last5, 0.01, 1e-15);
+  EXPECT_TRUE(std::isnan(z.t_within_coarse));      // never within 0.1 m
+  EXPECT_NEAR(z.rms_last5, 0.5, 1e-15);
+  EXPECT_EQ(psi.overshoot, 0.0);
+  EXPECT_EQ(psi.t_within_coarse, 0.0);
+  EXPECT_NEAR(m.min_separation, 2.9, 1e-3);
+  // A failure at 4 s starts a second interval; a diverged run ends its last interval at its last row.
+  rec.failed_leader = 0;
+  rec.failed_at = 4.0;
+  rec.diverged = true;
+  rec.rows = 801;
+  const auto m2 = qf::formation_metrics(rec, sc);
+  ASSERT_EQ(m2.pairs[0].intervals.size(), 2u);
+  EXPECT_EQ(m2.pairs[0].intervals[0].t1, 4.0);
+  EXPECT_EQ(m2.pairs[0].intervals[1].t0, 4.0);
+  EXPECT_NEAR(m2.pairs[0].intervals[1].t1, 8.0, 1e-12);
+}
+
+TEST(FormationMetrics, BatchSummariesFromReusedBuffersEqualThoseOfSeparateRuns) {
+  // Runs of different lengths (a thread's buffer grows, then holds more rows than a run fills), a leader
+  // failure, and the paper's diverging preset. Each summary must equal that of its own run.
+  std::vector<qf::FormationScenario<double>> scs(4, tuned_scenario());
+  scs[0].sim.duration = 8.0;
+  scs[1].sim.duration = 30.0;
+  scs[1].events.leader_failure_at = 20.0;
+  scs[2].sim.duration = 12.0;
+  scs[3] = qf::FormationScenario<double>{};  // paper: diverges at 38.89 s
+  for (const auto& sc : scs) ASSERT_FALSE(sc.validate());
+  const auto summaries = quadform_testing::BatchSummariesAgainstSeparateRuns(scs, [](const auto& got, const auto& want) {
+    EXPECT_EQ(got.rows, want.rows);
+    EXPECT_EQ(got.diverged, want.diverged);
+    EXPECT_EQ(got.failed_leader, want.failed_leader);
+    EXPECT_EQ(got.new_leader, want.new_leader);
+    EXPECT_EQ(got.metrics.min_separation, want.metrics.min_separation);
+    ASSERT_EQ(got.metrics.pairs.size(), want.metrics.pairs.size());
+    for (std::size_t p = 0; p < want.metrics.pairs.size(); ++p) {
+      const auto &gp = got.metrics.pairs[p], &wp = want.metrics.pairs[p];
+      EXPECT_EQ(std::make_pair(gp.leader, gp.follower), std::make_pair(wp.leader, wp.follower));
+      ASSERT_EQ(gp.intervals.size(), wp.intervals.size());
+      for (std::size_t j = 0; j < wp.intervals.size(); ++j)
+        for (int c = 0; c < 4; ++c) {
+          const auto &g = gp.intervals[j].axes[c], &w = wp.intervals[j].axes[c];
+          EXPECT_TRUE(quadform_testing::SameOrBothNan({{g.overshoot, w.overshoot},
+                                                       {g.t_within_coarse, w.t_within_coarse},
+                                                       {g.t_within_fine, w.t_within_fine},
+                                                       {g.rms_last5, w.rms_last5}}))
+              << "pair " << p << " interval " << j << " channel " << c;
+        }
+    }
+  });
+  EXPECT_TRUE(summaries[3].diverged);
+  EXPECT_NEAR(summaries[3].diverged_at, 38.89, 1e-9);
+  EXPECT_EQ(summaries[1].new_leader, 1);
+  EXPECT_EQ(summaries[1].metrics.pairs.size(), 3u);  // (1,2), (1,3), then (2,3) after the failure
+  EXPECT_EQ(summaries[1].metrics.pairs[2].leader, 2);
 }

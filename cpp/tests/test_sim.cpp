@@ -10,6 +10,7 @@
 #include "quadform/sim/batch.hpp"
 #include "quadform/sim/tracking_metrics.hpp"
 #include "quadform/sim/tracking_sim.hpp"
+#include "testing.hpp"
 
 namespace qf = quadform;
 
@@ -132,27 +133,29 @@ TEST(Batch, SummariesFromReusedBuffersEqualThoseOfSeparateRuns) {
   }
   scs[5].initial.rates << 300.0, 0.0, 0.0;  // spun up far beyond what the loop can hold: diverges
   for (const auto& sc : scs) ASSERT_FALSE(sc.validate());
-  for (unsigned threads : {1u, 2u}) {
-    const auto summaries = qf::summarize_tracking_batch(scs, threads);
-    ASSERT_EQ(summaries.size(), scs.size());
-    for (std::size_t i = 0; i < scs.size(); ++i) {
-      const auto rec = qf::simulate_tracking(scs[i]);
-      const auto want = qf::summarize_tracking(scs[i], rec);
-      const auto& got = summaries[i];
-      EXPECT_EQ(got.rows, rec.rows) << i;
-      EXPECT_EQ(got.diverged, rec.diverged) << i;
-      EXPECT_EQ(got.saturated_steps, want.saturated_steps) << i;
-      EXPECT_EQ(got.metrics.max_tilt_deg, want.metrics.max_tilt_deg) << i;
-      EXPECT_EQ(got.metrics.rotor_limit_hits, want.metrics.rotor_limit_hits) << i;
-      for (int a = 0; a < 4; ++a) {
-        const auto &g = got.metrics.axes[a], &w = want.metrics.axes[a];
-        // NaN where the run is too short for a window: compare as bit patterns of "both NaN or equal".
-        for (auto [x, y] : {std::pair{g.p2p_ss, w.p2p_ss}, {g.rms, w.rms}, {g.settling_time_2pct, w.settling_time_2pct},
-                            {g.max_abs_ss, w.max_abs_ss}})
-          EXPECT_TRUE((std::isnan(x) && std::isnan(y)) || x == y) << "run " << i << " axis " << a;
-      }
+  const auto summaries = quadform_testing::BatchSummariesAgainstSeparateRuns(scs, [](const auto& got, const auto& want) {
+    EXPECT_EQ(got.rows, want.rows);
+    EXPECT_EQ(got.diverged, want.diverged);
+    EXPECT_EQ(got.saturated_steps, want.saturated_steps);
+    EXPECT_EQ(got.metrics.max_tilt_deg, want.metrics.max_tilt_deg);
+    EXPECT_EQ(got.metrics.rotor_limit_hits, want.metrics.rotor_limit_hits);
+    for (int a = 0; a < 4; ++a) {
+      const auto &g = got.metrics.axes[a], &w = want.metrics.axes[a];
+      EXPECT_TRUE(quadform_testing::SameOrBothNan({{g.p2p_ss, w.p2p_ss}, {g.rms, w.rms},
+                                                   {g.settling_time_2pct, w.settling_time_2pct},
+                                                   {g.max_abs_ss, w.max_abs_ss}}))
+          << "axis " << a;
     }
-    EXPECT_TRUE(summaries[5].diverged);
-    EXPECT_TRUE(std::isnan(summaries[0].metrics.axes[0].p2p_ss));  // 5 s: no steady-state window
+  });
+  EXPECT_TRUE(summaries[5].diverged);
+  EXPECT_TRUE(std::isnan(summaries[0].metrics.axes[0].p2p_ss));  // 5 s: no steady-state window
+  // With their records: each the record of the run on its own, the diverged one trimmed.
+  const auto records = qf::simulate_batch(scs, 2);
+  ASSERT_EQ(records.size(), scs.size());
+  for (std::size_t i = 0; i < scs.size(); ++i) {
+    const auto alone = qf::simulate_tracking(scs[i]);
+    EXPECT_EQ(records[i].rows, alone.rows) << i;
+    EXPECT_TRUE(records[i].state == alone.state) << i;
   }
+  EXPECT_EQ(records[5].state.rows(), records[5].rows);
 }

@@ -12,7 +12,6 @@ from typing import Any, Iterable, Mapping
 import numpy as np
 
 from . import _core
-from .metrics import formation_metrics
 from .scenarios import ScenarioError, apply_overrides, build, fill, load_document, preset_path, to_plain
 
 KINDS = {"tracking": _core.TrackingScenario, "formation": _core.FormationScenario}
@@ -252,28 +251,12 @@ def run_batch(
     results: list = []
     for start in range(0, len(runs), BATCH_CHUNK):
         chunk = runs[start:start + BATCH_CHUNK]
-        if kind == "tracking":  # the metrics are computed in C++: without arrays, nothing is recorded per run
-            raws = simulate([sc for sc, _ in chunk], threads or 0, validate=False, keep_arrays=keep_arrays)
-        else:
-            raws = simulate([sc for sc, _ in chunk], threads or 0, validate=False)
-        for (sc, name), raw in zip(chunk, raws):
-            r = convert(sc, name, raw)
-            if not keep_arrays:
-                _drop_arrays(r)
-            results.append(r)
+        # The metrics are computed in C++ on the workers: without arrays, nothing is recorded per run.
+        raws = simulate([sc for sc, _ in chunk], threads or 0, validate=False, keep_arrays=keep_arrays)
+        results.extend(convert(sc, name, raw) for (sc, name), raw in zip(chunk, raws))
         if progress is not None:
             progress(len(results), len(runs))
     return results
-
-
-_ARRAYS = ("t", "state", "reference", "control", "rotor_speed", "disturbance_estimate_x", "lam", "lam_ref",
-           "leader", "separation", "failsafe")
-
-
-def _drop_arrays(result) -> None:
-    for name in _ARRAYS:
-        if hasattr(result, name):
-            setattr(result, name, None)
 
 
 def _tracking_result(sc: _core.TrackingScenario, name: str, raw: dict) -> TrackingResult:
@@ -287,25 +270,25 @@ def _tracking_result(sc: _core.TrackingScenario, name: str, raw: dict) -> Tracki
 
 
 def _formation_result(sc: _core.FormationScenario, name: str, raw: dict) -> FormationResult:
-    n, nv = raw["t"].size, raw["vehicles"]
-    shaped = {k: raw[k].reshape(n, nv, -1) for k in ("state", "reference", "control", "rotor_speed", "lam", "lam_ref")}
-    h = sc.sim.control_period
     fp = sc.formation
-    metrics = formation_metrics(
-        raw["t"], raw["separation"], shaped["lam"], shaped["lam_ref"], raw["leader"],
-        [iv.t0 for iv in sc.schedule], [v.delay for v in sc.vehicles],
-        sc.sim.duration, raw["diverged_at"], raw["failed_at"],
-    )
+    h = sc.sim.control_period
     failed = raw["failed_leader"] + 1 if raw["failed_leader"] >= 0 else None
     new = raw["new_leader"] + 1 if raw["new_leader"] >= 0 else None
     metrics = {
-        "preset": name, "predictor": fp.predictor, **metrics,
+        "preset": name, "predictor": fp.predictor, **raw["metrics"],  # computed by the compiled engine
         "failed_leader": failed, "failed_at": raw["failed_at"], "leader_after_failure": new,
         "formation_internal_multiplier": [fp.internal_loop_multiplier(c, h) for c in range(4)],
     }
+    if raw["t"] is None:  # a batch run without its arrays
+        shaped = dict.fromkeys(("state", "reference", "control", "rotor_speed", "lam", "lam_ref"))
+        failsafe = None
+    else:
+        n, nv = raw["t"].size, raw["vehicles"]
+        shaped = {k: raw[k].reshape(n, nv, -1) for k in ("state", "reference", "control", "rotor_speed", "lam", "lam_ref")}
+        failsafe = raw["failsafe"].astype(bool)
     return FormationResult(
         t=raw["t"], **shaped, leader=raw["leader"], separation=raw["separation"],
-        failsafe=raw["failsafe"].astype(bool), diverged=raw["diverged"],
+        failsafe=failsafe, diverged=raw["diverged"],
         diverged_at=raw["diverged_at"], failed_leader=failed, new_leader=new, metrics=metrics, preset=name,
         predictor=fp.predictor, core=sc,
     )

@@ -1,104 +1,14 @@
 """Metrics of a run, with the definitions of the design notes (so that figures and numbers are comparable).
 
-Tracking (Simulation 1) metrics are computed by the compiled engine (cpp/include/quadform/sim/
-tracking_metrics.hpp: per axis x, y, z [m] and psi [deg], settling time into the 2 % band of the step, last
-exit; peak-to-peak and max |error| over t >= 15 s; RMS over t >= 10 s; max tilt, thrust range, rotor-limit
-hits), so that a batch computes them on its worker threads. Formation metrics are computed here.
+Both are computed by the compiled engine, where the record is, so that a batch computes them on its worker
+threads: Simulation 1 in cpp/include/quadform/sim/tracking_metrics.hpp (per axis x, y, z [m] and psi [deg],
+settling time into the 2 % band of the step, last exit; peak-to-peak and max |error| over t >= 15 s; RMS over
+t >= 10 s; max tilt, thrust range, rotor-limit hits), Simulation 2 in formation_metrics.hpp (per pair, per
+interval, per channel: overshoot, time to within 0.1 m / 1 deg and 0.02 m / 0.2 deg, RMS over the last 5 s;
+quadform.reference.metrics is its NumPy cross-check). This module summarises them.
 """
 
 from __future__ import annotations
-
-import math
-
-import numpy as np
-
-def settling_time(t: np.ndarray, error: np.ndarray, band: float) -> float | None:
-    """Time after which |error| stays within `band` (last exit); ``None`` if it ends outside or band <= 0."""
-    if band <= 0.0 or t.size == 0:
-        return None
-    outside = np.flatnonzero(np.abs(error) > band)
-    if outside.size == 0:
-        return float(t[0])
-    last = outside[-1]
-    return float(t[last + 1]) if last + 1 < t.size else None
-
-
-# Formation (Simulation 2), per pair, per axis, per interval of the schedule: error = lambda - lambda_ref.
-COARSE = {"x": 0.1, "y": 0.1, "z": 0.1, "psi": 1.0}    #: [m, deg] "within 0.1 m (1 deg for psi)"
-FINE = {"x": 0.02, "y": 0.02, "z": 0.02, "psi": 0.2}   #: [m, deg] "within 0.02 m (0.2 deg)"
-LAST = 5.0                                              #: [s] RMS window at the end of each interval
-CHANNELS = ("x", "y", "z", "psi")
-
-
-def overshoot(error: np.ndarray, fine: float) -> float:
-    """How far the error goes past zero, on the side opposite to where it starts; for a channel that starts
-    within the fine band (nothing to converge, e.g. z when only x and y switch), its largest excursion |e|."""
-    if error.size == 0:
-        return 0.0
-    e0 = error[0]
-    if abs(e0) <= fine:
-        return float(np.abs(error).max())
-    return float(max(0.0, np.max(-np.sign(e0) * error)))
-
-
-def interval_axes(t: np.ndarray, error: np.ndarray, t0: float, t1: float) -> dict:
-    """The metrics of one interval of one pair; `t` ascending, `error` is (rows, 4) in m and deg."""
-    out = {}
-    rel = t - t0
-    last = int(np.searchsorted(t, t1 - LAST, side="left"))  # rows t >= t1 - LAST
-    for c, name in enumerate(CHANNELS):
-        e = np.ascontiguousarray(error[:, c])
-        tail = e[last:]
-        out[name] = {
-            "overshoot": overshoot(e, FINE[name]),
-            "t_within_coarse": settling_time(rel, e, COARSE[name]),
-            "t_within_fine": settling_time(rel, e, FINE[name]),
-            "rms_last5": math.sqrt(float(np.dot(tail, tail)) / tail.size) if tail.size else None,
-        }
-    return out
-
-
-def formation_metrics(
-    t: np.ndarray,
-    separation: np.ndarray,
-    lam: np.ndarray,
-    lam_ref: np.ndarray,
-    leader: np.ndarray,
-    interval_starts: list[float],
-    delays: list[float],
-    duration: float,
-    diverged_at: float | None,
-    failed_at: float | None = None,
-) -> dict:
-    """The metrics dict of a formation run; vehicles are numbered from 1 as in the paper."""
-    bounds = sorted({*interval_starts, *([failed_at] if failed_at is not None else [])})
-    end = float(t[-1]) if diverged_at is not None and t.size else duration
-    bounds = [b for b in bounds if b < end] + [end]
-    scale = np.array([1.0, 1.0, 1.0, math.degrees(1.0)])
-    error = (lam - lam_ref) * scale
-    pairs: dict[tuple[int, int], dict] = {}
-    finite = np.isfinite(lam[:, :, 0])  # (rows, vehicles): a follower's rows (NaN for the leader)
-    for j in range(len(bounds) - 1):
-        t0, t1 = bounds[j], bounds[j + 1]
-        # rows t0 <= t < t1 (t <= t1 in the last interval); t is ascending
-        start = int(np.searchsorted(t, t0, side="left"))
-        stop = int(np.searchsorted(t, t1, side="right" if j == len(bounds) - 2 else "left"))
-        for i in range(lam.shape[1]):
-            rows = start + np.flatnonzero(finite[start:stop, i])
-            if rows.size == 0:
-                continue
-            if rows.size == stop - start:  # every row of the interval: a view, not a copy
-                rows = slice(start, stop)
-            lead = int(leader[rows][0])
-            key = (lead + 1, i + 1)
-            pair = pairs.setdefault(key, {"leader": lead + 1, "follower": i + 1, "tau": delays[i], "intervals": []})
-            pair["intervals"].append({"t0": t0, "t1": t1, "axes": interval_axes(t[rows], error[rows, i], t0, t1)})
-    return {
-        "diverged": diverged_at is not None,
-        "diverged_at": diverged_at,
-        "min_separation": float(np.nanmin(separation)) if np.isfinite(separation).any() else None,
-        "pairs": [pairs[k] for k in sorted(pairs, key=lambda k: (k[0] != int(leader[0]) + 1, k))],
-    }
 
 
 def worst_case(metrics: dict, axes: tuple[str, ...] = ("x", "y", "z"), since: float = 0.0) -> dict:

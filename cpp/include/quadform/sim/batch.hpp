@@ -6,8 +6,10 @@
 #include <atomic>
 #include <limits>
 #include <thread>
+#include <utility>
 #include <vector>
 
+#include "quadform/sim/formation_metrics.hpp"
 #include "quadform/sim/formation_sim.hpp"
 #include "quadform/sim/tracking_metrics.hpp"
 #include "quadform/sim/tracking_sim.hpp"
@@ -58,50 +60,89 @@ struct TrackingSummary {
   long rows{0};
 };
 
-/// The summary of a finished run `rec` of `sc`.
+/// What is kept of a Simulation-2 run when its time series are not: the metrics and the record's scalars.
 template <typename Scalar>
-TrackingSummary<Scalar> summarize_tracking(const TrackingScenario<Scalar>& sc, const TrackingRecord<Scalar>& rec) {
+struct FormationSummary {
+  FormationMetrics<Scalar> metrics{};
+  bool diverged{false};
+  Scalar diverged_at{std::numeric_limits<Scalar>::quiet_NaN()};
+  int failed_leader{-1}, new_leader{-1};
+  Scalar failed_at{std::numeric_limits<Scalar>::quiet_NaN()};
+  long rows{0}, vehicles{0};
+};
+
+/// The summary of a finished Simulation-1 run `rec` of `sc`.
+template <typename Scalar>
+TrackingSummary<Scalar> summarize(const TrackingScenario<Scalar>& sc, const TrackingRecord<Scalar>& rec) {
   TrackingSummary<Scalar> out;
   out.metrics = tracking_metrics(rec, sc.plant.rotor_speed_min, sc.plant.rotor_speed_max);
   out.diverged = rec.diverged;
-  out.diverged_at = rec.diverged_at;
+  if (rec.diverged) out.diverged_at = rec.diverged_at;  // a reused record keeps an older run's value otherwise
   out.saturated_steps = rec.saturated_steps;
   out.rows = rec.rows;
   return out;
 }
 
-/// Simulation 1 for every scenario (each must validate), in parallel.
+/// The summary of a finished Simulation-2 run `rec` of `sc`.
 template <typename Scalar>
-std::vector<TrackingRecord<Scalar>> simulate_tracking_batch(const std::vector<TrackingScenario<Scalar>>& scenarios,
-                                                            unsigned threads = 0) {
-  std::vector<TrackingRecord<Scalar>> out(scenarios.size());
-  parallel_for(scenarios.size(), threads, [&](std::size_t i) { out[i] = simulate_tracking(scenarios[i]); });
+FormationSummary<Scalar> summarize(const FormationScenario<Scalar>& sc, const FormationRecord<Scalar>& rec) {
+  FormationSummary<Scalar> out;
+  out.metrics = formation_metrics(rec, sc);
+  out.diverged = rec.diverged;
+  if (rec.diverged) out.diverged_at = rec.diverged_at;  // a reused record keeps an older run's values otherwise
+  out.failed_leader = rec.failed_leader;
+  out.new_leader = rec.new_leader;
+  if (rec.failed_leader >= 0) out.failed_at = rec.failed_at;
+  out.rows = rec.rows;
+  out.vehicles = rec.vehicles;
   return out;
 }
 
-/// Simulation 1 for every scenario (each must validate), in parallel, keeping only the summaries: each thread
-/// records into one buffer that it reuses from run to run, so a batch of any size allocates a record per
-/// thread (not per run) and its memory stays that of one run per thread.
+/// One run of either simulation with its whole record (simulate_tracking, simulate_formation).
 template <typename Scalar>
-std::vector<TrackingSummary<Scalar>> summarize_tracking_batch(
-    const std::vector<TrackingScenario<Scalar>>& scenarios, unsigned threads = 0) {
-  std::vector<TrackingSummary<Scalar>> out(scenarios.size());
-  const auto buffer = [] { return TrackingRecord<Scalar>{}; };
-  parallel_for_with(scenarios.size(), threads, buffer, [&](TrackingRecord<Scalar>& rec, std::size_t i) {
-    TrackingSimulation<Scalar> sim(scenarios[i]);
-    if (rec.t.size() < sim.rows_needed()) rec.allocate(sim.rows_needed());
+TrackingRecord<Scalar> simulate(const TrackingScenario<Scalar>& sc) {
+  return simulate_tracking(sc);
+}
+template <typename Scalar>
+FormationRecord<Scalar> simulate(const FormationScenario<Scalar>& sc) {
+  return simulate_formation(sc);
+}
+
+namespace detail {
+template <typename Scalar>
+TrackingSimulation<Scalar> simulation_for(const TrackingScenario<Scalar>&);  // declared for its type only
+template <typename Scalar>
+FormationSimulation<Scalar> simulation_for(const FormationScenario<Scalar>&);
+}  // namespace detail
+
+/// The closed loop that runs a scenario: TrackingSimulation or FormationSimulation.
+template <typename Scenario>
+using SimulationOf = decltype(detail::simulation_for(std::declval<const Scenario&>()));
+
+/// Simulation 1 or 2 for every scenario (each must validate), in parallel, with their records.
+template <typename Scenario>
+auto simulate_batch(const std::vector<Scenario>& scenarios, unsigned threads = 0) {
+  std::vector<typename SimulationOf<Scenario>::Record> out(scenarios.size());
+  parallel_for(scenarios.size(), threads, [&](std::size_t i) { out[i] = simulate(scenarios[i]); });
+  return out;
+}
+
+/// Simulation 1 or 2 for every scenario (each must validate), in parallel, keeping only the summaries: each
+/// thread records into one buffer that it reuses from run to run, so a batch of any size allocates a record
+/// per thread (not per run) and its memory stays that of one run per thread.
+template <typename Scenario>
+auto summarize_batch(const std::vector<Scenario>& scenarios, unsigned threads = 0) {
+  using Simulation = SimulationOf<Scenario>;
+  using Record = typename Simulation::Record;
+  std::vector<decltype(summarize(std::declval<const Scenario&>(), std::declval<const Record&>()))> out(
+      scenarios.size());
+  const auto buffer = [] { return Record{}; };
+  parallel_for_with(scenarios.size(), threads, buffer, [&](Record& rec, std::size_t i) {
+    Simulation sim(scenarios[i]);
+    sim.fit(rec);
     sim.run(rec);
-    out[i] = summarize_tracking(scenarios[i], rec);
+    out[i] = summarize(scenarios[i], rec);
   });
-  return out;
-}
-
-/// Simulation 2 for every scenario (each must validate), in parallel.
-template <typename Scalar>
-std::vector<FormationRecord<Scalar>> simulate_formation_batch(
-    const std::vector<FormationScenario<Scalar>>& scenarios, unsigned threads = 0) {
-  std::vector<FormationRecord<Scalar>> out(scenarios.size());
-  parallel_for(scenarios.size(), threads, [&](std::size_t i) { out[i] = simulate_formation(scenarios[i]); });
   return out;
 }
 

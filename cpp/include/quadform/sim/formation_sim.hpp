@@ -183,7 +183,7 @@ struct FormationRecord {
 
 /// The closed loop of Simulation 2 (docs/algorithm.md section 5), set up once: vehicles, links, the ground
 /// station. Requires `sc.validate()` to pass. The constructor allocates; `run()` does not (the record must have
-/// been allocated with `rows_needed()` rows and `vehicles()` vehicles).
+/// been allocated for at least `rows_needed()` rows of `vehicles()` vehicles: `fit()`).
 template <typename Scalar>
 class FormationSimulation {
  public:
@@ -210,8 +210,16 @@ class FormationSimulation {
     }
   }
 
+  using Record = FormationRecord<Scalar>;
+
   long rows_needed() const { return sc_.sim.steps() + 1; }
   long vehicles() const { return static_cast<long>(nv_); }
+
+  /// Allocates `rec` for this run unless it already holds at least `rows_needed()` rows of `vehicles()`
+  /// vehicles (a reused buffer).
+  void fit(Record& rec) const {
+    if (rec.t.size() < rows_needed() || rec.vehicles != vehicles()) rec.resize(rows_needed(), vehicles());
+  }
 
   void run(FormationRecord<Scalar>& rec) noexcept {
     reset();
@@ -450,7 +458,7 @@ template <typename Scalar>
 FormationRecord<Scalar> simulate_formation(const FormationScenario<Scalar>& sc) {
   FormationSimulation<Scalar> sim(sc);
   FormationRecord<Scalar> rec;
-  rec.resize(sim.rows_needed(), sim.vehicles());
+  sim.fit(rec);
   sim.run(rec);
   if (rec.rows < sim.rows_needed()) rec.shrink(rec.rows);
   return rec;

@@ -141,7 +141,7 @@ struct TrackingRecord {
 };
 
 /// The closed loop of Simulation 1 (docs/algorithm.md section 4), set up once. Requires `sc.validate()` to pass.
-/// `run()` allocates nothing: the record must have been allocated for at least `rows_needed()` rows.
+/// `run()` allocates nothing: the record must have been allocated for at least `rows_needed()` rows (`fit()`).
 template <typename Scalar>
 class TrackingSimulation {
  public:
@@ -149,7 +149,14 @@ class TrackingSimulation {
     ctrl_.configure(sc.plant, sc.control, sc.sim.control_period);
   }
 
+  using Record = TrackingRecord<Scalar>;
+
   long rows_needed() const { return sc_.sim.steps() + 1; }
+
+  /// Allocates `rec` for this run unless it already holds at least `rows_needed()` rows (a reused buffer).
+  void fit(Record& rec) const {
+    if (rec.t.size() < rows_needed()) rec.allocate(rows_needed());
+  }
 
   void run(TrackingRecord<Scalar>& rec) noexcept {
     const Scalar h = sc_.sim.control_period;
@@ -200,7 +207,7 @@ template <typename Scalar>
 TrackingRecord<Scalar> simulate_tracking(const TrackingScenario<Scalar>& sc) {
   TrackingSimulation<Scalar> sim(sc);
   TrackingRecord<Scalar> rec;
-  rec.allocate(sim.rows_needed());
+  sim.fit(rec);
   sim.run(rec);
   if (rec.rows < sim.rows_needed()) rec.shrink(rec.rows);
   return rec;
