@@ -42,15 +42,16 @@ def test_quick_run_writes_the_expected_json(tmp_path, capsys):
     else:
         assert "rotorpy" in rp["note"]
 
-    for section in ("batch", "batch_10000"):
+    for section in ("batch", "batch_formation", "batch_10000"):
         b = r[section]
         assert isinstance(b["available"], bool) and _positive(b["runs"])
         if not b["available"]:
             assert b["note"]
     assert r["batch_10000"]["available"] is False  # skipped in the quick mode
-    if r["batch"]["available"]:
-        for key in ("threads_1_s", "threads_2_s", "runs_per_s_1", "runs_per_s_2", "speedup_2_vs_1"):
-            assert _positive(r["batch"][key]), key
+    for section in ("batch", "batch_formation"):
+        if r[section]["available"]:
+            for key in ("threads_1_s", "threads_2_s", "runs_per_s_1", "runs_per_s_2", "speedup_2_vs_1"):
+                assert _positive(r[section][key]), (section, key)
 
     f = r["formation_100"]
     for key in ("run_formation_s", "raw_compiled_s", "raw_per_vehicle_step_s", "min_separation_m"):

@@ -11,7 +11,8 @@ What is measured (every number is a wall-clock time on this machine; nothing her
     RotorPy's simulator steps them (one ``controller.update`` and one ``vehicle.step(state, control, 0.01)``
     per period; crazyflie parameters; a different vehicle and controller, so only the cost is compared).
     RotorPy is the optional extra ``bench`` (``pip install rotorpy``); without it the row says so.
-(c) ``quadform.run_batch`` throughput on 1 and 2 threads for a batch of N Simulation-1 runs, and the speed-up.
+(c) ``quadform.run_batch`` throughput on 1 and 2 threads for a batch of N Simulation-1 runs, and the speed-up;
+    the same for 40 tuned Simulation-2 runs.
 (d) 10,000 Simulation-1 runs through ``run_batch`` (all cores; skipped with ``--quick``).
 (e) A leader and 100 followers for 50 s, the tuned gains, from Python (``run_formation`` with overrides).
 
@@ -284,40 +285,45 @@ def bench_step(quick: bool, cpp: dict) -> dict:
 # (c), (d) run_batch
 
 
-def _batch_overrides(n: int) -> list[dict]:
-    """A mass sweep over 0.95 .. 1.05 kg: N different Simulation-1 runs."""
-    return [{"plant.mass": 0.95 + 0.1 * i / max(n - 1, 1)} for i in range(n)]
+def _batch_overrides(n: int, kind: str = "tracking") -> list[dict]:
+    """N different runs: Simulation 1 over a mass of 0.95 .. 1.05 kg, Simulation 2 over vehicle 2's delay of
+    0.10 .. 0.20 s."""
+    if kind == "tracking":
+        return [{"plant.mass": 0.95 + 0.1 * i / max(n - 1, 1)} for i in range(n)]
+    return [{"vehicles.1.delay": round(0.10 + 0.10 * i / max(n - 1, 1), 2)} for i in range(n)]
 
 
-def _run_batch(n: int, threads: int | None) -> float:
+def _run_batch(n: int, threads: int | None, kind: str = "tracking") -> float:
     import quadform
 
-    overrides = _batch_overrides(n)
+    overrides = _batch_overrides(n, kind)
     t0 = time.perf_counter()
-    results = quadform.run_batch(kind="tracking", preset="paper", overrides=overrides, threads=threads,
-                                 keep_arrays=False)
+    results = quadform.run_batch(kind=kind, preset="paper" if kind == "tracking" else "tuned", overrides=overrides,
+                                 threads=threads, keep_arrays=False)
     elapsed = time.perf_counter() - t0
     if len(results) != n:
         raise RuntimeError(f"run_batch returned {len(results)} results for {n} runs")
     return elapsed
 
 
-def bench_batch(n: int, quick: bool) -> dict:
+def bench_batch(n: int, quick: bool, kind: str = "tracking") -> dict:
     import quadform
 
     if not hasattr(quadform, "run_batch"):
         return {"available": False, "runs": n, "note": "run_batch not available"}
     repeats = 1 if quick else 3
     try:
-        _run_batch(min(n, 4), 1)  # warm-up
-        t1 = statistics.median(_run_batch(n, 1) for _ in range(repeats))
-        t2 = statistics.median(_run_batch(n, 2) for _ in range(repeats))
+        _run_batch(min(n, 4), 1, kind)  # warm-up
+        t1 = statistics.median(_run_batch(n, 1, kind) for _ in range(repeats))
+        t2 = statistics.median(_run_batch(n, 2, kind) for _ in range(repeats))
     except Exception as exc:  # the row says what failed; the benchmark goes on
         return {"available": False, "runs": n, "note": f"run_batch failed: {type(exc).__name__}: {exc}"}
     out = {
         "available": True, "runs": n, "repeats": repeats, "threads_1_s": t1, "threads_2_s": t2,
         "runs_per_s_1": n / t1, "runs_per_s_2": n / t2, "speedup_2_vs_1": t1 / t2,
     }
+    if kind != "tracking":
+        return out
     try:
         out.update(_batch_breakdown(n))
     except Exception as exc:  # private pieces that may change: the breakdown is informative only
@@ -530,6 +536,13 @@ def markdown(r: dict) -> str:
                 "(no arrays) / results", " / ".join(_fmt_time(b[k]) for k in parts))
     else:
         row(f"run_batch, {b['runs']} Simulation-1 runs, 1 and 2 threads", b["note"], bname)
+    bf = r["batch_formation"]
+    bf_name = f"run_batch, {bf['runs']} tuned Simulation-2 runs (keep_arrays=False), 1 / 2 threads"
+    if bf.get("available"):
+        row(bf_name, f"{_fmt_time(bf['threads_1_s'])} / {_fmt_time(bf['threads_2_s'])} "
+            f"({_fmt_ratio(bf['speedup_2_vs_1'])})")
+    else:
+        row(bf_name, bf["note"])
     b10 = r["batch_10000"]
     b10_name = "10,000 Simulation-1 runs through run_batch"
     if b10.get("available"):
@@ -574,6 +587,7 @@ def main(argv: list[str] | None = None) -> int:
     r["simulation2"] = bench_simulation2(args.quick)
     r["per_vehicle_step"] = bench_step(args.quick, cpp_json)
     r["batch"] = bench_batch(n_batch, args.quick)
+    r["batch_formation"] = bench_batch(4 if args.quick else 40, args.quick, "formation")
     r["batch_10000"] = bench_batch_10000(args.quick)
     r["formation_100"] = bench_formation_100(args.quick)
     r["targets"] = _targets(r)
