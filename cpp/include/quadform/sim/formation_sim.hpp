@@ -453,15 +453,10 @@ class FormationSimulation {
   std::normal_distribution<double> normal_{0.0, 1.0};
 };
 
-/// Runs Simulation 2: allocates the record, runs the loop (which allocates nothing), trims a diverged run.
+/// Runs Simulation 2 (requires `sc.validate()` to pass) and returns its whole record.
 template <typename Scalar>
 FormationRecord<Scalar> simulate_formation(const FormationScenario<Scalar>& sc) {
-  FormationSimulation<Scalar> sim(sc);
-  FormationRecord<Scalar> rec;
-  sim.fit(rec);
-  sim.run(rec);
-  if (rec.rows < sim.rows_needed()) rec.shrink(rec.rows);
-  return rec;
+  return detail::run_whole<FormationSimulation<Scalar>>(sc);
 }
 
 }  // namespace quadform

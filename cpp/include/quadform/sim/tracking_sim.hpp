@@ -202,15 +202,24 @@ class TrackingSimulation {
   TrackingController<Scalar> ctrl_;
 };
 
-/// Runs Simulation 1: allocates the record, runs the loop (which allocates nothing), trims a diverged run.
-template <typename Scalar>
-TrackingRecord<Scalar> simulate_tracking(const TrackingScenario<Scalar>& sc) {
-  TrackingSimulation<Scalar> sim(sc);
-  TrackingRecord<Scalar> rec;
+namespace detail {
+/// One whole run of a closed loop (TrackingSimulation, FormationSimulation): allocates the record, runs the
+/// loop (which allocates nothing), trims a diverged run.
+template <typename Simulation, typename Scenario>
+typename Simulation::Record run_whole(const Scenario& sc) {
+  Simulation sim(sc);
+  typename Simulation::Record rec;
   sim.fit(rec);
   sim.run(rec);
   if (rec.rows < sim.rows_needed()) rec.shrink(rec.rows);
   return rec;
+}
+}  // namespace detail
+
+/// Runs Simulation 1 (requires `sc.validate()` to pass) and returns its whole record.
+template <typename Scalar>
+TrackingRecord<Scalar> simulate_tracking(const TrackingScenario<Scalar>& sc) {
+  return detail::run_whole<TrackingSimulation<Scalar>>(sc);
 }
 
 }  // namespace quadform
