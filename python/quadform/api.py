@@ -226,8 +226,8 @@ def run_batch(
     threads : int, optional
         Worker threads; ``None`` uses every core. The results are identical whatever the number.
     keep_arrays : bool
-        False drops each run's time series once its metrics are computed (the arrays are then ``None``), so
-        that very large batches fit in memory.
+        False records no time series (the arrays are ``None``): each worker thread runs into one record that it
+        reuses and keeps the metrics, computed in C++, so that very large batches fit in memory and scale.
     progress : callable, optional
         Called as ``progress(done, total)`` after each chunk of runs.
 
@@ -279,12 +279,13 @@ def _formation_result(sc: _core.FormationScenario, name: str, raw: dict) -> Form
         "failed_leader": failed, "failed_at": raw["failed_at"], "leader_after_failure": new,
         "formation_internal_multiplier": [fp.internal_loop_multiplier(c, h) for c in range(4)],
     }
+    per_vehicle = ("state", "reference", "control", "rotor_speed", "lam", "lam_ref")
     if raw["t"] is None:  # a batch run without its arrays
-        shaped = dict.fromkeys(("state", "reference", "control", "rotor_speed", "lam", "lam_ref"))
+        shaped = dict.fromkeys(per_vehicle)
         failsafe = None
     else:
         n, nv = raw["t"].size, raw["vehicles"]
-        shaped = {k: raw[k].reshape(n, nv, -1) for k in ("state", "reference", "control", "rotor_speed", "lam", "lam_ref")}
+        shaped = {k: raw[k].reshape(n, nv, -1) for k in per_vehicle}
         failsafe = raw["failsafe"].astype(bool)
     return FormationResult(
         t=raw["t"], **shaped, leader=raw["leader"], separation=raw["separation"],
