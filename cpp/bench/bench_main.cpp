@@ -104,6 +104,21 @@ void per_call_counters(benchmark::State& state) {
   state.SetItemsProcessed(static_cast<int64_t>(state.iterations()));
 }
 
+/// The benchmark loop over a recorded sequence of n samples: `step(k)` once per iteration, `restart()` before
+/// the sequence begins again (so that a controller's state does not run on past the end of its data).
+template <typename Restart, typename Step>
+void replay(benchmark::State& state, std::size_t n, const Restart& restart, const Step& step) {
+  std::size_t k = 0;
+  for (auto _ : state) {
+    if (k == n) {
+      k = 0;
+      restart();
+    }
+    step(k++);
+  }
+  per_call_counters(state);
+}
+
 // ---------------------------------------------------------------------------------------------------------
 // ADRC building blocks
 
@@ -283,16 +298,10 @@ void BM_TrackingControllerStepArranged(benchmark::State& state) {
   qf::TrackingSetpoint<double> sp;
   sp.position = sc.reference.position;
   sp.yaw = qf::deg_to_rad(sc.reference.psi_deg);
-  std::size_t k = 0;
-  for (auto _ : state) {
-    if (k == states.size()) {
-      k = 0;
-      ctrl.reset(states[0]);
-    }
-    auto out = ctrl.step(states[k++], sp);
+  replay(state, states.size(), [&] { ctrl.reset(states[0]); }, [&](std::size_t k) {
+    auto out = ctrl.step(states[k], sp);
     benchmark::DoNotOptimize(out);
-  }
-  per_call_counters(state);
+  });
 }
 BENCHMARK(BM_TrackingControllerStepArranged);
 
@@ -321,17 +330,10 @@ void BM_TrackingControllerStepFeedforward(benchmark::State& state) {
   qf::TrackingController<double> ctrl;
   ctrl.configure(sc.plant, sc.control, sc.sim.control_period);
   ctrl.reset(states[0]);
-  std::size_t k = 0;
-  for (auto _ : state) {
-    if (k == states.size()) {
-      k = 0;
-      ctrl.reset(states[0]);
-    }
+  replay(state, states.size(), [&] { ctrl.reset(states[0]); }, [&](std::size_t k) {
     auto out = ctrl.step(states[k], sps[k]);
-    ++k;
     benchmark::DoNotOptimize(out);
-  }
-  per_call_counters(state);
+  });
 }
 BENCHMARK(BM_TrackingControllerStepFeedforward);
 
@@ -350,17 +352,10 @@ void BM_PairControllerStep(benchmark::State& state) {
   qf::PairController<double> pair;
   pair.configure(sc.formation, sc.sim.control_period, sc.vehicles[1].delay);
   pair.reset(lam[0]);
-  std::size_t k = 0;
-  for (auto _ : state) {
-    if (k == lam.size()) {
-      k = 0;
-      pair.reset(lam[0]);
-    }
+  replay(state, lam.size(), [&] { pair.reset(lam[0]); }, [&](std::size_t k) {
     auto cmd = pair.step(lam[k], ref[k]);
-    ++k;
     benchmark::DoNotOptimize(cmd);
-  }
-  per_call_counters(state);
+  });
 }
 BENCHMARK(BM_PairControllerStep);
 
@@ -373,15 +368,11 @@ void BM_PlantIntegrate(benchmark::State& state) {
   std::vector<qf::RotorSpeeds<double>> w(states.size());
   for (std::size_t k = 0; k < w.size(); ++k) w[k] = rec.rotor_speed.row(static_cast<long>(k)).transpose();
   const qf::Quadrotor<double> plant(sc.plant);
-  std::size_t k = 0;
-  for (auto _ : state) {
-    if (k == states.size()) k = 0;
+  replay(state, states.size(), [] {}, [&](std::size_t k) {
     qf::State12<double> s = states[k];
     plant.integrate(s, w[k], double(k) * kH, kH, 1, sc.disturbance);
-    ++k;
     benchmark::DoNotOptimize(s);
-  }
-  per_call_counters(state);
+  });
 }
 BENCHMARK(BM_PlantIntegrate);
 
@@ -390,7 +381,6 @@ BENCHMARK(BM_PlantIntegrate);
 void BM_ClosedLoopPerVehicle(benchmark::State& state) {
   const qf::TrackingScenario<double> sc;
   if (!usable(state, sc)) return;
-  const long n_steps = sc.sim.steps();
   const qf::Quadrotor<double> plant(sc.plant);
   qf::TrackingController<double> ctrl;
   ctrl.configure(sc.plant, sc.control, sc.sim.control_period);
@@ -400,20 +390,16 @@ void BM_ClosedLoopPerVehicle(benchmark::State& state) {
   qf::TrackingSetpoint<double> sp;
   sp.position = sc.reference.position;
   sp.yaw = qf::deg_to_rad(sc.reference.psi_deg);
-  long k = 0;
-  for (auto _ : state) {
-    if (k == n_steps) {
-      k = 0;
-      s = s0;
-      ctrl.reset(s);
-    }
+  const auto restart = [&] {
+    s = s0;
+    ctrl.reset(s);
+  };
+  replay(state, static_cast<std::size_t>(sc.sim.steps()), restart, [&](std::size_t k) {
     const auto out = ctrl.step(s, sp);
     plant.integrate(s, out.rotor_speed, double(k) * kH, kH, 1, sc.disturbance);
-    ++k;
     benchmark::DoNotOptimize(s);
-  }
+  });
   if (!s.allFinite()) state.SkipWithError("the closed loop diverged");
-  per_call_counters(state);
 }
 BENCHMARK(BM_ClosedLoopPerVehicle);
 

@@ -59,15 +59,19 @@ double fhan_textbook(double x1, double x2, double r, double h0) {
 }
 }  // namespace
 
-TEST(Fhan, EqualsTheTextbookFormToRounding) {
-  std::mt19937 rng(7);
+TEST(Fhan, EqualsBothPublishedFormsOnRandomPoints) {
+  // The textbook form to rounding (the library evaluates it divided by d); the fsg form, a different sequence
+  // of operations around the zone boundaries, to 1e-9 r.
+  std::mt19937 rng(42);
   std::uniform_real_distribution<double> x(-5.0, 5.0), logr(-2.0, 2.0), h0(0.005, 0.2);
   for (int i = 0; i < 200000; ++i) {
     const double r = std::pow(10.0, logr(rng));
+    // Scale the points so that both the linear and the saturated zones are visited.
     const double scale = std::pow(10.0, logr(rng) - 1.0);
     const double a = x(rng) * scale, b = x(rng) * scale, hh = h0(rng);
     const double f = qf::fhan(a, b, r, hh);
-    ASSERT_NEAR(f, fhan_textbook(a, b, r, hh), 1e-13 * r) << "x1=" << a << " x2=" << b << " r=" << r;
+    ASSERT_NEAR(f, fhan_textbook(a, b, r, hh), 1e-13 * r) << "x1=" << a << " x2=" << b << " r=" << r << " h0=" << hh;
+    ASSERT_NEAR(f, fhan_fsg(a, b, r, hh), 1e-9 * r) << "x1=" << a << " x2=" << b << " r=" << r << " h0=" << hh;
     ASSERT_LE(std::abs(f), r);  // -r u with u clamped to [-1, 1]: the bound holds exactly
   }
   // On the zone boundaries: |y| = d0 (linear side) and |a| = d (the clamp is the identity there).
@@ -75,21 +79,6 @@ TEST(Fhan, EqualsTheTextbookFormToRounding) {
   EXPECT_NEAR(qf::fhan(d0, 0.0, r, hh), fhan_textbook(d0, 0.0, r, hh), 1e-15);
   EXPECT_NEAR(qf::fhan(0.0, d, r, hh), fhan_textbook(0.0, d, r, hh), 1e-15);
   EXPECT_TRUE(std::isnan(qf::fhan(std::nan(""), 0.0, r, hh)));  // NaN in, NaN out: the TD refuses it first
-}
-
-TEST(Fhan, EqualsTheFsgFormOnRandomPoints) {
-  std::mt19937 rng(42);
-  std::uniform_real_distribution<double> x(-5.0, 5.0), logr(-2.0, 2.0), h0(0.005, 0.2);
-  for (int i = 0; i < 20000; ++i) {
-    const double r = std::pow(10.0, logr(rng));
-    // Scale the points so that both the linear and the saturated zones are visited.
-    const double scale = std::pow(10.0, logr(rng) - 1.0);
-    const double a = x(rng) * scale, b = x(rng) * scale, hh = h0(rng);
-    const double f1 = qf::fhan(a, b, r, hh);
-    const double f2 = fhan_fsg(a, b, r, hh);
-    ASSERT_NEAR(f1, f2, 1e-9 * r) << "x1=" << a << " x2=" << b << " r=" << r << " h0=" << hh;
-    ASSERT_LE(std::abs(f1), r * (1 + 1e-12));
-  }
 }
 
 TEST(TrackingDifferentiator, ConvergesToAStepWithZeroRateAndBoundedAcceleration) {
