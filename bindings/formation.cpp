@@ -46,6 +46,8 @@ py::dict metrics_to_dict(const FormationSummary<double>& run) {
   out["diverged"] = run.diverged;
   out["diverged_at"] = none_if_nan(run.diverged_at);
   out["min_separation"] = none_if_nan(m.min_separation);
+  out["collisions"] = m.collisions;
+  out["ground_violation_at"] = none_if_nan(m.ground_violation_at);
   out["pairs"] = pairs;
   return out;
 }
@@ -56,7 +58,8 @@ py::dict to_dict(const FormationSummary<double>& run) {
   py::dict out;
   out["metrics"] = metrics_to_dict(run);
   for (const char* name :
-       {"t", "state", "reference", "control", "rotor_speed", "lam", "lam_ref", "leader", "separation", "failsafe"})
+       {"t", "state", "measured", "reference", "control", "rotor_speed", "lam", "lam_ref", "leader", "separation",
+        "failsafe"})
     out[name] = py::none();
   out["vehicles"] = run.vehicles;
   out["diverged"] = run.diverged;
@@ -70,6 +73,7 @@ py::dict to_dict(const FormationSummary<double>& run) {
 void add_arrays(py::dict& out, FormationRecord<double>&& rec) {
   out["t"] = std::move(rec.t);
   out["state"] = std::move(rec.state);
+  out["measured"] = std::move(rec.measured);
   out["reference"] = std::move(rec.reference);
   out["control"] = std::move(rec.control);
   out["rotor_speed"] = std::move(rec.rotor_speed);
@@ -194,6 +198,9 @@ void bind_formation(py::module_& m) {
       .def_readwrite("noise", &S::noise)
       .def_readwrite("link", &S::link)
       .def_readwrite("events", &S::events)
+      .def_readwrite("truth", &S::truth)
+      .def_readwrite("wind", &S::wind)
+      .def_readwrite("sensors", &S::sensors)
       .def_readwrite("vehicles", &S::vehicles)
       .def_readwrite("schedule", &S::schedule)
       .def("validate", [](const S& sc) { return validation_to_python(sc.validate()); });

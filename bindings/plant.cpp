@@ -5,6 +5,10 @@
 #include "quadform/plant/gust.hpp"
 #include "quadform/plant/mixer.hpp"
 #include "quadform/plant/quadrotor.hpp"
+#include "quadform/plant/sensors.hpp"
+#include "quadform/plant/truth.hpp"
+#include "quadform/plant/wind.hpp"
+#include "quadform/detail/random.hpp"
 
 namespace quadform {
 namespace bindings {
@@ -32,8 +36,55 @@ void bind_plant(py::module_& m) {
       .def_readwrite("gust_y", &GustParams<double>::gust_y, "[m/s^2] finite")
       .def_readwrite("gust_z", &GustParams<double>::gust_z, "[m/s^2] finite")
       .def_readwrite("gust_frequency", &GustParams<double>::gust_frequency, "[rad/s] [0, inf)")
+      .def_readwrite("independent", &GustParams<double>::independent,
+                     "true: each vehicle its own seeded phase of the square wave; false: every vehicle the same gust")
       .def("__call__", &GustParams<double>::operator(), py::arg("t"), "The acceleration disturbance at time t.")
       .def("validate", [](const GustParams<double>& p) { return validation_to_python(p.validate()); });
+
+  using T = TruthParams<double>;
+  py::class_<T>(m, "TruthParams", "Section `truth`: how each real vehicle differs from the nominal `plant`.")
+      .def(py::init<>())
+      .def_readwrite("mass_scale", &T::mass_scale, "true / nominal mass, (0, 100]")
+      .def_readwrite("inertia_scale", &T::inertia_scale, "true / nominal J_x, J_y, J_z, each (0, 100]")
+      .def_readwrite("thrust_coefficient_scale", &T::thrust_coefficient_scale, "true / nominal k_T, (0, 100]")
+      .def_readwrite("drag_torque_coefficient_scale", &T::drag_torque_coefficient_scale, "true / nominal k_d, (0, 100]")
+      .def_readwrite("arm_length_scale", &T::arm_length_scale, "true / nominal l, (0, 100]")
+      .def_readwrite("spread", &T::spread, "each vehicle's factors uniform within +-spread (relative), [0, 1)")
+      .def_readwrite("motor_time_constant", &T::motor_time_constant, "[s] first-order rotor lag, [0, 1]")
+      .def_readwrite("drag", &T::drag, "[N s^2/m^2] body-frame quadratic drag c_x, c_y, c_z, each [0, 100]")
+      .def_readwrite("dynamics", &T::dynamics, "\"paper\" (eq 5) | \"rigid_body\" (Newton-Euler, quaternion)")
+      .def("validate", [](const T& p) { return validation_to_python(p.validate()); });
+
+  using W = WindParams<double>;
+  py::class_<W>(m, "WindParams", "Section `wind`: none, constant, or Dryden (MIL-F-8785C) turbulence on a mean.")
+      .def(py::init<>())
+      .def_readwrite("model", &W::model, "\"none\" | \"constant\" | \"dryden\"")
+      .def_readwrite("mean", &W::mean, "[m/s] earth frame, each [-100, 100]")
+      .def_readwrite("turbulence", &W::turbulence, "[m/s] sigma_w = 0.1 W_20 (light 0.77, moderate 1.54), [0, 10]")
+      .def_readwrite("altitude", &W::altitude, "[m] of the Dryden scales, [3.048, 304.8]")
+      .def("validate", [](const W& p) { return validation_to_python(p.validate()); });
+
+  using Se = SensorParams<double>;
+  py::class_<Se>(m, "SensorParams", "Section `sensors`: white onboard measurement noise, seeded by sim.seed.")
+      .def(py::init<>())
+      .def_readwrite("position_std", &Se::position_std, "[m] [0, 100]")
+      .def_readwrite("velocity_std", &Se::velocity_std, "[m/s] [0, 100]")
+      .def_readwrite("attitude_std_deg", &Se::attitude_std_deg, "[deg] [0, 100]")
+      .def_readwrite("rate_std_deg", &Se::rate_std_deg, "[deg/s] [0, 100]")
+      .def("validate", [](const Se& p) { return validation_to_python(p.validate()); });
+
+  m.def(
+      "vehicle_stream_uniforms",
+      [](long long seed, std::size_t vehicle, int purpose, std::size_t n) {
+        if (purpose < 0 || purpose > 3) throw py::value_error("purpose = " + std::to_string(purpose) + " is out of range: allowed 0..3");
+        detail::Stream s = detail::vehicle_stream(seed, vehicle, static_cast<detail::VehiclePurpose>(purpose));
+        Eigen::VectorXd u(static_cast<Eigen::Index>(n));
+        for (Eigen::Index j = 0; j < u.size(); ++j) u(j) = s.uniform();
+        return u;
+      },
+      py::arg("seed"), py::arg("vehicle"), py::arg("purpose"), py::arg("n"),
+      "The first n uniforms of a vehicle's stream (purpose 0 truth, 1 gust phase, 2 wind, 3 sensors): the portable "
+      "SplitMix64 of docs/algorithm.md section 6, to cross-check the reference.");
 
   py::class_<Mixer<double>>(m, "Mixer", "Rotor mixing of eq 6 (erratum 1) and its clamped inverse.")
       .def(py::init([](const P& p) {

@@ -33,7 +33,9 @@ py::dict metrics_to_dict(const TrackingSummary<double>& run) {
   out["max_tilt_deg"] = none_if_nan(m.max_tilt_deg);
   out["thrust_min"] = none_if_nan(m.thrust_min);
   out["thrust_max"] = none_if_nan(m.thrust_max);
+  out["thrust_mean_ss"] = none_if_nan(m.thrust_mean_ss);
   out["rotor_limit_hits"] = m.rotor_limit_hits;
+  out["ground_violation_at"] = none_if_nan(m.ground_violation_at);
   return out;
 }
 
@@ -42,7 +44,7 @@ py::dict metrics_to_dict(const TrackingSummary<double>& run) {
 py::dict to_dict(const TrackingSummary<double>& run) {
   py::dict out;
   out["metrics"] = metrics_to_dict(run);
-  for (const char* name : {"t", "state", "reference", "control", "rotor_speed", "disturbance_estimate_x"})
+  for (const char* name : {"t", "state", "measured", "reference", "control", "rotor_speed", "disturbance_estimate_x"})
     out[name] = py::none();
   out["diverged"] = run.diverged;
   out["diverged_at"] = none_if_nan(run.diverged_at);
@@ -53,6 +55,7 @@ py::dict to_dict(const TrackingSummary<double>& run) {
 void add_arrays(py::dict& out, TrackingRecord<double>&& rec) {
   out["t"] = std::move(rec.t);
   out["state"] = std::move(rec.state);
+  out["measured"] = std::move(rec.measured);
   out["reference"] = std::move(rec.reference);
   out["control"] = std::move(rec.control);
   out["rotor_speed"] = std::move(rec.rotor_speed);
@@ -66,7 +69,9 @@ void bind_sim(py::module_& m) {
       .def_readwrite("duration", &S::duration, "[s] (0, 1e6]")
       .def_readwrite("control_period", &S::control_period, "[s] (0, 1]")
       .def_readwrite("plant_substeps", &S::plant_substeps, "RK4 sub-steps per control period, [1, 1000]")
-      .def_readwrite("seed", &S::seed, "seed of the run's random numbers, [0, 2^63)");
+      .def_readwrite("seed", &S::seed, "seed of the run's random numbers, [0, 2^63)")
+      .def_readwrite("collision_distance", &S::collision_distance,
+                     "[m] two vehicles closer than this count as a collision (formation metrics), [0, inf)");
 
   using In = InitialState<double>;
   py::class_<In>(m, "InitialState", "Section `initial` of a scenario.")
@@ -93,6 +98,9 @@ void bind_sim(py::module_& m) {
       .def_readwrite("disturbance", &T::disturbance)
       .def_readwrite("initial", &T::initial)
       .def_readwrite("reference", &T::reference)
+      .def_readwrite("truth", &T::truth)
+      .def_readwrite("wind", &T::wind)
+      .def_readwrite("sensors", &T::sensors)
       .def("validate", [](const T& sc) { return validation_to_python(sc.validate()); },
            "None if valid, else (dotted path, message).");
 

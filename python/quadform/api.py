@@ -36,7 +36,8 @@ class TrackingResult(_RunResult):
     Attributes
     ----------
     t : (n,) time [s]
-    state : (n, 12) x y z u v w phi theta psi p q r (earth frame; m, m/s, rad, rad/s)
+    state : (n, 12) x y z u v w phi theta psi p q r (earth frame; m, m/s, rad, rad/s): the true vehicle
+    measured : (n, 12) what its sensors read (the controller's input; equal to ``state`` without ``[sensors]``)
     reference : (n, 12) the setpoint in the same columns (phi, theta: the desired angles of eq 25)
     control : (n, 4) F, tau_phi, tau_theta, tau_psi as applied (after rotor saturation)
     rotor_speed : (n, 4) rad/s
@@ -47,6 +48,7 @@ class TrackingResult(_RunResult):
 
     t: np.ndarray | None
     state: np.ndarray | None
+    measured: np.ndarray | None
     reference: np.ndarray | None
     control: np.ndarray | None
     rotor_speed: np.ndarray | None
@@ -66,7 +68,8 @@ class FormationResult(_RunResult):
     Attributes
     ----------
     t : (n,) time [s]
-    state, reference : (n, N, 12) columns as in TrackingResult; the reference is what each vehicle tracks
+    state, measured, reference : (n, N, 12) columns as in TrackingResult (the true state, what each vehicle's
+        sensors read, and the reference each vehicle tracks)
     control, rotor_speed : (n, N, 4)
     lam, lam_ref : (n, N, 4) each vehicle relative to the current leader (eq 2; psi in rad); NaN for the leader
     leader : (n,) 0-based index of the leader
@@ -78,6 +81,7 @@ class FormationResult(_RunResult):
 
     t: np.ndarray | None
     state: np.ndarray | None
+    measured: np.ndarray | None
     reference: np.ndarray | None
     control: np.ndarray | None
     rotor_speed: np.ndarray | None
@@ -262,7 +266,7 @@ def run_batch(
 def _tracking_result(sc: _core.TrackingScenario, name: str, raw: dict) -> TrackingResult:
     metrics = {"preset": name, "eso": sc.control.eso, **raw["metrics"]}  # computed by the compiled engine
     return TrackingResult(
-        t=raw["t"], state=raw["state"], reference=raw["reference"], control=raw["control"],
+        t=raw["t"], state=raw["state"], measured=raw["measured"], reference=raw["reference"], control=raw["control"],
         rotor_speed=raw["rotor_speed"], disturbance_estimate_x=raw["disturbance_estimate_x"],
         diverged=raw["diverged"], diverged_at=raw["diverged_at"], metrics=metrics, preset=name,
         eso=sc.control.eso, core=sc,
@@ -279,7 +283,7 @@ def _formation_result(sc: _core.FormationScenario, name: str, raw: dict) -> Form
         "failed_leader": failed, "failed_at": raw["failed_at"], "leader_after_failure": new,
         "formation_internal_multiplier": [fp.internal_loop_multiplier(c, h) for c in range(4)],
     }
-    per_vehicle = ("state", "reference", "control", "rotor_speed", "lam", "lam_ref")
+    per_vehicle = ("state", "measured", "reference", "control", "rotor_speed", "lam", "lam_ref")
     if raw["t"] is None:  # a batch run without its arrays
         shaped = dict.fromkeys(per_vehicle)
         failsafe = None

@@ -32,4 +32,8 @@ constexpr Scalar rad_to_deg(Scalar rad) noexcept {
   return rad * Scalar(180.0 / 3.14159265358979323846);
 }
 
+/// Tolerance on event times: a sample time t_k = k h that misses an event time by rounding still counts.
+template <typename Scalar>
+constexpr Scalar kEventTimeTolerance = Scalar(1e-9);
+
 }  // namespace quadform

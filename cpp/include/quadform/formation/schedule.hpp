@@ -54,10 +54,6 @@ Validation validate_schedule(const std::vector<FormationInterval<Scalar>>& sched
   return c.result();
 }
 
-/// Tolerance on event times: a sample time t_k = k h that misses an event time by rounding still counts.
-template <typename Scalar>
-constexpr Scalar kEventTimeTolerance = Scalar(1e-9);
-
 /// The index of the interval that contains t (an interval starting within 1e-9 s after t counts as started).
 template <typename Scalar>
 std::size_t interval_at(const std::vector<FormationInterval<Scalar>>& schedule, Scalar t) noexcept {

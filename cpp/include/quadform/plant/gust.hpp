@@ -15,6 +15,7 @@ struct GustParams {
   Scalar gust_y{Scalar(0.1)};          ///< [m/s^2] amplitude on y'', finite
   Scalar gust_z{Scalar(0.2)};          ///< [m/s^2] amplitude on z'', finite
   Scalar gust_frequency{Scalar(1.0)};  ///< [rad/s] omega, [0, inf)
+  bool independent{false};  ///< true: each vehicle its own seeded phase (docs/algorithm.md section 6); false: one gust
 
   Validation validate() const {
     detail::Checker c;
@@ -24,8 +25,11 @@ struct GustParams {
   }
 
   /// The acceleration disturbance at time t (Delta f_x, Delta f_y, Delta f_z of eq 5).
-  Vector3<Scalar> operator()(Scalar t) const noexcept {
-    const Scalar s = sign(std::sin(gust_frequency * t));
+  Vector3<Scalar> operator()(Scalar t) const noexcept { return at(t, Scalar(0)); }
+
+  /// The disturbance of a vehicle whose square wave is shifted by `phase` [rad]: sign(sin(omega t + phase)).
+  Vector3<Scalar> at(Scalar t, Scalar phase) const noexcept {
+    const Scalar s = sign(std::sin(gust_frequency * t + phase));
     return Vector3<Scalar>(gust_x * s, gust_y * s, gust_z * s);
   }
 };

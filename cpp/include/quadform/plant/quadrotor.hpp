@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "quadform/detail/attitude_trig.hpp"
+#include "quadform/detail/rk4.hpp"
 #include "quadform/plant/mixer.hpp"
 #include "quadform/plant/quadrotor_params.hpp"
 #include "quadform/plant/types.hpp"
@@ -48,16 +49,9 @@ class Quadrotor {
   void integrate(State12<Scalar>& s, const RotorSpeeds<Scalar>& w, Scalar t, Scalar period, int substeps,
                  const Disturbance& disturbance) const noexcept {
     const Wrench<Scalar> u = mixer_.wrench(w);
-    const Scalar dt = period / Scalar(substeps);
-    const Scalar half = dt / Scalar(2);
-    for (int j = 0; j < substeps; ++j) {
-      const Scalar tj = t + Scalar(j) * dt;
-      const State12<Scalar> k1 = derivative(s, u, disturbance(tj));
-      const State12<Scalar> k2 = derivative(s + half * k1, u, disturbance(tj + half));
-      const State12<Scalar> k3 = derivative(s + half * k2, u, disturbance(tj + half));
-      const State12<Scalar> k4 = derivative(s + dt * k3, u, disturbance(tj + dt));
-      s += (dt / Scalar(6)) * (k1 + Scalar(2) * k2 + Scalar(2) * k3 + k4);
-    }
+    detail::rk4(s, t, period, substeps, [&](const State12<Scalar>& x, Scalar tj) {
+      return derivative(x, u, disturbance(tj));
+    });
   }
 
   const QuadrotorParams<Scalar>& params() const noexcept { return p_; }

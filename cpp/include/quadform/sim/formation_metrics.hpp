@@ -20,6 +20,7 @@
 
 #include "quadform/detail/math.hpp"
 #include "quadform/sim/formation_sim.hpp"
+#include "quadform/sim/tracking_metrics.hpp"
 
 namespace quadform {
 
@@ -51,6 +52,8 @@ struct FormationMetrics {
   static constexpr Scalar kLast = Scalar(5);  ///< [s] RMS window at the end of each interval
 
   Scalar min_separation{std::numeric_limits<Scalar>::quiet_NaN()};  ///< [m] NaN: no finite row
+  long collisions{0};  ///< rows with two vehicles closer than sim.collision_distance (true positions)
+  Scalar ground_violation_at{std::numeric_limits<Scalar>::quiet_NaN()};  ///< [s] first vehicle below ground; NaN: never
   /// The pairs of the first leader first, then those formed after a failure; each group by (leader, follower).
   std::vector<FormationPairMetrics<Scalar>> pairs{};
 };
@@ -117,6 +120,8 @@ FormationMetrics<Scalar> formation_metrics(const FormationRecord<Scalar>& rec, c
   for (long k = 0; k < n; ++k)
     if (std::isfinite(rec.separation(k)) && !(rec.separation(k) >= out.min_separation))
       out.min_separation = rec.separation(k);
+  for (long k = 0; k < n; ++k) out.collisions += rec.separation(k) < sc.sim.collision_distance ? 1 : 0;
+  out.ground_violation_at = detail::first_ground_violation(rec.t, rec.state, n, nv);
   if (n == 0) return out;
 
   // Interval bounds: the schedule's starts and the failure, those before the end, then the end.

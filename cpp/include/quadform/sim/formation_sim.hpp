@@ -1,5 +1,6 @@
-// Simulation 2 of the paper: N vehicles, the ground station's pair controllers and the radio links, closed
-// loop at a fixed step, recorded into preallocated arrays (docs/algorithm.md section 5).
+// Simulation 2 of the paper: a thin fixed-step loop that wires N vehicles (true plant, sensors, onboard
+// controller, receiver), the ground station and the radio links, recorded into preallocated arrays
+// (docs/algorithm.md sections 5 and 6).
 #pragma once
 
 #include <algorithm>
@@ -14,17 +15,22 @@
 #include <Eigen/Core>
 
 #include "quadform/comm/link.hpp"
+#include "quadform/comm/receiver.hpp"
 #include "quadform/control/tracking_controller.hpp"
 #include "quadform/detail/math.hpp"
 #include "quadform/detail/seed.hpp"
 #include "quadform/detail/validate.hpp"
+#include "quadform/formation/ground_station.hpp"
 #include "quadform/formation/pair_controller.hpp"
 #include "quadform/formation/relative_motion.hpp"
 #include "quadform/formation/schedule.hpp"
 #include "quadform/formation/trajectory.hpp"
 #include "quadform/plant/gust.hpp"
-#include "quadform/plant/quadrotor.hpp"
+#include "quadform/plant/sensors.hpp"
+#include "quadform/plant/truth.hpp"
+#include "quadform/plant/wind.hpp"
 #include "quadform/sim/tracking_sim.hpp"
+#include "quadform/sim/vehicle.hpp"
 
 namespace quadform {
 
@@ -40,19 +46,6 @@ struct VehicleConfig {
     c.require(position.allFinite(), "position", "must be 3 finite numbers");
     c.finite("psi_deg", psi_deg);
     c.adopt(Link<Scalar>::validate_delay(delay, h, jitter_max));
-    return c.result();
-  }
-};
-
-/// The ground station's measurement error (the paper's Delta(t)): Gaussian, seeded by sim.seed.
-template <typename Scalar>
-struct NoiseParams {
-  Scalar position_std{0};  ///< [m] [0, inf)
-  Scalar yaw_std_deg{0};   ///< [deg] [0, inf)
-
-  Validation validate() const {
-    detail::Checker c;
-    c.non_negative("position_std", position_std).non_negative("yaw_std_deg", yaw_std_deg);
     return c.result();
   }
 };
@@ -100,6 +93,9 @@ struct FormationScenario {
   NoiseParams<Scalar> noise{};
   LinkParams<Scalar> link{};
   EventParams<Scalar> events{};
+  TruthParams<Scalar> truth{};
+  WindParams<Scalar> wind{};
+  SensorParams<Scalar> sensors{};
   std::vector<VehicleConfig<Scalar>> vehicles{
       {Vector3<Scalar>::Zero(), Scalar(10), Scalar(0)},
       {Vector3<Scalar>(Scalar(-3), Scalar(0), Scalar(0)), Scalar(0), Scalar(0.15)},
@@ -118,6 +114,7 @@ struct FormationScenario {
     c.nested("disturbance", disturbance.validate()).nested("formation", formation.validate(h));
     c.nested("leader", leader.validate()).nested("noise", noise.validate()).nested("link", link.validate());
     c.nested("events", events.validate(vehicles.size()));
+    c.nested("truth", truth.validate()).nested("wind", wind.validate()).nested("sensors", sensors.validate());
     Scalar largest_delay = Scalar(0);
     for (const auto& v : vehicles) largest_delay = std::max(largest_delay, v.delay);
     const Scalar room = Scalar(Link<Scalar>::capacity - 1) * h - largest_delay;
@@ -133,6 +130,7 @@ struct FormationScenario {
     if (c.ok()) c.adopt(validate_schedule(schedule, vehicles.size() - 1));
     return c.result();
   }
+  VehicleWorld<Scalar> world() const { return {truth, wind, sensors, disturbance}; }
 };
 
 /// Time series of a formation run: rows k at t_k = k h; per vehicle i, columns [12 i, 12 i + 12) of the
@@ -143,6 +141,7 @@ struct FormationRecord {
   long vehicles{0};
   Eigen::Matrix<Scalar, Eigen::Dynamic, 1> t;
   Rows state, reference, control, rotor_speed;
+  Rows measured;  ///< what each vehicle's sensors read (its controller's input and its report); `state` is the truth
   Rows lambda, lambda_ref;  ///< each vehicle relative to the current leader; NaN for the leader and a failed one
   Eigen::Matrix<int, Eigen::Dynamic, 1> leader;  ///< 0-based index of the leader at each row
   Eigen::Matrix<Scalar, Eigen::Dynamic, 1> separation;  ///< [m] the smallest distance between two vehicles
@@ -159,6 +158,7 @@ struct FormationRecord {
     t.resize(n);
     state.resize(n, 12 * nv);
     reference.resize(n, 12 * nv);
+    measured.resize(n, 12 * nv);
     control.resize(n, 4 * nv);
     rotor_speed.resize(n, 4 * nv);
     lambda.resize(n, 4 * nv);
@@ -171,6 +171,7 @@ struct FormationRecord {
     t.conservativeResize(n);
     state.conservativeResize(n, Eigen::NoChange);
     reference.conservativeResize(n, Eigen::NoChange);
+    measured.conservativeResize(n, Eigen::NoChange);
     control.conservativeResize(n, Eigen::NoChange);
     rotor_speed.conservativeResize(n, Eigen::NoChange);
     lambda.conservativeResize(n, Eigen::NoChange);
@@ -181,33 +182,28 @@ struct FormationRecord {
   }
 };
 
-/// The closed loop of Simulation 2 (docs/algorithm.md section 5), set up once: vehicles, links, the ground
-/// station. Requires `sc.validate()` to pass. The constructor allocates; `run()` does not (the record must have
-/// been allocated for at least `rows_needed()` rows of `vehicles()` vehicles: `fit()`).
+/// The closed loop of Simulation 2 (docs/algorithm.md sections 5 and 6), set up once: vehicles, links, the
+/// ground station. Requires `sc.validate()` to pass. The constructor allocates; `run()` does not (the record
+/// must have been allocated for at least `rows_needed()` rows of `vehicles()` vehicles: `fit()`).
 template <typename Scalar>
 class FormationSimulation {
  public:
   explicit FormationSimulation(const FormationScenario<Scalar>& sc)
-      : sc_(sc),
-        plant_(sc.plant),
-        nv_(sc.vehicles.size()),
-        ctrl_(nv_),
-        link_(nv_),
-        state_(nv_),
-        onboard_(nv_),
-        commanded_(nv_),
-        measured_(nv_),
-        pair_(nv_),
-        failed_(nv_),
-        holding_(nv_),
-        last_heard_(nv_),
-        alive_(nv_ - 1) {
+      : sc_(sc), nv_(sc.vehicles.size()), vehicle_(nv_), link_(nv_), initial_(nv_), reported_(nv_), command_(nv_) {
     const auto seed = static_cast<std::uint64_t>(sc.sim.seed);
+    const Scalar h = sc.sim.control_period;
+    const VehicleWorld<Scalar> world = sc.world();
+    std::vector<Scalar> delays(nv_);
     for (std::size_t i = 0; i < nv_; ++i) {
-      ctrl_[i].configure(sc.plant, sc.control, sc.sim.control_period);
-      link_[i].configure(sc.vehicles[i].delay, sc.sim.control_period, sc.link, detail::derive_seed(seed, i + 1));
-      pair_[i].configure(sc.formation, sc.sim.control_period, sc.vehicles[i].delay);
+      vehicle_[i].configure(sc.plant, sc.control, h, world, sc.sim.seed, i);
+      link_[i].configure(sc.vehicles[i].delay, h, sc.link, detail::derive_seed(seed, i + 1));
+      delays[i] = sc.vehicles[i].delay;
+      const VehicleConfig<Scalar>& v = sc.vehicles[i];
+      initial_[i].setZero();
+      initial_[i].template segment<3>(kX) = v.position;
+      initial_[i](kPsi) = deg_to_rad(v.psi_deg);
     }
+    station_.configure(sc.formation, sc.leader, sc.schedule, sc.noise, delays, h, detail::derive_seed(seed, 0));
   }
 
   using Record = FormationRecord<Scalar>;
@@ -221,6 +217,8 @@ class FormationSimulation {
     if (rec.t.size() < rows_needed() || rec.vehicles != vehicles()) rec.resize(rows_needed(), vehicles());
   }
 
+  /// One step at t_k: the vehicles sense; a failure due is handled; the ground station steps and sends; each
+  /// vehicle hears its link and its controller steps; the row is recorded; every true plant flies on.
   void run(FormationRecord<Scalar>& rec) noexcept {
     reset();
     const Scalar h = sc_.sim.control_period;
@@ -231,11 +229,14 @@ class FormationSimulation {
     for (; k <= n_steps; ++k) {
       const Scalar t = Scalar(k) * h;
       const std::size_t iv = interval_at(sc_.schedule, t);
+      for (std::size_t i = 0; i < nv_; ++i) reported_[i] = vehicle_[i].sense();
       if (rec.failed_leader < 0 && t + kEventTimeTolerance<Scalar> >= sc_.events.leader_failure_at) {
         fail_leader(rec, iv, t);
       }
-      measure();
-      ground_station(k, iv, t);
+      station_.step(k, iv, t, reported_);
+      for (std::size_t i = 0; i < nv_; ++i) {
+        if (!station_.failed(i) && !sc_.events.in_outage(i, t)) link_[i].send(station_.packet(i), k);
+      }
       const bool diverged = fly_and_record(rec, k, iv, t);
       if (diverged) {
         rec.diverged = true;
@@ -244,10 +245,7 @@ class FormationSimulation {
         break;
       }
       if (k < n_steps) {
-        for (std::size_t i = 0; i < nv_; ++i) {
-          const RotorSpeeds<Scalar> w = rec.rotor_speed.row(k).segment(static_cast<long>(4 * i), 4).transpose();
-          plant_.integrate(state_[i], w, t, h, sc_.sim.plant_substeps, sc_.disturbance);
-        }
+        for (std::size_t i = 0; i < nv_; ++i) vehicle_[i].fly(command_[i], t, h, sc_.sim.plant_substeps);
       }
     }
     rec.rows = k;
@@ -256,201 +254,79 @@ class FormationSimulation {
  private:
   void reset() noexcept {
     for (std::size_t i = 0; i < nv_; ++i) {
-      const auto& v = sc_.vehicles[i];
-      state_[i].setZero();
-      state_[i].template segment<3>(kX) = v.position;
-      state_[i](kPsi) = deg_to_rad(v.psi_deg);
-      ctrl_[i].reset(state_[i]);
+      vehicle_[i].reset(initial_[i], sc_.link.failsafe_timeout);
       link_[i].reset();
-      onboard_[i] = ReferencePacket<Scalar>{};
-      onboard_[i].position = v.position;  // held until the first packet arrives
-      onboard_[i].yaw = state_[i](kPsi);
-      commanded_[i] = onboard_[i];
-      failed_[i] = false;
-      holding_[i] = false;
-      last_heard_[i] = Scalar(0);
     }
-    for (std::size_t i = 1; i < nv_; ++i) pair_[i].reset(relative_state(state_[0], state_[i]));
-    leader_ = 0;
-    remap_base_ = -1;
-    trajectory_shift_.setZero();
-    yaw_shift_ = Scalar(0);
-    rng_.seed(detail::derive_seed(static_cast<std::uint64_t>(sc_.sim.seed), 0));
-    normal_.reset();
+    station_.reset(initial_);
   }
 
-  /// Follower slot of vehicle i in the schedule lists (vehicle 0, the first leader, has none).
-  static std::size_t slot(std::size_t i) noexcept { return i - 1; }
-
-  Vector4<Scalar> offset_of(std::size_t iv, std::size_t i) const noexcept {
-    Vector4<Scalar> off = sc_.schedule[iv].offset(slot(i));
-    if (remap_base_ >= 0) off -= sc_.schedule[iv].offset(static_cast<std::size_t>(remap_base_));
-    return off;
-  }
-
-  /// The leader holds where it is; the ground station picks the new leader and remaps (section 5).
+  /// The leader holds where it measures itself; the ground station picks the new leader and remaps.
   void fail_leader(FormationRecord<Scalar>& rec, std::size_t iv, Scalar t) noexcept {
-    const Scalar h = sc_.sim.control_period;
-    failed_[leader_] = true;
-    ReferencePacket<Scalar> hold;
-    hold.stamp = t;
-    hold.position = state_[leader_].template segment<3>(kX);
-    hold.yaw = state_[leader_](kPsi);
-    onboard_[leader_] = hold;
-    rec.failed_leader = static_cast<int>(leader_);
+    const std::size_t failed = station_.leader();
+    vehicle_[failed].receiver().freeze(t, reported_[failed]);
+    rec.failed_leader = static_cast<int>(failed);
     rec.failed_at = t;
-    for (std::size_t i = 1; i < nv_; ++i) alive_[slot(i)] = !failed_[i];
-    const int chosen = select_new_leader(sc_.schedule[iv], alive_);
-    if (chosen < 0) return;
-    rec.new_leader = chosen + 1;
-    leader_ = static_cast<std::size_t>(chosen) + 1;
-    remap_base_ = chosen;
-    const ReferencePacket<Scalar> traj = sc_.leader.sample(t);
-    // p_ref of the new leader at this step (its command of the last step, integrated once more).
-    trajectory_shift_ = commanded_[leader_].position + h * commanded_[leader_].velocity - traj.position;
-    yaw_shift_ = commanded_[leader_].yaw + h * commanded_[leader_].yaw_rate - traj.yaw;
-    for (std::size_t i = 0; i < nv_; ++i) {
-      if (failed_[i] || i == leader_) continue;
-      const Scalar psi_l = state_[leader_](kPsi);
-      pair_[i].reset(relative_state(state_[leader_], state_[i]),
-                     to_leader_frame(commanded_[i].velocity, commanded_[i].yaw_rate, psi_l));
-    }
+    const int chosen = station_.fail_leader(iv, t, reported_);
+    if (chosen >= 0) rec.new_leader = chosen;
   }
 
-  /// 1. What the ground station measures (with the configured noise).
-  void measure() noexcept {
-    const bool noisy = sc_.noise.position_std > Scalar(0) || sc_.noise.yaw_std_deg > Scalar(0);
-    const Scalar yaw_std = deg_to_rad(sc_.noise.yaw_std_deg);
-    for (std::size_t i = 0; i < nv_; ++i) {
-      measured_[i] = state_[i];
-      if (noisy) {
-        for (int a = 0; a < 3; ++a) measured_[i](kX + a) += sc_.noise.position_std * Scalar(normal_(rng_));
-        measured_[i](kPsi) += yaw_std * Scalar(normal_(rng_));
-      }
-    }
-  }
-
-  /// 2. The leader's reference, each follower's pair controller, eq 13 and the integration; every packet sent.
-  void ground_station(long k, std::size_t iv, Scalar t) noexcept {
-    const Scalar h = sc_.sim.control_period;
-    for (std::size_t i = 0; i < nv_; ++i) {
-      if (failed_[i]) continue;
-      ReferencePacket<Scalar>& p = commanded_[i];
-      if (i == leader_) {
-        p = sc_.leader.sample(t);
-        p.position += trajectory_shift_;
-        p.yaw += yaw_shift_;
-      } else {
-        const Vector4<Scalar> lam = relative_state(measured_[leader_], measured_[i]);
-        const PairCommand<Scalar> cmd = pair_[i].step(lam, offset_of(iv, i));
-        const Scalar psi_l = measured_[leader_](kPsi);
-        p.stamp = t;
-        if (k > 0) {  // p_ref(k) = p_ref(k-1) + h v_ref(k-1)
-          p.position += h * p.velocity;
-          p.yaw += h * p.yaw_rate;
-        }
-        // Not in the paper (formation.reference_leash, off by default): the integrated reference may not run
-        // further than the leash ahead of where the follower is measured (anti-windup of the integration).
-        const Vector3<Scalar> lead = p.position - measured_[i].template head<3>();
-        const Scalar leash = sc_.formation.reference_leash;
-        if (lead.squaredNorm() > leash * leash) p.position = measured_[i].template head<3>() + lead * (leash / lead.norm());
-        p.velocity = to_earth_frame(cmd.u, psi_l);
-        p.acceleration = to_earth_frame(cmd.u_rate, psi_l);
-        p.yaw_rate = cmd.u(3);
-        p.yaw_acceleration = cmd.u_rate(3);
-      }
-      if (!sc_.events.in_outage(i, t)) link_[i].send(p, k);
-    }
-  }
-
-  /// 3-5. Links deliver, each vehicle tracks its newest reference, the row is recorded. True if any diverged.
+  /// Each vehicle hears its link, tracks its reference on its measurement; the row is recorded. True if any
+  /// vehicle diverged (its true state).
   bool fly_and_record(FormationRecord<Scalar>& rec, long k, std::size_t iv, Scalar t) noexcept {
     const Scalar nan = std::numeric_limits<Scalar>::quiet_NaN();
+    const std::size_t leader = station_.leader();
     bool diverged = false;
     for (std::size_t i = 0; i < nv_; ++i) {
-      if (!failed_[i]) hear(i, k, t);
-      const ReferencePacket<Scalar>& r = onboard_[i];
-      TrackingSetpoint<Scalar> sp;
-      sp.feedforward = true;
-      // Between packets (loss, jitter) the last reference is flown on at its velocity from when it arrived.
-      const Scalar since = holding_[i] || failed_[i] ? Scalar(0) : t - last_heard_[i];
-      sp.position = r.position + since * r.velocity;
-      sp.velocity = r.velocity;
-      sp.acceleration = r.acceleration;
-      sp.yaw = r.yaw + since * r.yaw_rate;
-      sp.yaw_rate = r.yaw_rate;
-      sp.yaw_acceleration = r.yaw_acceleration;
-      const TrackingOutput<Scalar> out = ctrl_[i].step(state_[i], sp);
+      Vehicle<Scalar>& v = vehicle_[i];
+      v.receiver().hear(link_[i], k, t, reported_[i]);
+      const TrackingSetpoint<Scalar> sp = v.receiver().setpoint(t);
+      const TrackingOutput<Scalar> out = v.control(sp);
+      command_[i] = out.rotor_speed;
+      const State12<Scalar>& s = v.state();
       const long c12 = static_cast<long>(12 * i), c4 = static_cast<long>(4 * i);
-      rec.state.row(k).segment(c12, 12) = state_[i].transpose();
+      rec.state.row(k).segment(c12, 12) = s.transpose();
+      rec.measured.row(k).segment(c12, 12) = reported_[i].transpose();
       auto ref = rec.reference.row(k).segment(c12, 12);
       ref.setZero();
       ref.segment(kX, 3) = sp.position.transpose();
-      ref.segment(kU, 3) = r.velocity.transpose();
+      ref.segment(kU, 3) = sp.velocity.transpose();
       ref(kPhi) = out.attitude_ref(0);
       ref(kTheta) = out.attitude_ref(1);
       ref(kPsi) = sp.yaw;
-      ref(kR) = r.yaw_rate;
+      ref(kR) = sp.yaw_rate;
       rec.control.row(k).segment(c4, 4) = out.wrench.transpose();
       rec.rotor_speed.row(k).segment(c4, 4) = out.rotor_speed.transpose();
-      if (failed_[i] || i == leader_) {
+      if (station_.failed(i) || i == leader) {
         rec.lambda.row(k).segment(c4, 4).setConstant(nan);
         rec.lambda_ref.row(k).segment(c4, 4).setConstant(nan);
       } else {
-        rec.lambda.row(k).segment(c4, 4) = relative_state(state_[leader_], state_[i]).transpose();
-        rec.lambda_ref.row(k).segment(c4, 4) = offset_of(iv, i).transpose();
+        rec.lambda.row(k).segment(c4, 4) = relative_state(vehicle_[leader].state(), s).transpose();
+        rec.lambda_ref.row(k).segment(c4, 4) = station_.offset(iv, i).transpose();
       }
-      rec.failsafe(k, static_cast<long>(i)) = holding_[i] ? 1 : 0;
-      diverged = diverged || is_diverged(state_[i]);
+      rec.failsafe(k, static_cast<long>(i)) = v.receiver().holding() ? 1 : 0;
+      diverged = diverged || is_diverged(s);
     }
     Scalar closest = std::numeric_limits<Scalar>::infinity();
     for (std::size_t i = 0; i < nv_; ++i) {
       for (std::size_t j = i + 1; j < nv_; ++j) {
-        closest = std::min(closest, (state_[i].template head<3>() - state_[j].template head<3>()).squaredNorm());
+        closest = std::min(closest, (vehicle_[i].state().template head<3>() -
+                                     vehicle_[j].state().template head<3>()).squaredNorm());
       }
     }
     rec.separation(k) = std::sqrt(closest);
     rec.t(k) = t;
-    rec.leader(k) = static_cast<int>(leader_);
+    rec.leader(k) = static_cast<int>(leader);
     return diverged;
   }
 
-  /// The vehicle's side of the link: the newest packet, or after `link.failsafe_timeout` of silence the
-  /// failsafe: hold the position and yaw it has (zero velocity) until a packet arrives again.
-  void hear(std::size_t i, long k, Scalar t) noexcept {
-    if (link_[i].receive(k, onboard_[i])) {
-      last_heard_[i] = t;
-      holding_[i] = false;
-    } else if (!holding_[i] && t - last_heard_[i] > sc_.link.failsafe_timeout - kEventTimeTolerance<Scalar>) {
-      holding_[i] = true;
-      ReferencePacket<Scalar> hold;
-      hold.stamp = t;
-      hold.position = state_[i].template head<3>();
-      hold.yaw = state_[i](kPsi);
-      onboard_[i] = hold;
-    }
-  }
-
   FormationScenario<Scalar> sc_;
-  Quadrotor<Scalar> plant_;
   std::size_t nv_;
-  std::vector<TrackingController<Scalar>> ctrl_;
+  std::vector<Vehicle<Scalar>> vehicle_;
   std::vector<Link<Scalar>> link_;
-  std::vector<State12<Scalar>> state_;
-  std::vector<ReferencePacket<Scalar>> onboard_;    // the reference each vehicle flies
-  std::vector<ReferencePacket<Scalar>> commanded_;  // what the ground station last sent each vehicle
-  std::vector<State12<Scalar>> measured_;
-  std::vector<PairController<Scalar>> pair_;
-  std::vector<bool> failed_;
-  std::vector<bool> holding_;      // failsafe engaged
-  std::vector<Scalar> last_heard_;  // [s] when each vehicle last received a packet
-  std::vector<bool> alive_;  // per follower slot, for leader selection
-  std::size_t leader_{0};
-  int remap_base_{-1};  // after a failure: offsets are taken relative to this follower slot
-  Vector3<Scalar> trajectory_shift_{Vector3<Scalar>::Zero()};
-  Scalar yaw_shift_{0};
-  std::mt19937_64 rng_{0};
-  std::normal_distribution<double> normal_{0.0, 1.0};
+  GroundStation<Scalar> station_;
+  std::vector<State12<Scalar>> initial_;   // where each vehicle is put down
+  std::vector<State12<Scalar>> reported_;  // each vehicle's measurement of this step
+  std::vector<RotorSpeeds<Scalar>> command_;  // each controller's rotor command of this step
 };
 
 /// Runs Simulation 2 (requires `sc.validate()` to pass) and returns its whole record.

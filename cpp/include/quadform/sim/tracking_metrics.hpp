@@ -1,7 +1,8 @@
 // The metrics of a Simulation-1 run (DESIGN.md's definitions), computed where the record is, so that a batch
 // computes them on its worker threads. Per axis x, y, z [m] and psi [deg], error = state - setpoint:
 // settling time into the 2 % band of the step (last exit), peak-to-peak and max |error| over t >= 15 s,
-// RMS over t >= 10 s; plus the largest tilt, the thrust range and the rows with a rotor at a limit.
+// RMS over t >= 10 s; plus the largest tilt, the thrust range and its mean over t >= 15 s, the rows with a
+// rotor at a limit, and when the vehicle first went below the ground after take-off.
 #pragma once
 
 #include <algorithm>
@@ -31,8 +32,33 @@ struct TrackingMetrics {
   Scalar max_tilt_deg{std::numeric_limits<Scalar>::quiet_NaN()};
   Scalar thrust_min{std::numeric_limits<Scalar>::quiet_NaN()};
   Scalar thrust_max{std::numeric_limits<Scalar>::quiet_NaN()};
+  Scalar thrust_mean_ss{std::numeric_limits<Scalar>::quiet_NaN()};  ///< [N] commanded, over t >= 15 s
   long rotor_limit_hits{0};
+  Scalar ground_violation_at{std::numeric_limits<Scalar>::quiet_NaN()};  ///< [s] NaN: never
 };
+
+namespace detail {
+/// Reported, not modelled (docs/algorithm.md section 6): the first t_k at which a vehicle's true z is below 0
+/// after it has been above 0.05 m (taken off); NaN if none. `state` holds 12 columns per vehicle.
+template <typename Scalar, typename Rows>
+Scalar first_ground_violation(const Eigen::Matrix<Scalar, Eigen::Dynamic, 1>& t, const Rows& state, long rows,
+                              long vehicles) {
+  Scalar first = std::numeric_limits<Scalar>::quiet_NaN();
+  for (long i = 0; i < vehicles; ++i) {
+    const long col = 12 * i + kZ;
+    bool airborne = false;
+    for (long k = 0; k < rows; ++k) {
+      const Scalar z = state(k, col);
+      if (z > Scalar(0.05)) airborne = true;
+      else if (airborne && z < Scalar(0)) {
+        if (!(t(k) >= first)) first = t(k);
+        break;
+      }
+    }
+  }
+  return first;
+}
+}  // namespace detail
 
 /// The metrics of `rec` (rows 0 .. rec.rows-1) for rotor limits [w_min, w_max].
 template <typename Scalar>
@@ -80,6 +106,15 @@ TrackingMetrics<Scalar> tracking_metrics(const TrackingRecord<Scalar>& rec, Scal
     const auto w = rec.rotor_speed.row(k);
     if (w.maxCoeff() >= w_max - tol || w.minCoeff() <= w_min + tol) ++m.rotor_limit_hits;
   }
+  Scalar thrust_sum = 0;
+  long n_thrust = 0;
+  for (long k = 0; k < n; ++k) {
+    if (rec.t(k) < TrackingMetrics<Scalar>::kSteadyStart) continue;
+    thrust_sum += rec.control(k, 0);
+    ++n_thrust;
+  }
+  if (n_thrust > 0) m.thrust_mean_ss = thrust_sum / Scalar(n_thrust);
+  m.ground_violation_at = detail::first_ground_violation(rec.t, rec.state, n, 1);
   m.max_tilt_deg = rad_to_deg(std::acos(std::min(Scalar(1), std::max(Scalar(-1), min_cos))));
   return m;
 }

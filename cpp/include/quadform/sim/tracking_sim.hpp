@@ -10,7 +10,10 @@
 #include "quadform/detail/math.hpp"
 #include "quadform/detail/validate.hpp"
 #include "quadform/plant/gust.hpp"
-#include "quadform/plant/quadrotor.hpp"
+#include "quadform/plant/sensors.hpp"
+#include "quadform/plant/truth.hpp"
+#include "quadform/plant/wind.hpp"
+#include "quadform/sim/vehicle.hpp"
 
 namespace quadform {
 
@@ -20,12 +23,14 @@ struct SimParams {
   Scalar control_period{Scalar(0.01)}; ///< [s] h, (0, 1]
   int plant_substeps{1};               ///< RK4 sub-steps per control period, [1, 1000]
   long long seed{0};                   ///< seed of the run's random numbers (noise, link faults), [0, 2^63)
+  Scalar collision_distance{Scalar(0.48)};  ///< [m] closer than this counts as a collision (formation), [0, inf)
 
   Validation validate() const {
     detail::Checker c;
     c.in_range("duration", duration, 0.0, 1e6, true, false);
     c.in_range("control_period", control_period, 0.0, 1.0, true, false);
     c.in_range("plant_substeps", plant_substeps, 1, 1000, false, false);
+    c.non_negative("collision_distance", collision_distance);
     c.require(seed >= 0, "seed", "= " + std::to_string(seed) + " is out of range: allowed [0, 2^63)");
     c.require(duration >= control_period, "duration",
               "= " + detail::num(double(duration)) + " is out of range: allowed [control_period, 1e6]");
@@ -85,6 +90,9 @@ struct TrackingScenario {
   GustParams<Scalar> disturbance{};
   InitialState<Scalar> initial{};
   StepReference<Scalar> reference{};
+  TruthParams<Scalar> truth{};
+  WindParams<Scalar> wind{};
+  SensorParams<Scalar> sensors{};
 
   /// The first bad field, by its dotted path in the scenario file.
   Validation validate() const {
@@ -96,8 +104,10 @@ struct TrackingScenario {
     }
     c.nested("disturbance", disturbance.validate()).nested("initial", initial.validate());
     c.nested("reference", reference.validate());
+    c.nested("truth", truth.validate()).nested("wind", wind.validate()).nested("sensors", sensors.validate());
     return c.result();
   }
+  VehicleWorld<Scalar> world() const { return {truth, wind, sensors, disturbance}; }
 };
 
 /// Why a run was stopped early (docs/algorithm.md section 4).
@@ -115,6 +125,7 @@ struct TrackingRecord {
   using Rows4 = Eigen::Matrix<Scalar, Eigen::Dynamic, 4, Eigen::RowMajor>;
   Eigen::Matrix<Scalar, Eigen::Dynamic, 1> t;
   Rows12 state, reference;
+  Rows12 measured;  ///< what the vehicle's sensors read (the controller's input); `state` is the truth
   Rows4 control, rotor_speed;
   Eigen::Matrix<Scalar, Eigen::Dynamic, 1> disturbance_estimate_x;  ///< outer ESO z2 of x (diagnostic)
   long rows{0};
@@ -126,6 +137,7 @@ struct TrackingRecord {
     t.resize(n);
     state.resize(n, 12);
     reference.resize(n, 12);
+    measured.resize(n, 12);
     control.resize(n, 4);
     rotor_speed.resize(n, 4);
     disturbance_estimate_x.resize(n);
@@ -134,6 +146,7 @@ struct TrackingRecord {
     t.conservativeResize(n);
     state.conservativeResize(n, 12);
     reference.conservativeResize(n, 12);
+    measured.conservativeResize(n, 12);
     control.conservativeResize(n, 4);
     rotor_speed.conservativeResize(n, 4);
     disturbance_estimate_x.conservativeResize(n);
@@ -145,8 +158,8 @@ struct TrackingRecord {
 template <typename Scalar>
 class TrackingSimulation {
  public:
-  explicit TrackingSimulation(const TrackingScenario<Scalar>& sc) : sc_(sc), plant_(sc.plant) {
-    ctrl_.configure(sc.plant, sc.control, sc.sim.control_period);
+  explicit TrackingSimulation(const TrackingScenario<Scalar>& sc) : sc_(sc) {
+    vehicle_.configure(sc.plant, sc.control, sc.sim.control_period, sc.world(), sc.sim.seed, 0);
   }
 
   using Record = TrackingRecord<Scalar>;
@@ -158,11 +171,11 @@ class TrackingSimulation {
     if (rec.t.size() < rows_needed()) rec.allocate(rows_needed());
   }
 
+  /// docs/algorithm.md sections 4 and 6: sense, control, record, fly.
   void run(TrackingRecord<Scalar>& rec) noexcept {
     const Scalar h = sc_.sim.control_period;
     const long n_steps = sc_.sim.steps();
-    State12<Scalar> s = sc_.initial.state();
-    ctrl_.reset(s);
+    vehicle_.reset(sc_.initial.state());
     TrackingSetpoint<Scalar> sp;
     sp.position = sc_.reference.position;
     sp.yaw = deg_to_rad(sc_.reference.psi_deg);
@@ -171,8 +184,10 @@ class TrackingSimulation {
     long k = 0;
     for (; k <= n_steps; ++k) {
       const Scalar t = Scalar(k) * h;
+      const State12<Scalar>& s = vehicle_.state();
       const bool diverged = is_diverged(s);
-      const TrackingOutput<Scalar> out = ctrl_.step(s, sp);
+      rec.measured.row(k) = vehicle_.sense().transpose();
+      const TrackingOutput<Scalar> out = vehicle_.control(sp);
       rec.t(k) = t;
       rec.state.row(k) = s.transpose();
       auto ref = rec.reference.row(k);
@@ -183,7 +198,7 @@ class TrackingSimulation {
       ref(kPsi) = sp.yaw;
       rec.control.row(k) = out.wrench.transpose();
       rec.rotor_speed.row(k) = out.rotor_speed.transpose();
-      rec.disturbance_estimate_x(k) = ctrl_.outer().eso_x().z2();
+      rec.disturbance_estimate_x(k) = vehicle_.controller().outer().eso_x().z2();
       rec.saturated_steps += out.saturated ? 1 : 0;
       if (diverged) {  // the diverged state is the last row
         rec.diverged = true;
@@ -191,15 +206,14 @@ class TrackingSimulation {
         ++k;
         break;
       }
-      if (k < n_steps) plant_.integrate(s, out.rotor_speed, t, h, sc_.sim.plant_substeps, sc_.disturbance);
+      if (k < n_steps) vehicle_.fly(out.rotor_speed, t, h, sc_.sim.plant_substeps);
     }
     rec.rows = k;
   }
 
  private:
   TrackingScenario<Scalar> sc_;
-  Quadrotor<Scalar> plant_;
-  TrackingController<Scalar> ctrl_;
+  Vehicle<Scalar> vehicle_;
 };
 
 namespace detail {

@@ -1,0 +1,179 @@
+// The ground station (paper Section III; docs/algorithm.md section 5): one pair controller per follower
+// (eq 8-12), eq 13 to follower references, the integration of those references with its leash, the leader's
+// mission reference, and the choice of a new leader when the leader fails. It sees only what the vehicles
+// report (their onboard measurements) plus its own measurement error Delta(t) (`[noise]`).
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <random>
+#include <vector>
+
+#include "quadform/comm/link.hpp"
+#include "quadform/detail/math.hpp"
+#include "quadform/detail/validate.hpp"
+#include "quadform/formation/pair_controller.hpp"
+#include "quadform/formation/relative_motion.hpp"
+#include "quadform/formation/schedule.hpp"
+#include "quadform/formation/trajectory.hpp"
+#include "quadform/plant/types.hpp"
+
+namespace quadform {
+
+/// The ground station's measurement error (the paper's Delta(t)): Gaussian, seeded by sim.seed.
+template <typename Scalar>
+struct NoiseParams {
+  Scalar position_std{0};  ///< [m] [0, inf)
+  Scalar yaw_std_deg{0};   ///< [deg] [0, inf)
+
+  Validation validate() const {
+    detail::Checker c;
+    c.non_negative("position_std", position_std).non_negative("yaw_std_deg", yaw_std_deg);
+    return c.result();
+  }
+};
+
+template <typename Scalar>
+class GroundStation {
+ public:
+  /// Set-up (allocates): `delays[i]` is vehicle i's link delay (the pair's tau); `seed` seeds Delta(t).
+  /// Requires the parameters and the schedule to be valid.
+  void configure(const FormationParams<Scalar>& formation, const LeaderTrajectory<Scalar>& leader,
+                 const std::vector<FormationInterval<Scalar>>& schedule, const NoiseParams<Scalar>& noise,
+                 const std::vector<Scalar>& delays, Scalar h, std::uint64_t seed) {
+    formation_ = formation;
+    leader_trajectory_ = leader;
+    schedule_ = schedule;
+    noise_ = noise;
+    h_ = h;
+    seed_ = seed;
+    nv_ = delays.size();
+    pair_.assign(nv_, PairController<Scalar>{});
+    for (std::size_t i = 0; i < nv_; ++i) pair_[i].configure(formation, h, delays[i]);
+    commanded_.assign(nv_, ReferencePacket<Scalar>{});
+    measured_.assign(nv_, State12<Scalar>::Zero());
+    failed_.assign(nv_, false);
+    alive_.assign(nv_ - 1, false);
+  }
+
+  /// The vehicles at their initial states: each reference starts where its vehicle is, vehicle 0 leads.
+  void reset(const std::vector<State12<Scalar>>& initial) noexcept {
+    for (std::size_t i = 0; i < nv_; ++i) {
+      commanded_[i] = ReferencePacket<Scalar>{};
+      commanded_[i].position = initial[i].template head<3>();
+      commanded_[i].yaw = initial[i](kPsi);
+      failed_[i] = false;
+    }
+    for (std::size_t i = 1; i < nv_; ++i) pair_[i].reset(relative_state(initial[0], initial[i]));
+    leader_ = 0;
+    remap_base_ = -1;
+    trajectory_shift_.setZero();
+    yaw_shift_ = Scalar(0);
+    rng_.seed(seed_);
+    normal_.reset();
+  }
+
+  /// The leader fails at t (interval iv): it is dropped, the new leader is the surviving follower with the
+  /// smallest offset, the offsets are remapped around it and the new pairs start from the reported states.
+  /// Returns the 0-based index of the new leader, or -1 if none survives.
+  int fail_leader(std::size_t iv, Scalar t, const std::vector<State12<Scalar>>& reported) noexcept {
+    failed_[leader_] = true;
+    for (std::size_t i = 1; i < nv_; ++i) alive_[slot(i)] = !failed_[i];
+    const int chosen = select_new_leader(schedule_[iv], alive_);
+    if (chosen < 0) return -1;
+    leader_ = static_cast<std::size_t>(chosen) + 1;
+    remap_base_ = chosen;
+    const ReferencePacket<Scalar> traj = leader_trajectory_.sample(t);
+    // p_ref of the new leader at this step (its command of the last step, integrated once more).
+    trajectory_shift_ = commanded_[leader_].position + h_ * commanded_[leader_].velocity - traj.position;
+    yaw_shift_ = commanded_[leader_].yaw + h_ * commanded_[leader_].yaw_rate - traj.yaw;
+    const Scalar psi_l = reported[leader_](kPsi);
+    for (std::size_t i = 0; i < nv_; ++i) {
+      if (failed_[i] || i == leader_) continue;
+      pair_[i].reset(relative_state(reported[leader_], reported[i]),
+                     to_leader_frame(commanded_[i].velocity, commanded_[i].yaw_rate, psi_l));
+    }
+    return static_cast<int>(leader_);
+  }
+
+  /// Step k at t in interval iv: measure (the reports plus Delta(t)), the leader's mission reference, each
+  /// follower's pair controller, eq 13 and the integration. The packets are then `packet(i)`.
+  void step(long k, std::size_t iv, Scalar t, const std::vector<State12<Scalar>>& reported) noexcept {
+    measure(reported);
+    for (std::size_t i = 0; i < nv_; ++i) {
+      if (failed_[i]) continue;
+      ReferencePacket<Scalar>& p = commanded_[i];
+      if (i == leader_) {
+        p = leader_trajectory_.sample(t);
+        p.position += trajectory_shift_;
+        p.yaw += yaw_shift_;
+        continue;
+      }
+      const Vector4<Scalar> lam = relative_state(measured_[leader_], measured_[i]);
+      const PairCommand<Scalar> cmd = pair_[i].step(lam, offset(iv, i));
+      const Scalar psi_l = measured_[leader_](kPsi);
+      p.stamp = t;
+      if (k > 0) {  // p_ref(k) = p_ref(k-1) + h v_ref(k-1)
+        p.position += h_ * p.velocity;
+        p.yaw += h_ * p.yaw_rate;
+      }
+      // Not in the paper (formation.reference_leash, off by default): the integrated reference may not run
+      // further than the leash ahead of where the follower is measured (anti-windup of the integration).
+      const Vector3<Scalar> lead = p.position - measured_[i].template head<3>();
+      const Scalar leash = formation_.reference_leash;
+      if (lead.squaredNorm() > leash * leash) p.position = measured_[i].template head<3>() + lead * (leash / lead.norm());
+      p.velocity = to_earth_frame(cmd.u, psi_l);  // eq 13
+      p.acceleration = to_earth_frame(cmd.u_rate, psi_l);
+      p.yaw_rate = cmd.u(3);
+      p.yaw_acceleration = cmd.u_rate(3);
+    }
+  }
+
+  /// lambda_ref of vehicle i in interval iv (after a failure: relative to the new leader's slot).
+  Vector4<Scalar> offset(std::size_t iv, std::size_t i) const noexcept {
+    Vector4<Scalar> off = schedule_[iv].offset(slot(i));
+    if (remap_base_ >= 0) off -= schedule_[iv].offset(static_cast<std::size_t>(remap_base_));
+    return off;
+  }
+
+  const ReferencePacket<Scalar>& packet(std::size_t i) const noexcept { return commanded_[i]; }
+  bool failed(std::size_t i) const noexcept { return failed_[i]; }
+  std::size_t leader() const noexcept { return leader_; }
+
+ private:
+  /// Follower slot of vehicle i in the schedule lists (vehicle 0, the first leader, has none).
+  static std::size_t slot(std::size_t i) noexcept { return i - 1; }
+
+  void measure(const std::vector<State12<Scalar>>& reported) noexcept {
+    const bool noisy = noise_.position_std > Scalar(0) || noise_.yaw_std_deg > Scalar(0);
+    const Scalar yaw_std = deg_to_rad(noise_.yaw_std_deg);
+    for (std::size_t i = 0; i < nv_; ++i) {
+      measured_[i] = reported[i];
+      if (noisy) {
+        for (int a = 0; a < 3; ++a) measured_[i](kX + a) += noise_.position_std * Scalar(normal_(rng_));
+        measured_[i](kPsi) += yaw_std * Scalar(normal_(rng_));
+      }
+    }
+  }
+
+  FormationParams<Scalar> formation_{};
+  LeaderTrajectory<Scalar> leader_trajectory_{};
+  std::vector<FormationInterval<Scalar>> schedule_{};
+  NoiseParams<Scalar> noise_{};
+  Scalar h_{Scalar(0.01)};
+  std::uint64_t seed_{0};
+  std::size_t nv_{0};
+  std::vector<PairController<Scalar>> pair_;
+  std::vector<ReferencePacket<Scalar>> commanded_;  // what was last sent to each vehicle
+  std::vector<State12<Scalar>> measured_;           // the reports plus Delta(t)
+  std::vector<bool> failed_;
+  std::vector<bool> alive_;  // per follower slot, for leader selection
+  std::size_t leader_{0};
+  int remap_base_{-1};  // after a failure: offsets are taken relative to this follower slot
+  Vector3<Scalar> trajectory_shift_{Vector3<Scalar>::Zero()};
+  Scalar yaw_shift_{0};
+  std::mt19937_64 rng_{0};
+  std::normal_distribution<double> normal_{0.0, 1.0};
+};
+
+}  // namespace quadform

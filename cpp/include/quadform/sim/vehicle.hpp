@@ -1,0 +1,86 @@
+// One vehicle of either simulation (docs/algorithm.md section 6): the true plant it is, the wind it meets,
+// its onboard sensors, its tracking controller (designed for the nominal `[plant]`), and its link receiver.
+// The controller only ever reads the sensors.
+#pragma once
+
+#include "quadform/comm/receiver.hpp"
+#include "quadform/control/tracking_controller.hpp"
+#include "quadform/detail/random.hpp"
+#include "quadform/plant/gust.hpp"
+#include "quadform/plant/sensors.hpp"
+#include "quadform/plant/true_plant.hpp"
+#include "quadform/plant/truth.hpp"
+#include "quadform/plant/wind.hpp"
+
+namespace quadform {
+
+/// What a vehicle meets besides its controller: the truth it is drawn from, the wind, the gust, its sensors.
+template <typename Scalar>
+struct VehicleWorld {
+  TruthParams<Scalar> truth{};
+  WindParams<Scalar> wind{};
+  SensorParams<Scalar> sensors{};
+  GustParams<Scalar> gust{};
+};
+
+template <typename Scalar>
+class Vehicle {
+ public:
+  /// Set-up: vehicle `index` (0-based) of a run seeded by `seed`; the controller is configured for the nominal
+  /// `plant` (requires TrackingController::validate to pass), the true plant drawn from `world.truth`.
+  void configure(const QuadrotorParams<Scalar>& plant, const TrackingControllerParams<Scalar>& control, Scalar h,
+                 const VehicleWorld<Scalar>& world, long long seed, std::size_t index) {
+    using detail::VehiclePurpose;
+    ctrl_.configure(plant, control, h);
+    const Scalar phase = world.gust.independent
+                             ? Scalar(6.283185307179586 *
+                                      detail::vehicle_stream(seed, index, VehiclePurpose::kGustPhase).uniform())
+                             : Scalar(0);
+    plant_.configure(draw_vehicle_truth(plant, world.truth, seed, index), world.gust, phase);
+    wind_.configure(world.wind, detail::vehicle_stream(seed, index, VehiclePurpose::kWind), h);
+    sensors_.configure(world.sensors, detail::vehicle_stream(seed, index, VehiclePurpose::kSensors));
+  }
+
+  /// Put down at `s0` (true state); the controller starts from it; the receiver holds it until a packet comes.
+  void reset(const State12<Scalar>& s0, Scalar failsafe_timeout = Scalar(0.5)) noexcept {
+    plant_.reset(s0);
+    ctrl_.reset(s0);
+    wind_.reset();
+    sensors_.reset();
+    receiver_.configure(failsafe_timeout);
+    receiver_.reset(s0.template head<3>(), s0(kPsi));
+    measured_ = s0;
+  }
+
+  /// The sensors read the true state: what the controller (and the ground station) will see this step.
+  const State12<Scalar>& sense() noexcept {
+    measured_ = sensors_.measure(plant_.state());
+    return measured_;
+  }
+
+  /// The controller steps on the measurement.
+  TrackingOutput<Scalar> control(const TrackingSetpoint<Scalar>& sp) noexcept { return ctrl_.step(measured_, sp); }
+
+  /// The true plant flies the command from t over `period`, in this period's wind; the wind then moves on.
+  void fly(const RotorSpeeds<Scalar>& command, Scalar t, Scalar period, int substeps) noexcept {
+    plant_.advance(command, t, period, substeps, wind_.velocity());
+    wind_.advance();
+  }
+
+  const State12<Scalar>& state() const noexcept { return plant_.state(); }
+  const State12<Scalar>& measured() const noexcept { return measured_; }
+  const TrackingController<Scalar>& controller() const noexcept { return ctrl_; }
+  const TruePlant<Scalar>& plant() const noexcept { return plant_; }
+  Receiver<Scalar>& receiver() noexcept { return receiver_; }
+  const Receiver<Scalar>& receiver() const noexcept { return receiver_; }
+
+ private:
+  TruePlant<Scalar> plant_{};
+  Wind<Scalar> wind_{};
+  Sensors<Scalar> sensors_{};
+  TrackingController<Scalar> ctrl_{};
+  Receiver<Scalar> receiver_{};
+  State12<Scalar> measured_{State12<Scalar>::Zero()};
+};
+
+}  // namespace quadform
