@@ -201,23 +201,7 @@ TEST(Trajectory, RampCircleAndWaypoints) {
   EXPECT_EQ(tr.validate()->field, "trajectory");
 }
 
-namespace {
-qf::FormationScenario<double> tuned_scenario() {
-  qf::FormationScenario<double> sc;
-  auto& c = sc.control;
-  c.td.r_xi = 10;
-  c.td.r_omega = 20;
-  c.outer.k_x1 = c.outer.k_y1 = 5;
-  c.outer.k_x2 = c.outer.k_y2 = 6;
-  c.inner.k_phi1 = c.inner.k_phi2 = 10;
-  c.outer.beta_01 = 180;
-  c.outer.beta_02 = 6000;
-  c.tilt_max_deg = 20;
-  sc.formation.beta_1.setConstant(30.0);
-  sc.formation.k.setConstant(0.7);
-  return sc;
-}
-}  // namespace
+using quadform_testing::tuned_scenario;
 
 TEST(Simulation2, PaperPresetDivergesAsItsInternalLoopPredicts) {
   const qf::FormationScenario<double> sc;

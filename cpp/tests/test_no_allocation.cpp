@@ -110,3 +110,52 @@ TEST(NoAllocation, SimulationLoops) {
   EXPECT_EQ(allocations_during([&] { fsim.run(frec); }), 0);
   EXPECT_GT(frec.rows, 0);
 }
+
+namespace {
+/// Every effect of the truth world on at once (docs/algorithm.md section 6).
+template <typename Scenario>
+void all_truth_effects(Scenario& sc, const char* dynamics) {
+  sc.truth.mass_scale = 1.2;
+  sc.truth.inertia_scale << 1.3, 1.3, 1.2;
+  sc.truth.spread = 0.1;
+  sc.truth.motor_time_constant = 0.02;
+  sc.truth.drag << 0.1, 0.1, 0.2;
+  sc.truth.dynamics = dynamics;
+  sc.wind.model = "dryden";
+  sc.wind.mean << 2.0, 1.0, 0.0;
+  sc.wind.turbulence = 1.0;
+  sc.sensors.position_std = 0.01;
+  sc.sensors.velocity_std = 0.02;
+  sc.sensors.attitude_std_deg = 0.2;
+  sc.sensors.rate_std_deg = 0.5;
+  sc.disturbance.independent = true;
+  sc.sim.seed = 11;
+}
+}  // namespace
+
+TEST(NoAllocation, SimulationLoopsWithTheTruthWorld) {
+  for (const char* dynamics : {"paper", "rigid_body"}) {
+    SCOPED_TRACE(dynamics);
+    qf::TrackingScenario<double> tsc;
+    all_truth_effects(tsc, dynamics);
+    ASSERT_FALSE(tsc.validate());
+    qf::TrackingSimulation<double> tsim(tsc);
+    qf::TrackingRecord<double> trec;
+    trec.allocate(tsim.rows_needed());
+    EXPECT_EQ(allocations_during([&] { tsim.run(trec); }), 0);
+    EXPECT_EQ(trec.rows, tsim.rows_needed());
+
+    qf::FormationScenario<double> fsc;
+    all_truth_effects(fsc, dynamics);
+    fsc.formation.beta_1.setConstant(30.0);
+    fsc.formation.k.setConstant(0.7);
+    fsc.events.leader_failure_at = 5.0;
+    fsc.sim.duration = 10.0;
+    ASSERT_FALSE(fsc.validate());
+    qf::FormationSimulation<double> fsim(fsc);
+    qf::FormationRecord<double> frec;
+    frec.resize(fsim.rows_needed(), fsim.vehicles());
+    EXPECT_EQ(allocations_during([&] { fsim.run(frec); }), 0);
+    EXPECT_GT(frec.rows, 0);
+  }
+}

@@ -2,6 +2,19 @@
 
 Written from the paper (Du, Pu, Yi) and docs/algorithm.md only, to cross-check the compiled
 library on whole runs.  Pure Python + NumPy; it does not import the compiled ``_core``.
+
+Modules, by the blocks of the contract:
+
+* :mod:`.adrc` -- fal, fhan, TD, ESOs (section 1);  :mod:`.plant` -- eq 5, eq 6 (section 2);
+* :mod:`.tracking` -- the tracking controller and Simulation 1 (sections 3, 4);
+* :mod:`.formation` -- relative motion, the pair controller, the link, trajectories, schedule, leader
+  failure, and the Simulation-2 loop (section 5); :mod:`.ground_station` -- the station's side;
+  :mod:`.receiver` -- the vehicle's side of the link; :mod:`.vehicle` -- one vehicle (true plant, sensors,
+  onboard controller, receiver), flown by both simulations;
+* the world the controller does not know (section 6): :mod:`.rng` (portable SplitMix64 streams),
+  :mod:`.truth` (true parameters, motors, drag, gust phase, the true plant), :mod:`.rigid_body`
+  (quaternion Newton-Euler), :mod:`.wind` (constant and Dryden wind), :mod:`.sensors`;
+* :mod:`.metrics` -- formation metrics, ground violation, collisions.
 """
 
 from .adrc import (
@@ -20,6 +33,7 @@ from .adrc import (
 )
 from .formation import (
     LINK_CAPACITY,
+    link_down,
     Link,
     LossModel,
     check_formation_stability,
@@ -45,7 +59,10 @@ from .formation import (
     to_earth_frame,
     to_leader_frame,
 )
+from .ground_station import GroundStation
+from .metrics import collision_count, formation_metrics, ground_violation_at, min_separation
 from .plant import (
+    clamped_squared_speeds,
     gust,
     hover_rotor_speed,
     mix,
@@ -56,6 +73,22 @@ from .plant import (
     unmix,
     unmix_clamped,
 )
+from .receiver import Receiver, hold_reference
+from .rigid_body import (
+    body_to_euler_rates,
+    euler_rates_to_body,
+    euler_rotation_matrix,
+    euler_to_quaternion,
+    normalise_quaternion,
+    quaternion_multiply,
+    quaternion_rotation_matrix,
+    quaternion_to_euler,
+    rigid_body_derivative,
+    state12_to_13,
+    state13_to_12,
+)
+from .rng import GUST, SENSORS, TRUTH, WIND, Stream, derive_seed, mix64, splitmix64_outputs, vehicle_stream, vehicle_stream_key
+from .sensors import Sensors, sensor_params, sensor_std
 from .tracking import (
     FEEDFORWARD_SIZE,
     check_observer_stability,
@@ -66,6 +99,20 @@ from .tracking import (
     simulate_tracking,
     tracking_params,
 )
+from .truth import (
+    Motors,
+    TruePlant,
+    draw_truth,
+    drag_acceleration,
+    gust_phase,
+    is_default_truth,
+    motor_speed,
+    truth_params,
+    vehicle_gust,
+    world_params,
+)
+from .vehicle import Vehicle
+from .wind import Wind, dryden_parameters, dryden_stationary, wind_params
 
 __all__ = [
     "fal",
@@ -122,4 +169,58 @@ __all__ = [
     "remap_offsets",
     "formation_params",
     "simulate_formation",
+    "link_down",
+    "clamped_squared_speeds",
+    # blocks of Simulation 2
+    "GroundStation",
+    "Receiver",
+    "hold_reference",
+    "Vehicle",
+    # metrics
+    "formation_metrics",
+    "ground_violation_at",
+    "min_separation",
+    "collision_count",
+    # section 6: random numbers
+    "TRUTH",
+    "GUST",
+    "WIND",
+    "SENSORS",
+    "mix64",
+    "derive_seed",
+    "splitmix64_outputs",
+    "Stream",
+    "vehicle_stream_key",
+    "vehicle_stream",
+    # section 6: the true vehicle
+    "truth_params",
+    "is_default_truth",
+    "world_params",
+    "draw_truth",
+    "gust_phase",
+    "vehicle_gust",
+    "motor_speed",
+    "Motors",
+    "drag_acceleration",
+    "TruePlant",
+    # section 6: rigid body
+    "euler_rotation_matrix",
+    "quaternion_rotation_matrix",
+    "quaternion_multiply",
+    "euler_to_quaternion",
+    "quaternion_to_euler",
+    "euler_rates_to_body",
+    "body_to_euler_rates",
+    "state12_to_13",
+    "state13_to_12",
+    "normalise_quaternion",
+    "rigid_body_derivative",
+    # section 6: wind and sensors
+    "wind_params",
+    "dryden_parameters",
+    "dryden_stationary",
+    "Wind",
+    "sensor_params",
+    "sensor_std",
+    "Sensors",
 ]

@@ -14,7 +14,11 @@ Written from the paper and docs/algorithm.md section 5 only (independent of the 
 * leader trajectories (:func:`leader_reference`: ramp, circle, waypoints), the formation schedule
   (:func:`schedule_index`, :func:`schedule_table`), leader failure (:func:`select_new_leader`,
   :func:`remap_offsets`);
-* :func:`simulate_formation`: the whole of Simulation 2.
+* :func:`simulate_formation`: the whole of Simulation 2, a thin loop wiring the blocks: each
+  :class:`~.vehicle.Vehicle`'s sensors -> the :class:`~.ground_station.GroundStation` (pair controllers,
+  eq 13, reference integration and leash, leader failure) -> the :class:`Link` s (with
+  :func:`link_down` for the outages) -> each vehicle's :class:`~.receiver.Receiver` (newest packet, dead
+  reckoning, failsafe) -> each vehicle's onboard controller and true plant (section 6).
 
 Channels are ordered ``x, y, z, psi``; every per-channel quantity is a NumPy array of shape (4,).
 Vehicles are 0-based here (the paper numbers them from 1); vehicle 0 is the initial leader and the
@@ -24,8 +28,9 @@ Measurement noise (optional, off in the paper and in the presets): when ``noise.
 ``noise.yaw_std_deg`` is nonzero, the generator is ``numpy.random.default_rng(sim.seed)`` and each
 control period draws one ``standard_normal((N, 4))`` array (x, y, z, psi per vehicle, in vehicle
 order), scaled by ``position_std`` [m] for x, y, z and by ``yaw_std_deg`` (converted to rad) for psi,
-added to the ground station's measurement only (the vehicles fly on their true state).  The C++ uses
-another generator, so runs with noise are comparable only statistically.
+added to the ground station's measurement only (the station measures the vehicles' onboard measurements,
+section 6; it is drawn after a leader failure due at that step has been handled).  The C++ uses another
+generator, so runs with noise are comparable only statistically.
 
 Link faults (section ``link`` and ``events.link_outages``, off in the presets): each vehicle's link has
 its own generator, ``numpy.random.default_rng((sim.seed, vehicle number from 1))``, drawn once per
@@ -37,16 +42,12 @@ another generator: only runs without loss and jitter are compared bit for bit.
 from __future__ import annotations
 
 import math
-from collections import deque
 
 import numpy as np
 
 from .adrc import eso_spectral_radius_2, fal, fhan, wrap_angle
-from .plant import rk4_step
 from .tracking import (
     check_observer_stability,
-    controller_reset,
-    controller_step,
     is_diverged,
     load_scenario,
     tracking_params,
@@ -77,6 +78,7 @@ __all__ = [
     "select_new_leader",
     "remap_offsets",
     "formation_params",
+    "link_down",
     "simulate_formation",
 ]
 
@@ -621,6 +623,10 @@ def formation_params(scenario) -> dict:
     timeout = float(link.get("failsafe_timeout", 0.5))
     if not (timeout > 0.0):
         raise ValueError(f"link.failsafe_timeout must be > 0, got {timeout}")
+    # section 6, "Ground and collisions": sim.collision_distance [m], default two arm lengths of Table 1.
+    collision_distance = float(sim.get("collision_distance", 0.48))
+    if not (collision_distance >= 0.0):
+        raise ValueError(f"sim.collision_distance must be >= 0, got {collision_distance}")
     outages = []
     for row in events.get("link_outages", []) or []:
         if len(row) != 3:
@@ -652,43 +658,56 @@ def formation_params(scenario) -> dict:
         "jitter_max": float(link.get("jitter_max", 0.0)),
         "failsafe_timeout": timeout,
         "link_outages": outages,  # (0-based vehicle, start, end)
+        "collision_distance": collision_distance,
     }
 
 
+def link_down(outages, vehicle: int, t: float) -> bool:
+    """Whether ``vehicle``'s link is in one of its ``events.link_outages`` rows at ``t``: ``start <= t < end``
+    (to 1e-9 s); ``outages`` are ``(0-based vehicle, start, end)``."""
+    return any(v == vehicle and t >= start - _T_EPS and not (t >= end - _T_EPS) for v, start, end in outages)
+
+
 def simulate_formation(scenario, predictor: bool = True, leader_failure_at: float | None = None) -> dict:
-    """Simulation 2 of the paper (Section V) on the NumPy reference (docs/algorithm.md section 5).
+    """Simulation 2 of the paper (Section V) on the NumPy reference (docs/algorithm.md sections 5 and 6).
 
     ``scenario``: nested dict (as parsed from ``presets/formation_paper.toml``), dict with dotted keys,
     or a TOML path.  ``predictor`` overrides ``formation.predictor``; ``leader_failure_at`` [s] overrides
     ``events.leader_failure_at`` when not None (inf: never).
 
-    Rows ``k = 0..K``, ``K = round(duration / h)``, ``t_k = k h``; each row follows the step order of
-    section 5 (measure; ground station: per follower the pair controller, eq 13 and the reference
-    integration, the leader's packet from its trajectory; links deliver; every vehicle's tracking
-    controller in feed-forward mode on its true state; record; integrate).  A diverged vehicle (rule of
-    section 4) ends the arrays at its row.
+    The loop wires the blocks together, in the order of section 6 ("One step, both simulations"), at each
+    row ``k = 0..K``, ``K = round(duration / h)``, ``t_k = k h``:
 
-    Returns a dict: ``t`` (n,), ``state`` (n, N, 12), ``reference`` (n, N, 12: ``p_ref, v_ref, phi_d,
-    theta_d, psi_ref, 0, 0, r_ref``), ``control`` (n, N, 4 applied wrench), ``rotor_speed`` (n, N, 4),
-    ``lam`` and ``lam_ref`` (n, N, 4: true lambda and its reference w.r.t. the current leader, psi in
-    rad; NaN rows for the current leader and a failed vehicle), ``leader`` (n,) int (0-based),
-    ``diverged_at`` (float or None), and extras: ``u_formation`` (n, N, 4: eq 12's u sent to each
-    follower, NaN otherwise), ``delay_steps`` (N,), ``failure_step`` (int or None), ``failsafe`` (n, N)
-    bool (True while a vehicle's link failsafe holds it), ``ground_reference`` (n, N, 4: the ground
-    station's integrated ``p_ref, psi_ref`` of each follower as sent at row k, after the leash; NaN for
-    the leader and failed vehicles).
+    1. every :class:`~.vehicle.Vehicle`'s sensors measure its true state;
+    2. the :class:`~.ground_station.GroundStation` handles a leader failure due at this step (from those
+       measurements; the failed leader's receiver holds what it measures);
+    3. the station adds its ``[noise]``, steps its pair controllers and sends the packets; the links deliver
+       (no packet is sent to a vehicle while ``start <= t_k < end`` of one of its ``events.link_outages``
+       rows); each vehicle's :class:`~.receiver.Receiver` gives it its reference;
+    4. each vehicle's tracking controller steps on its measurement, in feed-forward mode; the row is recorded;
+    5. for ``k < K`` each vehicle takes its wind for the period and its true plant is integrated.
 
-    Link faults (docs/algorithm.md section 5): no packet is sent to a vehicle while
-    ``start <= t_k < end`` of one of its ``events.link_outages`` rows (to 1e-9 s); packets are lost and
-    jittered per :class:`Link`.  A vehicle flies its newest packet (by stamp) on from the sample time it
-    arrived, ``p = p_ref + (t_k - t_arrival) v_ref``, ``psi = psi_ref + (t_k - t_arrival) r_ref`` (the
-    recorded reference is this flown one).  Failsafe: when nothing new has arrived for
-    ``link.failsafe_timeout`` (``t_k - t_last > timeout - 1e-9``, ``t_last`` the arrival of the newest
-    packet, 0 before the first), it holds its true position and yaw of the step it engages (zero
-    velocity, acceleration and rates) until a newer packet arrives; a failed leader holds anyway and is
-    never in failsafe.  Leash (``formation.reference_leash``): before it is sent at step k, a follower's
-    ``p_ref(k)`` is pulled to ``p_meas(k) + lead leash / |lead|`` when ``|lead| = |p_ref - p_meas| > leash``.
+    A diverged vehicle (rule of section 4, on the true state) ends the arrays at its row.
+
+    Returns a dict: ``t`` (n,), ``state`` (n, N, 12, true), ``measured`` (n, N, 12, the vehicles' sensor
+    measurements), ``reference`` (n, N, 12: ``p_ref, v_ref, phi_d, theta_d, psi_ref, 0, 0, r_ref``),
+    ``control`` (n, N, 4 applied wrench, as the controller computes it with the nominal mixer),
+    ``rotor_speed`` (n, N, 4 commanded), ``lam`` and ``lam_ref`` (n, N, 4: true lambda and its reference
+    w.r.t. the current leader, psi in rad; NaN rows for the current leader and a failed vehicle), ``leader``
+    (n,) int (0-based), ``diverged_at`` (float or None), ``separation`` (n,: the smallest distance between
+    two vehicles, true positions), ``ground_violation_at`` (float or None) and ``collisions`` (int; see
+    :mod:`.metrics`), and extras: ``u_formation`` (n, N, 4: eq 12's u sent to each follower, NaN
+    otherwise), ``delay_steps`` (N,), ``failure_step`` (int or None), ``failsafe`` (n, N) bool (True while
+    a vehicle's link failsafe holds it), ``ground_reference`` (n, N, 4: the ground station's integrated
+    ``p_ref, psi_ref`` of each follower as sent at row k, after the leash; NaN for the leader and failed
+    vehicles).
     """
+    # The blocks import this module (relative motion, pair controller, link): imported here, not above.
+    from .ground_station import GroundStation
+    from .metrics import collision_count, ground_violation_at, min_separation
+    from .receiver import Receiver
+    from .vehicle import Vehicle
+
     fp = formation_params(scenario)
     tp = fp["tracking"]
     pp = fp["pair"]
@@ -702,16 +721,23 @@ def simulate_formation(scenario, predictor: bool = True, leader_failure_at: floa
     n_steps = int(round(fp["duration"] / h))
     n_veh = fp["state0"].shape[0]
     t_fail = fp["leader_failure_at"] if leader_failure_at is None else float(leader_failure_at)
-    k_fail = int(math.ceil(t_fail / h - _T_EPS)) if math.isfinite(t_fail) else None
-    if k_fail is not None:
-        k_fail = max(k_fail, 0)
 
-    noisy = fp["position_std"] != 0.0 or fp["yaw_std"] != 0.0
-    rng = np.random.default_rng(fp["seed"]) if noisy else None
+    links = [
+        Link(int(fp["delay_steps"][i]), _initial_packet(fp["state0"][i]), tau=float(fp["delay"][i]), h=h,
+             jitter_max=fp["jitter_max"], loss=LossModel(fp["loss_probability"], fp["loss_burst_length"]),
+             rng=link_rng(fp["seed"], i + 1))
+        for i in range(n_veh)
+    ]
+    vehicles = [
+        Vehicle(i, tp, fp["state0"][i], eso=eso, receiver=Receiver(links[i], h, fp["failsafe_timeout"]))
+        for i in range(n_veh)
+    ]
+    station = GroundStation(fp, t_fail)
 
     rows = n_steps + 1
     t_rec = np.empty(rows)
     state_rec = np.empty((rows, n_veh, 12))
+    measured_rec = np.empty((rows, n_veh, 12))
     ref_rec = np.empty((rows, n_veh, 12))
     control_rec = np.empty((rows, n_veh, 4))
     rotor_rec = np.empty((rows, n_veh, 4))
@@ -719,130 +745,36 @@ def simulate_formation(scenario, predictor: bool = True, leader_failure_at: floa
     lam_ref_rec = np.full((rows, n_veh, 4), np.nan)
     u_rec = np.full((rows, n_veh, 4), np.nan)
     leader_rec = np.empty(rows, dtype=int)
-
-    state = fp["state0"].copy()
-    memories = [controller_reset(state[i]) for i in range(n_veh)]
-    links = [
-        Link(int(fp["delay_steps"][i]), _initial_packet(state[i]), tau=float(fp["delay"][i]), h=h,
-             jitter_max=fp["jitter_max"], loss=LossModel(fp["loss_probability"], fp["loss_burst_length"]),
-             rng=link_rng(fp["seed"], i + 1))
-        for i in range(n_veh)
-    ]
-    leash = fp["reference_leash"]
-    timeout = fp["failsafe_timeout"]
-    failsafe_hold: list[np.ndarray | None] = [None] * n_veh  # the failsafe's fixed reference, while on
     failsafe_rec = np.zeros((rows, n_veh), dtype=bool)
     ground_rec = np.full((rows, n_veh, 4), np.nan)  # the station's p_ref, psi_ref after step k (followers)
-
-    def link_down(i: int, t: float) -> bool:
-        return any(v == i and t >= start - _T_EPS and not (t >= end - _T_EPS) for v, start, end in
-                   fp["link_outages"])
-
-    def send(i: int, k: int, packet) -> None:
-        if not link_down(i, k * h):
-            links[i].send(k, packet)
-    offsets = fp["offsets"].copy()
-    p_ref = state[:, 0:3].copy()           # the ground station's integrated follower references
-    psi_ref = state[:, 8].copy()
-    v_cmd_last = np.zeros((n_veh, 4))      # last commanded (v_ref, r_ref), earth frame
-    pair_mem: list[dict | None] = [None] * n_veh
-    leader = 0
-    failed: list[int] = []
-    hold: dict[int, np.ndarray] = {}       # fixed references of failed vehicles
-    shift = np.zeros(4)                    # mission-trajectory shift (p, psi) after a leader change
     diverged_at = None
     n_rows = rows
-    failure_step = None
 
     with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
         for k in range(rows):
             t_k = k * h
+            state = np.array([v.state for v in vehicles])
             diverged = any(is_diverged(state[i]) for i in range(n_veh))
+            # 1. Each vehicle's sensors measure its true state.
+            measured = np.array([v.measure() for v in vehicles])
             try:
-                # 1. Measurements of the ground station.
-                meas = state.copy()
-                if noisy:
-                    draw = rng.standard_normal((n_veh, 4))
-                    meas[:, 0:3] += fp["position_std"] * draw[:, 0:3]
-                    meas[:, 8] += fp["yaw_std"] * draw[:, 3]
-
-                # Leader failure: the old leader holds, a new one is chosen, offsets re-centred.
-                if k_fail is not None and k == k_fail and failure_step is None:
-                    failure_step = k
-                    old = leader
-                    hold[old] = np.concatenate(
-                        [state[old, 0:3], np.zeros(6), [state[old, 8], 0.0, 0.0]]
-                    )
-                    failed.append(old)
-                    iv = schedule_index(fp["t0s"], t_k)
-                    candidates = [j for j in range(n_veh) if j != old and j not in failed]
-                    leader = select_new_leader(offsets[iv], candidates)
-                    offsets = remap_offsets(offsets, leader, failed)
-                    traj = leader_reference(fp["leader"], t_k)
-                    shift = np.array(
-                        [*(p_ref[leader] - traj[0:3]), psi_ref[leader] - traj[9]]
-                    )
-                    for j in range(n_veh):
-                        if j == leader or j in failed:
-                            pair_mem[j] = None
-                            continue
-                        lam_m = relative_state(meas[leader], meas[j])
-                        pair_mem[j] = pair_reset(lam_m, to_leader_frame(v_cmd_last[j], meas[leader, 8]))
-
-                # 2. Ground station: the pair controllers, eq 13, the reference integration.
-                iv = schedule_index(fp["t0s"], t_k)
-                psi_l = float(meas[leader, 8])
-                followers = [j for j in range(n_veh) if j != leader and j not in failed]
-                for j in followers:
-                    lam_m = relative_state(meas[leader], meas[j])
-                    if pair_mem[j] is None:
-                        pair_mem[j] = pair_reset(lam_m)
-                    pair_mem[j], pout = pair_step(pair_mem[j], lam_m, offsets[iv, j], pp, fp["delay"][j])
-                    vel = to_earth_frame(pout["u"], psi_l)
-                    acc = to_earth_frame(pout["u_dot"], psi_l)
-                    # The leash: the reference sent at step k stays within `leash` of the follower as
-                    # measured at step k (docs/algorithm.md section 5).
-                    lead = p_ref[j] - meas[j, 0:3]
-                    dist = math.sqrt(float(lead @ lead))
-                    if dist > leash:
-                        p_ref[j] = meas[j, 0:3] + lead * (leash / dist)
-                    packet = np.concatenate([[t_k], p_ref[j], vel[0:3], acc[0:3], [psi_ref[j], vel[3], acc[3]]])
-                    send(j, k, packet)
-                    ground_rec[k, j, 0:3] = p_ref[j]
-                    ground_rec[k, j, 3] = psi_ref[j]
-                    p_ref[j] = p_ref[j] + h * vel[0:3]
-                    psi_ref[j] = psi_ref[j] + h * vel[3]
-                    v_cmd_last[j] = vel
-                    u_rec[k, j] = pout["u"]
-                traj = leader_reference(fp["leader"], t_k)
-                traj[0:3] += shift[0:3]
-                traj[9] += shift[3]
-                send(leader, k, np.concatenate([[t_k], traj]))
-                p_ref[leader], psi_ref[leader] = traj[0:3], traj[9]
-                v_cmd_last[leader] = traj[[3, 4, 5, 10]]
-
-                # 3-4. Links deliver (newest packet by stamp, dead reckoning between packets, the
-                # failsafe); every vehicle's tracking controller on its own true state.
-                for i in range(n_veh):
-                    if i in hold:  # a failed leader: its fixed reference, never the failsafe
-                        ff = hold[i]
-                    else:
-                        ff = links[i].receive(k)[1:].copy()
-                        if links[i].fresh:
-                            failsafe_hold[i] = None
-                        elif t_k - links[i].arrival_step * h > timeout - _T_EPS:
-                            if failsafe_hold[i] is None:
-                                failsafe_hold[i] = np.concatenate(
-                                    [state[i, 0:3], np.zeros(6), [state[i, 8], 0.0, 0.0]]
-                                )
-                        if failsafe_hold[i] is not None:
-                            ff = failsafe_hold[i].copy()
-                            failsafe_rec[k, i] = True
-                        else:
-                            dt = t_k - links[i].arrival_step * h
-                            ff[0:3] = ff[0:3] + dt * ff[3:6]
-                            ff[9] = ff[9] + dt * ff[10]
-                    memories[i], out = controller_step(memories[i], state[i], None, tp, eso=eso, feedforward=ff)
+                # 2. A leader failure due at this step, from those measurements.
+                failed_now = station.handle_failure(k, t_k, measured)
+                if failed_now is not None:
+                    vehicles[failed_now].receiver.stop_following(measured[failed_now])
+                # 3. The ground station (with its own noise), the links, the receivers.
+                sent = station.step(k, t_k, station.measure(measured))
+                for i, packet in sent["packets"].items():
+                    if not link_down(fp["link_outages"], i, t_k):
+                        links[i].send(k, packet)
+                for j in sent["u"]:
+                    u_rec[k, j] = sent["u"][j]
+                    ground_rec[k, j] = sent["ground_reference"][j]
+                # 4. Every vehicle's tracking controller on its measurement, feed-forward mode.
+                for i, veh in enumerate(vehicles):
+                    ff = veh.setpoint(k, t_k)
+                    failsafe_rec[k, i] = veh.receiver.failsafe
+                    out = veh.control(feedforward=ff)
                     ref_rec[k, i] = [ff[0], ff[1], ff[2], ff[3], ff[4], ff[5],
                                      out["phi_d"], out["theta_d"], ff[9], 0.0, 0.0, ff[10]]
                     control_rec[k, i] = out["wrench"]
@@ -853,27 +785,32 @@ def simulate_formation(scenario, predictor: bool = True, leader_failure_at: floa
                 ref_rec[k] = np.nan
                 control_rec[k] = np.nan
                 rotor_rec[k] = np.nan
-                followers = [j for j in range(n_veh) if j != leader and j not in failed]
-                iv = schedule_index(fp["t0s"], t_k)
 
-            # 5. Record (true lambda w.r.t. the current leader) and integrate.
+            # Record (true lambda w.r.t. the current leader).
+            iv = schedule_index(fp["t0s"], t_k)
             t_rec[k] = t_k
             state_rec[k] = state
-            leader_rec[k] = leader
-            for j in followers:
-                lam_rec[k, j] = relative_state(state[leader], state[j])
-                lam_ref_rec[k, j] = offsets[iv, j]
+            measured_rec[k] = measured
+            leader_rec[k] = station.leader
+            for j in station.followers():
+                lam_rec[k, j] = relative_state(state[station.leader], state[j])
+                lam_ref_rec[k, j] = station.offsets[iv, j]
             if diverged:
                 diverged_at = t_k
                 n_rows = k + 1
                 break
+            # 5. The period's wind, then each true plant to t_{k+1}.
             if k < n_steps:
-                for i in range(n_veh):
-                    state[i] = rk4_step(state[i], control_rec[k, i], t_k, h, tp["plant"], tp["substeps"])
+                for veh in vehicles:
+                    veh.advance(t_k)
 
+    t_out = t_rec[:n_rows]
+    state_out = state_rec[:n_rows]
+    separation = min_separation(state_out)
     return {
-        "t": t_rec[:n_rows],
-        "state": state_rec[:n_rows],
+        "t": t_out,
+        "state": state_out,
+        "measured": measured_rec[:n_rows],
         "reference": ref_rec[:n_rows],
         "control": control_rec[:n_rows],
         "rotor_speed": rotor_rec[:n_rows],
@@ -881,9 +818,13 @@ def simulate_formation(scenario, predictor: bool = True, leader_failure_at: floa
         "lam_ref": lam_ref_rec[:n_rows],
         "leader": leader_rec[:n_rows],
         "diverged_at": diverged_at,
+        "separation": separation,
+        "ground_violation_at": ground_violation_at(t_out, state_out),
+        "collisions": collision_count(separation, fp["collision_distance"]),
         "u_formation": u_rec[:n_rows],
         "delay_steps": fp["delay_steps"].copy(),
-        "failure_step": failure_step,
+        "failure_step": station.failure_step,
         "failsafe": failsafe_rec[:n_rows],
         "ground_reference": ground_rec[:n_rows],
+        "true_params": [v.true_params for v in vehicles],
     }

@@ -3,6 +3,11 @@
 The compiled engine computes the same (cpp/include/quadform/sim/formation_metrics.hpp, on the worker threads of
 a batch); this NumPy version, from the arrays alone, is the cross-check (tests/test_crosscheck.py).
 Per pair, per interval of the schedule, per channel: error = lambda - lambda_ref (m; deg for psi).
+
+Both simulations also report (docs/algorithm.md section 6, "Ground and collisions"; reported, not modelled):
+:func:`ground_violation_at` (the first ``t_k`` at which some vehicle's true z is below 0 after it has been
+above 0.05 m) and, for formations, :func:`collision_count` (rows whose smallest distance between two vehicles,
+:func:`min_separation`, is below ``sim.collision_distance``, default 0.48 m).
 """
 
 from __future__ import annotations
@@ -10,6 +15,47 @@ from __future__ import annotations
 import math
 
 import numpy as np
+
+
+#: [m] a vehicle has taken off once its true z has been above this (section 6).
+TAKEOFF_HEIGHT = 0.05
+#: [m] default ``sim.collision_distance``: two arm lengths of Table 1's vehicle.
+COLLISION_DISTANCE = 0.48
+
+
+def ground_violation_at(t: np.ndarray, state: np.ndarray) -> float | None:
+    """The first ``t_k`` at which some vehicle's true ``z`` is below 0 after it has been above 0.05 m.
+
+    ``state`` is (n, 12) (one vehicle) or (n, N, 12).  "After": at an earlier row (strictly above 0.05 m,
+    then strictly below 0).  ``None`` if it never happens."""
+    z = np.asarray(state, dtype=float)[..., 2]
+    if z.ndim == 1:
+        z = z[:, None]
+    if z.shape[0] == 0:
+        return None
+    # taken off before row k: some row j < k with z > 0.05
+    above = np.maximum.accumulate(z > TAKEOFF_HEIGHT, axis=0)
+    before = np.zeros_like(above)
+    before[1:] = above[:-1]
+    hits = np.flatnonzero(np.any(before & (z < 0.0), axis=1))
+    return float(np.asarray(t)[hits[0]]) if hits.size else None
+
+
+def min_separation(state: np.ndarray) -> np.ndarray:
+    """(n,) the smallest distance between two vehicles at each row (true positions of (n, N, 12))."""
+    pos = np.asarray(state, dtype=float)[:, :, 0:3]
+    n_veh = pos.shape[1]
+    out = np.full(pos.shape[0], np.inf)
+    for i in range(n_veh):
+        for j in range(i + 1, n_veh):
+            d = pos[:, i] - pos[:, j]
+            out = np.fmin(out, np.sqrt(np.sum(d * d, axis=1)))
+    return out
+
+
+def collision_count(separation: np.ndarray, collision_distance: float = COLLISION_DISTANCE) -> int:
+    """The number of rows whose smallest distance between two vehicles is below ``collision_distance``."""
+    return int(np.count_nonzero(np.asarray(separation, dtype=float) < float(collision_distance)))
 
 
 def settling_time(t: np.ndarray, error: np.ndarray, band: float) -> float | None:
@@ -69,8 +115,13 @@ def formation_metrics(
     duration: float,
     diverged_at: float | None,
     failed_at: float | None = None,
+    state: np.ndarray | None = None,
+    collision_distance: float | None = None,
 ) -> dict:
-    """The metrics dict of a formation run; vehicles are numbered from 1 as in the paper."""
+    """The metrics dict of a formation run; vehicles are numbered from 1 as in the paper.
+
+    With ``state`` (n, N, 12, true) the dict also has ``ground_violation_at``; with ``collision_distance``
+    (section 6, default of the scenario 0.48 m) it has ``collisions``, counted on ``separation``."""
     bounds = sorted({*interval_starts, *([failed_at] if failed_at is not None else [])})
     end = float(t[-1]) if diverged_at is not None and t.size else duration
     bounds = [b for b in bounds if b < end] + [end]
@@ -93,9 +144,14 @@ def formation_metrics(
             key = (lead + 1, i + 1)
             pair = pairs.setdefault(key, {"leader": lead + 1, "follower": i + 1, "tau": delays[i], "intervals": []})
             pair["intervals"].append({"t0": t0, "t1": t1, "axes": interval_axes(t[rows], error[rows, i], t0, t1)})
-    return {
+    out = {
         "diverged": diverged_at is not None,
         "diverged_at": diverged_at,
         "min_separation": float(np.nanmin(separation)) if np.isfinite(separation).any() else None,
         "pairs": [pairs[k] for k in sorted(pairs, key=lambda k: (k[0] != int(leader[0]) + 1, k))],
     }
+    if state is not None:
+        out["ground_violation_at"] = ground_violation_at(t, state)
+    if collision_distance is not None:
+        out["collisions"] = collision_count(separation, collision_distance)
+    return out

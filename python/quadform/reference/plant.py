@@ -17,6 +17,7 @@ __all__ = [
     "mix",
     "unmix",
     "unmix_clamped",
+    "clamped_squared_speeds",
     "hover_rotor_speed",
     "gust",
     "plant_derivative",
@@ -90,6 +91,11 @@ def unmix(wrench, params: dict) -> np.ndarray:
     return params["mixing_inverse"] @ np.asarray(wrench, dtype=float)
 
 
+def clamped_squared_speeds(wrench, params: dict) -> np.ndarray:
+    """Squared rotor speeds for a commanded wrench, each clamped to ``[w_min^2, w_max^2]`` (section 2)."""
+    return np.clip(unmix(wrench, params), params["w_min"] ** 2, params["w_max"] ** 2)
+
+
 def unmix_clamped(wrench, params: dict):
     """Rotor speeds for a commanded wrench, with the rotor limits (docs/algorithm.md section 2).
 
@@ -97,8 +103,7 @@ def unmix_clamped(wrench, params: dict):
     its square root, and the wrench actually applied is the forward mixing of the clamped speeds.
     Returns ``(rotor_speed (4,), applied_wrench (4,))``.
     """
-    squared = unmix(wrench, params)
-    squared = np.clip(squared, params["w_min"] ** 2, params["w_max"] ** 2)
+    squared = clamped_squared_speeds(wrench, params)
     rotor_speed = np.sqrt(squared)
     return rotor_speed, params["mixing"] @ squared
 
@@ -113,13 +118,17 @@ def gust(t: float, params: dict) -> np.ndarray:
     return params["gust"] * np.sign(math.sin(params["gust_frequency"] * t))
 
 
-def plant_derivative(state, wrench, t: float, params: dict) -> np.ndarray:
-    """Right-hand side of eq 5 (as printed, ``xi' = Omega``) with the gusts as ``Delta f``."""
+def plant_derivative(state, wrench, t: float, params: dict, disturbance=None) -> np.ndarray:
+    """Right-hand side of eq 5 (as printed, ``xi' = Omega``) with the gusts as ``Delta f``.
+
+    ``disturbance`` (3,), when given, replaces the gusts of Section V as ``d`` (docs/algorithm.md
+    section 6: the vehicle's own gust plus its drag); ``t`` is then unused.
+    """
     _, _, _, u, v, w, phi, theta, psi, p, q, r = (float(s) for s in state)
     force, tau_phi, tau_theta, tau_psi = (float(c) for c in wrench)
     m, g = params["m"], params["g"]
     Ix, Iy, Iz = params["Ix"], params["Iy"], params["Iz"]
-    d_x, d_y, d_z = gust(t, params)
+    d_x, d_y, d_z = gust(t, params) if disturbance is None else disturbance
     s_phi, c_phi = math.sin(phi), math.cos(phi)
     s_theta, c_theta = math.sin(theta), math.cos(theta)
     s_psi, c_psi = math.sin(psi), math.cos(psi)

@@ -18,6 +18,11 @@ Two reference modes (docs/algorithm.md sections 3 and 5):
   reference packet ``(p_ref[3], v_ref[3], a_ref[3], psi_ref, r_ref, r_ref')`` and bypasses the position
   TDs (``x_d, x_d', x_d'' = p_ref, v_ref, a_ref``) and the yaw TD (``psi_d, psi_d', psi_d'' = psi_ref,
   r_ref, r_ref'``); the attitude TDs on ``phi_d, theta_d`` of eq 25 stay as in setpoint mode.
+
+:func:`simulate_tracking` flies one :class:`~.vehicle.Vehicle` (the block Simulation 2 flies too): the
+controller steps on the vehicle's sensor measurement, the true plant of docs/algorithm.md section 6 is
+integrated (the nominal ``[plant]`` of section 2 unless ``[truth]``, ``[wind]``, ``[sensors]`` or
+``disturbance.independent`` say otherwise; :func:`.truth.world_params`).
 """
 
 from __future__ import annotations
@@ -36,7 +41,8 @@ from .adrc import (
     td_step,
     wrap_angle,
 )
-from .plant import plant_params, rk4_step, unmix_clamped
+from .plant import clamped_squared_speeds, plant_params
+from .truth import world_params
 
 __all__ = [
     "load_scenario",
@@ -96,7 +102,9 @@ def tracking_params(scenario) -> dict:
 
     Reads the sections ``sim``, ``plant``, ``control`` (with ``td``, ``outer``, ``inner``),
     ``disturbance``, ``initial`` and ``reference`` of a scenario shaped like
-    ``presets/tracking_paper.toml``; ``*_deg`` fields are converted to radians.
+    ``presets/tracking_paper.toml``; ``*_deg`` fields are converted to radians.  ``world`` holds the
+    truth world of docs/algorithm.md section 6 (``sim.seed``, ``[truth]``, ``[wind]``, ``[sensors]``,
+    ``disturbance.independent``; :func:`.truth.world_params`), the nominal vehicle by default.
     """
     sc = load_scenario(scenario)
     sim = sc.get("sim", {})
@@ -116,6 +124,7 @@ def tracking_params(scenario) -> dict:
         "td": {k: float(v) for k, v in control["td"].items()},
         "outer": {k: float(v) for k, v in control["outer"].items()},
         "inner": {k: float(v) for k, v in control["inner"].items()},
+        "world": world_params(sc),
     }
 
     state0 = np.zeros(12)
@@ -199,9 +208,10 @@ def controller_step(memory: dict, state, setpoint, params: dict, eso: bool = Tru
     and the yaw TD, and ``setpoint`` is then ignored (may be None).  The attitude TDs on
     ``phi_d, theta_d`` are stepped in both modes; in feed-forward mode the yaw TDs are still stepped
     (on ``psi_ref``) but their output is not used.
-    Returns ``(new_memory, out)`` with ``out`` holding ``rotor_speed`` (4,), ``wrench`` (the applied
-    ``F, tau_phi, tau_theta, tau_psi``), ``wrench_commanded``, ``phi_d``, ``theta_d`` (eq 25) and the
-    arranged references.
+    Returns ``(new_memory, out)`` with ``out`` holding ``rotor_speed`` (4,), ``rotor_speed_squared`` (the
+    clamped squares it is the root of), ``wrench`` (the applied ``F, tau_phi, tau_theta, tau_psi``, the
+    nominal forward mixing of the clamped squares), ``wrench_commanded``, ``phi_d``, ``theta_d`` (eq 25) and
+    the arranged references.
     """
     pp = params["plant"]
     td, outer, inner = params["td"], params["outer"], params["inner"]
@@ -312,7 +322,9 @@ def controller_step(memory: dict, state, setpoint, params: dict, eso: bool = Tru
 
     # 8. Mixing (inverse of eq 6, erratum 1) with the rotor limits; applied = forward mixing.
     wrench_cmd = np.array([force, tau_phi, tau_theta, tau_psi])
-    rotor_speed, wrench = unmix_clamped(wrench_cmd, pp)
+    squared = clamped_squared_speeds(wrench_cmd, pp)
+    rotor_speed = np.sqrt(squared)
+    wrench = pp["mixing"] @ squared
     F_a, tau_phi_a, tau_theta_a, tau_psi_a = (float(c) for c in wrench)
 
     # 9. Observers, fed the measurement at t_k and the input actually applied.
@@ -343,6 +355,7 @@ def controller_step(memory: dict, state, setpoint, params: dict, eso: bool = Tru
 
     out = {
         "rotor_speed": rotor_speed,
+        "rotor_speed_squared": squared,
         "wrench": wrench,
         "wrench_commanded": wrench_cmd,
         "phi_d": phi_d,
@@ -372,19 +385,27 @@ def is_diverged(state) -> bool:
 
 
 def simulate_tracking(scenario, eso: bool = True) -> dict:
-    """Simulation 1 of the paper (Section V) on the NumPy reference (docs/algorithm.md section 4).
+    """Simulation 1 of the paper (Section V) on the NumPy reference (docs/algorithm.md sections 4 and 6).
 
     ``scenario``: a nested dict as parsed from a TOML preset (``presets/tracking_paper.toml``), a
     dict with dotted keys, or a path to a TOML file.  ``eso`` selects the two cases of Fig 2 (it
-    overrides ``control.eso``).  Rows ``k = 0..N``, ``N = round(duration / h)``, ``t_k = k h``;
-    at each row the controller steps on the state at ``t_k``, the row is recorded, and for
-    ``k < N`` the plant is integrated to ``t_{k+1}`` with the rotor speeds held.  A diverged state
-    ends the arrays at its row.
+    overrides ``control.eso``).  One :class:`~.vehicle.Vehicle` (vehicle 0) flies the setpoint: rows
+    ``k = 0..N``, ``N = round(duration / h)``, ``t_k = k h``; at each row its sensors measure the true
+    state, its controller steps on the measurement, the row is recorded, and for ``k < N`` the period's wind
+    is taken and the true plant is integrated to ``t_{k+1}`` with the rotor command held (section 6, "One
+    step").  A diverged true state (section 4) ends the arrays at its row.
 
-    Returns a dict of NumPy arrays: ``t`` (n,), ``state`` (n, 12), ``reference`` (n, 12: ``x_sp
-    y_sp z_sp u_sp v_sp w_sp phi_d theta_d psi_sp p_sp q_sp r_sp``), ``control`` (n, 4: applied
-    ``F, tau_phi, tau_theta, tau_psi``), ``rotor_speed`` (n, 4), and ``diverged_at`` (float or None).
+    Returns a dict of NumPy arrays: ``t`` (n,), ``state`` (n, 12, true), ``measured`` (n, 12, what the
+    controller saw), ``reference`` (n, 12: ``x_sp y_sp z_sp u_sp v_sp w_sp phi_d theta_d psi_sp p_sp q_sp
+    r_sp``), ``control`` (n, 4: applied ``F, tau_phi, tau_theta, tau_psi`` as the controller computes it
+    with the nominal mixer), ``rotor_speed`` (n, 4, commanded), ``diverged_at`` (float or None),
+    ``ground_violation_at`` (float or None, :func:`.metrics.ground_violation_at`) and ``true_params`` (the
+    true vehicle's parameter dict).
     """
+    # The vehicle block imports this module's controller: imported here, not above.
+    from .metrics import ground_violation_at
+    from .vehicle import Vehicle
+
     params = tracking_params(scenario)
     if eso:
         check_observer_stability(params)
@@ -394,20 +415,22 @@ def simulate_tracking(scenario, eso: bool = True) -> dict:
 
     t_rec = np.empty(n_steps + 1)
     state_rec = np.empty((n_steps + 1, 12))
+    measured_rec = np.empty((n_steps + 1, 12))
     ref_rec = np.empty((n_steps + 1, 12))
     control_rec = np.empty((n_steps + 1, 4))
     rotor_rec = np.empty((n_steps + 1, 4))
 
-    state = params["state0"].copy()
-    memory = controller_reset(state)
+    vehicle = Vehicle(0, params, params["state0"], eso=eso)
     diverged_at = None
     n_rows = n_steps + 1
     with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
         for k in range(n_steps + 1):
             t_k = k * h
+            state = vehicle.state.copy()
             diverged = is_diverged(state)
+            measured = vehicle.measure()
             try:
-                memory, out = controller_step(memory, state, setpoint, params, eso=eso)
+                out = vehicle.control(setpoint=setpoint)
                 control_k, rotor_k = out["wrench"], out["rotor_speed"]
                 phi_d, theta_d = out["phi_d"], out["theta_d"]
             except (ValueError, OverflowError):  # math domain errors on a non-finite state
@@ -417,6 +440,7 @@ def simulate_tracking(scenario, eso: bool = True) -> dict:
                 phi_d = theta_d = math.nan
             t_rec[k] = t_k
             state_rec[k] = state
+            measured_rec[k] = measured
             ref_rec[k] = [setpoint[0], setpoint[1], setpoint[2], 0.0, 0.0, 0.0,
                           phi_d, theta_d, setpoint[3], 0.0, 0.0, 0.0]
             control_rec[k] = control_k
@@ -426,13 +450,16 @@ def simulate_tracking(scenario, eso: bool = True) -> dict:
                 n_rows = k + 1
                 break
             if k < n_steps:
-                state = rk4_step(state, control_k, t_k, h, params["plant"], params["substeps"])
+                vehicle.advance(t_k)
 
     return {
         "t": t_rec[:n_rows],
         "state": state_rec[:n_rows],
+        "measured": measured_rec[:n_rows],
         "reference": ref_rec[:n_rows],
         "control": control_rec[:n_rows],
         "rotor_speed": rotor_rec[:n_rows],
         "diverged_at": diverged_at,
+        "ground_violation_at": ground_violation_at(t_rec[:n_rows], state_rec[:n_rows]),
+        "true_params": vehicle.true_params,
     }

@@ -1,0 +1,155 @@
+"""The ground station of Simulation 2 (paper Section III; docs/algorithm.md sections 5 and 6).
+
+Per control period (:meth:`GroundStation.step`), from the vehicles' measurements (their onboard sensors',
+plus the station's own ``[noise]``):
+
+* for each follower of the current leader, in vehicle order: ``lambda`` (eq 2) from the measurements,
+  ``lambda_ref`` from the schedule interval containing ``t_k``, the pair controller (eq 8-12,
+  :func:`~.formation.pair_step`), the conversion to earth-frame references (eq 13,
+  :func:`~.formation.to_earth_frame`), the leash (``formation.reference_leash``), the packet with the
+  integrated reference ``p_ref(k)``, then the integration ``p_ref(k+1) = p_ref(k) + h v_ref(k)`` (and yaw);
+* the leader's packet: the mission trajectory at ``t_k`` (:func:`~.formation.leader_reference`), shifted
+  after a leader change so that it does not jump.
+
+:meth:`GroundStation.handle_failure` is the leader failure of section 5: the old leader is dropped, the new
+one is the surviving follower with the smallest offset (:func:`~.formation.select_new_leader`), the offsets
+are re-centred on it (:func:`~.formation.remap_offsets`), the trajectory is shifted and each new pair's
+controller starts from the measurements of that step.
+
+The station's ``[noise]`` generator is ``numpy.random.default_rng(sim.seed)``, one ``standard_normal((N, 4))``
+per period (x, y, z, psi per vehicle), drawn after the failure is handled (section 6, "One step", 2-3).  The
+compiled engine uses another generator for it: runs with ground noise agree only statistically.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .formation import (
+    leader_reference,
+    pair_reset,
+    pair_step,
+    relative_state,
+    remap_offsets,
+    schedule_index,
+    select_new_leader,
+    to_earth_frame,
+    to_leader_frame,
+)
+
+__all__ = ["GroundStation"]
+
+#: Tolerance on times (the failure step), against rounding of ``k h``.
+_T_EPS = 1e-9
+
+
+class GroundStation:
+    """The ground station of a formation run; ``fp`` from :func:`~.formation.formation_params`.
+
+    ``leader_failure_at`` [s] (inf: never) is the failure time actually flown (the scenario's, or the
+    simulation's override).  State: the integrated follower references ``p_ref``, ``psi_ref`` (from the
+    vehicles' initial positions and yaws), each follower's last commanded ``(v_ref, r_ref)``, the pair
+    controllers' memories, the current ``leader``, the ``failed`` vehicles, the re-centred ``offsets`` and
+    the trajectory ``shift``.
+    """
+
+    def __init__(self, fp: dict, leader_failure_at: float = math.inf):
+        self.fp = fp
+        self.pp = fp["pair"]
+        self.h = fp["h"]
+        state0 = fp["state0"]
+        self.n = state0.shape[0]
+        self.offsets = fp["offsets"].copy()
+        self.p_ref = state0[:, 0:3].copy()
+        self.psi_ref = state0[:, 8].copy()
+        self.v_cmd_last = np.zeros((self.n, 4))  # last commanded (v_ref, r_ref), earth frame
+        self.leader = 0
+        # Each pair controller is reset on the scenario's initial states (s1 = lambda, s2 = 0, TD at 0;
+        # section 5): like the vehicles' controllers, a reset sees the known initial state, no sensor
+        # measurement is drawn for it (the first is drawn at row 0).
+        self.pair_mem: list[dict | None] = [None] * self.n
+        for j in range(1, self.n):
+            self.pair_mem[j] = pair_reset(relative_state(state0[self.leader], state0[j]))
+        self.failed: list[int] = []
+        self.shift = np.zeros(4)  # mission-trajectory shift (p, psi) after a leader change
+        t_fail = float(leader_failure_at)
+        self.k_fail = max(int(math.ceil(t_fail / self.h - _T_EPS)), 0) if math.isfinite(t_fail) else None
+        self.failure_step: int | None = None
+        self.noisy = fp["position_std"] != 0.0 or fp["yaw_std"] != 0.0
+        self.rng = np.random.default_rng(fp["seed"]) if self.noisy else None
+
+    def followers(self) -> list[int]:
+        """The current leader's followers (surviving vehicles other than the leader), in vehicle order."""
+        return [j for j in range(self.n) if j != self.leader and j not in self.failed]
+
+    def handle_failure(self, k: int, t_k: float, measured) -> int | None:
+        """The leader failure, if due at step ``k``: returns the failed vehicle (which then holds what it
+        measures, :meth:`~.receiver.Receiver.stop_following`), else None.  ``measured`` (N, 12) are the
+        vehicles' measurements of this step (before the station's noise)."""
+        if self.k_fail is None or k != self.k_fail or self.failure_step is not None:
+            return None
+        self.failure_step = k
+        old = self.leader
+        self.failed.append(old)
+        iv = schedule_index(self.fp["t0s"], t_k)
+        candidates = [j for j in range(self.n) if j != old and j not in self.failed]
+        self.leader = select_new_leader(self.offsets[iv], candidates)
+        self.offsets = remap_offsets(self.offsets, self.leader, self.failed)
+        traj = leader_reference(self.fp["leader"], t_k)
+        self.shift = np.array([*(self.p_ref[self.leader] - traj[0:3]), self.psi_ref[self.leader] - traj[9]])
+        for j in range(self.n):
+            if j == self.leader or j in self.failed:
+                self.pair_mem[j] = None
+                continue
+            lam_m = relative_state(measured[self.leader], measured[j])
+            self.pair_mem[j] = pair_reset(lam_m, to_leader_frame(self.v_cmd_last[j], measured[self.leader, 8]))
+        return old
+
+    def measure(self, measured) -> np.ndarray:
+        """The station's measurement: the vehicles' measurements plus its own ``[noise]`` (x, y, z, psi)."""
+        meas = np.array(measured, dtype=float, copy=True)
+        if self.noisy:
+            draw = self.rng.standard_normal((self.n, 4))
+            meas[:, 0:3] += self.fp["position_std"] * draw[:, 0:3]
+            meas[:, 8] += self.fp["yaw_std"] * draw[:, 3]
+        return meas
+
+    def step(self, k: int, t_k: float, meas) -> dict:
+        """One period from the station's measurement ``meas`` (N, 12): the packets to send and what to record.
+
+        Returns ``packets`` ({vehicle: packet (13,)}: ``[t_k, p_ref, v_ref, a_ref, psi_ref, r_ref, r_ref']``),
+        ``u`` ({follower: eq 12's u (4,)}), ``ground_reference`` ({follower: the sent ``p_ref, psi_ref``}).
+        """
+        h, leash = self.h, self.fp["reference_leash"]
+        iv = schedule_index(self.fp["t0s"], t_k)
+        psi_l = float(meas[self.leader, 8])
+        packets: dict[int, np.ndarray] = {}
+        u_sent: dict[int, np.ndarray] = {}
+        ground: dict[int, np.ndarray] = {}
+        for j in self.followers():
+            lam_m = relative_state(meas[self.leader], meas[j])
+            self.pair_mem[j], pout = pair_step(self.pair_mem[j], lam_m, self.offsets[iv, j], self.pp,
+                                               self.fp["delay"][j])
+            vel = to_earth_frame(pout["u"], psi_l)    # eq 13: (v_ref, r_ref)
+            acc = to_earth_frame(pout["u_dot"], psi_l)  # and their derivatives (a_ref, r_ref')
+            # The leash: the reference sent at step k stays within `leash` of the follower as measured at k.
+            lead = self.p_ref[j] - meas[j, 0:3]
+            dist = math.sqrt(float(lead @ lead))
+            if dist > leash:
+                self.p_ref[j] = meas[j, 0:3] + lead * (leash / dist)
+            packets[j] = np.concatenate([[t_k], self.p_ref[j], vel[0:3], acc[0:3], [self.psi_ref[j], vel[3], acc[3]]])
+            ground[j] = np.array([*self.p_ref[j], self.psi_ref[j]])
+            self.p_ref[j] = self.p_ref[j] + h * vel[0:3]
+            self.psi_ref[j] = self.psi_ref[j] + h * vel[3]
+            self.v_cmd_last[j] = vel
+            u_sent[j] = pout["u"]
+        # The leader: the mission trajectory at t_k, shifted after a leader change.
+        traj = leader_reference(self.fp["leader"], t_k)
+        traj[0:3] += self.shift[0:3]
+        traj[9] += self.shift[3]
+        packets[self.leader] = np.concatenate([[t_k], traj])
+        self.p_ref[self.leader], self.psi_ref[self.leader] = traj[0:3], traj[9]
+        self.v_cmd_last[self.leader] = traj[[3, 4, 5, 10]]
+        return {"packets": packets, "u": u_sent, "ground_reference": ground, "interval": iv}

@@ -1,0 +1,89 @@
+"""One vehicle: its true plant, its sensors, its onboard tracking controller and its link receiver.
+
+The block both simulations fly (docs/algorithm.md sections 4, 5 and 6): Simulation 1 is one vehicle given a
+setpoint; in Simulation 2 every vehicle's :class:`~.receiver.Receiver` turns the packets of its radio link
+into a feed-forward reference.  Per control period, in the order of section 6 ("One step"):
+
+1. :meth:`Vehicle.measure` -- the sensors measure the true state (:class:`~.sensors.Sensors`);
+2. (formation) the ground station and the link, then :meth:`Vehicle.setpoint` -- the receiver's reference;
+3. :meth:`Vehicle.control` -- the tracking controller of section 3 steps on the *measurement*;
+4. :meth:`Vehicle.advance` -- the period's wind is taken (:class:`~.wind.Wind`), the true plant is
+   integrated with the rotor command held through the motors, the vehicle's own gust and its drag
+   (:class:`~.truth.TruePlant`).
+
+The controller only knows the nominal ``[plant]``; the true vehicle is drawn from ``[truth]`` on the
+vehicle's own streams (:mod:`.rng`; vehicle i's keys ``derive_seed(sim.seed, 2^32 + 16 i + purpose)``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .rng import GUST, SENSORS, TRUTH, WIND, vehicle_stream
+from .sensors import Sensors
+from .tracking import controller_reset, controller_step
+from .truth import TruePlant, draw_truth, gust_phase
+from .wind import Wind
+
+__all__ = ["Vehicle"]
+
+
+class Vehicle:
+    """Vehicle ``index`` (0-based, in the order of the scenario) of a run.
+
+    ``tracking``: :func:`~.tracking.tracking_params` (the nominal plant, the controller gains, ``h``, the
+    sub-steps, and ``world`` = :func:`~.truth.world_params`); ``state0``: its initial 12-vector (the
+    controller is reset on it: the initial state is known, no measurement is drawn for the reset);
+    ``receiver``: its link receiver (formation) or None (Simulation 1).
+    """
+
+    def __init__(self, index: int, tracking: dict, state0, eso: bool = True, receiver=None):
+        world = tracking["world"]
+        seed = world["seed"]
+        self.index = int(index)
+        self.tracking = tracking
+        self.eso = bool(eso)
+        self.h = tracking["h"]
+        self.substeps = tracking["substeps"]
+        true = draw_truth(tracking["plant"], world["truth"], vehicle_stream(seed, index, TRUTH))
+        phase = gust_phase(vehicle_stream(seed, index, GUST)) if world["independent"] else None
+        self.plant = TruePlant(true, state0, phase)
+        self.wind = Wind(world["wind"], self.h, vehicle_stream(seed, index, WIND))
+        self.sensors = Sensors(world["sensors"], vehicle_stream(seed, index, SENSORS))
+        self.memory = controller_reset(self.plant.state)
+        self.receiver = receiver
+        self.measured = self.plant.state.copy()
+        self.out: dict | None = None
+
+    @property
+    def state(self) -> np.ndarray:
+        """The true 12-vector (section 2 columns)."""
+        return self.plant.state
+
+    @property
+    def true_params(self) -> dict:
+        return self.plant.params
+
+    def measure(self) -> np.ndarray:
+        """Step 1: the sensors' measurement of the true state at this row (drawn once per row)."""
+        self.measured = self.sensors.measure(self.plant.state)
+        return self.measured
+
+    def setpoint(self, k: int, t_k: float) -> np.ndarray:
+        """The receiver's feed-forward reference at step ``k`` (formation only)."""
+        return self.receiver.setpoint(k, t_k, self.measured)
+
+    def control(self, setpoint=None, feedforward=None) -> dict:
+        """Step 4: the tracking controller of section 3 on the measurement; returns its output."""
+        self.memory, self.out = controller_step(
+            self.memory, self.measured, setpoint, self.tracking, eso=self.eso, feedforward=feedforward
+        )
+        return self.out
+
+    def advance(self, t_k: float) -> np.ndarray:
+        """Step 5: the period's wind, then the true plant integrated to ``t_k + h``; the new true state."""
+        w_air = self.wind.air_velocity()
+        self.wind.advance()
+        return self.plant.step(
+            t_k, self.h, self.substeps, self.out["rotor_speed"], self.out["rotor_speed_squared"], w_air
+        )
