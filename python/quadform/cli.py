@@ -1,6 +1,7 @@
 """The ``quadform`` command line: ``tracking`` (Simulation 1), ``formation`` (Simulation 2), ``paper`` (the
 main job: both simulations with both presets, the predictor study and the leader failure), ``sweep`` (grids of
-runs on the batch engine, :mod:`quadform.sweep`) and ``bench`` (:mod:`quadform.bench`)."""
+runs on the batch engine, :mod:`quadform.sweep`), ``study`` (the truth world's effects and where the presets
+break, :mod:`quadform.study`) and ``bench`` (:mod:`quadform.bench`)."""
 
 from __future__ import annotations
 
@@ -179,6 +180,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     # Commands with a parser of their own: every argument after the command name is forwarded to it.
     for name, module, text in (("sweep", "sweep", "grids of runs on the batch engine (quadform sweep --help)"),
+                               ("study", "study", "the truth world's effects on both presets (quadform study --help)"),
                                ("bench", "bench", "timings of the compiled engine (quadform bench --help)")):
         s = sub.add_parser(name, help=text, add_help=False)
         s.set_defaults(func=lambda args, m=module: importlib.import_module(f"quadform.{m}").main(args.rest))
@@ -188,7 +190,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args, rest = parser.parse_known_args(argv)
-    if args.command in ("sweep", "bench"):
+    if args.command in ("sweep", "study", "bench"):
         args.rest = rest
     elif rest:
         parser.error(f"unrecognized arguments: {' '.join(rest)}")

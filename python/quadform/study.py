@@ -1,0 +1,235 @@
+"""Studies on the truth world (``quadform study``): what each way the real vehicle differs from the
+controller's model does to both simulations, and where the presets break.
+
+``quadform study effects [--out DIR] [--threads N] [--seeds S]``
+
+* the *effects* table: one row per effect (the ideal world; mass x0.7 / x1.3; inertia x0.5 / x1.5; motor lag
+  20 / 40 ms; drag in still air; moderate Dryden wind; light sensor noise; rigid-body dynamics; all at once),
+  for both presets: Simulation 1's steady-state peak-to-peak x/y error (the worse of x and y, t >= 15 s) and
+  Simulation 2's worst last-5-s RMS formation error (every pair, interval and axis x, y, z), each with and
+  without the tracking controllers' ESOs (``control.eso``; the ground station's formation ESO stays on).
+  Effects that draw random numbers (wind, noise, the spread fleet) are run for seeds 0..S-1: the median and
+  the worst are reported;
+* the *frontier*: for the mass, inertia and thrust-coefficient factors and the motor time constant, the range of
+  values over a grid, around the nominal one, for which each preset (with ESOs) still flies each simulation:
+  not diverged and Simulation 1's x/y p2p (Simulation 2's worst RMS) within 0.1 m.
+
+Every run goes through :func:`quadform.run_batch` (compiled, all cores, no arrays kept). The tables are printed
+as markdown and, with ``--out``, written as ``effects.md`` and ``effects.json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+from typing import Any
+
+from .api import run_batch
+from .metrics import worst_case
+
+#: Moderate turbulence of MIL-HDBK-1797 (W_20 = 30 kt: sigma_w = 1.54 m/s) on a 3 m/s mean wind, through drag.
+DRAG = [0.1, 0.1, 0.1]
+SENSOR_NOISE = {"sensors.position_std": 0.01, "sensors.velocity_std": 0.02, "sensors.attitude_std_deg": 0.5,
+                "sensors.rate_std_deg": 1.0}
+MODERATE_WIND = {"wind.model": "dryden", "wind.mean": [3.0, 0.0, 0.0], "wind.turbulence": 1.54, "truth.drag": DRAG}
+
+#: (label, overrides, draws random numbers)
+EFFECTS: list[tuple[str, dict, bool]] = [
+    ("ideal world (the paper's)", {}, False),
+    ("mass x0.7", {"truth.mass_scale": 0.7}, False),
+    ("mass x1.3", {"truth.mass_scale": 1.3}, False),
+    ("inertia x0.5", {"truth.inertia_scale": [0.5, 0.5, 0.5]}, False),
+    ("inertia x1.5", {"truth.inertia_scale": [1.5, 1.5, 1.5]}, False),
+    ("motor lag 20 ms", {"truth.motor_time_constant": 0.02}, False),
+    ("motor lag 40 ms", {"truth.motor_time_constant": 0.04}, False),
+    ("drag 0.1 N s^2/m^2, still air", {"truth.drag": DRAG}, False),
+    ("light wind (Dryden 0.77 m/s on 3 m/s, drag 0.1)", {**MODERATE_WIND, "wind.turbulence": 0.77}, True),
+    ("moderate wind (Dryden 1.54 m/s on 3 m/s, drag 0.1)", MODERATE_WIND, True),
+    ("sensor noise (1 cm, 2 cm/s, 0.5 deg, 1 deg/s)", SENSOR_NOISE, True),
+    ("rigid-body dynamics", {"truth.dynamics": "rigid_body"}, False),
+    ("fleet spread +-10 % (every factor)", {"truth.spread": 0.1}, True),
+    ("all of: mass x1.3, inertia x1.5, lag 20 ms, wind, noise, rigid body",
+     {"truth.mass_scale": 1.3, "truth.inertia_scale": [1.5, 1.5, 1.5], "truth.motor_time_constant": 0.02,
+      **MODERATE_WIND, **SENSOR_NOISE, "truth.dynamics": "rigid_body"}, True),
+]
+
+#: (field, label, grid) of the frontier
+FRONTIER: list[tuple[str, str, list[float]]] = [
+    ("truth.mass_scale", "mass factor", [0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0, 1.2, 1.4, 1.6, 1.8, 2.0, 2.2, 2.4]),
+    ("truth.inertia_scale", "inertia factor (all axes)", [0.1, 0.2, 0.3, 0.5, 0.7, 1.0, 1.5, 2.0, 3.0, 4.0, 6.0, 8.0]),
+    ("truth.thrust_coefficient_scale", "thrust-coefficient factor",
+     [0.5, 0.6, 0.7, 0.8, 0.9, 1.0, 1.2, 1.4, 1.6, 1.8, 2.0]),
+    ("truth.motor_time_constant", "motor time constant [s]",
+     [0.0, 0.01, 0.02, 0.03, 0.04, 0.05, 0.06, 0.08, 0.1, 0.15, 0.2]),
+]
+FLIES = 0.1  #: [m] the frontier's bound on Simulation 1's p2p and Simulation 2's worst RMS
+
+PRESETS = ("paper", "tuned")
+
+
+def tracking_error(run) -> float | None:
+    """The worse of x and y steady-state peak-to-peak [m]; None for a diverged run or no window."""
+    if run.diverged:
+        return None
+    values = [run.metrics["axes"][a]["p2p_ss"] for a in ("x", "y")]
+    return None if any(v is None for v in values) else max(values)
+
+
+def formation_error(run) -> float | None:
+    """The worst last-5-s RMS over every pair, interval and axis x, y, z [m]; None for a diverged run."""
+    return None if run.diverged else worst_case(run.metrics)["rms_last5"]
+
+
+def _value(runs: list) -> dict:
+    """Over the seeds of one cell: the median and the worst error, how many diverged and the first time."""
+    errors = sorted(r[0] for r in runs if r[0] is not None)
+    diverged = [r[1] for r in runs if r[1] is not None]
+    n = len(errors)
+    median = None if n == 0 else (errors[n // 2] if n % 2 else 0.5 * (errors[n // 2 - 1] + errors[n // 2]))
+    return {"runs": len(runs), "median": median, "worst": errors[-1] if errors else None,
+            "diverged": len(diverged), "not_measured": len(runs) - n - len(diverged),
+            "diverged_at": min(diverged) if diverged else None}
+
+
+def _batch(kind: str, preset: str, overrides: list[dict], threads: int | None) -> list:
+    measure = tracking_error if kind == "tracking" else formation_error
+    runs = run_batch(kind, preset, overrides, threads=threads, keep_arrays=False)
+    return [(measure(r), r.diverged_at if r.diverged else None) for r in runs]
+
+
+def effects(seeds: int = 5, threads: int | None = None) -> list[dict]:
+    """One dict per effect: ``{"effect", "overrides", ("tracking"|"formation", preset, eso): value}``."""
+    cases = []  # (effect index, seed)
+    for i, (_, _, random) in enumerate(EFFECTS):
+        for seed in range(seeds if random else 1):
+            cases.append((i, seed))
+    rows: list[dict] = [{"effect": label, "overrides": over, "cells": {}} for label, over, _ in EFFECTS]
+    for kind in ("tracking", "formation"):
+        for preset in PRESETS:
+            for eso in (True, False):
+                overrides = [{**EFFECTS[i][1], "control.eso": eso, "sim.seed": seed} for i, seed in cases]
+                results = _batch(kind, preset, overrides, threads)
+                for i, _ in enumerate(EFFECTS):
+                    mine = [res for (j, _), res in zip(cases, results) if j == i]
+                    rows[i]["cells"][f"{kind}/{preset}/{'eso' if eso else 'no_eso'}"] = _value(mine)
+    return rows
+
+
+def frontier(threads: int | None = None) -> list[dict]:
+    """Per field, preset and simulation (ESOs on): whether each grid value flies (module docstring)."""
+    out = []
+    for field, label, grid in FRONTIER:
+        values = [[v, v, v] if field == "truth.inertia_scale" else v for v in grid]
+        for kind in ("tracking", "formation"):
+            for preset in PRESETS:
+                errors = [e for e, _ in _batch(kind, preset, [{field: v} for v in values], threads)]
+                out.append({"field": field, "label": label, "kind": kind, "preset": preset, "grid": grid,
+                            "error": errors, "flies": [e is not None and e <= FLIES for e in errors]})
+    return out
+
+
+def _length(x: float) -> str:
+    return f"{x * 1000:.1f}" if x < 1.0 else f"{x:.2f} m"
+
+
+def _cell(value: dict) -> str:
+    parts = []
+    if value["median"] is not None:
+        parts.append(_length(value["median"]))
+        if value["runs"] > 1 and value["worst"] > 1.05 * value["median"]:
+            parts.append(f"(worst {_length(value['worst'])})")
+    if value["diverged"]:
+        some = "" if value["diverged"] == value["runs"] else f" in {value['diverged']}/{value['runs']}"
+        parts.append(f"diverges{some} ({value['diverged_at']:.1f} s)")
+    return " ".join(parts) if parts else "-"
+
+
+def _flying_range(row: dict) -> str:
+    """The contiguous range of grid values around 1 (the nominal) that fly, and its neighbours that do not."""
+    grid, flies = row["grid"], row["flies"]
+    nominal = min(range(len(grid)), key=lambda i: abs(grid[i] - (0.0 if row["field"] == "truth.motor_time_constant"
+                                                                 else 1.0)))
+    if not flies[nominal]:
+        return "does not fly at the nominal value"
+    lo = hi = nominal
+    while lo > 0 and flies[lo - 1]:
+        lo -= 1
+    while hi + 1 < len(grid) and flies[hi + 1]:
+        hi += 1
+    low = f"{grid[lo]:g}" + (f" (fails at {grid[lo - 1]:g})" if lo > 0 else " (grid edge)")
+    high = f"{grid[hi]:g}" + (f" (fails at {grid[hi + 1]:g})" if hi + 1 < len(grid) else " (grid edge)")
+    return f"{low} .. {high}"
+
+
+def effects_markdown(rows: list[dict], seeds: int) -> str:
+    head = ["effect"] + [f"{p} S{s} {e}" for s in (1, 2) for p in PRESETS for e in ("ESO", "no ESO")]
+    lines = ["| " + " | ".join(head) + " |", "|---" * len(head) + "|"]
+    for row in rows:
+        cells = [row["cells"][f"{k}/{p}/{e}"] for k in ("tracking", "formation") for p in PRESETS
+                 for e in ("eso", "no_eso")]
+        lines.append("| " + " | ".join([row["effect"]] + [_cell(c) for c in cells]) + " |")
+    note = (f"S1: Simulation 1, the worse of x and y steady-state peak-to-peak error [mm] (t >= 15 s). S2: "
+            f"Simulation 2, the worst last-5-s RMS formation error [mm] over every pair, interval and axis x, y, z. "
+            f"ESO / no ESO: the vehicles' tracking ESOs (the ground station's stays on). Effects with random "
+            f"numbers: the median over seeds 0..{seeds - 1} (the worst in brackets when it is 5 % worse).")
+    return "\n".join(lines) + "\n\n" + note + "\n"
+
+
+def frontier_markdown(rows: list[dict]) -> str:
+    columns = [(k, p) for k in ("tracking", "formation") for p in PRESETS]
+    head = [f"{p} S{1 if k == 'tracking' else 2}" for k, p in columns]
+    lines = ["| true / nominal | " + " | ".join(head) + " |", "|---" * (1 + len(head)) + "|"]
+    for field, label, _ in FRONTIER:
+        cells = [_flying_range(r) for k, p in columns for r in rows
+                 if r["field"] == field and r["kind"] == k and r["preset"] == p]
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    note = (f"The range of grid values around the nominal one that fly: the run does not diverge and Simulation 1's "
+            f"x/y p2p (S1) or Simulation 2's worst last-5-s RMS (S2) is within {FLIES:g} m; ESOs on, the rest of "
+            f"the world ideal; in brackets the first grid value beyond that fails.")
+    return "\n".join(lines) + "\n\n" + note + "\n"
+
+
+def _positive_int(text: str) -> int:
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{text} is out of range: allowed an integer >= 1")
+    return value
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="quadform study", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = p.add_subparsers(dest="study", required=True)
+    e = sub.add_parser("effects", help="what each truth-world effect does to both presets; where they break")
+    e.add_argument("--out", help="write effects.md and effects.json into this folder")
+    e.add_argument("--threads", type=_positive_int, help="worker threads (default: every core)")
+    e.add_argument("--seeds", type=_positive_int, default=5, help="seeds of the random effects (default 5)")
+    args = p.parse_args(argv)
+    out = Path(args.out) if args.out else None
+    if out is not None:
+        try:  # checked before any run
+            out.mkdir(parents=True, exist_ok=True)
+            (out / ".write_check").write_text("")
+            (out / ".write_check").unlink()
+        except OSError as exc:
+            print(f"quadform study: error: --out {out}: cannot write there ({exc.strerror})", file=sys.stderr)
+            return 2
+    rows = effects(args.seeds, args.threads)
+    edges = frontier(args.threads)
+    text = ("## What each effect does (Simulation 1 and 2, both presets)\n\n" + effects_markdown(rows, args.seeds)
+            + "\n## Where each preset breaks\n\n" + frontier_markdown(edges))
+    print(text)
+    if out is not None:
+        (out / "effects.md").write_text(text)
+        payload: dict[str, Any] = {"seeds": args.seeds, "effects": rows, "frontier": edges}
+        (out / "effects.json").write_text(json.dumps(payload, indent=1, allow_nan=False,
+                                                     default=lambda x: None if math.isnan(x) else x) + "\n")
+        print(f"written to {out}/")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
