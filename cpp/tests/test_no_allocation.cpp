@@ -41,6 +41,16 @@ long allocations_during(F&& f) {
   Eigen::internal::set_is_malloc_allowed(true);
   return g_allocations.load();
 }
+
+/// The loop of a valid formation scenario, set up (which allocates), then run with allocation forbidden.
+void expect_formation_run_allocates_nothing(const qf::FormationScenario<double>& fsc) {
+  ASSERT_FALSE(fsc.validate());
+  qf::FormationSimulation<double> fsim(fsc);
+  qf::FormationRecord<double> frec;
+  frec.resize(fsim.rows_needed(), fsim.vehicles());
+  EXPECT_EQ(allocations_during([&] { fsim.run(frec); }), 0);
+  EXPECT_GT(frec.rows, 0);
+}
 }  // namespace
 
 TEST(NoAllocation, EveryStepFunction) {
@@ -103,12 +113,7 @@ TEST(NoAllocation, SimulationLoops) {
   fsc.events.link_outages = {{3.0, 10.0, 12.0}};
   fsc.events.leader_failure_at = 20.0;
   fsc.sim.duration = 25.0;
-  ASSERT_FALSE(fsc.validate());
-  qf::FormationSimulation<double> fsim(fsc);
-  qf::FormationRecord<double> frec;
-  frec.resize(fsim.rows_needed(), fsim.vehicles());
-  EXPECT_EQ(allocations_during([&] { fsim.run(frec); }), 0);
-  EXPECT_GT(frec.rows, 0);
+  expect_formation_run_allocates_nothing(fsc);
 }
 
 namespace {
@@ -151,11 +156,6 @@ TEST(NoAllocation, SimulationLoopsWithTheTruthWorld) {
     fsc.formation.k.setConstant(0.7);
     fsc.events.leader_failure_at = 5.0;
     fsc.sim.duration = 10.0;
-    ASSERT_FALSE(fsc.validate());
-    qf::FormationSimulation<double> fsim(fsc);
-    qf::FormationRecord<double> frec;
-    frec.resize(fsim.rows_needed(), fsim.vehicles());
-    EXPECT_EQ(allocations_during([&] { fsim.run(frec); }), 0);
-    EXPECT_GT(frec.rows, 0);
+    expect_formation_run_allocates_nothing(fsc);
   }
 }
