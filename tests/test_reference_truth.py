@@ -578,6 +578,9 @@ def test_ground_violation_and_collisions():
     state[:, 2] = z
     assert ground_violation_at(t, state) == pytest.approx(0.4)
     assert ground_violation_at(t, np.zeros((6, 12))) is None
+    sinking = np.zeros((6, 12))
+    sinking[:, 2] = [0.0, -0.01, -0.04, -0.06, -0.2, -0.5]  # never lifts off: counted once 5 cm under ground
+    assert ground_violation_at(t, sinking) == pytest.approx(0.3)
     two = np.zeros((6, 2, 12))
     two[:, 0, 2] = [0.0, 0.1, 0.2, 0.3, 0.2, 0.1]
     two[:, 1, 2] = [1.0, 0.5, 0.0, -0.1, 0.5, 0.5]  # vehicle 2 started above 0.05: it counts

@@ -105,6 +105,19 @@ def test_every_new_field_is_validated_by_name_and_range(path, value, message):
     assert message in str(err.value)
 
 
+def test_wind_that_could_do_nothing_or_cannot_be_filtered_is_refused():
+    with pytest.raises(ScenarioError) as err:  # no drag: the wind would act on nothing
+        quadform.run_tracking("tuned", overrides={"wind.model": "constant", "wind.mean": [5.0, 0.0, 0.0]})
+    assert 'wind.model = "constant" has no effect with truth.drag = [0, 0, 0]' in str(err.value)
+    with pytest.raises(ScenarioError) as err:  # h V / L_w = 0.01 * 100 / 3.048 = 0.33 > 0.1
+        quadform.run_formation("tuned", overrides={"wind.model": "dryden", "wind.mean": [100.0, 0.0, 0.0],
+                                                   "wind.altitude": 3.048, "truth.drag": [0.1, 0.1, 0.1]})
+    assert "wind.mean is too fast for the Dryden filters" in str(err.value) and "0.328" in str(err.value)
+    ok = {"wind.model": "dryden", "wind.mean": [25.0, 0.0, 0.0], "wind.altitude": 3.048,
+          "truth.drag": [0.1, 0.1, 0.1], "sim.duration": 1.0}
+    assert not quadform.run_tracking("tuned", overrides=ok).diverged  # 0.082: accepted
+
+
 def test_a_bad_truth_field_on_the_command_line_is_one_line_and_exit_2():
     p = cli("formation", "--set", 'wind.model="gale"')
     assert p.returncode == 2
@@ -207,3 +220,7 @@ def test_ground_violation_is_reported_not_modelled():
     assert z.max() > 0.05 and below.size > 0
     assert r.metrics["ground_violation_at"] == pytest.approx(r.t[below[0]])
     assert quadform.run_tracking("paper").metrics["ground_violation_at"] is None
+    # Too heavy to lift off: it sinks from rest (the dynamics model no ground) and is reported 5 cm down.
+    heavy = quadform.run_tracking("tuned", overrides={"truth.mass_scale": 3.0, "sim.duration": 5.0})
+    first = np.flatnonzero(heavy.state[:, 2] < -0.05)[0]
+    assert heavy.metrics["ground_violation_at"] == pytest.approx(heavy.t[first])

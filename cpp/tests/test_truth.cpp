@@ -136,6 +136,18 @@ TEST(Truth, ValidationNamesTheFieldAndTheRange) {
   qf::FormationScenario<double> fsc;
   fsc.wind.turbulence = 11.0;
   EXPECT_EQ(fsc.validate()->what(), "wind.turbulence = 11 is out of range: allowed [0, 10]");
+  // What only makes sense together: wind needs drag to act; the Dryden filters need h V / L_w <= 0.1.
+  fsc.wind.turbulence = 1.0;
+  fsc.wind.model = "dryden";
+  ASSERT_TRUE(fsc.validate());
+  EXPECT_EQ(fsc.validate()->field, "wind.model");
+  fsc.truth.drag << 0.1, 0.1, 0.1;
+  EXPECT_FALSE(fsc.validate());
+  fsc.wind.mean << 60.0, 0.0, 0.0;  // 0.01 * 60 / 5 = 0.12
+  ASSERT_TRUE(fsc.validate());
+  EXPECT_EQ(fsc.validate()->field, "wind.mean");
+  fsc.wind.altitude = 6.0;  // 0.1: the edge is allowed
+  EXPECT_FALSE(fsc.validate());
 }
 
 // ----------------------------------------------------------------------------------------------- motors
@@ -444,8 +456,11 @@ TEST(TruthWorld, GroundViolationAndCollisionsAreReported) {
   auto rec = qf::simulate(sc);
   EXPECT_TRUE(std::isnan(qf::tracking_metrics(rec, 0.0, 350.0).ground_violation_at));
   // After take-off, a z below 0 is reported at its first row.
-  for (long k = 1500; k < rec.rows; ++k) rec.state(k, qf::kZ) = -0.1;
+  for (long k = 1500; k < rec.rows; ++k) rec.state(k, qf::kZ) = -0.01;
   EXPECT_DOUBLE_EQ(qf::tracking_metrics(rec, 0.0, 350.0).ground_violation_at, 15.0);
+  // A vehicle that never lifts off is reported once it is 5 cm under the ground, not before.
+  for (long k = 0; k < rec.rows; ++k) rec.state(k, qf::kZ) = k < 300 ? -0.001 * double(k) / 6.0 : -0.06;
+  EXPECT_DOUBLE_EQ(qf::tracking_metrics(rec, 0.0, 350.0).ground_violation_at, 3.0);
 
   qf::FormationScenario<double> fsc = quadform_testing::tuned_scenario();
   fsc.sim.duration = 5.0;

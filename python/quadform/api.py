@@ -39,7 +39,8 @@ class TrackingResult(_RunResult):
     state : (n, 12) x y z u v w phi theta psi p q r (earth frame; m, m/s, rad, rad/s): the true vehicle
     measured : (n, 12) what its sensors read (the controller's input; equal to ``state`` without ``[sensors]``)
     reference : (n, 12) the setpoint in the same columns (phi, theta: the desired angles of eq 25)
-    control : (n, 4) F, tau_phi, tau_theta, tau_psi as applied (after rotor saturation)
+    control : (n, 4) F, tau_phi, tau_theta, tau_psi the controller commanded (after rotor saturation, through
+        its nominal mixer; the true vehicle's wrench differs by its [truth])
     rotor_speed : (n, 4) rad/s
     metrics : dict, see :mod:`quadform.metrics`
     diverged : bool; diverged_at : float or None

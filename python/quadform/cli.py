@@ -22,7 +22,7 @@ FAILURE_AT = 20.0                       #: [s] when the leader fails in the main
 
 
 def _save_series(result, path: Path) -> None:
-    arrays = {k: getattr(result, k) for k in ("t", "state", "reference", "control", "rotor_speed")}
+    arrays = {k: getattr(result, k) for k in ("t", "state", "measured", "reference", "control", "rotor_speed")}
     if isinstance(result, FormationResult):
         arrays.update(lam=result.lam, lam_ref=result.lam_ref, leader=result.leader)
     np.savez_compressed(path, **arrays)

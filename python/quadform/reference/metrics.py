@@ -24,7 +24,8 @@ COLLISION_DISTANCE = 0.48
 
 
 def ground_violation_at(t: np.ndarray, state: np.ndarray) -> float | None:
-    """The first ``t_k`` at which some vehicle's true ``z`` is below 0 after it has been above 0.05 m.
+    """The first ``t_k`` at which some vehicle's true ``z`` is below 0 after it has been above 0.05 m, or
+    below -0.05 m at all (it sank through the ground without ever lifting off).
 
     ``state`` is (n, 12) (one vehicle) or (n, N, 12).  "After": at an earlier row (strictly above 0.05 m,
     then strictly below 0).  ``None`` if it never happens."""
@@ -37,7 +38,7 @@ def ground_violation_at(t: np.ndarray, state: np.ndarray) -> float | None:
     above = np.maximum.accumulate(z > TAKEOFF_HEIGHT, axis=0)
     before = np.zeros_like(above)
     before[1:] = above[:-1]
-    hits = np.flatnonzero(np.any(before & (z < 0.0), axis=1))
+    hits = np.flatnonzero(np.any((before & (z < 0.0)) | (z < -TAKEOFF_HEIGHT), axis=1))
     return float(np.asarray(t)[hits[0]]) if hits.size else None
 
 

@@ -7,6 +7,7 @@
 #include <cmath>
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>  // cross()
 
 #include "quadform/detail/math.hpp"
 #include "quadform/plant/quadrotor_params.hpp"

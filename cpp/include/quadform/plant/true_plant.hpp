@@ -37,7 +37,7 @@ class TruePlant {
 
   /// The true state as eq 5's 12-vector (Euler-angle rates in the last three columns, for both dynamics).
   const State12<Scalar>& state() const noexcept { return state_; }
-  /// [rad/s] the rotors' actual speeds (the command, without motor lag).
+  /// [rad/s] the rotors' actual speeds at the end of the last period (the command itself without motor lag).
   const RotorSpeeds<Scalar>& rotor_speed() const noexcept { return motor_; }
   const VehicleTruth<Scalar>& truth() const noexcept { return truth_; }
 

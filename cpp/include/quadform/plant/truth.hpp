@@ -24,7 +24,9 @@ struct TruthParams {
   Scalar drag_torque_coefficient_scale{1};                ///< true / nominal k_d, (0, 100]
   Scalar arm_length_scale{1};                             ///< true / nominal l, (0, 100]
   Scalar spread{0};  ///< each vehicle's factors drawn uniformly within +-spread (relative) of the scales, [0, 1)
-  Scalar motor_time_constant{0};                   ///< [s] first-order lag of each rotor speed, [0, 1]; 0: none
+  /// [s] first-order lag of each rotor speed, [0, 1]; 0: none. Resolved by the plant's RK4 stages, so a lag
+  /// much shorter than a sub-step is only as accurate as the integrator (docs/algorithm.md section 6).
+  Scalar motor_time_constant{0};
   Vector3<Scalar> drag{Vector3<Scalar>::Zero()};  ///< [N s^2/m^2] body-frame quadratic drag c_x, c_y, c_z, [0, 100]
   std::string dynamics{"paper"};                   ///< "paper" (eq 5 as printed) | "rigid_body" (Newton-Euler)
 

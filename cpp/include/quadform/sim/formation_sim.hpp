@@ -114,7 +114,7 @@ struct FormationScenario {
     c.nested("disturbance", disturbance.validate()).nested("formation", formation.validate(h));
     c.nested("leader", leader.validate()).nested("noise", noise.validate()).nested("link", link.validate());
     c.nested("events", events.validate(vehicles.size()));
-    c.nested("truth", truth.validate()).nested("wind", wind.validate()).nested("sensors", sensors.validate());
+    c.adopt(world().validate(h));
     Scalar largest_delay = Scalar(0);
     for (const auto& v : vehicles) largest_delay = std::max(largest_delay, v.delay);
     const Scalar room = Scalar(Link<Scalar>::capacity - 1) * h - largest_delay;

@@ -39,21 +39,23 @@ struct TrackingMetrics {
 
 namespace detail {
 /// Reported, not modelled (docs/algorithm.md section 6): the first t_k at which a vehicle's true z is below 0
-/// after it has been above 0.05 m (taken off); NaN if none. `state` holds 12 columns per vehicle.
+/// after it has been above 0.05 m (taken off), or below -0.05 m at all (it sank through the ground without
+/// lifting off); NaN if none. `state` holds 12 columns per vehicle.
 template <typename Scalar, typename Rows>
 Scalar first_ground_violation(const Eigen::Matrix<Scalar, Eigen::Dynamic, 1>& t, const Rows& state, long rows,
                               long vehicles) {
+  const Scalar margin = Scalar(0.05);
   Scalar first = std::numeric_limits<Scalar>::quiet_NaN();
   for (long i = 0; i < vehicles; ++i) {
     const long col = 12 * i + kZ;
     bool airborne = false;
     for (long k = 0; k < rows; ++k) {
       const Scalar z = state(k, col);
-      if (z > Scalar(0.05)) airborne = true;
-      else if (airborne && z < Scalar(0)) {
+      if ((airborne && z < Scalar(0)) || z < -margin) {
         if (!(t(k) >= first)) first = t(k);
         break;
       }
+      if (z > margin) airborne = true;
     }
   }
   return first;

@@ -23,7 +23,7 @@ struct SimParams {
   Scalar control_period{Scalar(0.01)}; ///< [s] h, (0, 1]
   int plant_substeps{1};               ///< RK4 sub-steps per control period, [1, 1000]
   long long seed{0};                   ///< seed of the run's random numbers (noise, link faults), [0, 2^63)
-  Scalar collision_distance{Scalar(0.48)};  ///< [m] closer than this counts as a collision (formation), [0, inf)
+  Scalar collision_distance{Scalar(0.48)};  ///< [m] two vehicles closer count as a collision, [0, inf); formation only
 
   Validation validate() const {
     detail::Checker c;
@@ -81,7 +81,8 @@ struct StepReference {
   }
 };
 
-/// Everything one Simulation-1 run needs; the sections mirror the scenario file (docs/scenarios.md).
+/// Everything one Simulation-1 run needs; the sections mirror the scenario file (the presets in
+/// python/quadform/presets/ list every field with its unit and range).
 template <typename Scalar>
 struct TrackingScenario {
   SimParams<Scalar> sim{};
@@ -104,7 +105,7 @@ struct TrackingScenario {
     }
     c.nested("disturbance", disturbance.validate()).nested("initial", initial.validate());
     c.nested("reference", reference.validate());
-    c.nested("truth", truth.validate()).nested("wind", wind.validate()).nested("sensors", sensors.validate());
+    if (c.ok()) c.adopt(world().validate(sim.control_period));
     return c.result();
   }
   VehicleWorld<Scalar> world() const { return {truth, wind, sensors, disturbance}; }
