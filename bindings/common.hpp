@@ -85,10 +85,12 @@ py::dict simulate_to_python(const Scenario& sc) {
 
 /// Many runs for Python on `threads` worker threads (0: all), the GIL released, dicts in the order of
 /// `scenarios`. Without arrays, each thread records into one buffer that it reuses (summarize_batch).
+/// Every scenario is validated, whatever `validate` says: the engine requires it (an invalid run may read
+/// out of bounds), and it costs little next to a run.
 template <typename Scenario>
-py::list simulate_batch_to_python(const std::vector<Scenario>& scenarios, unsigned threads, bool validate,
+py::list simulate_batch_to_python(const std::vector<Scenario>& scenarios, unsigned threads, bool /*validate*/,
                                   bool keep_arrays) {
-  if (validate) validate_all(scenarios, threads);
+  validate_all(scenarios, threads);
   py::list out;
   if (!keep_arrays) {
     decltype(summarize_batch(scenarios, threads)) summaries;

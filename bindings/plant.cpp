@@ -119,7 +119,10 @@ void bind_plant(py::module_& m) {
           "integrate",
           [](const Quadrotor<double>& q, State12<double> s, const RotorSpeeds<double>& w, double t, double period,
              int substeps, const GustParams<double>& gust) {
-            if (!(period > 0.0)) throw py::value_error("period = " + std::to_string(period) + " must be > 0");
+            if (!(period > 0.0 && std::isfinite(period))) {
+              throw py::value_error("period = " + detail::num(period) + " is out of range: allowed (0, inf)");
+            }
+            if (!std::isfinite(t)) throw py::value_error("t = " + detail::num(t) + " must be a finite number");
             if (substeps < 1) throw py::value_error("substeps = " + std::to_string(substeps) + " must be >= 1");
             q.integrate(s, w, t, period, substeps, gust);
             return s;

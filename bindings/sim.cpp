@@ -66,12 +66,14 @@ void bind_sim(py::module_& m) {
   using S = SimParams<double>;
   py::class_<S>(m, "SimParams", "Section `sim` of a scenario.")
       .def(py::init<>())
-      .def_readwrite("duration", &S::duration, "[s] (0, 1e6]")
+      .def_readwrite("duration", &S::duration, "[s] [control_period, 1e6], and the record within record_budget_mb")
       .def_readwrite("control_period", &S::control_period, "[s] (0, 1]")
       .def_readwrite("plant_substeps", &S::plant_substeps, "RK4 sub-steps per control period, [1, 1000]")
       .def_readwrite("seed", &S::seed, "seed of the run's random numbers, [0, 2^63)")
       .def_readwrite("collision_distance", &S::collision_distance,
-                     "[m] two vehicles closer than this count as a collision (formation metrics), [0, inf)");
+                     "[m] two vehicles closer than this count as a collision (formation metrics), [0, inf)")
+      .def_readwrite("record_budget_mb", &S::record_budget_mb,
+                     "[MB] the largest record one run may allocate (refused before the run otherwise), [1, 1e9]");
 
   using In = InitialState<double>;
   py::class_<In>(m, "InitialState", "Section `initial` of a scenario.")
@@ -134,7 +136,7 @@ scenarios : list of TrackingScenario
 threads : int
     0: all hardware threads. The results do not depend on it.
 validate : bool
-    False skips the validation (the caller has validated every scenario).
+    Ignored: every scenario is validated (an invalid one is a ValueError naming its run and field).
 keep_arrays : bool
     False returns the metrics and flags only (the arrays are None): each thread then records into one buffer
     that it reuses, so the batch allocates a record per thread instead of one per run.

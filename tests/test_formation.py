@@ -132,7 +132,7 @@ def test_other_leader_trajectories():
 @pytest.mark.parametrize(
     "overrides, message",
     [
-        ({"vehicles": [{"position": [0.0, 0.0, 0.0]}]}, r"vehicles has 1 entries: needs a leader and at least one"),
+        ({"vehicles": [{"position": [0.0, 0.0, 0.0]}]}, r"vehicles has 1 entries: allowed 2\.\.100 \(a leader and at least one follower\)"),
         ({"vehicles.1.delay": -0.1}, r"vehicles\[1\]\.delay = -0\.1 is out of range: allowed \[0, 2\.55\]"),
         ({"vehicles.7.delay": 0.1}, r"vehicles\.7: no such entry \(there are 3"),
         ({"vehicles.1.wings": 2}, r"vehicles\[1\]\.wings: unknown key"),
@@ -151,7 +151,7 @@ def test_other_leader_trajectories():
         ({"link.loss": 0.5}, r"link\.loss: unknown key; known here: .*loss_probability"),
         ({"link.loss_probability": 1.0}, r"link\.loss_probability = 1 is out of range: allowed \[0, 1\)"),
         ({"link.loss_probability": 0.5, "link.loss_burst_length": 0.5}, r"link\.loss_burst_length = 0\.5 is out"),
-        ({"link.jitter_max": 3.0}, r"link\.jitter_max = 3 is out of range: allowed \[0, 2\.4"),
+        ({"link.jitter_max": 3.0}, r"link\.jitter_max = 3 is out of range: allowed \[0, 2\.55\]"),
         ({"link.failsafe_timeout": 0.0}, r"link\.failsafe_timeout = 0 is out of range: allowed \(0, inf\]"),
         ({"events.link_outages": [[4.0, 1.0, 2.0]]}, r"events\.link_outages row 0: vehicle = 4 is out of range"),
         ({"events.link_outages": [[2.0, 3.0, 2.0]]}, r"events\.link_outages row 0: needs 0 <= start <= end"),

@@ -9,7 +9,8 @@ add_executable(quadform_tests
   test_formation.cpp
   test_robustness.cpp
   test_truth.cpp
-  test_instantiation.cpp)
+  test_instantiation.cpp
+  test_hostile.cpp)
 target_link_libraries(quadform_tests PRIVATE quadform::quadform quadform_warnings GTest::gtest_main)
 gtest_discover_tests(quadform_tests DISCOVERY_TIMEOUT 60)
 

@@ -12,7 +12,7 @@ from typing import Any, Iterable, Mapping
 import numpy as np
 
 from . import _core
-from .scenarios import ScenarioError, apply_overrides, build, fill, load_document, preset_path, to_plain
+from .scenarios import ScenarioError, apply_overrides, as_overrides, build, fill, load_document, preset_path, to_plain
 
 KINDS = {"tracking": _core.TrackingScenario, "formation": _core.FormationScenario}
 BATCH_CHUNK = 64  #: runs handed to the compiled pool at once (bounds the memory of a large batch)
@@ -101,21 +101,26 @@ class FormationResult(_RunResult):
 
 
 @functools.lru_cache(maxsize=32)
-def _base(kind: str, path: str, mtime_ns: int) -> Any:
-    """The validated compiled scenario of a file, parsed once per version of the file."""
+def _base(kind: str, path: str, data: bytes) -> Any:
+    """The validated compiled scenario of a file whose content is `data`, parsed once per content (an edit that
+    keeps the modification time is still seen)."""
     file = Path(path)
-    return build(KINDS[kind], load_document(file), file.name)
+    return build(KINDS[kind], load_document(file, data), file.name)
 
 
 def scenario(kind: str, preset: str | Path, overrides: Mapping[str, Any] | None = None,
              tau_scale: float = 1.0, validate: bool = True) -> tuple[Any, str]:
     """The validated compiled scenario of `kind` from a preset or file with `overrides`, and the preset's name.
 
-    The file is parsed and checked once (cached by path and modification time); each call copies it and sets
+    The file is parsed and checked once per content (cached by path and bytes); each call copies it and sets
     only the overridden fields, so that building thousands of variants for a batch is cheap.
     """
     path = preset_path(kind, preset).resolve()
-    obj = KINDS[kind](_base(kind, str(path), path.stat().st_mtime_ns))
+    try:
+        data = path.read_bytes()
+    except OSError as exc:
+        raise ScenarioError(f"{path.name}: cannot be read: {exc.strerror or exc}") from None
+    obj = KINDS[kind](_base(kind, str(path), data))
     if overrides:
         fill(obj, apply_overrides({}, overrides), f"{path.name} overrides")
     if tau_scale != 1.0:
@@ -135,7 +140,7 @@ def scenario(kind: str, preset: str | Path, overrides: Mapping[str, Any] | None 
 def tracking_scenario(preset: str | Path = "paper", eso: bool = True,
                       overrides: Mapping[str, Any] | None = None) -> tuple[_core.TrackingScenario, str]:
     """The validated compiled scenario of a tracking run, and the name of its source."""
-    return scenario("tracking", preset, {"control.eso": eso, **(overrides or {})})
+    return scenario("tracking", preset, {"control.eso": eso, **as_overrides(overrides)})
 
 
 def formation_scenario(preset: str | Path = "paper", predictor: bool = True, leader_failure_at: float | None = None,
@@ -145,7 +150,7 @@ def formation_scenario(preset: str | Path = "paper", predictor: bool = True, lea
     flags: dict[str, Any] = {"formation.predictor": predictor}
     if leader_failure_at is not None:
         flags["events.leader_failure_at"] = leader_failure_at
-    return scenario("formation", preset, {**flags, **(overrides or {})}, tau_scale)
+    return scenario("formation", preset, {**flags, **as_overrides(overrides)}, tau_scale)
 
 
 def run_tracking(
@@ -228,7 +233,8 @@ def run_batch(
         One run per dict, each as ``overrides`` of :func:`run_tracking` / :func:`run_formation` (dotted paths;
         ``control.eso`` and ``formation.predictor`` switch the ESOs and the predictor).
     threads : int, optional
-        Worker threads; ``None`` uses every core. The results are identical whatever the number.
+        Worker threads; ``None`` uses every core; at most 64 are started. The results are identical whatever
+        the number.
     keep_arrays : bool
         False records no time series (the arrays are ``None``): each worker thread runs into one record that it
         reuses and keeps the metrics, computed in C++, so that very large batches fit in memory and scale.
@@ -238,6 +244,15 @@ def run_batch(
     Returns
     -------
     list of TrackingResult or FormationResult, in the order of `overrides`.
+
+    Raises
+    ------
+    ScenarioError
+        A bad run (named by its index and field), refused before any run starts; this includes a run whose
+        record would exceed ``sim.record_budget_mb``.
+    RunError
+        A run that failed in the engine (e.g. its memory could not be had): ``.run`` is its index, ``.reason``
+        what failed; the other workers have stopped and the interpreter is usable.
     """
     if kind not in KINDS:
         raise ScenarioError(f"kind = {kind!r} is not one of: {', '.join(KINDS)}")
@@ -256,11 +271,25 @@ def run_batch(
     for start in range(0, len(runs), BATCH_CHUNK):
         chunk = runs[start:start + BATCH_CHUNK]
         # The metrics are computed in C++ on the workers: without arrays, nothing is recorded per run.
-        raws = simulate([sc for sc, _ in chunk], threads or 0, validate=False, keep_arrays=keep_arrays)
+        try:
+            raws = simulate([sc for sc, _ in chunk], threads or 0, validate=False, keep_arrays=keep_arrays)
+        except _core.RunError as exc:  # numbered in this chunk: renumber in the batch, name the source
+            raise run_error(f"{preset_path(kind, preset).name}: run {start + exc.run}", start + exc.run,
+                            exc.reason) from None
         results.extend(convert(sc, name, raw) for (sc, name), raw in zip(chunk, raws))
         if progress is not None:
             progress(len(results), len(runs))
     return results
+
+
+RunError = _core.RunError  #: a run that failed in the engine (e.g. out of memory); ``.run``, ``.reason``
+
+
+def run_error(where: str, run: int, reason: str) -> RunError:
+    """A RunError ``"<where>: <reason>"`` for run number `run` (0-based) of a batch."""
+    error = RunError(f"{where}: {reason}")
+    error.run, error.reason = run, reason
+    return error
 
 
 def _tracking_result(sc: _core.TrackingScenario, name: str, raw: dict) -> TrackingResult:

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .api import FormationResult, TrackingResult, run_formation, run_tracking
+from .api import FormationResult, RunError, TrackingResult, run_formation, run_tracking
 from .metrics import worst_case
 from .scenarios import parse_set
 
@@ -194,8 +194,8 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"unrecognized arguments: {' '.join(rest)}")
     try:
         return args.func(args)
-    except ValueError as exc:  # bad input: one clear line, no traceback
-        print(f"quadform: error: {exc}", file=sys.stderr)
+    except (ValueError, RunError, OSError) as exc:  # bad input, a run that failed in the engine, an output
+        print(f"quadform: error: {exc}", file=sys.stderr)  # that cannot be written: one line, no traceback
         return 2
 
 

@@ -8,6 +8,7 @@ errors that name the file, the dotted path and the problem.
 from __future__ import annotations
 
 import functools
+import sys
 import tomllib
 from pathlib import Path
 from typing import Any, Mapping
@@ -36,19 +37,24 @@ def preset_path(kind: str, preset: str | Path) -> Path:
     return path
 
 
-def load_document(path: Path) -> dict:
-    """Parse a TOML scenario file; a syntax error names the file."""
+def load_document(path: Path, data: bytes | None = None) -> dict:
+    """Parse a TOML scenario file (or its bytes `data`, already read); any error names the file."""
     try:
-        with open(path, "rb") as f:
-            return tomllib.load(f)
+        return tomllib.loads((path.read_bytes() if data is None else data).decode("utf-8"))
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(f"{path.name}: not valid TOML: {exc}") from None
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(f"{path.name}: not UTF-8 text (byte {exc.start}): a scenario is a TOML file") from None
+    except RecursionError:
+        raise ScenarioError(f"{path.name}: nested too deep to be a scenario file") from None
+    except OSError as exc:
+        raise ScenarioError(f"{path.name}: cannot be read: {exc.strerror or exc}") from None
 
 
 def apply_overrides(doc: dict, overrides: Mapping[str, Any] | None, source: str = "overrides") -> dict:
     """Return a copy of `doc` with each ``"section.field": value`` of `overrides` set (paths checked later)."""
     out = _deep_copy(doc)
-    for dotted, value in (overrides or {}).items():
+    for dotted, value in as_overrides(overrides, source).items():
         if not isinstance(dotted, str) or not dotted or any(not part for part in dotted.split(".")):
             raise ScenarioError(f"{source}: {dotted!r} is not a dotted path such as 'plant.mass'")
         *parents, leaf = dotted.split(".")
@@ -60,6 +66,15 @@ def apply_overrides(doc: dict, overrides: Mapping[str, Any] | None, source: str 
             table = nxt
         table[leaf] = value  # an entry number such as vehicles.1.delay stays a key; fill() resolves it
     return out
+
+
+def as_overrides(overrides: Any, source: str = "overrides") -> Mapping[str, Any]:
+    """`overrides` itself if it is a dict (None: an empty one); anything else is a ScenarioError."""
+    if overrides is None:
+        return {}
+    if not isinstance(overrides, Mapping):
+        raise ScenarioError(f"{source}: must be a dict of dotted paths to values, got {_kind(overrides)}")
+    return overrides
 
 
 def toml_value(text: str) -> Any:
@@ -100,8 +115,20 @@ def fill(target: Any, doc: Mapping[str, Any], source: str, path: str = "") -> An
             fill(current, value, source, dotted)
             setattr(target, key, current)
             continue
-        setattr(target, key, _converted(current, value, source, dotted))
+        _store(target, key, _converted(current, value, source, dotted), source, dotted)
     return target
+
+
+def _store(target: Any, key: str, value: Any, source: str, dotted: str) -> None:
+    """``setattr`` for a compiled field; a value it cannot hold (an integer beyond its C++ type, rows of the
+    wrong length) is a ScenarioError naming the path and what the field takes (its documentation)."""
+    try:
+        setattr(target, key, value)
+    except (TypeError, OverflowError, ValueError):
+        expected = (getattr(type(target), key).__doc__ or "").strip().splitlines()
+        raise ScenarioError(
+            f"{source}: {dotted} = {value!r} cannot be held by this field" + (f": {expected[0]}" if expected else "")
+        ) from None
 
 
 def _filled_entries(current: list, value: Any, source: str, dotted: str, key: str) -> list:
@@ -183,6 +210,8 @@ def _converted(current: Any, value: Any, source: str, dotted: str) -> Any:
     if isinstance(current, float):
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise ScenarioError(f"{source}: {dotted} must be a number, got {_kind(value)} {value!r}")
+        if isinstance(value, int) and abs(value) > sys.float_info.max:
+            raise ScenarioError(f"{source}: {dotted} = {value} is beyond the largest double (about 1.8e308)")
         return float(value)
     if isinstance(current, np.ndarray):
         n = current.size

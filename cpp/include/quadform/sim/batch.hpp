@@ -4,7 +4,14 @@
 
 #include <algorithm>
 #include <atomic>
+#include <exception>
 #include <limits>
+#include <mutex>
+#include <new>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <system_error>
 #include <thread>
 #include <utility>
 #include <vector>
@@ -16,32 +23,91 @@
 
 namespace quadform {
 
-/// Number of threads to use for `requested` (0: all hardware threads), never more than `jobs`, at least 1.
+/// The most threads a batch starts, whatever is asked (each holds a record; more than the cores gain nothing).
+inline constexpr unsigned kMaxBatchThreads = 64;
+
+/// Number of threads to use for `requested` (0: all hardware threads), never more than `jobs` nor
+/// kMaxBatchThreads, at least 1.
 inline unsigned batch_threads(unsigned requested, std::size_t jobs) {
   unsigned n = requested ? requested : std::max(1u, std::thread::hardware_concurrency());
+  n = std::min(n, kMaxBatchThreads);
   return static_cast<unsigned>(std::max<std::size_t>(1, std::min<std::size_t>(n, jobs)));
 }
 
-/// Calls `job(local, i)` for i in [0, n) on `threads` threads (0: all); each index exactly once. Each thread
-/// makes its own `local = make_local()` first and keeps it from one index to the next (a buffer it reuses):
-/// made on the thread that uses it, no two threads' locals share a cache line.
+/// A run of a batch that failed (its memory or anything else that threw): which run and what failed.
+class RunError : public std::runtime_error {
+ public:
+  RunError(std::size_t run, const std::string& reason)
+      : std::runtime_error("run " + std::to_string(run) + ": " + reason), run_(run), reason_(reason) {}
+  std::size_t run() const noexcept { return run_; }       ///< 0-based index of the run in its batch
+  const std::string& reason() const noexcept { return reason_; }
+
+ private:
+  std::size_t run_;
+  std::string reason_;
+};
+
+namespace detail {
+/// What the exception `e` says, for a RunError.
+inline std::string reason_of(const std::exception_ptr& e) {
+  try {
+    std::rethrow_exception(e);
+  } catch (const std::bad_alloc&) {
+    return "out of memory (std::bad_alloc)";
+  } catch (const std::exception& x) {
+    return x.what();
+  } catch (...) {
+    return "unknown exception";
+  }
+}
+}  // namespace detail
+
+/// Calls `job(local, i)` for i in [0, n) on `threads` threads (0: all); each index at most once. Each thread
+/// makes its own `local = make_local()` first and keeps it from one index to the next (a
+/// buffer it reuses): made on the thread that uses it, no two threads' locals share a cache line.
+/// Nothing escapes a thread: when a job (or a local) throws, no index above it is started, every index below
+/// it still runs, and once every thread has joined RunError names the lowest index that failed and why (the
+/// same run whatever the number of threads). A thread that cannot be started leaves its share to the others.
 template <typename MakeLocal, typename Job>
 void parallel_for_with(std::size_t n, unsigned threads, const MakeLocal& make_local, const Job& job) {
   const unsigned t = batch_threads(threads, n);
   std::atomic<std::size_t> next{0};
-  const auto worker = [&] {
-    auto local = make_local();
-    for (std::size_t i = next.fetch_add(1); i < n; i = next.fetch_add(1)) job(local, i);
+  std::atomic<std::size_t> first{n};  // the lowest index that failed (n: none), and its exception, kept as is
+  std::mutex mutex;
+  std::exception_ptr error;
+  const auto fail = [&](std::size_t i) noexcept {  // in a catch block: keeps the failure of the lowest index
+    const std::lock_guard<std::mutex> lock(mutex);
+    if (i < first.load()) {
+      first = i;
+      error = std::current_exception();
+    }
   };
-  if (t == 1) {
-    worker();
-    return;
-  }
+  const auto worker = [&]() noexcept {
+    std::optional<decltype(make_local())> local;
+    try {
+      local.emplace(make_local());
+    } catch (...) {  // charged to the run this thread would have taken first
+      const std::size_t i = next.fetch_add(1);
+      if (i < n) fail(i);
+      return;
+    }
+    for (std::size_t i = next.fetch_add(1); i < n && i < first.load(); i = next.fetch_add(1)) {
+      try {
+        job(*local, i);
+      } catch (...) {
+        fail(i);
+      }
+    }
+  };
   std::vector<std::thread> pool;
-  pool.reserve(t - 1);
-  for (unsigned i = 0; i + 1 < t; ++i) pool.emplace_back(worker);
+  try {
+    pool.reserve(t - 1);
+    for (unsigned i = 0; i + 1 < t; ++i) pool.emplace_back(worker);
+  } catch (const std::exception&) {  // no memory or no thread for another worker: the ones running do it all
+  }
   worker();
   for (auto& th : pool) th.join();
+  if (error) throw RunError(first.load(), detail::reason_of(error));
 }
 
 /// Calls `job(i)` for i in [0, n) on `threads` threads (0: all); each index exactly once.

@@ -83,6 +83,12 @@ struct EventParams {
 /// Everything one Simulation-2 run needs; the sections mirror the scenario file. The defaults are the paper's
 /// set-up (Table 2, Section V).
 template <typename Scalar>
+struct FormationRecord;
+
+/// The most vehicles a formation may have (the closest-pair search of every step is quadratic in it).
+inline constexpr std::size_t kMaxVehicles = 100;
+
+template <typename Scalar>
 struct FormationScenario {
   SimParams<Scalar> sim{Scalar(50), Scalar(0.01), 1, 0};
   QuadrotorParams<Scalar> plant{};
@@ -115,15 +121,21 @@ struct FormationScenario {
     c.nested("leader", leader.validate()).nested("noise", noise.validate()).nested("link", link.validate());
     c.nested("events", events.validate(vehicles.size()));
     c.nested("truth", truth.validate()).nested("wind", wind.validate()).nested("sensors", sensors.validate());
-    Scalar largest_delay = Scalar(0);
-    for (const auto& v : vehicles) largest_delay = std::max(largest_delay, v.delay);
-    const Scalar room = Scalar(Link<Scalar>::capacity - 1) * h - largest_delay;
+    // The link buffer holds the delay plus the jitter: jitter_max is judged on its own first (room with no
+    // delay), then each vehicle's delay against what the jitter leaves, so that a long delay is blamed on itself.
+    const Scalar room = Scalar(Link<Scalar>::capacity - 1) * h;
     c.require(!(link.jitter_max > room), "link.jitter_max",
               "= " + detail::num(double(link.jitter_max)) + " is out of range: allowed [0, " +
                   detail::num(double(room)) + "] (the link buffer holds " +
-                  std::to_string(Link<Scalar>::capacity) + " samples, less the largest delay)");
-    c.require(vehicles.size() >= 2, "vehicles",
-              "has " + std::to_string(vehicles.size()) + " entries: needs a leader and at least one follower");
+                  std::to_string(Link<Scalar>::capacity) + " samples, with the delay)");
+    c.require(vehicles.size() >= 2 && vehicles.size() <= kMaxVehicles, "vehicles",
+              "has " + std::to_string(vehicles.size()) + " entries: allowed 2.." + std::to_string(kMaxVehicles) +
+                  " (a leader and at least one follower)");
+    if (c.ok()) {
+      const long nv = static_cast<long>(vehicles.size());
+      c.nested("sim", sim.validate_record(double(FormationRecord<Scalar>::bytes_per_row(nv)),
+                                          std::to_string(nv) + " vehicles"));
+    }
     for (std::size_t i = 0; i < vehicles.size() && c.ok(); ++i) {
       c.nested(("vehicles[" + std::to_string(i) + "]").c_str(), vehicles[i].validate(h, link.jitter_max));
     }
@@ -153,19 +165,31 @@ struct FormationRecord {
   int new_leader{-1};     ///< 0-based index of the leader chosen after the failure, or -1
   Scalar failed_at{std::numeric_limits<Scalar>::quiet_NaN()};
 
+  /// [bytes] what one row of the arrays takes with `nv` vehicles.
+  static constexpr long bytes_per_row(long nv) {
+    return long(sizeof(Scalar)) * (2 + nv * (3 * 12 + 4 * 4)) + long(sizeof(int)) + nv * long(sizeof(std::int8_t));
+  }
+
+  /// Room for `n` rows of `nv` vehicles; exception-safe as TrackingRecord::allocate (left empty if it throws).
   void resize(long n, long nv) {
+    *this = FormationRecord{};
+    try {
+      t.resize(n);
+      state.resize(n, 12 * nv);
+      reference.resize(n, 12 * nv);
+      measured.resize(n, 12 * nv);
+      control.resize(n, 4 * nv);
+      rotor_speed.resize(n, 4 * nv);
+      lambda.resize(n, 4 * nv);
+      lambda_ref.resize(n, 4 * nv);
+      leader.resize(n);
+      separation.resize(n);
+      failsafe.resize(n, nv);
+    } catch (...) {
+      *this = FormationRecord{};
+      throw;
+    }
     vehicles = nv;
-    t.resize(n);
-    state.resize(n, 12 * nv);
-    reference.resize(n, 12 * nv);
-    measured.resize(n, 12 * nv);
-    control.resize(n, 4 * nv);
-    rotor_speed.resize(n, 4 * nv);
-    lambda.resize(n, 4 * nv);
-    lambda_ref.resize(n, 4 * nv);
-    leader.resize(n);
-    separation.resize(n);
-    failsafe.resize(n, nv);
   }
   void shrink(long n) {
     t.conservativeResize(n);

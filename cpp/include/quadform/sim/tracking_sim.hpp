@@ -18,12 +18,16 @@
 namespace quadform {
 
 template <typename Scalar>
+struct TrackingRecord;
+
+template <typename Scalar>
 struct SimParams {
   Scalar duration{Scalar(30)};         ///< [s] (0, 1e6]
   Scalar control_period{Scalar(0.01)}; ///< [s] h, (0, 1]
   int plant_substeps{1};               ///< RK4 sub-steps per control period, [1, 1000]
   long long seed{0};                   ///< seed of the run's random numbers (noise, link faults), [0, 2^63)
   Scalar collision_distance{Scalar(0.48)};  ///< [m] closer than this counts as a collision (formation), [0, inf)
+  Scalar record_budget_mb{Scalar(2048)};    ///< [MB] the largest record one run may allocate, [1, 1e9]
 
   Validation validate() const {
     detail::Checker c;
@@ -34,9 +38,23 @@ struct SimParams {
     c.require(seed >= 0, "seed", "= " + std::to_string(seed) + " is out of range: allowed [0, 2^63)");
     c.require(duration >= control_period, "duration",
               "= " + detail::num(double(duration)) + " is out of range: allowed [control_period, 1e6]");
+    c.in_range("record_budget_mb", record_budget_mb, 1.0, 1e9, false, false);
     return c.result();
   }
   long steps() const { return std::lround(double(duration) / double(control_period)); }
+
+  /// Refuses, before anything is allocated, a run whose record (steps() + 1 rows of `bytes_per_row`) would
+  /// exceed record_budget_mb; `what` says what sets the row size. Requires validate() to pass.
+  Validation validate_record(double bytes_per_row, const std::string& what) const {
+    const double rows = double(steps()) + 1.0, mb = rows * bytes_per_row / 1e6;
+    detail::Checker c;
+    c.require(!(mb > double(record_budget_mb)), "duration",
+              "= " + detail::num(double(duration)) + " needs a record of " + detail::num(mb) + " MB (" +
+                  detail::num(rows) + " rows of " + detail::num(bytes_per_row) + " bytes, " + what +
+                  "), above the budget sim.record_budget_mb = " + detail::num(double(record_budget_mb)) +
+                  ": shorten the run or raise the budget");
+    return c.result();
+  }
 };
 
 /// The initial state, in the scenario's units (attitude in degrees).
@@ -98,6 +116,7 @@ struct TrackingScenario {
   Validation validate() const {
     detail::Checker c;
     c.nested("sim", sim.validate());
+    if (c.ok()) c.nested("sim", sim.validate_record(double(TrackingRecord<Scalar>::bytes_per_row()), "one vehicle"));
     if (c.ok()) {
       // sim.control_period is valid here, so the controller can only report plant.* or control.* fields.
       c.adopt(TrackingController<Scalar>::validate(plant, control, sim.control_period));
@@ -133,14 +152,26 @@ struct TrackingRecord {
   Scalar diverged_at{std::numeric_limits<Scalar>::quiet_NaN()};
   long saturated_steps{0};
 
+  /// [bytes] what one row of the arrays takes.
+  static constexpr long bytes_per_row() { return long(sizeof(Scalar)) * (1 + 3 * 12 + 2 * 4 + 1); }
+
+  /// Room for `n` rows. Exception-safe: the old arrays are freed first and, if an allocation throws, the record
+  /// is left empty (Eigen 3.4's resize frees and then allocates, so a throwing resize of a non-empty array
+  /// would leave a freed pointer behind, to be freed again by the destructor).
   void allocate(long n) {
-    t.resize(n);
-    state.resize(n, 12);
-    reference.resize(n, 12);
-    measured.resize(n, 12);
-    control.resize(n, 4);
-    rotor_speed.resize(n, 4);
-    disturbance_estimate_x.resize(n);
+    *this = TrackingRecord{};
+    try {
+      t.resize(n);
+      state.resize(n, 12);
+      reference.resize(n, 12);
+      measured.resize(n, 12);
+      control.resize(n, 4);
+      rotor_speed.resize(n, 4);
+      disturbance_estimate_x.resize(n);
+    } catch (...) {
+      *this = TrackingRecord{};
+      throw;
+    }
   }
   void shrink(long n) {
     t.conservativeResize(n);
