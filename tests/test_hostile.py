@@ -148,3 +148,19 @@ def test_quadrotor_integrate_refuses_a_period_that_is_not_finite_and_positive(pe
     with pytest.raises(ValueError, match="period"):
         q.integrate(np.zeros(12), np.full(4, 200.0), 0.0, period)
 
+
+# -- class 4: a sweep checks its output before the first run ------------------------------------------------
+
+def test_a_sweep_checks_out_before_the_first_run(tmp_path, monkeypatch):
+    from quadform import sweep
+
+    def no_run(*args, **kwargs):
+        raise AssertionError("a run started before --out was checked")
+
+    monkeypatch.setattr(sweep, "run_sweep", no_run)
+    existing = tmp_path / "a_file"
+    existing.write_text("")
+    with pytest.raises(quadform.ScenarioError, match=r"--out '.*a_file': cannot be written"):
+        sweep.main(["grid", "--kind", "tracking", "--axis", "sim.seed=0,1", "--out", str(existing)])
+    one_line(cli("sweep", "grid", "--kind", "tracking", "--axis", "sim.seed=0,1", "--out", str(existing / "x")),
+             "cannot be written")

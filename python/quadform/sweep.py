@@ -37,6 +37,7 @@ import itertools
 import json
 import math
 import sys
+import tempfile
 import time
 import tomllib
 from dataclasses import dataclass
@@ -586,8 +587,19 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def check_writable(folder: Path, option: str = "--out") -> None:
+    """Create `folder` and check that a file can be written in it, before any run (so that no work is lost)."""
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=folder):
+            pass
+    except OSError as exc:
+        raise ScenarioError(f"{option} {str(folder)!r}: cannot be written: {exc.strerror or exc}") from None
+
+
 def _run_and_write(args, kind: str, axes: list[Axis]) -> tuple[list[dict], list[Path], Path, float]:
     base = parse_set(args.set)
+    check_writable(Path(args.out))
     t0 = time.perf_counter()
     rows = run_sweep(kind, args.preset, axes, base, threads=args.threads, chunk=args.chunk, dask=args.dask,
                      quiet=args.quiet)
