@@ -6,7 +6,9 @@ library on whole runs.  Pure Python + NumPy; it does not import the compiled ``_
 Modules, by the blocks of the contract:
 
 * :mod:`.adrc` -- fal, fhan, TD, ESOs (section 1);  :mod:`.plant` -- eq 5, eq 6 (section 2);
-* :mod:`.tracking` -- the tracking controller and Simulation 1 (sections 3, 4);
+* :mod:`.tracking` -- the tracking controller and Simulation 1 (sections 3, 4), with the dispatch on
+  ``control.kind`` (section 7); :mod:`.ladrc` and :mod:`.pid` -- the baseline controllers (section 7);
+  :mod:`.control_steps` -- the steps of section 3 every kind shares;
 * :mod:`.formation` -- relative motion, the pair controller, the link, trajectories, schedule, leader
   failure, and the Simulation-2 loop (section 5); :mod:`.ground_station` -- the station's side;
   :mod:`.receiver` -- the vehicle's side of the link; :mod:`.vehicle` -- one vehicle (true plant, sensors,
@@ -60,7 +62,9 @@ from .formation import (
     to_leader_frame,
 )
 from .ground_station import GroundStation
+from .ladrc import check_ladrc_stability, ladrc_betas, ladrc_params, ladrc_reset, ladrc_step
 from .metrics import collision_count, formation_metrics, ground_violation_at, min_separation
+from .pid import pid_params, pid_reset, pid_step
 from .plant import (
     clamped_squared_speeds,
     gust,
@@ -90,7 +94,10 @@ from .rigid_body import (
 from .rng import GUST, SENSORS, TRUTH, WIND, Stream, derive_seed, mix64, splitmix64_outputs, vehicle_stream, vehicle_stream_key
 from .sensors import Sensors, sensor_params, sensor_std
 from .tracking import (
+    CONTROLLER_KINDS,
     FEEDFORWARD_SIZE,
+    adrc_reset,
+    adrc_step,
     check_observer_stability,
     controller_reset,
     controller_step,
@@ -144,6 +151,18 @@ __all__ = [
     "is_diverged",
     "simulate_tracking",
     "FEEDFORWARD_SIZE",
+    # section 7: the baseline controllers
+    "CONTROLLER_KINDS",
+    "adrc_reset",
+    "adrc_step",
+    "ladrc_params",
+    "ladrc_betas",
+    "check_ladrc_stability",
+    "ladrc_reset",
+    "ladrc_step",
+    "pid_params",
+    "pid_reset",
+    "pid_step",
     "relative_state",
     "relative_rate",
     "formation_f",

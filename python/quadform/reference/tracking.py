@@ -33,37 +33,48 @@ import tomllib
 
 import numpy as np
 
-from .adrc import (
-    eso2_step,
-    eso3_step,
-    eso_spectral_radius_2,
-    eso_spectral_radius_3,
-    td_step,
-    wrap_angle,
+from . import ladrc, pid
+from .adrc import eso2_step, eso3_step, eso_spectral_radius_2, eso_spectral_radius_3, wrap_angle
+from .control_steps import (
+    FEEDFORWARD_SIZE,
+    TILT_DIVERGED,
+    attitude_references,
+    controller_output,
+    g1_transpose,
+    known_input_terms,
+    position_references,
+    reference_memory,
+    split_reference,
+    thrust_and_mixing,
+    tilt_limit_eq25,
 )
-from .plant import clamped_squared_speeds, plant_params
+from .plant import plant_params
 from .truth import world_params
 
 __all__ = [
     "load_scenario",
     "tracking_params",
+    "CONTROLLER_KINDS",
     "check_observer_stability",
     "controller_reset",
     "controller_step",
+    "adrc_reset",
+    "adrc_step",
     "FEEDFORWARD_SIZE",
     "is_diverged",
     "simulate_tracking",
 ]
 
-#: Yaw is the third channel of the attitude TDs; only its TD error is wrapped (section 3, step 5).
-_YAW_WRAP = np.array([False, False, True])
+#: ``control.kind``: the tracking controller of every vehicle (docs/algorithm.md section 7).
+CONTROLLER_KINDS = ("adrc", "ladrc", "pid")
 
-#: Tilt beyond which a vehicle is diverged, and the floor of the thrust denominator (step 7).
-_TILT_DIVERGED = math.radians(80.0)
-_COS_TILT_FLOOR = math.cos(_TILT_DIVERGED)
 
-#: Length of a feed-forward reference ``(p_ref[3], v_ref[3], a_ref[3], psi_ref, r_ref, r_ref')``.
-FEEDFORWARD_SIZE = 12
+def controller_kind(control: dict) -> str:
+    """``control.kind`` of a scenario's ``[control]`` section: "adrc" when absent (section 7's default)."""
+    kind = control.get("kind", "adrc")
+    if not isinstance(kind, str) or kind not in CONTROLLER_KINDS:
+        raise ValueError(f"control.kind must be one of {', '.join(repr(k) for k in CONTROLLER_KINDS)}, got {kind!r}")
+    return kind
 
 
 # --------------------------------------------------------------------------------------------
@@ -100,7 +111,8 @@ def load_scenario(scenario) -> dict:
 def tracking_params(scenario) -> dict:
     """Everything Simulation 1 needs, in SI units and radians, as one plain dict.
 
-    Reads the sections ``sim``, ``plant``, ``control`` (with ``td``, ``outer``, ``inner``),
+    Reads the sections ``sim``, ``plant``, ``control`` (with ``td``, ``outer``, ``inner``, and the section of
+    ``control.kind`` when it is "ladrc" or "pid": ``ladrc``, resp. ``pid``, every field required),
     ``disturbance``, ``initial`` and ``reference`` of a scenario shaped like
     ``presets/tracking_paper.toml``; ``*_deg`` fields are converted to radians.  ``world`` holds the
     truth world of docs/algorithm.md section 6 (``sim.seed``, ``[truth]``, ``[wind]``, ``[sensors]``,
@@ -125,7 +137,13 @@ def tracking_params(scenario) -> dict:
         "outer": {k: float(v) for k, v in control["outer"].items()},
         "inner": {k: float(v) for k, v in control["inner"].items()},
         "world": world_params(sc),
+        "kind": controller_kind(control),
     }
+    # section 7: the baseline's own section, read only when it is selected; no defaults in the reference
+    if params["kind"] == "ladrc":
+        params["ladrc"] = ladrc.ladrc_params(control)
+    elif params["kind"] == "pid":
+        params["pid"] = pid.pid_params(control, params["h"])
 
     state0 = np.zeros(12)
     state0[0:3] = initial.get("position", [0.0, 0.0, 0.0])
@@ -147,7 +165,16 @@ def tracking_params(scenario) -> dict:
 
 
 def check_observer_stability(params: dict) -> dict:
-    """Spectral radii of the linearised observers (docs/algorithm.md section 1); refuse >= 1."""
+    """Spectral radii of the linearised observers (docs/algorithm.md section 1); refuse >= 1.
+
+    Those of the selected ``control.kind``: the ADRC's outer and inner ESOs, the linear ADRC's observers
+    (:func:`.ladrc.check_ladrc_stability`); the PID cascade has none (an empty dict).
+    """
+    kind = params.get("kind", "adrc")
+    if kind == "ladrc":
+        return ladrc.check_ladrc_stability(params)
+    if kind == "pid":
+        return {}
     h = params["h"]
     o, i = params["outer"], params["inner"]
     radii = {
@@ -175,8 +202,50 @@ def check_observer_stability(params: dict) -> dict:
 # --------------------------------------------------------------------------------------------
 
 
-def controller_reset(state0) -> dict:
-    """Initial controller memory (docs/algorithm.md section 3, "Initialisation").
+def controller_reset(state0, params: dict | None = None) -> dict:
+    """Initial memory of the tracking controller of ``params["kind"]`` (docs/algorithm.md sections 3 and 7).
+
+    ``params`` (:func:`tracking_params`) selects the kind; without it, or without ``kind``, the ADRC of
+    section 3 (:func:`adrc_reset`).  "ladrc": :func:`.ladrc.ladrc_reset`; "pid": :func:`.pid.pid_reset`.
+    """
+    kind = "adrc" if params is None else params.get("kind", "adrc")
+    if kind == "ladrc":
+        return ladrc.ladrc_reset(state0)
+    if kind == "pid":
+        return pid.pid_reset(state0)
+    if kind != "adrc":
+        raise ValueError(f"control.kind must be one of {', '.join(repr(k) for k in CONTROLLER_KINDS)}, got {kind!r}")
+    return adrc_reset(state0)
+
+
+def controller_step(memory: dict, state, setpoint, params: dict, eso: bool = True, feedforward=None):
+    """One control period at ``t_k`` of the tracking controller of ``params["kind"]`` (sections 3 and 7).
+
+    ``state`` is the measured state (12,), ``setpoint`` is ``(x_sp, y_sp, z_sp, psi_sp)``.
+    ``feedforward`` (section 5, "The vehicles"), when given, is the received reference
+    ``(p_ref[3], v_ref[3], a_ref[3], psi_ref, r_ref, r_ref')`` (12,); it replaces the position TDs
+    and the yaw TD, and ``setpoint`` is then ignored (may be None).  ``memory`` is that of
+    :func:`controller_reset` with the same ``params``.  The kinds: "adrc" (the default) :func:`adrc_step`;
+    "ladrc" :func:`.ladrc.ladrc_step`; "pid" :func:`.pid.pid_step` (``eso`` has no effect on it).
+    Returns ``(new_memory, out)`` with ``out`` holding ``rotor_speed`` (4,), ``rotor_speed_squared`` (the
+    clamped squares it is the root of), ``wrench`` (the applied ``F, tau_phi, tau_theta, tau_psi``, the
+    nominal forward mixing of the clamped squares), ``wrench_commanded``, ``phi_d``, ``theta_d`` (eq 25),
+    ``U`` (after the tilt limit), ``tilt_limited`` (whether the tilt limit was active) and the references
+    ``position_d``, ``attitude_d`` (and each kind's own diagnostics).
+    """
+    kind = params.get("kind", "adrc")
+    sp, ff = split_reference(setpoint, feedforward)
+    if kind == "adrc":
+        return adrc_step(memory, state, sp, ff, params, eso)
+    if kind == "ladrc":
+        return ladrc.ladrc_step(memory, state, sp, ff, params, eso)
+    if kind == "pid":
+        return pid.pid_step(memory, state, sp, ff, params)
+    raise ValueError(f"control.kind must be one of {', '.join(repr(k) for k in CONTROLLER_KINDS)}, got {kind!r}")
+
+
+def adrc_reset(state0) -> dict:
+    """Initial memory of the ADRC (docs/algorithm.md section 3, "Initialisation").
 
     Every TD starts at the initial value of its signal with zero derivative: the position TDs at
     the measured position, the attitude TDs at the measured angles, the rate TDs at 0.  Every ESO
@@ -185,12 +254,7 @@ def controller_reset(state0) -> dict:
     """
     s = np.asarray(state0, dtype=float)
     return {
-        "pos_td_x1": s[0:3].copy(),
-        "pos_td_x2": np.zeros(3),
-        "att_td_x1": s[6:9].copy(),
-        "att_td_x2": np.zeros(3),
-        "rate_td_x1": np.zeros(3),
-        "rate_td_x2": np.zeros(3),
+        **reference_memory(s),
         "outer_z1": s[3:5].copy(),
         "outer_z2": np.zeros(2),
         "inner_z1": s[[2, 6, 7, 8]].copy(),
@@ -199,37 +263,22 @@ def controller_reset(state0) -> dict:
     }
 
 
-def controller_step(memory: dict, state, setpoint, params: dict, eso: bool = True, feedforward=None):
-    """One control period at ``t_k`` (docs/algorithm.md section 3, steps 1-9).
+def adrc_step(memory: dict, state, sp, ff, params: dict, eso: bool = True):
+    """One control period of the paper's ADRC at ``t_k`` (docs/algorithm.md section 3, steps 1-9).
 
-    ``state`` is the measured state (12,), ``setpoint`` is ``(x_sp, y_sp, z_sp, psi_sp)``.
-    ``feedforward`` (section 5, "The vehicles"), when given, is the received reference
-    ``(p_ref[3], v_ref[3], a_ref[3], psi_ref, r_ref, r_ref')`` (12,); it replaces the position TDs
-    and the yaw TD, and ``setpoint`` is then ignored (may be None).  The attitude TDs on
-    ``phi_d, theta_d`` are stepped in both modes; in feed-forward mode the yaw TDs are still stepped
-    (on ``psi_ref``) but their output is not used.
-    Returns ``(new_memory, out)`` with ``out`` holding ``rotor_speed`` (4,), ``rotor_speed_squared`` (the
-    clamped squares it is the root of), ``wrench`` (the applied ``F, tau_phi, tau_theta, tau_psi``, the
-    nominal forward mixing of the clamped squares), ``wrench_commanded``, ``phi_d``, ``theta_d`` (eq 25) and
-    the arranged references.
+    ``sp``, ``ff``: :func:`.control_steps.split_reference` (``ff`` None in setpoint mode).  The attitude TDs
+    on ``phi_d, theta_d`` are stepped in both modes; in feed-forward mode the yaw TDs are still stepped (on
+    ``psi_ref``) but their output is not used.  Returns ``(new_memory, out)`` (:func:`controller_step`).
     """
     pp = params["plant"]
-    td, outer, inner = params["td"], params["outer"], params["inner"]
-    h, h0 = params["h"], td["h0"]
-    m, g = pp["m"], pp["g"]
+    outer, inner = params["outer"], params["inner"]
+    h = params["h"]
+    g = pp["g"]
     Ix, Iy, Iz = pp["Ix"], pp["Iy"], pp["Iz"]
 
     s = np.asarray(state, dtype=float)
     x, y, z, u, v, w, phi, theta, psi, p, q, r = (float(c) for c in s)
     new = {key: value.copy() for key, value in memory.items()}
-    if feedforward is None:
-        sp = np.asarray(setpoint, dtype=float)
-        ff = None
-    else:
-        ff = np.asarray(feedforward, dtype=float)
-        if ff.shape != (FEEDFORWARD_SIZE,):
-            raise ValueError(f"feedforward must have {FEEDFORWARD_SIZE} numbers, got shape {ff.shape}")
-        sp = np.array([ff[0], ff[1], ff[2], ff[9]])
 
     # Disturbance estimates from the previous step (predictor form, step 9); zero without ESO.
     if eso:
@@ -238,27 +287,16 @@ def controller_step(memory: dict, state, setpoint, params: dict, eso: bool = Tru
     else:
         zx2 = zy2 = sigma_z = sigma_phi = sigma_theta = sigma_psi = 0.0
 
-    # 1. Position references: TDs of eq 11 (Table 1: r_xy for x, y; r_z for z), or, in
-    #    feed-forward mode, the received p_ref, v_ref, a_ref (the TDs are bypassed; their memory is
-    #    set to the packet so that it stays meaningful).
-    if ff is None:
-        r_pos = np.array([td["r_xy"], td["r_xy"], td["r_z"]])
-        new["pos_td_x1"], new["pos_td_x2"], pos_dd = td_step(
-            memory["pos_td_x1"], memory["pos_td_x2"], sp[0:3], r_pos, h0, h
-        )
-    else:
-        new["pos_td_x1"], new["pos_td_x2"], pos_dd = ff[0:3].copy(), ff[3:6].copy(), ff[6:9].copy()
-    x_d, y_d, z_d = new["pos_td_x1"]
-    x_d1, y_d1, z_d1 = new["pos_td_x2"]
-    x_d2, y_d2, z_d2 = pos_dd
+    # 1. Position references: TDs of eq 11 (Table 1: r_xy for x, y; r_z for z), or the fed-forward ones.
+    pos_d, pos_d1, pos_d2 = position_references(memory, new, sp, ff, params)
+    x_d, y_d, z_d = pos_d
+    x_d1, y_d1, z_d1 = pos_d1
+    x_d2, y_d2, z_d2 = pos_d2
 
     # 2. Outer loop, dynamic inversion (eq 24) with G1(psi) of eq 22, G1^-1 = G1^T.
     nu_x = x_d2 - outer["k_x1"] * (u - x_d1) - outer["k_x2"] * (x - x_d)
     nu_y = y_d2 - outer["k_y1"] * (v - y_d1) - outer["k_y2"] * (y - y_d)
-    s_psi, c_psi = math.sin(psi), math.cos(psi)
-    a_x, a_y = nu_x - zx2, nu_y - zy2
-    U1 = s_psi * a_x - c_psi * a_y
-    U2 = c_psi * a_x + s_psi * a_y
+    U1, U2 = g1_transpose(psi, nu_x - zx2, nu_y - zy2)
 
     # 3. Altitude, back-stepping (eq 29-31, erratum 6): w_d is the virtual control of eq 29.
     e1_z = z - z_d
@@ -266,30 +304,10 @@ def controller_step(memory: dict, state, setpoint, params: dict, eso: bool = Tru
     a_z = g - sigma_z + z_d2 - e1_z - inner["k_z1"] * (w - z_d1) - inner["k_z2"] * (w - w_d)
 
     # 4. Tilt limit and the thrust used in eq 25 (erratum 7): F_att realises (U1, U2, a_att).
-    a_att = max(a_z, 0.1 * g)
-    u_norm = math.hypot(U1, U2)
-    u_limit = a_att * math.tan(params["tilt_max"])
-    if u_norm > u_limit:
-        U1, U2 = U1 * u_limit / u_norm, U2 * u_limit / u_norm
-    F_att = m * math.sqrt(U1 * U1 + U2 * U2 + a_att * a_att)
-    phi_d = math.asin(min(1.0, max(-1.0, m * U1 / F_att)))
-    theta_d = math.asin(min(1.0, max(-1.0, m * U2 / math.sqrt(F_att * F_att - (m * U1) ** 2))))
+    U1, U2, phi_d, theta_d, limited = tilt_limit_eq25(U1, U2, a_z, params)
 
     # 5. Attitude references: TD_xi on the angle, then TD_omega on the rate TD_xi just produced.
-    angle_sp = np.array([phi_d, theta_d, sp[3]])
-    new["att_td_x1"], new["att_td_x2"], _ = td_step(
-        memory["att_td_x1"], memory["att_td_x2"], angle_sp, td["r_xi"], h0, h, wrap=_YAW_WRAP
-    )
-    new["rate_td_x1"], new["rate_td_x2"], _ = td_step(
-        memory["rate_td_x1"], memory["rate_td_x2"], new["att_td_x2"], td["r_omega"], h0, h
-    )
-    ang_d = new["att_td_x1"]
-    ang_d1 = new["att_td_x2"]
-    ang_d2 = new["rate_td_x2"]
-    if ff is not None:
-        # Feed-forward mode: the yaw TD is bypassed by the packet's psi_ref, r_ref, r_ref'.
-        ang_d, ang_d1, ang_d2 = ang_d.copy(), ang_d1.copy(), ang_d2.copy()
-        ang_d[2], ang_d1[2], ang_d2[2] = ff[9], ff[10], ff[11]
+    ang_d, ang_d1, ang_d2 = attitude_references(memory, new, phi_d, theta_d, sp, ff, params)
 
     # 6. Attitude, back-stepping (eq 29-31): e1 = angle - a_d, rate_d = -k1 e1 + a_d'; the yaw
     #    channel's r_d clamped to +-yaw_rate_max (not in the paper).
@@ -316,36 +334,19 @@ def controller_step(memory: dict, state, setpoint, params: dict, eso: bool = Tru
         psi, r, 2, inner["k_psi1"], inner["k_psi2"], Iz, (Iy - Ix) / Iz * p * q, sigma_psi, wrap=True
     )
 
-    # 7. Thrust (eq 31, first row, erratum 3), with the measured angles.
-    tilt_cos = max(math.cos(theta) * math.cos(phi), _COS_TILT_FLOOR)
-    force = m * a_z / tilt_cos
-
-    # 8. Mixing (inverse of eq 6, erratum 1) with the rotor limits; applied = forward mixing.
-    wrench_cmd = np.array([force, tau_phi, tau_theta, tau_psi])
-    squared = clamped_squared_speeds(wrench_cmd, pp)
-    rotor_speed = np.sqrt(squared)
-    wrench = pp["mixing"] @ squared
-    F_a, tau_phi_a, tau_theta_a, tau_psi_a = (float(c) for c in wrench)
+    # 7-8. Thrust (eq 31, first row, erratum 3) with the measured angles; mixing (inverse of eq 6,
+    #      erratum 1) with the rotor limits; applied = forward mixing.
+    mixed = thrust_and_mixing(a_z, tau_phi, tau_theta, tau_psi, phi, theta, params)
 
     # 9. Observers, fed the measurement at t_k and the input actually applied.
     if eso:
+        b_outer, b_inner = known_input_terms(s, mixed["wrench"], params)
         # Outer ESOs (eq 23, erratum 2), with eq 21 on the applied thrust and measured attitude.
-        U1a = F_a * math.sin(phi) / m
-        U2a = F_a * math.sin(theta) * math.cos(phi) / m
-        b_outer = np.array([s_psi * U1a + c_psi * U2a, -c_psi * U1a + s_psi * U2a])
         new["outer_z1"], new["outer_z2"] = eso2_step(
             memory["outer_z1"], memory["outer_z2"], np.array([u, v]), b_outer,
             outer["beta_01"], outer["beta_02"], outer["alpha"], outer["delta"], h,
         )
         # Inner ESOs (eq 27 with the model of eq 26; erratum 3: z input gain cos th cos ph / m).
-        b_inner = np.array(
-            [
-                -g + math.cos(theta) * math.cos(phi) * F_a / m,
-                (Iy - Iz) / Ix * q * r + tau_phi_a / Ix,
-                (Iz - Ix) / Iy * p * r + tau_theta_a / Iy,
-                (Ix - Iy) / Iz * p * q + tau_psi_a / Iz,
-            ]
-        )
         new["inner_z1"], new["inner_z2"], new["inner_z3"] = eso3_step(
             memory["inner_z1"], memory["inner_z2"], memory["inner_z3"],
             np.array([z, phi, theta, psi]), b_inner,
@@ -353,17 +354,7 @@ def controller_step(memory: dict, state, setpoint, params: dict, eso: bool = Tru
             inner["alpha_1"], inner["alpha_2"], inner["delta"], h,
         )
 
-    out = {
-        "rotor_speed": rotor_speed,
-        "rotor_speed_squared": squared,
-        "wrench": wrench,
-        "wrench_commanded": wrench_cmd,
-        "phi_d": phi_d,
-        "theta_d": theta_d,
-        "position_d": np.array([x_d, y_d, z_d]),
-        "attitude_d": ang_d.copy(),
-        "U": np.array([U1, U2]),
-    }
+    out = controller_output(mixed, phi_d, theta_d, pos_d, ang_d, U1, U2, tilt_limited=limited)
     return new, out
 
 
@@ -381,7 +372,7 @@ def is_diverged(state) -> bool:
     if not np.all(np.isfinite(s)):
         return True
     tilt = math.acos(min(1.0, max(-1.0, math.cos(s[6]) * math.cos(s[7]))))
-    return tilt > _TILT_DIVERGED or float(np.linalg.norm(s[0:3])) > 1000.0
+    return tilt > TILT_DIVERGED or float(np.linalg.norm(s[0:3])) > 1000.0
 
 
 def simulate_tracking(scenario, eso: bool = True) -> dict:

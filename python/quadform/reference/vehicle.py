@@ -6,7 +6,8 @@ into a feed-forward reference.  Per control period, in the order of section 6 ("
 
 1. :meth:`Vehicle.measure` -- the sensors measure the true state (:class:`~.sensors.Sensors`);
 2. (formation) the ground station and the link, then :meth:`Vehicle.setpoint` -- the receiver's reference;
-3. :meth:`Vehicle.control` -- the tracking controller of section 3 steps on the *measurement*;
+3. :meth:`Vehicle.control` -- the tracking controller (section 3, or the baseline of ``control.kind``,
+   section 7) steps on the *measurement*;
 4. :meth:`Vehicle.advance` -- the period's wind is taken (:class:`~.wind.Wind`), the true plant is
    integrated with the rotor command held through the motors, the vehicle's own gust and its drag
    (:class:`~.truth.TruePlant`).
@@ -50,7 +51,7 @@ class Vehicle:
         self.plant = TruePlant(true, state0, phase)
         self.wind = Wind(world["wind"], self.h, vehicle_stream(seed, index, WIND))
         self.sensors = Sensors(world["sensors"], vehicle_stream(seed, index, SENSORS))
-        self.memory = controller_reset(self.plant.state)
+        self.memory = controller_reset(self.plant.state, tracking)  # of control.kind (section 7)
         self.receiver = receiver
         self.measured = self.plant.state.copy()
         self.out: dict | None = None
@@ -74,7 +75,7 @@ class Vehicle:
         return self.receiver.setpoint(k, t_k, self.measured)
 
     def control(self, setpoint=None, feedforward=None) -> dict:
-        """Step 4: the tracking controller of section 3 on the measurement; returns its output."""
+        """Step 4: the tracking controller of ``control.kind`` (sections 3, 7) on the measurement; its output."""
         self.memory, self.out = controller_step(
             self.memory, self.measured, setpoint, self.tracking, eso=self.eso, feedforward=feedforward
         )
