@@ -10,6 +10,11 @@ The controller is plain functions on a dict of NumPy arrays (its memory, made by
 * position TDs: x, y, z;           attitude TDs (``r_xi``) and rate TDs (``r_omega``): phi, theta, psi;
 * outer ESOs (eq 23): u, v;         inner ESOs (eq 27): z, phi, theta, psi.
 
+``control.kind`` (docs/algorithm.md section 7) selects the controller :func:`controller_reset` and
+:func:`controller_step` run, and so what every :class:`~.vehicle.Vehicle` of both simulations flies: "adrc"
+(the default; :func:`adrc_reset`, :func:`adrc_step`, the paper's controller above), "ladrc" (:mod:`.ladrc`) or
+"pid" (:mod:`.pid`).  The steps the kinds share are written once, in :mod:`.control_steps`.
+
 Two reference modes (docs/algorithm.md sections 3 and 5):
 
 * setpoint mode (Simulation 1): ``setpoint = (x_sp, y_sp, z_sp, psi_sp)`` is arranged by the position
