@@ -47,15 +47,59 @@ void bind_control(py::module_& m) {
       .def_readwrite("beta_2", &I::beta_2)
       .def_readwrite("beta_3", &I::beta_3);
 
+  using L = LadrcParams<double>;
+  py::class_<L>(m, "LadrcParams",
+                "Linear ADRC (Gao 2003) bandwidths [rad/s], all (0, inf) (section `control.ladrc`; docs/algorithm.md "
+                "section 7). Observers: beta = (3 w_o, 3 w_o^2, w_o^3), stable for h w_o < 2; laws: kp = w_c^2, "
+                "kd = 2 w_c.")
+      .def(py::init<>())
+      .def_readwrite("omega_c_xy", &L::omega_c_xy, "[rad/s] x, y controller bandwidth")
+      .def_readwrite("omega_o_xy", &L::omega_o_xy, "[rad/s] x, y observer bandwidth")
+      .def_readwrite("omega_c_z", &L::omega_c_z, "[rad/s] altitude controller bandwidth")
+      .def_readwrite("omega_o_z", &L::omega_o_z, "[rad/s] altitude observer bandwidth")
+      .def_readwrite("omega_c_att", &L::omega_c_att, "[rad/s] phi, theta controller bandwidth")
+      .def_readwrite("omega_o_att", &L::omega_o_att, "[rad/s] phi, theta observer bandwidth")
+      .def_readwrite("omega_c_psi", &L::omega_c_psi, "[rad/s] psi controller bandwidth")
+      .def_readwrite("omega_o_psi", &L::omega_o_psi, "[rad/s] psi observer bandwidth");
+
+  using P = PidParams<double>;
+  py::class_<P>(m, "PidParams",
+                "PX4-style cascade: position P, velocity PID, attitude P, rate PID (section `control.pid`; "
+                "docs/algorithm.md section 7).")
+      .def(py::init<>())
+      .def_readwrite("kp_pos_xy", &P::kp_pos_xy, "[1/s] position P, x and y, (0, inf)")
+      .def_readwrite("kp_pos_z", &P::kp_pos_z, "[1/s] position P, z, (0, inf)")
+      .def_readwrite("kp_vel_xy", &P::kp_vel_xy, "[1/s] velocity P, x and y, (0, inf)")
+      .def_readwrite("kp_vel_z", &P::kp_vel_z, "[1/s] velocity P, z, (0, inf)")
+      .def_readwrite("ki_vel_xy", &P::ki_vel_xy, "[1/s^2] velocity I, x and y, [0, inf)")
+      .def_readwrite("ki_vel_z", &P::ki_vel_z, "[1/s^2] velocity I, z, [0, inf)")
+      .def_readwrite("kd_vel_xy", &P::kd_vel_xy, "[1] velocity D on the measurement, x and y, [0, inf)")
+      .def_readwrite("kd_vel_z", &P::kd_vel_z, "[1] velocity D on the measurement, z, [0, inf)")
+      .def_readwrite("vel_int_max", &P::vel_int_max, "[m/s^2] velocity integrator limit, [0, inf)")
+      .def_readwrite("kp_att", &P::kp_att, "[1/s] attitude P, phi and theta, (0, inf)")
+      .def_readwrite("kp_yaw", &P::kp_yaw, "[1/s] attitude P, psi, (0, inf)")
+      .def_readwrite("rate_max_deg", &P::rate_max_deg, "[deg/s] phi, theta rate setpoint limit, (0, inf]")
+      .def_readwrite("kp_rate_rp", &P::kp_rate_rp, "[1/s] rate P, p and q, (0, inf)")
+      .def_readwrite("kp_rate_yaw", &P::kp_rate_yaw, "[1/s] rate P, r, (0, inf)")
+      .def_readwrite("ki_rate_rp", &P::ki_rate_rp, "[1/s^2] rate I, p and q, [0, inf)")
+      .def_readwrite("ki_rate_yaw", &P::ki_rate_yaw, "[1/s^2] rate I, r, [0, inf)")
+      .def_readwrite("kd_rate_rp", &P::kd_rate_rp, "[1] rate D on the measurement, p and q, [0, inf)")
+      .def_readwrite("kd_rate_yaw", &P::kd_rate_yaw, "[1] rate D on the measurement, r, [0, inf)")
+      .def_readwrite("rate_int_max", &P::rate_int_max, "[rad/s^2] rate integrator limit, [0, inf)")
+      .def_readwrite("d_cutoff_hz", &P::d_cutoff_hz, "[Hz] low-pass cut-off of every D term, (0, inf)");
+
   using C = TrackingControllerParams<double>;
   py::class_<C>(m, "TrackingControllerParams", "Section `control` of a scenario.")
       .def(py::init<>())
-      .def_readwrite("eso", &C::eso, "Use the ESO estimates (the paper's with/without ESO).")
+      .def_readwrite("kind", &C::kind, "\"adrc\" (the paper's) | \"ladrc\" | \"pid\" (docs/algorithm.md section 7)")
+      .def_readwrite("eso", &C::eso, "Use the ESO estimates (the paper's with/without ESO); no effect on pid.")
       .def_readwrite("tilt_max_deg", &C::tilt_max_deg, "[deg] commanded tilt limit, (0, 90)")
       .def_readwrite("yaw_rate_max_deg", &C::yaw_rate_max_deg, "[deg/s] yaw-rate reference limit, (0, inf]")
       .def_readwrite("td", &C::td)
       .def_readwrite("outer", &C::outer)
-      .def_readwrite("inner", &C::inner);
+      .def_readwrite("inner", &C::inner)
+      .def_readwrite("ladrc", &C::ladrc)
+      .def_readwrite("pid", &C::pid);
 
   py::class_<TrackingSetpoint<double>>(m, "TrackingSetpoint")
       .def(py::init<>())
@@ -91,13 +135,11 @@ control_period : float
       .def("reset", &TrackingController<double>::reset, py::arg("state"))
       .def("step", &TrackingController<double>::step, py::arg("state"), py::arg("setpoint"),
            "One control period; never raises. A non-finite input gives valid=False and the hover command.")
-      .def_property_readonly("outer_disturbance",
-                             [](const TrackingController<double>& c) { return c.outer().disturbance(); })
-      .def_property_readonly("inner_disturbance", [](const TrackingController<double>& c) {
-        Wrench<double> d;
-        for (int i = 0; i < 4; ++i) d(i) = c.inner().eso(static_cast<InnerLoop<double>::Channel>(i)).z3();
-        return d;
-      });
+      .def_property_readonly("kind", [](const TrackingController<double>& c) { return c.params().kind; })
+      .def_property_readonly("outer_disturbance", &TrackingController<double>::outer_disturbance,
+                             "[m/s^2] estimated disturbance on (u', v'); zero for pid")
+      .def_property_readonly("inner_disturbance", &TrackingController<double>::inner_disturbance,
+                             "estimated disturbance on (z'', phi'', theta'', psi''); zero for pid");
 }
 
 }  // namespace bindings

@@ -174,3 +174,145 @@ TEST(TrackingController, RefusesBadConfigurationByName) {
   ASSERT_TRUE(err);
   EXPECT_EQ(err->field, "plant.inertia_x");
 }
+
+// ---------------------------------------------------------------------------------------------------------------
+// The baselines of docs/algorithm.md section 7: linear ADRC (control.kind = "ladrc") and the PX4-style cascade
+// ("pid"), through the same controller, references, eq 25, thrust and mixing.
+
+namespace {
+qf::TrackingControllerParamsd with_kind(const std::string& kind) {
+  qf::TrackingControllerParamsd p;
+  p.kind = kind;
+  p.td.r_xi = 10.0;  // the tuned attitude TDs (the paper's r_xi = 1 lags every loop into oscillation)
+  p.td.r_omega = 20.0;
+  return p;
+}
+}  // namespace
+
+TEST(Baselines, RefuseAnUnknownKindAndAnUnstableObserverByName) {
+  qf::TrackingControllerd ctrl;
+  qf::QuadrotorParamsd plant;
+  auto p = with_kind("lqr");
+  auto err = ctrl.configure(plant, p, 0.01);
+  ASSERT_TRUE(err);
+  EXPECT_EQ(err->field, "control.kind");
+  EXPECT_NE(err->message.find("\"adrc\", \"ladrc\", \"pid\""), std::string::npos) << err->message;
+  p = with_kind("ladrc");
+  p.ladrc.omega_o_att = 210.0;  // h w_o = 2.1: the Euler observer's poles 1 - h w_o leave the unit disc
+  err = ctrl.configure(plant, p, 0.01);
+  ASSERT_TRUE(err);
+  EXPECT_EQ(err->field, "control.ladrc.omega_o_att");
+  EXPECT_NE(err->message.find("(0, 200)"), std::string::npos) << err->message;
+  p.ladrc.omega_o_att = 190.0;
+  EXPECT_FALSE(ctrl.configure(plant, p, 0.01));
+  p = with_kind("pid");
+  p.pid.ki_vel_xy = -0.1;
+  err = ctrl.configure(plant, p, 0.01);
+  ASSERT_TRUE(err);
+  EXPECT_EQ(err->field, "control.pid.ki_vel_xy");
+  p.pid.ki_vel_xy = 0.0;  // an I gain may be zero, a P gain may not
+  p.pid.kp_att = 0.0;
+  err = ctrl.configure(plant, p, 0.01);
+  ASSERT_TRUE(err);
+  EXPECT_EQ(err->field, "control.pid.kp_att");
+}
+
+// Each kind flies from the ground to the setpoint of Simulation 1 and holds it; the heavier true vehicle (1.2 kg
+// for a 1 kg model) is what the linear ESO and the PID's integrator must find.
+TEST_F(ControllerFixture, EveryKindReachesAndHoldsTheSetpointOfAHeavierVehicle) {
+  qf::QuadrotorParamsd heavier = plant;
+  heavier.mass = 1.2;
+  for (const char* kind : {"adrc", "ladrc", "pid"}) {
+    SCOPED_TRACE(kind);
+    params = with_kind(kind);
+    params.td.r_xy = 0.5;
+    s = State::Zero();
+    sp.position << 3.0, 2.0, 2.0;
+    sp.yaw = qf::deg_to_rad(10.0);
+    ASSERT_FALSE(ctrl.configure(plant, params, 0.01));
+    ctrl.reset(s);
+    run_controller(40.0, heavier);
+    EXPECT_LT((s.head<3>() - sp.position).norm(), 2e-3);
+    EXPECT_NEAR(s(qf::kPsi), sp.yaw, 1e-3);
+  }
+  // The linear ESO's z3 is the unmodelled -0.2 g of the altitude channel (w' = F / 1.0 - g vs the truth 0).
+  EXPECT_EQ(ctrl.kind(), qf::ControlKind::kPid);
+  params = with_kind("ladrc");
+  s = State::Zero();
+  s(qf::kZ) = 1.0;
+  sp.position << 0.0, 0.0, 1.0;
+  sp.yaw = 0.0;
+  ASSERT_FALSE(ctrl.configure(plant, params, 0.01));
+  ctrl.reset(s);
+  run_controller(20.0, heavier);
+  EXPECT_NEAR(ctrl.inner_disturbance()(0), -0.2 * 9.81, 1e-3);
+  EXPECT_NEAR(ctrl.ladrc().eso(qf::LinearAdrc<double>::kChZ).z3(), -0.2 * 9.81, 1e-3);
+}
+
+// Without its ESOs the linear ADRC is a PD law on the measurement: the heavier vehicle sags below the setpoint
+// by its unmodelled 0.2 g over kp = omega_c_z^2 (the ESO removes it, above).
+TEST_F(ControllerFixture, LinearAdrcWithoutEsoIsAPdLawOnTheMeasurement) {
+  qf::QuadrotorParamsd heavier = plant;
+  heavier.mass = 1.2;
+  params = with_kind("ladrc");
+  params.eso = false;
+  s(qf::kZ) = 1.0;
+  sp.position << 0.0, 0.0, 1.0;
+  ASSERT_FALSE(ctrl.configure(plant, params, 0.01));
+  ctrl.reset(s);
+  run_controller(20.0, heavier);
+  // Steady state: F = 1.0 kg (g + kp e) must hold up 1.2 kg, so e = 0.2 g / kp.
+  const double kp = params.ladrc.omega_c_z * params.ladrc.omega_c_z;
+  EXPECT_NEAR(1.0 - s(qf::kZ), 0.2 * 9.81 / kp, 1e-4);
+}
+
+// Conditional integration: while the tilt limit holds the command (a 100 m step), the velocity integrators do
+// not move; once it no longer does, they do.
+TEST_F(ControllerFixture, PidVelocityIntegratorIsHeldWhileTheTiltLimitActs) {
+  params = with_kind("pid");
+  params.tilt_max_deg = 20.0;
+  params.td.r_xy = 100.0;  // a near-step reference
+  sp.position << 100.0, 0.0, 0.0;
+  ASSERT_FALSE(ctrl.configure(plant, params, 0.01));
+  ctrl.reset(s);
+  const qf::Quadrotord quad(plant);
+  int limited = 0;
+  for (int k = 0; k < 100; ++k) {
+    const auto out = ctrl.step(s, sp);
+    ASSERT_TRUE(out.valid);
+    limited += out.saturated ? 1 : 0;
+    EXPECT_EQ(ctrl.pid().velocity_integrator()(0), 0.0) << "step " << k;
+    quad.integrate(s, out.rotor_speed, 0.01 * k, 0.01, 1, kCalm);
+  }
+  EXPECT_EQ(limited, 100);
+  s.tail<9>().setZero();  // at rest where it got to, a small step: no limit, so it integrates
+  sp.position = s.head<3>() + qf::Vector3<double>(0.05, 0.0, 0.0);
+  params.td.r_xy = 0.5;
+  ASSERT_FALSE(ctrl.configure(plant, params, 0.01));
+  ctrl.reset(s);
+  for (int k = 0; k < 50; ++k) quad.integrate(s, ctrl.step(s, sp).rotor_speed, 0.01 * k, 0.01, 1, kCalm);
+  EXPECT_GT(std::abs(ctrl.pid().velocity_integrator()(0)), 1e-4);
+}
+
+// The safe command for a non-finite input, for every kind; the state is left as it was.
+TEST_F(ControllerFixture, EveryKindGivesTheSafeCommandForANonFiniteInput) {
+  for (const char* kind : {"ladrc", "pid"}) {
+    SCOPED_TRACE(kind);
+    params = with_kind(kind);
+    s = State::Zero();
+    s(qf::kZ) = 1.0;
+    sp.position << 0.0, 0.0, 1.0;
+    ASSERT_FALSE(ctrl.configure(plant, params, 0.01));
+    ctrl.reset(s);
+    const auto first = ctrl.step(s, sp);
+    ASSERT_TRUE(first.valid);
+    ctrl.reset(s);
+    State bad = s;
+    bad(qf::kV) = NAN;
+    const auto out = ctrl.step(bad, sp);
+    EXPECT_FALSE(out.valid);
+    EXPECT_NEAR(out.rotor_speed(0), plant.hover_rotor_speed(), 1e-9);
+    const auto again = ctrl.step(s, sp);  // as if the bad sample had never come
+    EXPECT_EQ(again.rotor_speed, first.rotor_speed);
+  }
+}

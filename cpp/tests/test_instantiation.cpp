@@ -22,6 +22,10 @@ namespace quadform {
   template class InnerLoop<S>;                 \
   template class PositionArranger<S>;          \
   template class AttitudeArranger<S>;          \
+  template struct LadrcParams<S>;              \
+  template class LinearAdrc<S>;                \
+  template struct PidParams<S>;                \
+  template class PidCascade<S>;                \
   template struct TrackingControllerParams<S>; \
   template class TrackingController<S>;        \
   template struct TrackingScenario<S>;         \
@@ -49,4 +53,14 @@ TEST(Instantiation, FloatControllerHoldsHover) {
   const auto rec = quadform::simulate_tracking(sc);
   EXPECT_FALSE(rec.diverged);
   EXPECT_LT(rec.state.row(rec.rows - 1).head<3>().norm(), 1e-3f);
+  for (const char* kind : {"ladrc", "pid"}) {  // the baselines fly in float too
+    sc.control.kind = kind;
+    sc.control.td.r_xi = 10.0f;  // the tuned attitude TDs, as the baselines' gains assume
+    sc.control.td.r_omega = 20.0f;
+    sc.sim.duration = 15.0f;
+    sc.reference.position << 0.5f, 0.0f, 0.5f;
+    const auto r = quadform::simulate_tracking(sc);
+    EXPECT_FALSE(r.diverged) << kind;
+    EXPECT_LT((r.state.row(r.rows - 1).head<3>().transpose() - sc.reference.position).norm(), 0.05f) << kind;
+  }
 }

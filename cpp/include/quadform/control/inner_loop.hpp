@@ -75,12 +75,23 @@ class InnerLoop {
   /// gain is cos(theta) cos(phi) / m; the paper prints it inverted).
   void update_observers(const State12<Scalar>& s, const detail::AttitudeTrig<Scalar>& trig,
                         const Wrench<Scalar>& applied) noexcept {
-    const Scalar ix = plant_.inertia_x, iy = plant_.inertia_y, iz = plant_.inertia_z;
+    const Wrench<Scalar> b = known_inputs(s, trig, applied, plant_);
+    eso_[kChZ].step(s(kZ), b(0));
+    eso_[kChPhi].step(s(kPhi), b(1));
+    eso_[kChTheta].step(s(kTheta), b(2));
+    eso_[kChPsi].step(s(kPsi), b(3));
+  }
+
+  /// The known input terms of the z, phi, theta, psi observers (eq 26-27, erratum 3): the modelled part of each
+  /// output's second derivative on the applied wrench and the measured state (also the linear ADRC's, section 7).
+  static Wrench<Scalar> known_inputs(const State12<Scalar>& s, const detail::AttitudeTrig<Scalar>& trig,
+                                     const Wrench<Scalar>& applied, const QuadrotorParams<Scalar>& plant) noexcept {
+    const Scalar ix = plant.inertia_x, iy = plant.inertia_y, iz = plant.inertia_z;
     const Scalar p = s(kP), q = s(kQ), r = s(kR);
-    eso_[kChZ].step(s(kZ), -plant_.gravity + trig.tilt_cos() * applied(0) / plant_.mass);
-    eso_[kChPhi].step(s(kPhi), (iy - iz) / ix * q * r + applied(1) / ix);
-    eso_[kChTheta].step(s(kTheta), (iz - ix) / iy * p * r + applied(2) / iy);
-    eso_[kChPsi].step(s(kPsi), (ix - iy) / iz * p * q + applied(3) / iz);
+    Wrench<Scalar> b;
+    b << -plant.gravity + trig.tilt_cos() * applied(0) / plant.mass, (iy - iz) / ix * q * r + applied(1) / ix,
+        (iz - ix) / iy * p * r + applied(2) / iy, (ix - iy) / iz * p * q + applied(3) / iz;
+    return b;
   }
 
   const Eso3<Scalar>& eso(Channel ch) const noexcept { return eso_[ch]; }

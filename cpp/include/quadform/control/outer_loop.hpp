@@ -52,11 +52,17 @@ class OuterLoop {
     return g1(trig.spsi, trig.cpsi).transpose() * nu;
   }
 
-  /// Eq 23 for x and y, fed the measured velocity and eq 21 evaluated on the applied thrust and measured attitude.
+  /// The known input of the x and y observers: eq 21 evaluated on the applied thrust and the measured attitude,
+  /// rotated by G1 (docs/algorithm.md section 3, step 9; also the linear ADRC's, section 7).
+  static Vector2 known_input(const detail::AttitudeTrig<Scalar>& trig, Scalar applied_thrust, Scalar mass) noexcept {
+    const Vector2 u_applied(applied_thrust * trig.sphi / mass, applied_thrust * trig.sth * trig.cphi / mass);
+    return g1(trig.spsi, trig.cpsi) * u_applied;
+  }
+
+  /// Eq 23 for x and y, fed the measured velocity and the known input.
   void update_observers(const State12<Scalar>& s, const detail::AttitudeTrig<Scalar>& trig, Scalar applied_thrust,
                         Scalar mass) noexcept {
-    const Vector2 u_applied(applied_thrust * trig.sphi / mass, applied_thrust * trig.sth * trig.cphi / mass);
-    const Vector2 b = g1(trig.spsi, trig.cpsi) * u_applied;
+    const Vector2 b = known_input(trig, applied_thrust, mass);
     eso_x_.step(s(kU), b(0));
     eso_y_.step(s(kV), b(1));
   }

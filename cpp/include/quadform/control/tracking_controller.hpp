@@ -1,5 +1,7 @@
 // The trajectory tracking controller of one vehicle (paper Section IV): TD-arranged references, DI outer
 // loop with ESOs, desired attitude (eq 25), back-stepping inner loop with ESOs, saturated rotor mixing.
+// `control.kind` swaps the feedback for a baseline (docs/algorithm.md section 7: linear ADRC, PX4-style PID);
+// references, eq 25, thrust and mixing are this file's for every kind.
 #pragma once
 
 #include <algorithm>
@@ -7,7 +9,9 @@
 
 #include "quadform/control/desired_attitude.hpp"
 #include "quadform/control/inner_loop.hpp"
+#include "quadform/control/ladrc.hpp"
 #include "quadform/control/outer_loop.hpp"
+#include "quadform/control/pid.hpp"
 #include "quadform/control/reference_arranger.hpp"
 #include "quadform/control/tracking_params.hpp"
 #include "quadform/detail/math.hpp"
@@ -75,6 +79,9 @@ class TrackingController {
     attitudes_.configure(p.td, h);
     outer_.configure(p.outer, h);
     inner_.configure(p.inner, plant, h, deg_to_rad(p.yaw_rate_max_deg));
+    kind_ = p.control_kind();
+    ladrc_.configure(p.ladrc, plant, h);
+    pid_.configure(p.pid, plant, h, deg_to_rad(p.yaw_rate_max_deg));
     return std::nullopt;
   }
 
@@ -84,6 +91,8 @@ class TrackingController {
     attitudes_.reset(s);
     outer_.reset(s);
     inner_.reset(s);
+    ladrc_.reset(s);
+    pid_.reset(s);
   }
 
   /// One control period (docs/algorithm.md section 3, steps 1-9). Never throws; a non-finite state or
@@ -97,23 +106,49 @@ class TrackingController {
     }
     const bool eso = p_.eso;
     const detail::AttitudeTrig<Scalar> trig(s);
-    // 1-2. Position references (arranged by the TDs, or fed forward) and the DI outer loop (eq 24).
+    // 1-2. Position references (arranged by the TDs, or fed forward) and the horizontal virtual control: the
+    //      DI outer loop (eq 24), the linear ADRC's or the PID's acceleration command (section 7).
     if (sp.feedforward) {
       positions_.set(sp.position, sp.velocity, sp.acceleration);
     } else {
       positions_.step(sp.position);
     }
-    const auto u = outer_.virtual_control(s, trig, positions_.horizontal(), eso);
-    // 3. Altitude back-stepping (eq 29-31).
-    const Scalar a_z = inner_.vertical_acceleration(s, positions_.vertical(), eso);
+    Eigen::Matrix<Scalar, 2, 1> u;
+    Scalar a_z;
+    switch (kind_) {
+      case ControlKind::kAdrc:
+        u = outer_.virtual_control(s, trig, positions_.horizontal(), eso);
+        // 3. Altitude back-stepping (eq 29-31).
+        a_z = inner_.vertical_acceleration(s, positions_.vertical(), eso);
+        break;
+      case ControlKind::kLadrc:
+        u = ladrc_.virtual_control(s, trig, positions_.horizontal(), eso);
+        a_z = ladrc_.vertical_acceleration(s, positions_.vertical(), eso);
+        break;
+      case ControlKind::kPid:
+      default: {
+        const Vector3<Scalar> acc = pid_.acceleration(s, positions_.horizontal(), positions_.vertical());
+        u = OuterLoop<Scalar>::g1(trig.spsi, trig.cpsi).transpose() * acc.template head<2>();
+        a_z = plant_.gravity + acc(2);
+        break;
+      }
+    }
     // 4. Tilt limit and eq 25.
     const auto att = desired_attitude(u, a_z, plant_.mass, plant_.gravity, tan_tilt_max_);
     out.attitude_ref = Vector3<Scalar>(att.phi, att.theta, sp.yaw);
-    // 5-6. Attitude references and back-stepping torques (eq 31).
-    attitudes_.step(out.attitude_ref);
-    if (sp.feedforward) attitudes_.set_yaw(sp.yaw, sp.yaw_rate, sp.yaw_acceleration);
-    const auto tau = inner_.torques(s, attitudes_.channel(0), attitudes_.channel(1), attitudes_.channel(2), eso);
-    for (int i = 0; i < 3; ++i) out.rate_ref(i) = attitudes_.channel(i).rate;
+    // 5-6. Attitude references and torques: back-stepping (eq 31) or the linear ADRC's law on the arranged
+    //      references; the PID's attitude P and rate PID on the references as they are.
+    Vector3<Scalar> tau;
+    if (kind_ == ControlKind::kPid) {
+      tau = pid_.torques(s, out.attitude_ref, sp.feedforward ? sp.yaw_rate : Scalar(0), &out.rate_ref);
+    } else {
+      attitudes_.step(out.attitude_ref);
+      if (sp.feedforward) attitudes_.set_yaw(sp.yaw, sp.yaw_rate, sp.yaw_acceleration);
+      const auto phi = attitudes_.channel(0), theta = attitudes_.channel(1), psi = attitudes_.channel(2);
+      tau = kind_ == ControlKind::kAdrc ? inner_.torques(s, phi, theta, psi, eso)
+                                        : ladrc_.torques(s, phi, theta, psi, eso);
+      for (int i = 0; i < 3; ++i) out.rate_ref(i) = attitudes_.channel(i).rate;
+    }
     // 7. Thrust, eq 31 first row, with the input gain cos(theta) cos(phi) / m (erratum 3).
     const Scalar cos_floor = Scalar(0.17364817766693033);  // cos(80 deg)
     const Scalar tilt_cos = std::max(trig.tilt_cos(), cos_floor);
@@ -124,10 +159,14 @@ class TrackingController {
     out.rotor_speed = mixer_.rotor_speeds(cmd, &rotor_sat);
     out.wrench = mixer_.wrench(out.rotor_speed);
     out.saturated = rotor_sat || att.tilt_limited;
-    // 9. Observers, fed the measurement and the input actually applied.
-    if (eso) {
+    // 9. Observers, fed the measurement and the input actually applied; the PID's integrators.
+    if (kind_ == ControlKind::kPid) {
+      pid_.update_integrators(rotor_sat, att.tilt_limited);
+    } else if (eso && kind_ == ControlKind::kAdrc) {
       outer_.update_observers(s, trig, out.wrench(0), plant_.mass);
       inner_.update_observers(s, trig, out.wrench);
+    } else if (eso) {
+      ladrc_.update_observers(s, trig, out.wrench);
     }
     out.valid = out.rotor_speed.allFinite();
     return out;
@@ -135,6 +174,27 @@ class TrackingController {
 
   const OuterLoop<Scalar>& outer() const noexcept { return outer_; }
   const InnerLoop<Scalar>& inner() const noexcept { return inner_; }
+  /// The observers' estimates of the disturbance on (u', v') [m/s^2] (ADRC: eq 23's z2; linear ADRC: z3 of the
+  /// x and y ESOs) and on (z'', phi'', theta'', psi'') (z3 of the inner ESOs); zero for the PID.
+  Eigen::Matrix<Scalar, 2, 1> outer_disturbance() const noexcept {
+    using Ch = typename LinearAdrc<Scalar>::Channel;
+    if (kind_ == ControlKind::kAdrc) return outer_.disturbance();
+    if (kind_ == ControlKind::kLadrc) return {ladrc_.eso(Ch::kChX).z3(), ladrc_.eso(Ch::kChY).z3()};
+    return Eigen::Matrix<Scalar, 2, 1>::Zero();
+  }
+  Wrench<Scalar> inner_disturbance() const noexcept {
+    Wrench<Scalar> d = Wrench<Scalar>::Zero();
+    for (int i = 0; i < 4; ++i) {
+      if (kind_ == ControlKind::kAdrc) d(i) = inner_.eso(static_cast<typename InnerLoop<Scalar>::Channel>(i)).z3();
+      if (kind_ == ControlKind::kLadrc) {
+        d(i) = ladrc_.eso(static_cast<typename LinearAdrc<Scalar>::Channel>(LinearAdrc<Scalar>::kChZ + i)).z3();
+      }
+    }
+    return d;
+  }
+  const LinearAdrc<Scalar>& ladrc() const noexcept { return ladrc_; }
+  const PidCascade<Scalar>& pid() const noexcept { return pid_; }
+  ControlKind kind() const noexcept { return kind_; }
   const QuadrotorParams<Scalar>& plant() const noexcept { return plant_; }
   const TrackingControllerParams<Scalar>& params() const noexcept { return p_; }
   Scalar control_period() const noexcept { return h_; }
@@ -149,6 +209,9 @@ class TrackingController {
   AttitudeArranger<Scalar> attitudes_{};
   OuterLoop<Scalar> outer_{};
   InnerLoop<Scalar> inner_{};
+  ControlKind kind_{ControlKind::kAdrc};
+  LinearAdrc<Scalar> ladrc_{};
+  PidCascade<Scalar> pid_{};
 };
 
 using TrackingControllerd = TrackingController<double>;

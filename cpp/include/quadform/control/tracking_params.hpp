@@ -1,6 +1,9 @@
 // Gains of the tracking controller of one vehicle (paper Table 1, Section IV). Defaults are Table 1.
 #pragma once
 
+#include <string>
+#include <utility>
+
 #include "quadform/adrc/eso2.hpp"
 #include "quadform/adrc/eso3.hpp"
 #include "quadform/adrc/tracking_differentiator.hpp"
@@ -84,18 +87,116 @@ struct InnerLoopParams {
   }
 };
 
+/// Linear ADRC (docs/algorithm.md section 7), section `control.ladrc`. Defaults: the choice of the tuning procedure
+/// (python/quadform/baselines.py, `quadform study baselines`), as in the tuned presets.: controller and observer bandwidths [rad/s] of each loop, all (0, inf).
+template <typename Scalar>
+struct LadrcParams {
+  Scalar omega_c_xy{Scalar(3)};   ///< [rad/s] x and y position channels, controller
+  Scalar omega_o_xy{Scalar(9)};     ///< [rad/s] x and y position channels, observer
+  Scalar omega_c_z{Scalar(8)};      ///< [rad/s] altitude, controller
+  Scalar omega_o_z{Scalar(16)};     ///< [rad/s] altitude, observer
+  Scalar omega_c_att{Scalar(16)};   ///< [rad/s] phi and theta, controller
+  Scalar omega_o_att{Scalar(32)};   ///< [rad/s] phi and theta, observer
+  Scalar omega_c_psi{Scalar(8)};    ///< [rad/s] psi, controller
+  Scalar omega_o_psi{Scalar(16)};   ///< [rad/s] psi, observer
+
+  /// The linear ESO of bandwidth `omega_o` at period h: section 1's Eso3 with fal the identity.
+  static Eso3Params<Scalar> eso(Scalar omega_o, Scalar h) {
+    return Eso3Params<Scalar>{Scalar(3) * omega_o, Scalar(3) * omega_o * omega_o, omega_o * omega_o * omega_o,
+                              Scalar(1), Scalar(1), Scalar(1), h};
+  }
+
+  Validation validate(Scalar h) const {
+    detail::Checker c;
+    c.positive("omega_c_xy", omega_c_xy).positive("omega_o_xy", omega_o_xy);
+    c.positive("omega_c_z", omega_c_z).positive("omega_o_z", omega_o_z);
+    c.positive("omega_c_att", omega_c_att).positive("omega_o_att", omega_o_att);
+    c.positive("omega_c_psi", omega_c_psi).positive("omega_o_psi", omega_o_psi);
+    if (!c.ok()) return c.result();
+    // Euler-discretised, the observer's error matrix I + h A_c has the triple eigenvalue 1 - h w_o: stable
+    // exactly for h w_o < 2 (checked in closed form: a numerical spectral radius of this defective matrix is
+    // off by ~1e-5 near the bound).
+    const std::pair<const char*, Scalar> observers[] = {
+        {"omega_o_xy", omega_o_xy}, {"omega_o_z", omega_o_z}, {"omega_o_att", omega_o_att},
+        {"omega_o_psi", omega_o_psi}};
+    for (const auto& [name, w] : observers) {
+      c.require(h * w < Scalar(2), name,
+                "= " + detail::num(double(w)) + " is out of range: the linear observer is unstable at h = " +
+                    detail::num(double(h)) + " s; allowed (0, 2/h) = (0, " + detail::num(2.0 / double(h)) + ")");
+    }
+    return c.result();
+  }
+};
+
+/// The PX4-style cascade (docs/algorithm.md section 7), section `control.pid`. Defaults: the choice of the tuning
+/// procedure (python/quadform/baselines.py), as in the tuned presets; z and yaw gains are PX4's defaults.. Units and ranges as documented per field; every gain is finite.
+template <typename Scalar>
+struct PidParams {
+  Scalar kp_pos_xy{Scalar(2.5)};   ///< [1/s] position P, x and y, (0, inf)
+  Scalar kp_pos_z{Scalar(1)};       ///< [1/s] position P, z, (0, inf)
+  Scalar kp_vel_xy{Scalar(18)};    ///< [1/s] velocity P, x and y, (0, inf)
+  Scalar kp_vel_z{Scalar(4)};       ///< [1/s] velocity P, z, (0, inf)
+  Scalar ki_vel_xy{Scalar(1.5)};    ///< [1/s^2] velocity I, x and y, [0, inf)
+  Scalar ki_vel_z{Scalar(2)};       ///< [1/s^2] velocity I, z, [0, inf)
+  Scalar kd_vel_xy{Scalar(0.2)};    ///< [1] velocity D on the measured velocity, x and y, [0, inf)
+  Scalar kd_vel_z{Scalar(0)};       ///< [1] velocity D, z, [0, inf)
+  Scalar vel_int_max{Scalar(5)};    ///< [m/s^2] limit of each velocity integrator, [0, inf)
+  Scalar kp_att{Scalar(15)};       ///< [1/s] attitude P, phi and theta, (0, inf)
+  Scalar kp_yaw{Scalar(2.8)};       ///< [1/s] attitude P, psi, (0, inf)
+  Scalar rate_max_deg{Scalar(220)}; ///< [deg/s] limit of the phi and theta rate setpoints, (0, inf]
+  Scalar kp_rate_rp{Scalar(60)};    ///< [1/s] rate P, p and q, (0, inf)
+  Scalar kp_rate_yaw{Scalar(10)};   ///< [1/s] rate P, r, (0, inf)
+  Scalar ki_rate_rp{Scalar(60.0 * 0.2 / 0.15)};    ///< [1/s^2] rate I, p and q, [0, inf)
+  Scalar ki_rate_yaw{Scalar(5)};    ///< [1/s^2] rate I, r, [0, inf)
+  Scalar kd_rate_rp{Scalar(60.0 * 0.003 / 0.15)};   ///< [1] rate D on the measured rate, p and q, [0, inf)
+  Scalar kd_rate_yaw{Scalar(0)};    ///< [1] rate D, r, [0, inf)
+  Scalar rate_int_max{Scalar(30)};  ///< [rad/s^2] limit of each rate integrator, [0, inf)
+  Scalar d_cutoff_hz{Scalar(20)};   ///< [Hz] cut-off of the low-pass of every D term, (0, inf)
+
+  Validation validate() const {
+    detail::Checker c;
+    c.positive("kp_pos_xy", kp_pos_xy).positive("kp_pos_z", kp_pos_z);
+    c.positive("kp_vel_xy", kp_vel_xy).positive("kp_vel_z", kp_vel_z);
+    c.non_negative("ki_vel_xy", ki_vel_xy).non_negative("ki_vel_z", ki_vel_z);
+    c.non_negative("kd_vel_xy", kd_vel_xy).non_negative("kd_vel_z", kd_vel_z);
+    c.non_negative("vel_int_max", vel_int_max);
+    c.positive("kp_att", kp_att).positive("kp_yaw", kp_yaw);
+    c.require(rate_max_deg > Scalar(0), "rate_max_deg",
+              "= " + detail::num(double(rate_max_deg)) + " is out of range: allowed (0, inf]");
+    c.positive("kp_rate_rp", kp_rate_rp).positive("kp_rate_yaw", kp_rate_yaw);
+    c.non_negative("ki_rate_rp", ki_rate_rp).non_negative("ki_rate_yaw", ki_rate_yaw);
+    c.non_negative("kd_rate_rp", kd_rate_rp).non_negative("kd_rate_yaw", kd_rate_yaw);
+    c.non_negative("rate_int_max", rate_int_max).positive("d_cutoff_hz", d_cutoff_hz);
+    return c.result();
+  }
+};
+
+/// The tracking controller a vehicle flies (docs/algorithm.md section 7).
+enum class ControlKind { kAdrc, kLadrc, kPid };
+
 template <typename Scalar>
 struct TrackingControllerParams {
-  bool eso{true};                   ///< use the ESO estimates (the paper's "with ESO" / "without ESO")
+  /// "adrc" (the paper's, section 3), "ladrc" (linear ADRC, section `ladrc`) or "pid" (PX4-style, section `pid`)
+  std::string kind{"adrc"};
+  bool eso{true};                   ///< use the ESO estimates (the paper's "with ESO" / "without ESO"); not pid
   Scalar tilt_max_deg{Scalar(30)};  ///< [deg] limit on the commanded tilt, (0, 90); not in the paper
   Scalar yaw_rate_max_deg{Scalar(200)};  ///< [deg/s] limit on the yaw-rate reference r_d, (0, inf]; not in the paper
   TdSetParams<Scalar> td{};
   OuterLoopParams<Scalar> outer{};
   InnerLoopParams<Scalar> inner{};
+  LadrcParams<Scalar> ladrc{};
+  PidParams<Scalar> pid{};
+
+  /// `kind` as the enum; anything else is refused by validate().
+  ControlKind control_kind() const noexcept {
+    return kind == "ladrc" ? ControlKind::kLadrc : kind == "pid" ? ControlKind::kPid : ControlKind::kAdrc;
+  }
 
   /// `h` is the control period [s], (0, inf); the TD filter factor must be at least h.
   Validation validate(Scalar h) const {
     detail::Checker c;
+    c.require(kind == "adrc" || kind == "ladrc" || kind == "pid", "kind",
+              "= \"" + kind + "\" is not a controller: allowed \"adrc\", \"ladrc\", \"pid\"");
     c.in_range("tilt_max_deg", tilt_max_deg, 0.0, 90.0, true, true);
     c.require(yaw_rate_max_deg > Scalar(0), "yaw_rate_max_deg",
               "= " + detail::num(double(yaw_rate_max_deg)) + " is out of range: allowed (0, inf]");
@@ -104,6 +205,7 @@ struct TrackingControllerParams {
               "= " + detail::num(double(td.h0)) + " is out of range: allowed [h, inf) with the control period h = " +
                   detail::num(double(h)) + " s (a filter factor below the sample period chatters)");
     c.nested("outer", outer.validate(h)).nested("inner", inner.validate(h));
+    c.nested("ladrc", ladrc.validate(h)).nested("pid", pid.validate());
     return c.result();
   }
 };

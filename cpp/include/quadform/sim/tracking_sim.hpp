@@ -230,7 +230,7 @@ class TrackingSimulation {
       ref(kPsi) = sp.yaw;
       rec.control.row(k) = out.wrench.transpose();
       rec.rotor_speed.row(k) = out.rotor_speed.transpose();
-      rec.disturbance_estimate_x(k) = vehicle_.controller().outer().eso_x().z2();
+      rec.disturbance_estimate_x(k) = vehicle_.controller().outer_disturbance()(0);
       rec.saturated_steps += out.saturated ? 1 : 0;
       if (diverged) {  // the diverged state is the last row
         rec.diverged = true;
