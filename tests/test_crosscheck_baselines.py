@@ -25,13 +25,12 @@ GAINS = {"ladrc": LADRC, "pid": PID}
 SENSORS = {"sensors.position_std": 0.01, "sensors.velocity_std": 0.02, "sensors.attitude_std_deg": 0.5,
            "sensors.rate_std_deg": 1.0}
 
-#: Tolerances (state and measured, rotor speed, applied wrench): NOT YET MEASURED.  They are the tightest of the
-#: existing cross-checks (tests/test_crosscheck_truth.py: Simulation 1 1e-11 / 1e-9 / 1e-11, Simulation 2
-#: 1e-10 / 1e-9 / 1e-10), written before the compiled engine had control.kind.  Whoever first runs this file
-#: against the engine: print the largest differences (pytest -s), and set each to about 100 times the largest
-#: one measured, as the truth cross-checks do (and say so here).
-TOL_TRACKING = (1e-11, 1e-9, 1e-11)
-TOL_FORMATION = (1e-10, 1e-9, 1e-10)
+#: Tolerances (state and measured [m, m/s, rad, rad/s], rotor speed [rad/s], applied wrench [N, N m]), about 10 x
+#: the largest difference measured (pytest -s prints them) when the engine first had control.kind: Simulation 1
+#: 8.6e-14 / 9.2e-12 / 3.5e-13 (ladrc with ESO, tilt-limited and noisy cases), Simulation 2 3.2e-13 / 6.3e-12 /
+#: 4.9e-13 (ladrc).
+TOL_TRACKING = (1e-12, 1e-10, 5e-12)
+TOL_FORMATION = (5e-12, 1e-10, 1e-11)
 
 
 def _overrides(kind, **extra):

@@ -353,8 +353,10 @@ def test_a_missing_section_is_refused_by_name(kind):
     sc["control"].pop(kind, None)
     with pytest.raises(KeyError, match=f"control.{kind}"):
         tracking_params(sc)
+    formation = _scenario("formation_tuned.toml", **{"control.kind": kind, "sim.duration": 0.1})
+    formation["control"].pop(kind, None)
     with pytest.raises(KeyError, match=f"control.{kind}"):
-        simulate_formation(_scenario("formation_tuned.toml", **{"control.kind": kind, "sim.duration": 0.1}))
+        simulate_formation(formation)
 
 
 @pytest.mark.parametrize("kind", ["ladrc", "pid"])
