@@ -33,24 +33,34 @@ def test_paper_preset_is_table_1_exactly():
     assert doc["reference"] == {"position": [3.0, 2.0, 2.0], "psi_deg": 10.0}
 
 
-def test_every_tuned_departure_is_marked():
-    paper = tomllib.loads((PRESETS / "tracking_paper.toml").read_text())
-    tuned_text = (PRESETS / "tracking_tuned.toml").read_text()
-    tuned = tomllib.loads(tuned_text)
+def _leaves(d, prefix=""):
+    for k, v in d.items():
+        if isinstance(v, dict):
+            yield from _leaves(v, f"{prefix}{k}.")
+        else:
+            yield f"{prefix}{k}", v
 
-    def leaves(d, prefix=""):
-        for k, v in d.items():
-            if isinstance(v, dict):
-                yield from leaves(v, f"{prefix}{k}.")
-            else:
-                yield f"{prefix}{k}", v
 
-    flat_paper = dict(leaves(paper))
-    changed = [k for k, v in leaves(tuned) if flat_paper.get(k) != v]
-    assert changed, "the tuned preset departs from the paper somewhere"
-    lines = {line.split("=")[0].strip(): line for line in tuned_text.splitlines() if "=" in line}
+@pytest.mark.parametrize("kind", ["tracking", "formation"])
+@pytest.mark.parametrize("base, preset, mark", [("paper", "tuned", "TUNED"), ("tuned", "robust", "ROBUST")])
+def test_every_departure_is_marked(kind, base, preset, mark):
+    """Every value of a preset that differs from the one it departs from carries the marker on its line. The
+    baselines' sections (control.ladrc, control.pid) are not departures of the paper's controller: their gains
+    are the tuning procedure's (tests/test_baselines.py checks them)."""
+    before = dict(_leaves(tomllib.loads((PRESETS / f"{kind}_{base}.toml").read_text())))
+    text = (PRESETS / f"{kind}_{preset}.toml").read_text()
+    changed = [k for k, v in _leaves(tomllib.loads(text)) if before.get(k) != v
+               and not k.startswith(("control.ladrc.", "control.pid."))]
+    assert changed, f"the {preset} preset departs from the {base} one somewhere"
+    lines = {}
+    section = ""
+    for line in text.splitlines():
+        if line.startswith("["):
+            section = line.split("]")[0].strip("[") + "."
+        elif "=" in line and not line.lstrip().startswith("#"):
+            lines[section + line.split("=")[0].strip()] = line
     for path in changed:
-        assert "TUNED" in lines[path.split(".")[-1]], path
+        assert mark in lines[path], path
 
 
 @pytest.mark.parametrize(
@@ -108,7 +118,7 @@ def test_scenario_file_errors_name_the_file(tmp_path):
     broken.write_text("[plant\nmass = 1")
     with pytest.raises(ValueError, match=r"broken\.toml: not valid TOML"):
         quadform.run_tracking(broken)
-    with pytest.raises(ValueError, match=r"not a preset name \(paper, tuned\) nor an existing file"):
+    with pytest.raises(ValueError, match=r"not a preset name \(paper, tuned, robust\) nor an existing file"):
         quadform.run_tracking("fastest")
 
 

@@ -13,7 +13,7 @@ from quadform.metrics import worst_case
 
 SHORT = {"sim.duration": 5.0}
 FORMATION_COLUMNS = ["diverged", "diverged_at", "t_within_coarse", "t_within_fine", "rms_last5", "overshoot",
-                     "min_separation"]
+                     "min_separation", "collisions", "ground_violation_at"]
 
 
 def read_csv(path):
@@ -55,7 +55,7 @@ def test_tracking_grid(tmp_path):
     axes = [("control.eso", [True, False]), ("sim.duration", [20.0, 30.0])]
     rows = sweep.run_sweep("tracking", "tuned", axes, threads=2)
     assert sweep.columns(rows) == ["control.eso", "sim.duration", "diverged", "diverged_at", "x_p2p_ss", "y_p2p_ss",
-                                   "z_p2p_ss", "x_settling_time_2pct"]
+                                   "z_p2p_ss", "x_settling_time_2pct", "max_tilt_deg", "ground_violation_at"]
     assert len(rows) == 4 and not any(r["diverged"] for r in rows)
     assert rows[0]["x_p2p_ss"] < rows[2]["x_p2p_ss"]  # the ESO cuts the gust error
     sweep.write_table(rows, tmp_path / "t.csv")

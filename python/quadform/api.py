@@ -161,7 +161,7 @@ def run_tracking(
 
     Parameters
     ----------
-    preset : {"paper", "tuned"} or path
+    preset : {"paper", "tuned", "robust"} or path
         A preset shipped in the package or a scenario TOML file.
     eso : bool
         With the ESOs (the paper's case 1) or without (case 2). Sets ``control.eso``.
@@ -192,7 +192,7 @@ def run_formation(
 
     Parameters
     ----------
-    preset : {"paper", "tuned"} or path
+    preset : {"paper", "tuned", "robust"} or path
         A preset shipped in the package or a scenario TOML file.
     predictor : bool
         The delay predictor of eq 10-12 on or off. Sets ``formation.predictor``.
@@ -229,7 +229,7 @@ def run_batch(
     Parameters
     ----------
     kind : {"tracking", "formation"}
-    preset : {"paper", "tuned"} or path
+    preset : {"paper", "tuned", "robust"} or path
     overrides : iterable of dict
         One run per dict, each as ``overrides`` of :func:`run_tracking` / :func:`run_formation` (dotted paths;
         ``control.eso`` and ``formation.predictor`` switch the ESOs and the predictor).

@@ -1,5 +1,5 @@
 """The ``quadform`` command line: ``tracking`` (Simulation 1), ``formation`` (Simulation 2), ``paper`` (the
-main job: both simulations with both presets, the predictor study and the leader failure), ``sweep`` (grids of
+main job: both simulations with both presets, the predictor study, the leader failure and a short robustness study), ``sweep`` (grids of
 runs on the batch engine, :mod:`quadform.sweep`), ``study`` (the truth world's effects and where the presets
 break, :mod:`quadform.study`) and ``bench`` (:mod:`quadform.bench`)."""
 
@@ -17,6 +17,7 @@ from .api import FormationResult, RunError, TrackingResult, run_formation, run_t
 from .metrics import worst_case
 from .scenarios import parse_set
 
+ROBUSTNESS_RUNS = 20  #: draws per simulation of the main job's short robustness study
 PREDICTOR_TAU_SCALES = (1.0, 2.0, 3.0)  #: the delays of the predictor study, as multiples of the paper's
 FAILURE_AT = 20.0                       #: [s] when the leader fails in the main job's failure run
 
@@ -144,6 +145,16 @@ def _cmd_paper(args: argparse.Namespace) -> int:
             r = run_formation("tuned", predictor=predictor, tau_scale=scale)
             study.append((f"tau x{scale:g}, predictor {'on' if predictor else 'off'}", r, 0.0))
     parts.append(formation_table(study))
+
+    # A short version of `quadform study robustness` (200 draws per simulation in the README).
+    from . import robustness
+
+    rob = robustness.study("both", runs=ROBUSTNESS_RUNS, seed=0)
+    (out / "robustness").mkdir(exist_ok=True)
+    robustness.write(rob, out / "robustness")
+    parts.append(f"\n## Robustness: ADRC, linear ADRC and PID on {ROBUSTNESS_RUNS} seeded draws of vehicle and weather "
+                 f"(short version; figures in robustness/)\n")
+    parts.append(robustness.markdown(rob))
     summary = "\n".join(parts)
     (out / "summary.md").write_text(summary)
     print(summary)
@@ -156,7 +167,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True)
 
     def common(s: argparse.ArgumentParser) -> None:
-        s.add_argument("--preset", default="paper", help="paper, tuned, or a scenario TOML file (default: paper)")
+        s.add_argument("--preset", default="paper", help="paper, tuned, robust, or a scenario TOML file (default: paper)")
         s.add_argument("--scenario", dest="preset", help="a scenario TOML file (same as --preset FILE)")
         s.add_argument("--set", action="append", metavar="PATH=VALUE", help="override a field, e.g. plant.mass=1.2")
         s.add_argument("--out", help="write the figures, time series and metrics into this folder")
@@ -180,7 +191,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     # Commands with a parser of their own: every argument after the command name is forwarded to it.
     for name, module, text in (("sweep", "sweep", "grids of runs on the batch engine (quadform sweep --help)"),
-                               ("study", "study", "the truth world's effects on both presets (quadform study --help)"),
+                               ("study", "study", "the truth world's effects, ADRC against linear ADRC and PID, the "
+                                         "baselines' tuning (quadform study --help)"),
                                ("bench", "bench", "timings of the compiled engine (quadform bench --help)")):
         s = sub.add_parser(name, help=text, add_help=False)
         s.set_defaults(func=lambda args, m=module: importlib.import_module(f"quadform.{m}").main(args.rest))

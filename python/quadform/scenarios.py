@@ -18,7 +18,7 @@ import numpy as np
 from . import _core
 
 PRESETS_DIR = Path(__file__).parent / "presets"
-PRESET_NAMES = ("paper", "tuned")
+PRESET_NAMES = ("paper", "tuned", "robust")
 
 
 class ScenarioError(ValueError):

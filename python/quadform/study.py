@@ -1,5 +1,7 @@
 """Studies on the truth world (``quadform study``): what each way the real vehicle differs from the
-controller's model does to both simulations, and where the presets break.
+controller's model does to both simulations, and where the presets break; and the robustness study of the
+paper's ADRC against linear ADRC and PID (``quadform study robustness``, :mod:`quadform.robustness`) and the
+tuning procedure of those baselines (``quadform study baselines``, :mod:`quadform.baselines`).
 
 ``quadform study effects [--out DIR] [--threads N] [--seeds S]``
 
@@ -27,6 +29,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from . import baselines, robustness
 from .api import run_batch
 from .metrics import worst_case
 
@@ -199,6 +202,20 @@ def _positive_int(text: str) -> int:
     return value
 
 
+def _nonneg_int(text: str) -> int:
+    value = int(text)
+    if not 0 <= value < 2**62:
+        raise argparse.ArgumentTypeError(f"{text} is out of range: allowed an integer in [0, 2^62)")
+    return value
+
+
+def _severity(text: str) -> float:
+    value = float(text)
+    if not 0.0 < value <= 1.0:
+        raise argparse.ArgumentTypeError(f"{text} is out of range: allowed (0, 1]")
+    return value
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="quadform study", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -207,6 +224,25 @@ def main(argv: list[str] | None = None) -> int:
     e.add_argument("--out", help="write effects.md and effects.json into this folder")
     e.add_argument("--threads", type=_positive_int, help="worker threads (default: every core)")
     e.add_argument("--seeds", type=_positive_int, default=5, help="seeds of the random effects (default 5)")
+    r = sub.add_parser("robustness", help="ADRC against linear ADRC and PID on seeded draws of vehicle and weather",
+                       description=robustness.__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    r.add_argument("--sim", choices=("tracking", "formation", "both"), default="both",
+                   help="which simulation (default both)")
+    r.add_argument("--runs", type=_positive_int, default=200, help="draws per simulation (default 200)")
+    r.add_argument("--seed", type=_nonneg_int, default=0, help="seed of the draws (default 0)")
+    r.add_argument("--severity", type=_severity, default=1.0,
+                   help="scale every range of the draws, (0, 1] (default 1: the study's ranges)")
+    r.add_argument("--frontier", action="store_true", help="also run severities 0.25, 0.5, 0.75, 1")
+    r.add_argument("--threads", type=_positive_int, help="worker threads (default: every core)")
+    r.add_argument("--dask", metavar="ADDRESS", help="run the chunks on this dask.distributed scheduler")
+    r.add_argument("--out", help="write the CSV, JSON, markdown and figures into this folder")
+    r.add_argument("--quiet", action="store_true", help="no progress bar")
+    b = sub.add_parser("baselines", help="rerun the tuning procedure of the linear ADRC and PID baselines",
+                       description=baselines.__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    b.add_argument("--kind", choices=("ladrc", "pid", "both"), default="both", help="which baseline (default both)")
+    b.add_argument("--threads", type=_positive_int, help="worker threads (default: every core)")
+    b.add_argument("--robust", action="store_true", help="the robust presets' procedure (the study's first draws)")
+    b.add_argument("--out", help="write baselines.json (every grid point) into this folder")
     args = p.parse_args(argv)
     out = Path(args.out) if args.out else None
     if out is not None:
@@ -217,6 +253,24 @@ def main(argv: list[str] | None = None) -> int:
         except OSError as exc:
             print(f"quadform study: error: --out {out}: cannot write there ({exc.strerror})", file=sys.stderr)
             return 2
+    if args.study == "robustness":
+        return robustness.run_cli(args)
+    if args.study == "baselines":
+        kinds = ("ladrc", "pid") if args.kind == "both" else (args.kind,)
+        results = [baselines.tune(k, args.threads, robust=args.robust) for k in kinds]
+        for r in results:
+            n_ok = sum(row["admissible"] for row in r["rows"])
+            best = r["best"]
+            print(f"{r['kind']}: {len(r['rows'])} grid points, {n_ok} admissible (x settles within "
+                  f"{r['settling_max']:.2f} s = {baselines.SETTLING_FACTOR:g} x the tuned ADRC's {r['adrc_settling']:.2f} s)")
+            if best is not None:
+                print(f"  chosen {best['point']}: x/y p2p {best['p2p_nominal'] * 1000:.1f} mm nominal, score "
+                      f"{best['score'] * 1000:.1f} mm; x settles in {best['settling']:.2f} s")
+            print(baselines.toml_section(r))
+        if out is not None:
+            (out / "baselines.json").write_text(json.dumps(results, indent=1, allow_nan=False) + "\n")
+            print(f"written to {out}/baselines.json")
+        return 0
     rows = effects(args.seeds, args.threads)
     edges = frontier(args.threads)
     text = ("## What each effect does (Simulation 1 and 2, both presets)\n\n" + effects_markdown(rows, args.seeds)

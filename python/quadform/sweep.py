@@ -47,8 +47,9 @@ from typing import Any, Callable, Iterable, Mapping, Sequence
 from .scenarios import ScenarioError, parse_set, toml_value
 
 SPECIAL_AXES = ("tau_scale", "seed")
-FORMATION_METRICS = ("t_within_coarse", "t_within_fine", "rms_last5", "overshoot", "min_separation")
-TRACKING_METRICS = ("x_p2p_ss", "y_p2p_ss", "z_p2p_ss", "x_settling_time_2pct")
+FORMATION_METRICS = ("t_within_coarse", "t_within_fine", "rms_last5", "overshoot", "min_separation", "collisions",
+                     "ground_violation_at")
+TRACKING_METRICS = ("x_p2p_ss", "y_p2p_ss", "z_p2p_ss", "x_settling_time_2pct", "max_tilt_deg", "ground_violation_at")
 DEFAULT_METRIC = {"formation": "rms_last5", "tracking": "x_p2p_ss"}
 DEFAULT_CHUNK = 64
 
@@ -241,10 +242,12 @@ def result_row(result) -> dict[str, Any]:
         for key in FORMATION_METRICS[:4]:
             row[key] = w[key]
         row["min_separation"] = result.metrics["min_separation"]
+        row["collisions"] = result.metrics["collisions"]
     else:
         axes = result.metrics["axes"]
         row.update(x_p2p_ss=axes["x"]["p2p_ss"], y_p2p_ss=axes["y"]["p2p_ss"], z_p2p_ss=axes["z"]["p2p_ss"],
-                   x_settling_time_2pct=axes["x"]["settling_time_2pct"])
+                   x_settling_time_2pct=axes["x"]["settling_time_2pct"], max_tilt_deg=result.metrics["max_tilt_deg"])
+    row["ground_violation_at"] = result.metrics["ground_violation_at"]
     return row
 
 
