@@ -3,12 +3,15 @@
 # under ASan + UBSan, then pytest.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+phase() { echo "test.sh: $1 done at ${SECONDS} s" >&2; }
 bash scripts/setup.sh
+phase "set-up"
 export PATH="$PWD/.venv/bin:$PATH"
 
 cmake -S . -B build/cpp -G Ninja -DCMAKE_BUILD_TYPE=Release >/dev/null
 cmake --build build/cpp
 (cd build/cpp && ctest --output-on-failure -j2)
+phase "C++ tests (Release)"
 
 # The same C++ tests built with AddressSanitizer and UndefinedBehaviorSanitizer (any report fails the run).
 # -O1 without debug info keeps the build short; the reports still name file and line through the symbolizer.
@@ -17,5 +20,8 @@ cmake -S . -B build/cpp-sanitize -G Ninja -DCMAKE_BUILD_TYPE=None -DCMAKE_CXX_FL
 cmake --build build/cpp-sanitize
 (cd build/cpp-sanitize && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
   ctest --output-on-failure -j2 -E install_and_consume)
+phase "C++ tests (ASan + UBSan)"
 
-python -m pytest -q
+# pytest on both cores (pytest-xdist; a file's tests stay on one worker, so module fixtures are built once).
+python -m pytest -q -n 2 --dist loadfile --durations=15
+phase "pytest"

@@ -9,8 +9,12 @@ add_executable(quadform_tests
   test_formation.cpp
   test_robustness.cpp
   test_truth.cpp
-  test_instantiation.cpp
   test_hostile.cpp)
+# Every template for float and double: a compile check (and a float hover), the most expensive file to build.
+# The sanitizer build leaves it out: it would instrument a second copy of everything the double tests already run.
+if(NOT QUADFORM_SANITIZE)
+  target_sources(quadform_tests PRIVATE test_instantiation.cpp)
+endif()
 target_link_libraries(quadform_tests PRIVATE quadform::quadform quadform_warnings GTest::gtest_main)
 gtest_discover_tests(quadform_tests DISCOVERY_TIMEOUT 60)
 
