@@ -27,14 +27,14 @@ def one_line(p, message):
 
 def test_the_issues_batch_is_refused_up_front_with_the_size_and_the_budget():
     with pytest.raises(quadform.ScenarioError,
-                       match=r"run 1: sim\.duration = 1e\+06 needs a record of 36800 MB .*"
+                       match=r"run 1: sim\.duration = 1e\+06 s at sim\.control_period = 0\.01 s needs a record of 36800 MB .*"
                              r"above the budget sim\.record_budget_mb = 2048"):
         quadform.run_batch("tracking", "paper", [{"sim.duration": 1}, {"sim.duration": 1e6}], threads=1,
                            keep_arrays=False)
 
 
 def test_a_formation_record_grows_with_its_vehicles_and_the_count_is_bounded():
-    with pytest.raises(quadform.ScenarioError, match=r"sim\.duration = 1e\+06 needs a record of .*3 vehicles"):
+    with pytest.raises(quadform.ScenarioError, match=r"sim\.duration = 1e\+06 s at sim\.control_period = [0-9.e+-]+ s needs a record of .*3 vehicles"):
         quadform.run_formation("paper", overrides={"sim.duration": 1e6})
     with pytest.raises(quadform.ScenarioError, match=r"sim\.record_budget_mb = 0 is out of range: allowed \[1, 1e\+09\]"):
         quadform.run_tracking("paper", overrides={"sim.record_budget_mb": 0})

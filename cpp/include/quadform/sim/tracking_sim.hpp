@@ -49,10 +49,11 @@ struct SimParams {
     const double rows = double(steps()) + 1.0, mb = rows * bytes_per_row / 1e6;
     detail::Checker c;
     c.require(!(mb > double(record_budget_mb)), "duration",
-              "= " + detail::num(double(duration)) + " needs a record of " + detail::num(mb) + " MB (" +
+              "= " + detail::num(double(duration)) + " s at sim.control_period = " +
+                  detail::num(double(control_period)) + " s needs a record of " + detail::num(mb) + " MB (" +
                   detail::num(rows) + " rows of " + detail::num(bytes_per_row) + " bytes, " + what +
                   "), above the budget sim.record_budget_mb = " + detail::num(double(record_budget_mb)) +
-                  ": shorten the run or raise the budget");
+                  ": shorten the run, lengthen the control period or raise the budget");
     return c.result();
   }
 };
