@@ -1,8 +1,17 @@
 """Shared fixtures: the Simulation-1 runs are cheap in C++ (a few ms), the reference runs are not (~0.5 s)."""
 
+import os
+
 import pytest
+from hypothesis import settings
 
 import quadform
+
+# The property tests draw the same examples on every run (CI must not pass or fail by luck); set
+# QUADFORM_HYPOTHESIS=explore to draw new ones, as a hostile tester would.
+settings.register_profile("fixed", derandomize=True)
+settings.register_profile("explore", derandomize=False)
+settings.load_profile(os.environ.get("QUADFORM_HYPOTHESIS", "fixed"))
 
 
 @pytest.fixture(scope="session")
