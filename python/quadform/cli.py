@@ -16,6 +16,7 @@ import numpy as np
 from .api import FormationResult, RunError, TrackingResult, run_formation, run_tracking
 from .metrics import worst_case
 from .scenarios import parse_set
+from .sweep import SweepInterrupted
 
 ROBUSTNESS_RUNS = 20  #: draws per simulation of the main job's short robustness study
 PREDICTOR_TAU_SCALES = (1.0, 2.0, 3.0)  #: the delays of the predictor study, as multiples of the paper's
@@ -211,6 +212,10 @@ def main(argv: list[str] | None = None) -> int:
     except (ValueError, RunError, OSError) as exc:  # bad input, a run that failed in the engine, an output
         print(f"quadform: error: {exc}", file=sys.stderr)  # that cannot be written: one line, no traceback
         return 2
+    except KeyboardInterrupt as exc:  # Ctrl-C: one line, no traceback; a sweep says what its table holds
+        print(f"quadform {args.command}: {exc if isinstance(exc, SweepInterrupted) else 'interrupted'}",
+              file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

@@ -18,11 +18,25 @@ whatever the chunking. One row per run: the axis values, ``diverged``, ``diverge
   of ``t_within_coarse``, ``t_within_fine``, ``rms_last5``, ``overshoot``, and ``min_separation``;
 * tracking runs: ``x_p2p_ss``, ``y_p2p_ss``, ``z_p2p_ss`` and ``x_settling_time_2pct``.
 
+No work is lost. ``--out`` is checked before the first run. The table (``--out/<table>``, CSV) is written as the
+runs finish (:class:`CsvTable`): the header before the first run, then each chunk's rows, flushed, in the order of
+the grid. With dask, chunks finish out of order; a chunk that finishes early is held until every chunk before it
+has finished, so that the file is always the grid's first runs and, once complete, the same byte for byte as a
+table written at the end (there is no run-index column). A Ctrl-C leaves the rows of the chunks finished so far,
+as complete lines, and says so on one line (exit 130); a killed process leaves them too, perhaps followed by an
+incomplete line. ``--resume`` reads them back: the header must be the sweep's and each row's axis values those of
+the grid's point at its place (else one line naming the file and the first difference, exit 2). It then runs the
+rest and appends them, and a finished table runs nothing. Only the axis values are checked, so resume with the
+same ``--kind``, ``--preset`` and ``--set``. Without ``--resume`` an existing table is overwritten. The chunks
+held when a dask sweep is interrupted are lost and run again on resume. Parquet (``--table NAME.parquet``) is
+written from every row at the end.
+
 Commands (``quadform sweep ...``)::
 
-    quadform sweep delay-margin [--out DIR] [--threads N] [--dask ADDRESS] [--chunk N] [--quiet] [--metric M]
+    quadform sweep delay-margin [--out DIR] [--threads N] [--dask ADDRESS] [--chunk N] [--resume] [--quiet]
+        [--metric M]
     quadform sweep grid --kind formation --preset tuned --axis formation.k=0.5,0.6,0.7 --axis tau_scale=1,2 \\
-        [--axis seed=0,1,2] [--set sim.duration=20] [--out DIR] [--table NAME.csv|NAME.parquet] ...
+        [--axis seed=0,1,2] [--set sim.duration=20] [--out DIR] [--table NAME.csv|NAME.parquet] [--resume] ...
 
 ``delay-margin`` is the tuned Simulation 2 over tau_scale in 0.5..4 with the predictor on and off; its summary
 (the largest tau_scale at which the run does not diverge and every switch settles within 0.1 m, per predictor
@@ -32,17 +46,22 @@ setting) is printed and written beside the table as ``<table stem>_summary.json`
 from __future__ import annotations
 
 import argparse
+import contextlib
 import csv
+import io
 import itertools
 import json
 import math
+import os
+import signal
 import sys
 import tempfile
+import threading
 import time
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Iterable, Mapping, Sequence
+from typing import Any, Callable, Iterable, Iterator, Mapping, Sequence
 
 from .scenarios import ScenarioError, parse_set, toml_value
 
@@ -307,54 +326,114 @@ def _dask_client(address: Any):
 
 
 def run_grid(grid: Grid, threads: int | None = None, chunk: int = DEFAULT_CHUNK, dask: Any = None,
-             progress: Callable[[int, int], None] | None = None) -> list[dict]:
+             progress: Callable[[int, int], None] | None = None,
+             on_rows: Callable[[list[dict]], None] | None = None,
+             table: str | Path | None = None, resume: bool = False) -> list[dict]:
     """Run every point of `grid` and return one row per run: the axis values, then the metrics.
 
     `chunk` runs go to one :func:`run_batch` call (locally) or one dask task (`dask`: a scheduler address or
-    a ``distributed.Client``); the rows are the same either way, in the order of the grid.
+    a ``distributed.Client``); the rows are the same either way, in the order of the grid. `on_rows(rows)` is
+    called with each chunk's rows once it and every chunk before it have finished (so in the order of the grid).
+
+    `table`: a CSV file written as the runs finish (:class:`CsvTable`; the module docstring): the header before
+    the first run, then each chunk's rows, flushed. An existing file is overwritten unless `resume`: then its rows
+    (checked to be this grid's first points; ScenarioError naming the file and the difference if not) are read
+    back instead of run, and the rest are appended. With a table, a KeyboardInterrupt leaves the rows finished so
+    far in it and is raised as :class:`SweepInterrupted` (how many runs it holds).
     """
     if isinstance(chunk, bool) or not isinstance(chunk, int) or chunk < 1:
         raise ScenarioError(f"chunk = {chunk!r} is out of range: allowed an integer >= 1")
     if threads is not None and (isinstance(threads, bool) or not isinstance(threads, int) or threads < 1):
         raise ScenarioError(f"threads = {threads!r} is out of range: allowed an integer >= 1, or None (all cores)")
+    if table is None:
+        return _run_chunks(grid, threads, chunk, dask, progress, on_rows)
+    cols = table_columns(grid)
+    names = [a.name for a in grid.axes]
+
+    def parse(i: int, cells: dict[str, str]) -> dict:
+        return {**grid.points[i], **{c: cell_value(c, cells[c]) for c in cols[len(names):]}}
+
+    keys = [[_text(p[n]) for n in names] for p in grid.points]
+    with CsvTable(table, cols, names, keys, resume=resume, parse=parse) as out:
+        rows = list(out.done)
+        k, total = len(rows), len(grid.points)
+
+        def write(new: list[dict]) -> None:
+            out.append([_text(r[c]) for c in cols] for r in new)
+            if on_rows is not None:
+                on_rows(new)
+
+        rest = Grid(grid.kind, grid.preset, grid.axes, grid.points[k:], grid.overrides[k:])
+        cb = None if progress is None else (lambda done, _n: progress(k + done, total))
+        return rows + _run_chunks(rest, threads, chunk, dask, cb, write)
+
+
+def _run_chunks(grid: Grid, threads: int | None, chunk: int, dask: Any,
+                progress: Callable[[int, int], None] | None,
+                on_rows: Callable[[list[dict]], None] | None) -> list[dict]:
+    """:func:`run_grid` without a table. A chunk that finishes before an earlier one (dask) is held until every
+    chunk before it has finished, so that `on_rows` sees the rows in the order of the grid."""
     total = len(grid.overrides)
     parts = _chunks(grid.overrides, chunk)
-    metrics: list[dict] = []
+    rows: list[dict] = []
+    held: dict[int, list[dict]] = {}
+    next_chunk = 0
+
+    def finished(i: int, metrics: list[dict]) -> None:
+        nonlocal next_chunk
+        points = grid.points[i * chunk:i * chunk + len(parts[i])]
+        if len(metrics) != len(points):
+            raise RuntimeError(f"sweep: {len(metrics)} rows for the {len(points)} runs of chunk {i}")
+        held[i] = [{**p, **m} for p, m in zip(points, metrics)]
+        while next_chunk in held:
+            new = held.pop(next_chunk)
+            next_chunk += 1
+            rows.extend(new)
+            if on_rows is not None:
+                on_rows(new)
+
     if dask is None:
-        for part in parts:
-            before = len(metrics)
-            cb = None if progress is None else (lambda done, _n, b=before: progress(b + done, total))
-            metrics += run_chunk(grid.kind, grid.preset, part, threads, cb)
-    else:
+        for i, part in enumerate(parts):
+            cb = None if progress is None else (lambda done, _n, b=i * chunk: progress(b + done, total))
+            finished(i, run_chunk(grid.kind, grid.preset, part, threads, cb))
+    elif parts:
         client, own = _dask_client(dask)
+        futures: list = []
         try:
             from distributed import as_completed
 
             n = len(parts)
             futures = client.map(run_chunk, [grid.kind] * n, [grid.preset] * n, parts, [threads] * n, pure=False)
+            index = {f.key: i for i, f in enumerate(futures)}
             done = 0
-            sizes = {f.key: len(p) for f, p in zip(futures, parts)}
             for f in as_completed(futures):
-                done += sizes[f.key]
+                i = index[f.key]
+                metrics = f.result()  # recomputed by the scheduler if the worker holding it was lost
+                done += len(parts[i])
                 if progress is not None:
                     progress(done, total)
-            rows_per_chunk = client.gather(futures)  # in the order of the chunks
+                finished(i, metrics)
+        except BaseException:
+            if not own:  # the caller's cluster: drop the chunks no one will collect
+                client.cancel(futures)
+            raise
         finally:
             if own:
                 client.close()
-        metrics = [row for rows in rows_per_chunk for row in rows]
-    if len(metrics) != total:
-        raise RuntimeError(f"sweep: {len(metrics)} rows for {total} runs")
-    return [{**p, **m} for p, m in zip(grid.points, metrics)]
+    if len(rows) != total:
+        raise RuntimeError(f"sweep: {len(rows)} rows for {total} runs")
+    return rows
 
 
 def run_sweep(kind: str, preset: str | Path, axes, base: Mapping[str, Any] | None = None, threads: int | None = None,
-              chunk: int = DEFAULT_CHUNK, dask: Any = None, quiet: bool = True) -> list[dict]:
-    """Build, check and run a grid (see :func:`build_grid`, :func:`run_grid`); the rows, one per run."""
+              chunk: int = DEFAULT_CHUNK, dask: Any = None, quiet: bool = True,
+              table: str | Path | None = None, resume: bool = False) -> list[dict]:
+    """Build, check and run a grid (see :func:`build_grid`, :func:`run_grid`, which also says what `table` and
+    `resume` do); the rows, one per run."""
     grid = build_grid(kind, preset, axes, base)
     bar = Progress(len(grid.overrides), quiet=quiet)
     try:
-        return run_grid(grid, threads=threads, chunk=chunk, dask=dask, progress=bar)
+        return run_grid(grid, threads=threads, chunk=chunk, dask=dask, progress=bar, table=table, resume=resume)
     finally:
         bar.close()
 
@@ -380,6 +459,160 @@ def columns(rows: list[dict]) -> list[str]:
     for r in rows:
         cols += [k for k in r if k not in cols]
     return cols
+
+
+def table_columns(grid: Grid) -> list[str]:
+    """The columns of a grid's rows and table: the axes, then the metrics of its kind (as :func:`result_row`)."""
+    metrics = FORMATION_METRICS if grid.kind == "formation" else TRACKING_METRICS
+    return [*(a.name for a in grid.axes), "diverged", "diverged_at", *metrics]
+
+
+def cell_value(column: str, text: str) -> Any:
+    """A metric's cell read back: None (empty), a bool (``true``/``false`` as :func:`_text` writes them, or
+    ``True``/``False``), an int or a float (written with ``repr``, so read back exactly)."""
+    if text == "":
+        return None
+    if text.lower() in ("true", "false"):
+        return text.lower() == "true"
+    try:
+        return int(text)
+    except ValueError:
+        pass
+    try:
+        return float(text)
+    except ValueError:
+        raise ValueError(f"{column} = {text!r} is not a value this table holds (a number, true/false or empty)") \
+            from None
+
+
+class SweepInterrupted(KeyboardInterrupt):
+    """A Ctrl-C during runs written to a table: `done` of the `total` runs are in `path` (whole rows), and
+    ``--resume`` (``resume=True``) runs the rest."""
+
+    def __init__(self, done: int, total: int, path: Path):
+        super().__init__(f"interrupted after {done} of {total} runs; table: {path} (resume with --resume)")
+        self.done, self.total, self.path = done, total, path
+
+
+@contextlib.contextmanager
+def _ctrl_c_held() -> Iterator[None]:
+    """Hold a Ctrl-C (SIGINT) off until the block ends, then raise it, so that a table's rows are written and
+    counted whole. Only in the main thread under Python's own handler; elsewhere the block runs as it is."""
+    if (threading.current_thread() is not threading.main_thread()
+            or signal.getsignal(signal.SIGINT) is not signal.default_int_handler):
+        yield
+        return
+    caught: list[int] = []
+    signal.signal(signal.SIGINT, lambda signum, _frame: caught.append(signum))
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+        if caught:
+            raise KeyboardInterrupt
+
+
+class CsvTable:
+    """A CSV table written as its rows arrive, so that runs that have finished are never lost.
+
+    Opening it writes the header, before any run, over any file there. With `resume` an existing file is read
+    instead and appended to: its header must be `header` and row i's `key` columns must read `keys[i]` (the
+    expected text, one list for every row of the complete table), else a ScenarioError names the file and the
+    first difference; an incomplete last line (a process killed while writing) is dropped. :attr:`done` holds
+    the rows read, as ``parse(i, {column: text})`` (a ValueError from it is a ScenarioError naming the file and
+    the row). :meth:`append` writes rows in one write and flushes them with Ctrl-C held off, so the file holds
+    whole lines and :attr:`rows` counts them. As a context manager it closes the file, and a KeyboardInterrupt
+    inside is raised as :class:`SweepInterrupted`.
+    """
+
+    def __init__(self, path: str | Path, header: Sequence[str], key: Sequence[str], keys: Sequence[Sequence[str]],
+                 resume: bool = False, parse: Callable[[int, dict[str, str]], Any] | None = None,
+                 lineterminator: str = "\n"):
+        self.path, self.header, self.total = Path(path), list(header), len(keys)
+        self.lineterminator = lineterminator
+        self.done: list = []
+        appending = resume and self.path.exists() and self._read(list(key), keys, parse)
+        try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self._file = open(self.path, "a" if appending else "w", newline="", encoding="utf-8")
+        except OSError as exc:
+            raise ScenarioError(f"table {str(self.path)!r}: cannot be written: {exc.strerror or exc}") from None
+        self.rows = len(self.done)
+        if not appending:
+            self._write([self.header])
+
+    def _read(self, key: list[str], keys: Sequence[Sequence[str]],
+              parse: Callable[[int, dict[str, str]], Any] | None) -> bool:
+        """Check and read the file (see the class); False when it holds no whole line (start it again)."""
+        where = f"--resume: {self.path}"
+        try:
+            data = self.path.read_bytes()
+            whole = data.rfind(b"\n") + 1
+            lines = list(csv.reader(io.StringIO(data[:whole].decode("utf-8"), newline="")))
+        except (OSError, UnicodeDecodeError, csv.Error) as exc:
+            raise ScenarioError(f"{where}: cannot be read as a CSV table: {getattr(exc, 'strerror', None) or exc}") \
+                from None
+        if not lines:
+            return False
+        head, *body = lines
+        if head != self.header:
+            raise ScenarioError(f"{where}: {_first_difference(head, self.header)}; the table is from another sweep")
+        if len(body) > len(keys):
+            raise ScenarioError(f"{where}: {len(body)} rows, more than this sweep's {len(keys)} runs; "
+                                f"the table is from another sweep")
+        where_key = [self.header.index(k) for k in key]
+        for i, (cells, want) in enumerate(zip(body, keys)):
+            if len(cells) != len(self.header):
+                raise ScenarioError(f"{where}: row {i + 1} has {len(cells)} cells for {len(self.header)} columns")
+            diff = [(k, cells[j], w) for k, j, w in zip(key, where_key, want) if cells[j] != w]
+            if diff:
+                k, got, w = diff[0]
+                more = f" (and {len(diff) - 1} more columns)" if len(diff) > 1 else ""
+                raise ScenarioError(f"{where}: row {i + 1} has {k} = {got}{more} where this sweep's run {i + 1} has "
+                                    f"{k} = {w}; the table is from another grid")
+        for i, cells in enumerate(body):
+            row = dict(zip(self.header, cells))
+            try:
+                self.done.append(row if parse is None else parse(i, row))
+            except ValueError as exc:
+                raise ScenarioError(f"{where}: row {i + 1}: {exc}") from None
+        if whole < len(data):
+            os.truncate(self.path, whole)
+        return True
+
+    def _write(self, rows: Iterable[Sequence[str]]) -> None:
+        text = io.StringIO()
+        csv.writer(text, lineterminator=self.lineterminator).writerows(rows)
+        self._file.write(text.getvalue())
+        self._file.flush()
+
+    def append(self, rows: Iterable[Sequence[str]]) -> None:
+        """Write `rows` (each the text of every column, in order) and flush them: whole lines, even on Ctrl-C."""
+        rows = list(rows)
+        with _ctrl_c_held():
+            self._write(rows)
+            self.rows += len(rows)
+
+    def close(self) -> None:
+        self._file.close()
+
+    def __enter__(self) -> "CsvTable":
+        return self
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        self.close()
+        if isinstance(exc, KeyboardInterrupt) and not isinstance(exc, SweepInterrupted):
+            raise SweepInterrupted(self.rows, self.total, self.path) from None
+
+
+def _first_difference(got: list[str], want: list[str]) -> str:
+    """Where a table's header departs from the expected one, in words."""
+    i = next((i for i, (a, b) in enumerate(zip(got, want)) if a != b), min(len(got), len(want)))
+    if i < len(got) and i < len(want):
+        return f"column {i + 1} is {got[i]!r} where this sweep's is {want[i]!r}"
+    if i < len(want):
+        return f"its columns end after {got[-1]!r} where this sweep's go on with {want[i]!r}"
+    return f"column {i + 1} {got[i]!r} is not one of this sweep's {len(want)} columns"
 
 
 def write_csv(rows: list[dict], path: Path) -> Path:
@@ -413,18 +646,26 @@ def write_parquet(rows: list[dict], path: Path) -> Path | None:
     return path
 
 
-def write_table(rows: list[dict], path: str | Path) -> list[Path]:
-    """The table as CSV (always: `path`, or its ``.csv`` sibling when `path` ends ``.parquet``) and as Parquet
-    when `path` ends ``.parquet`` and pyarrow is importable. Returns the files written, CSV first."""
+def csv_path(path: str | Path) -> Path:
+    """The CSV of a table name: `path`, or its ``.csv`` sibling when `path` ends ``.parquet``."""
     path = Path(path)
-    written = [write_csv(rows, path.with_suffix(".csv") if path.suffix == ".parquet" else path)]
-    if path.suffix == ".parquet":
-        pq = write_parquet(rows, path)
-        if pq is not None:
-            written.append(pq)
-        else:
-            print(f"sweep: pyarrow is not installed; {path.name} not written (CSV only)", file=sys.stderr)
-    return written
+    return path.with_suffix(".csv") if path.suffix == ".parquet" else path
+
+
+def _parquet_if_named(rows: list[dict], path: Path) -> list[Path]:
+    """The Parquet table when `path` ends ``.parquet`` and pyarrow is importable: ``[path]``; else nothing."""
+    if path.suffix != ".parquet":
+        return []
+    if write_parquet(rows, path) is None:
+        print(f"sweep: pyarrow is not installed; {path.name} not written (CSV only)", file=sys.stderr)
+        return []
+    return [path]
+
+
+def write_table(rows: list[dict], path: str | Path) -> list[Path]:
+    """The table as CSV (always: :func:`csv_path`) and as Parquet when `path` ends ``.parquet`` and pyarrow is
+    importable. Returns the files written, CSV first."""
+    return [write_csv(rows, csv_path(path)), *_parquet_if_named(rows, Path(path))]
 
 
 def _number(v: Any) -> float:
@@ -571,6 +812,8 @@ def _add_run_options(p: argparse.ArgumentParser, default_table: str) -> None:
     p.add_argument("--dask", metavar="ADDRESS", help="run the chunks on this dask.distributed scheduler")
     p.add_argument("--chunk", type=int, default=DEFAULT_CHUNK, metavar="N",
                    help=f"runs per run_batch call / dask task (default {DEFAULT_CHUNK})")
+    p.add_argument("--resume", action="store_true",
+                   help="keep the rows already in the table (checked to be this grid's first runs), run the rest")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--metric", metavar="NAME", help="the column plotted against the first axis")
 
@@ -602,13 +845,13 @@ def check_writable(folder: Path, option: str = "--out") -> None:
 
 def _run_and_write(args, kind: str, axes: list[Axis]) -> tuple[list[dict], list[Path], Path, float]:
     base = parse_set(args.set)
-    check_writable(Path(args.out))
+    out = Path(args.out)
+    check_writable(out)
     t0 = time.perf_counter()
     rows = run_sweep(kind, args.preset, axes, base, threads=args.threads, chunk=args.chunk, dask=args.dask,
-                     quiet=args.quiet)
+                     quiet=args.quiet, table=csv_path(out / args.table), resume=args.resume)
     elapsed = time.perf_counter() - t0
-    out = Path(args.out)
-    files = write_table(rows, out / args.table)
+    files = [csv_path(out / args.table), *_parquet_if_named(rows, out / args.table)]
     png = plot(rows, axes, args.metric or DEFAULT_METRIC[kind], files[0].with_suffix(".png"),
                title=f"{kind} '{args.preset}': {args.metric or DEFAULT_METRIC[kind]} vs {axes[0].name}")
     return rows, files, png, elapsed
@@ -651,14 +894,12 @@ def _cmd_delay_margin(args) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     """``quadform sweep ...``; a ValueError (bad axis, path, value) propagates (``quadform`` prints it on one
-    line and exits 2)."""
+    line and exits 2), and so does a Ctrl-C as :class:`SweepInterrupted` (one line, exit 130)."""
     args = build_parser().parse_args(argv)
     return _cmd_delay_margin(args) if args.sweep == "delay-margin" else _cmd_grid(args)
 
 
 if __name__ == "__main__":
-    try:
-        sys.exit(main())
-    except ValueError as exc:
-        print(f"quadform sweep: error: {exc}", file=sys.stderr)
-        sys.exit(2)
+    from .cli import main as quadform_main
+
+    sys.exit(quadform_main(["sweep", *sys.argv[1:]]))
