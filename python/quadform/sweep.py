@@ -557,9 +557,6 @@ class CsvTable:
         head, *body = lines
         if head != self.header:
             raise ScenarioError(f"{where}: {_first_difference(head, self.header)}; the table is from another sweep")
-        if len(body) > len(keys):
-            raise ScenarioError(f"{where}: {len(body)} rows, more than this sweep's {len(keys)} runs; "
-                                f"the table is from another sweep")
         where_key = [self.header.index(k) for k in key]
         for i, (cells, want) in enumerate(zip(body, keys)):
             if len(cells) != len(self.header):
@@ -570,6 +567,9 @@ class CsvTable:
                 more = f" (and {len(diff) - 1} more columns)" if len(diff) > 1 else ""
                 raise ScenarioError(f"{where}: row {i + 1} has {k} = {got}{more} where this sweep's run {i + 1} has "
                                     f"{k} = {w}; the table is from another grid")
+        if len(body) > len(keys):
+            raise ScenarioError(f"{where}: {len(body)} rows, more than this sweep's {len(keys)} runs; "
+                                f"the table is from another grid")
         for i, cells in enumerate(body):
             row = dict(zip(self.header, cells))
             try:
