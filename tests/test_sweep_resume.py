@@ -285,3 +285,48 @@ def test_a_dask_worker_lost_mid_sweep_still_gives_every_row(tmp_path):
     assert done < total and in_flight >= 1  # killed mid-sweep with a chunk on it
     assert rows == local
     assert (tmp_path / "dask.csv").read_bytes() == (tmp_path / "local.csv").read_bytes()
+
+
+# -- quadform study robustness --out: the CSV of every run, the same way ------------------------------------
+
+STUDY = ["study", "robustness", "--sim", "tracking", "--runs", "2", "--quiet"]  # 7 controllers x 2 draws
+
+
+def test_the_robustness_study_is_interrupted_and_resumed_the_same_way(tmp_path, monkeypatch, capsys):
+    ref = tmp_path / "ref"
+    assert cli.main([*STUDY, "--out", str(ref)]) == 0
+    table = (ref / robustness.RUNS_CSV).read_bytes()
+    assert len(read_csv(ref / robustness.RUNS_CSV)) == 15
+    capsys.readouterr()
+    out = tmp_path / "out"
+    interrupt_after(monkeypatch, 3)  # one run_grid chunk per controller: 3 controllers' 2 draws each
+    assert cli.main([*STUDY, "--out", str(out)]) == 130
+    err = capsys.readouterr().err.strip()
+    path = out / robustness.RUNS_CSV
+    assert err == f"quadform study: interrupted after 6 of 14 runs; table: {path} (resume with --resume)"
+    assert path.read_bytes() == b"".join(lines(table)[:7])
+    monkeypatch.undo()
+    runs = counting(monkeypatch)
+    assert cli.main([*STUDY, "--out", str(out), "--resume"]) == 0
+    assert sum(runs) == 8 and path.read_bytes() == table
+    for name in ("robustness_summary.json", "robustness.md"):
+        assert (out / name).read_text() == (ref / name).read_text(), name
+    # another seed: other draws, refused in one line naming the file and the first column that differs
+    assert cli.main([*STUDY, "--out", str(out), "--resume", "--seed", "1"]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and f"--resume: {path}: row 1 has truth.mass_scale = " in err, err
+    assert "more columns) where this sweep's run 1 has truth.mass_scale = " in err
+    assert path.read_bytes() == table
+
+
+def test_the_robustness_study_from_the_library_and_resume_needs_out(tmp_path, capsys):
+    whole = robustness.study("tracking", runs=1, seed=2, threads=1)
+    path = tmp_path / "runs.csv"
+    assert robustness.study("tracking", runs=1, seed=2, threads=1, table=path) == whole
+    robustness.write_csv(whole, tmp_path / "at_the_end.csv")
+    assert path.read_bytes() == (tmp_path / "at_the_end.csv").read_bytes()
+    assert robustness.study("tracking", runs=1, seed=2, threads=1, table=path, resume=True) == whole
+    with pytest.raises(ScenarioError, match="the table is from another sweep"):
+        robustness.study("both", runs=1, seed=2, threads=1, table=path, resume=True)
+    assert cli.main([*STUDY, "--resume"]) == 2
+    assert "--resume needs --out" in capsys.readouterr().err

@@ -28,15 +28,16 @@ same data.
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import json
 import math
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
-from .sweep import Axis, Grid, Progress, run_grid
+from .sweep import Axis, CsvTable, Grid, Progress, cell_value, run_grid
 
 SIMS = ("tracking", "formation")
 
@@ -158,26 +159,50 @@ def summarise(runs: list[dict]) -> dict:
 
 
 def study(sim: str = "both", runs: int = 200, seed: int = 0, threads: int | None = None, dask: Any = None,
-          progress: Callable[[int, int], None] | None = None, severity: float = 1.0) -> dict:
+          progress: Callable[[int, int], None] | None = None, severity: float = 1.0,
+          table: str | Path | None = None, resume: bool = False) -> dict:
     """Run the study; returns ``{"sims", "runs_per_sim", "seed", "severity", "draws", "runs", "summary"}``: the
-    draws, one dict per run (simulation, controller, draw index and its metrics) and :func:`summarise` of them."""
+    draws, one dict per run (simulation, controller, draw index and its metrics) and :func:`summarise` of them.
+
+    `table`: the CSV of every run (:func:`write_csv`) written as the runs finish, as a sweep's table
+    (:class:`quadform.sweep.CsvTable`): the header first, each chunk's rows flushed, Ctrl-C raised as
+    ``SweepInterrupted`` with the table holding the runs finished so far. With `resume` the runs already in it
+    (checked: the same simulation, controller, draw and draw values at each row) are read back, not run again.
+    """
     if sim not in (*SIMS, "both"):
         raise ValueError(f"--sim {sim!r}: allowed tracking, formation, both")
     if isinstance(runs, bool) or not isinstance(runs, int) or runs < 1:
         raise ValueError(f"--runs {runs!r} is out of range: allowed an integer >= 1")
     sims = SIMS if sim == "both" else (sim,)
     base = draws(runs, seed, severity)
-    total = len(sims) * len(CONTROLLERS) * runs
-    rows: list[dict] = []
-    for s in sims:
-        for name, preset, extra in CONTROLLERS:
+    groups = [(s, name, preset, extra) for s in sims for name, preset, extra in CONTROLLERS]
+    total = len(groups) * runs
+    header = _csv_header(sims, base)
+    key = ["sim", "controller", "draw", *base[0]]
+    keys = [_csv_row({"sim": s, "controller": name, "draw": i}, base[i], key)
+            for s, name, _, _ in groups for i in range(runs)]
+    with (contextlib.nullcontext() if table is None else
+          CsvTable(table, header, key, keys, resume=resume, parse=lambda _i, cells: _read_run(cells),
+                   lineterminator="\r\n")) as out:
+        rows: list[dict] = [] if out is None else list(out.done)
+        resumed = len(rows)
+        for g, (s, name, preset, extra) in enumerate(groups):
+            first = min(max(resumed - g * runs, 0), runs)  # the draws of this controller already in the table
+            if first == runs:
+                continue
             overrides = [{**d, **extra, **({"disturbance.independent": True} if s == "formation" else {})}
-                         for d in base]
-            grid = Grid(s, preset, [Axis("draw", list(range(runs)))], [{"draw": i} for i in range(runs)], overrides)
-            done_before = len(rows)
-            cb = None if progress is None else (lambda done, _n, b=done_before: progress(b + done, total))
-            for r in run_grid(grid, threads=threads, dask=dask, progress=cb):
-                rows.append({"sim": s, "controller": name, "draw": r["draw"], **_run_metrics(s, r)})
+                         for d in base[first:]]
+            grid = Grid(s, preset, [Axis("draw", list(range(runs)))], [{"draw": i} for i in range(first, runs)],
+                        overrides)
+
+            def add(new: list[dict], s: str = s, name: str = name) -> None:
+                mine = [{"sim": s, "controller": name, "draw": r["draw"], **_run_metrics(s, r)} for r in new]
+                if out is not None:
+                    out.append(_csv_row(r, base[r["draw"]], header) for r in mine)
+                rows.extend(mine)
+
+            cb = None if progress is None else (lambda done, _n, b=len(rows): progress(b + done, total))
+            run_grid(grid, threads=threads, dask=dask, progress=cb, on_rows=add)
     return {"sims": list(sims), "runs_per_sim": runs, "seed": seed, "severity": severity, "draws": base,
             "runs": rows, "summary": summarise(rows)}
 
@@ -263,18 +288,43 @@ def markdown(data: dict) -> str:
     return "\n".join(parts)
 
 
+RUNS_CSV = "robustness_runs.csv"
+
+
+def _csv_header(sims: Sequence[str], draws: list[dict]) -> list[str]:
+    """The columns of the CSV of every run: simulation, controller, draw, the metrics, the draw's values."""
+    metric_keys = ["diverged", "ground_violation_at"] + sorted({k for sim in sims for k, _, _ in METRICS[sim]})
+    return ["sim", "controller", "draw", *metric_keys, *(draws[0] if draws else [])]
+
+
+def _csv_cell(value: Any) -> str:
+    """A value in the CSV of every run: empty for None, floats in full, a list as its numbers with spaces."""
+    if value is None:
+        return ""
+    if isinstance(value, list):
+        return " ".join(repr(x) for x in value)
+    return repr(value) if isinstance(value, float) else str(value)
+
+
+def _csv_row(run: dict, draw: dict, columns: list[str]) -> list[str]:
+    """The cells of one run (empty for the metrics of the other simulation)."""
+    return [_csv_cell(run[c] if c in run else draw.get(c)) for c in columns]
+
+
+def _read_run(cells: dict[str, str]) -> dict:
+    """One run of the study read back from its row of the CSV (the keys and values the study gives it)."""
+    keys = ["diverged", *(k for k, _, _ in METRICS[cells["sim"]]), "ground_violation_at"]
+    return {"sim": cells["sim"], "controller": cells["controller"], "draw": int(cells["draw"]),
+            **{k: cell_value(k, cells[k]) for k in keys}}
+
+
 def write_csv(data: dict, path: Path) -> Path:
-    """Every run: its simulation, controller, draw, the draw's truth and weather, and the metrics."""
-    draw_keys = list(data["draws"][0].keys()) if data["draws"] else []
-    metric_keys = ["diverged", "ground_violation_at"] + sorted({k for sim in data["sims"] for k, _, _ in METRICS[sim]})
+    """Every run: its simulation, controller, draw, the metrics, and the draw's truth and weather."""
+    header = _csv_header(data["sims"], data["draws"])
     with path.open("w", newline="", encoding="utf-8") as f:
         w = csv.writer(f)
-        w.writerow(["sim", "controller", "draw", *metric_keys, *draw_keys])
-        for r in data["runs"]:
-            d = data["draws"][r["draw"]]
-            w.writerow([r["sim"], r["controller"], r["draw"], *("" if r.get(k) is None else repr(r[k]) if
-                        isinstance(r.get(k), float) else r.get(k) for k in metric_keys),
-                        *(" ".join(repr(x) for x in d[k]) if isinstance(d[k], list) else d[k] for k in draw_keys)])
+        w.writerow(header)
+        w.writerows(_csv_row(r, data["draws"][r["draw"]], header) for r in data["runs"])
     return path
 
 
@@ -332,9 +382,10 @@ def plot(data: dict, sim: str, path: Path) -> Path:
     return path
 
 
-def write(data: dict, out: Path) -> list[Path]:
-    """Every file of the study into `out` (which exists and is writable)."""
-    files = [write_csv(data, out / "robustness_runs.csv")]
+def write(data: dict, out: Path, runs_csv: bool = True) -> list[Path]:
+    """Every file of the study into `out` (which exists and is writable); with `runs_csv` False, not the CSV of
+    every run (written as the runs finished: ``study(table=out / RUNS_CSV)``), though it is listed."""
+    files = [write_csv(data, out / RUNS_CSV) if runs_csv else out / RUNS_CSV]
     (out / "robustness_summary.json").write_text(summary_json(data), encoding="utf-8")
     (out / "robustness.md").write_text(markdown(data), encoding="utf-8")
     files += [out / "robustness_summary.json", out / "robustness.md"]
@@ -347,11 +398,12 @@ def run_cli(args) -> int:
     bar = Progress(len(CONTROLLERS) * args.runs * (2 if args.sim == "both" else 1), quiet=args.quiet,
                    label="robustness")
     try:
-        data = study(args.sim, args.runs, args.seed, args.threads, args.dask, progress=bar, severity=args.severity)
+        data = study(args.sim, args.runs, args.seed, args.threads, args.dask, progress=bar, severity=args.severity,
+                     table=None if args.out is None else Path(args.out) / RUNS_CSV, resume=args.resume)
     finally:
         bar.close()
     print(markdown(data))
-    files = write(data, Path(args.out)) if args.out is not None else []
+    files = write(data, Path(args.out), runs_csv=False) if args.out is not None else []
     if args.frontier:
         rows = frontier(args.sim, args.runs, args.seed, args.threads, args.dask)
         text = frontier_markdown(rows)

@@ -236,6 +236,8 @@ def main(argv: list[str] | None = None) -> int:
     r.add_argument("--threads", type=_positive_int, help="worker threads (default: every core)")
     r.add_argument("--dask", metavar="ADDRESS", help="run the chunks on this dask.distributed scheduler")
     r.add_argument("--out", help="write the CSV, JSON, markdown and figures into this folder")
+    r.add_argument("--resume", action="store_true",
+                   help="keep the runs already in --out's robustness_runs.csv (checked to be this study's), run the rest")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
     b = sub.add_parser("baselines", help="rerun the tuning procedure of the linear ADRC and PID baselines",
                        description=baselines.__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -245,6 +247,9 @@ def main(argv: list[str] | None = None) -> int:
     b.add_argument("--out", help="write baselines.json (every grid point) into this folder")
     args = p.parse_args(argv)
     out = Path(args.out) if args.out else None
+    if getattr(args, "resume", False) and out is None:
+        print("quadform study: error: --resume needs --out (the folder of the table to resume)", file=sys.stderr)
+        return 2
     if out is not None:
         try:  # checked before any run
             out.mkdir(parents=True, exist_ok=True)
