@@ -196,12 +196,24 @@ def test_resume_refusal_from_the_command_line_is_one_line_exit_2(full, tmp_path)
     assert "row 3 has formation.k = 0.6 where this sweep's run 3 has formation.k = 0.9" in p.stderr
 
 
-def test_a_cell_that_is_not_a_number_is_refused_naming_the_row(full, tmp_path, capsys):
+@pytest.mark.parametrize(
+    "damage, message",
+    [
+        (lambda rows: rows[:2] + [rows[2].replace(b",false,", b",maybe,", 1)],
+         "row 2: diverged = 'maybe' is not a value this table holds"),
+        (lambda rows: rows[:2] + [b"0.5,2,false\n"], "row 2 has 3 cells for 11 columns"),
+        (lambda rows: [b"\n"] + rows[1:], "its first line is empty"),
+        (lambda rows: [rows[0].replace(b",ground_violation_at", b"")] + rows[1:],
+         "its columns end after 'collisions' where this sweep's go on with 'ground_violation_at'"),
+    ],
+)
+def test_a_damaged_table_is_refused_in_one_line_naming_it(full, tmp_path, capsys, damage, message):
     table, _ = full
-    rows = lines(table)
-    (tmp_path / "sweep.csv").write_bytes(b"".join(rows[:2]) + rows[2].replace(b",false,", b",maybe,", 1))
+    path = tmp_path / "sweep.csv"
+    path.write_bytes(b"".join(damage(lines(table))))
     assert cli.main([*ARGS, "--out", str(tmp_path), "--resume"]) == 2
-    assert "row 2: diverged = 'maybe' is not a value this table holds" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and f"--resume: {path}: {message}" in err, err
 
 
 def test_a_sigint_while_rows_are_written_is_raised_after_them(tmp_path, monkeypatch):
@@ -315,7 +327,7 @@ def test_the_robustness_study_is_interrupted_and_resumed_the_same_way(tmp_path, 
     assert cli.main([*STUDY, "--out", str(out), "--resume", "--seed", "1"]) == 2
     err = capsys.readouterr().err
     assert len(err.strip().splitlines()) == 1 and f"--resume: {path}: row 1 has truth.mass_scale = " in err, err
-    assert "more columns) where this sweep's run 1 has truth.mass_scale = " in err
+    assert "where this sweep's run 1 has truth.mass_scale = " in err and "more columns differ)" in err
     assert path.read_bytes() == table
 
 

@@ -564,9 +564,9 @@ class CsvTable:
             diff = [(k, cells[j], w) for k, j, w in zip(key, where_key, want) if cells[j] != w]
             if diff:
                 k, got, w = diff[0]
-                more = f" (and {len(diff) - 1} more columns)" if len(diff) > 1 else ""
-                raise ScenarioError(f"{where}: row {i + 1} has {k} = {got}{more} where this sweep's run {i + 1} has "
-                                    f"{k} = {w}; the table is from another grid")
+                more = f" (and {len(diff) - 1} more columns differ)" if len(diff) > 1 else ""
+                raise ScenarioError(f"{where}: row {i + 1} has {k} = {got} where this sweep's run {i + 1} has "
+                                    f"{k} = {w}{more}; the table is from another grid")
         if len(body) > len(keys):
             raise ScenarioError(f"{where}: {len(body)} rows, more than this sweep's {len(keys)} runs; "
                                 f"the table is from another grid")
@@ -607,6 +607,8 @@ class CsvTable:
 
 def _first_difference(got: list[str], want: list[str]) -> str:
     """Where a table's header departs from the expected one, in words."""
+    if not got:
+        return "its first line is empty"
     i = next((i for i, (a, b) in enumerate(zip(got, want)) if a != b), min(len(got), len(want)))
     if i < len(got) and i < len(want):
         return f"column {i + 1} is {got[i]!r} where this sweep's is {want[i]!r}"
