@@ -18,7 +18,8 @@ chunk per dask task). Metrics per run: Simulation 1, the worse of the x and y st
 within 0.1 m over every switch (pair, interval, axis x y z), the worst last-5-s RMS, collisions.
 
 ``quadform study robustness [--sim tracking|formation|both] [--runs N] [--seed S] [--severity S] [--frontier]
-[--threads N] [--dask ADDRESS] [--out DIR] [--quiet]`` writes ``robustness_runs.csv`` (every run),
+[--threads N] [--dask ADDRESS] [--out DIR] [--resume] [--quiet]`` writes ``robustness_runs.csv`` (every run,
+written as the runs finish like a sweep's table: a Ctrl-C keeps them and ``--resume`` runs only the rest),
 ``robustness_summary.json`` (per controller: median, 95th percentile and worst of each metric, divergence and
 collision counts, the targets), ``robustness_<sim>.png`` (the distribution per controller) and
 ``robustness.md`` (the table); ``--frontier`` adds the study at severities 0.25, 0.5, 0.75 and 1 (every range
