@@ -12,8 +12,23 @@
 namespace quadform {
 namespace bindings {
 
+namespace {
+/// Refuses a parameter outside its range (ValueError naming it) instead of returning NaN or inf silently.
+void require(bool ok, const char* function, const char* name, double value, const char* allowed) {
+  if (!ok) {
+    throw py::value_error(std::string(function) + ": " + name + " = " + detail::num(value) +
+                          " is out of range: allowed " + allowed);
+  }
+}
+}  // namespace
+
 void bind_adrc(py::module_& m) {
-  m.def("fal", py::vectorize([](double e, double alpha, double delta) { return fal(e, alpha, delta); }),
+  m.def("fal",
+        py::vectorize([](double e, double alpha, double delta) {
+          require(alpha > 0 && alpha <= 1, "fal", "alpha", alpha, "(0, 1]");
+          require(delta > 0 && std::isfinite(delta), "fal", "delta", delta, "(0, inf)");
+          return fal(e, alpha, delta);
+        }),
         py::arg("e"), py::arg("alpha"), py::arg("delta"),
         R"doc(Han's fal (paper eq 8), element-wise.
 
@@ -29,9 +44,19 @@ delta : float or array_like
 Returns
 -------
 float or numpy.ndarray
-    ``|e|**alpha * sign(e)`` where ``|e| > delta``, else ``e / delta**(1 - alpha)``.
+    ``|e|**alpha * sign(e)`` where ``|e| > delta``, else ``e / delta**(1 - alpha)`` (NaN where ``e`` is NaN).
+
+Raises
+------
+ValueError
+    ``alpha`` or ``delta`` outside its range (named).
 )doc");
-  m.def("fhan", py::vectorize([](double x1, double x2, double r, double h0) { return fhan(x1, x2, r, h0); }),
+  m.def("fhan",
+        py::vectorize([](double x1, double x2, double r, double h0) {
+          require(r > 0 && std::isfinite(r), "fhan", "r", r, "(0, inf)");
+          require(h0 > 0 && std::isfinite(h0), "fhan", "h0", h0, "(0, inf)");
+          return fhan(x1, x2, r, h0);
+        }),
         py::arg("x1"), py::arg("x2"), py::arg("r"), py::arg("h0"),
         R"doc(Han's time-optimal synthesis function (the paper's ``fst`` of eq 11), element-wise.
 
@@ -47,7 +72,12 @@ h0 : float or array_like
 Returns
 -------
 float or numpy.ndarray
-    The acceleration in ``[-r, r]``.
+    The acceleration in ``[-r, r]`` (NaN where ``x1`` or ``x2`` is NaN).
+
+Raises
+------
+ValueError
+    ``r`` or ``h0`` outside its range (named).
 )doc");
 
   py::class_<TdParams<double>>(m, "TdParams", "Parameters of a tracking differentiator (eq 11).")

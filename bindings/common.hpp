@@ -1,8 +1,15 @@
 // Shared helpers of the binding files: validation failures become ValueError naming the field.
 #pragma once
 
+#include <atomic>
+#include <chrono>
 #include <cmath>
+#include <condition_variable>
+#include <exception>
+#include <mutex>
 #include <string>
+#include <system_error>
+#include <thread>
 #include <utility>
 #include <vector>
 
@@ -42,6 +49,56 @@ void validate_all(const std::vector<Scenario>& scenarios, unsigned threads) {
   for (std::size_t i = 0; i < errors.size(); ++i) raise_if_invalid(errors[i], "run " + std::to_string(i) + ": ");
 }
 
+/// Runs `work(stop)` with the GIL released on a thread of its own while this thread looks for signals every
+/// 50 ms: on Ctrl-C (any Python signal handler that raises) `stop` is set, the work ends within a few
+/// thousand steps of each run, and the exception (KeyboardInterrupt) is raised here, the interpreter usable.
+/// An exception of the work is raised here too. Without a thread to spare, the work runs here, uninterruptible.
+template <typename Work>
+void run_interruptible(const Work& work) {
+  std::atomic<bool> stop{false};
+  std::mutex mutex;
+  std::condition_variable finished;
+  bool done = false;
+  std::exception_ptr error;
+  bool interrupted = false;
+  {
+    py::gil_scoped_release release;
+    const auto body = [&]() noexcept {
+      try {
+        work(stop);
+      } catch (...) {
+        error = std::current_exception();
+      }
+      const std::lock_guard<std::mutex> lock(mutex);
+      done = true;
+      finished.notify_all();
+    };
+    std::thread runner;
+    try {
+      runner = std::thread(body);
+    } catch (const std::system_error&) {
+      body();
+    }
+    std::unique_lock<std::mutex> lock(mutex);
+    while (!done) {
+      if (finished.wait_for(lock, std::chrono::milliseconds(50), [&] { return done; })) break;
+      lock.unlock();
+      {
+        py::gil_scoped_acquire acquire;
+        if (!interrupted && PyErr_CheckSignals() != 0) {
+          interrupted = true;  // the exception stays set on this thread until it is raised below
+          stop = true;
+        }
+      }
+      lock.lock();
+    }
+    lock.unlock();
+    if (runner.joinable()) runner.join();
+  }
+  if (interrupted) throw py::error_already_set();
+  if (error) std::rethrow_exception(error);
+}
+
 // Per simulation, in its binding file: the dict of a run's summary (the arrays None), and its arrays added.
 py::dict to_dict(const TrackingSummary<double>& run);
 py::dict to_dict(const FormationSummary<double>& run);
@@ -57,9 +114,9 @@ struct RunWithArrays {
 };
 
 template <typename Scenario>
-RunWithArrays<Scenario> run_with_arrays(const Scenario& sc) {
+RunWithArrays<Scenario> run_with_arrays(const Scenario& sc, const std::atomic<bool>* stop = nullptr) {
   RunWithArrays<Scenario> run;
-  run.record = simulate(sc);
+  run.record = simulate(sc, stop);
   run.summary = summarize(sc, run.record);
   return run;
 }
@@ -76,10 +133,7 @@ template <typename Scenario>
 py::dict simulate_to_python(const Scenario& sc) {
   raise_if_invalid(sc.validate());
   RunWithArrays<Scenario> run;
-  {
-    py::gil_scoped_release release;
-    run = run_with_arrays(sc);
-  }
+  run_interruptible([&](const std::atomic<bool>& stop) { run = run_with_arrays(sc, &stop); });
   return to_dict(std::move(run));
 }
 
@@ -94,18 +148,15 @@ py::list simulate_batch_to_python(const std::vector<Scenario>& scenarios, unsign
   py::list out;
   if (!keep_arrays) {
     decltype(summarize_batch(scenarios, threads)) summaries;
-    {
-      py::gil_scoped_release release;
-      summaries = summarize_batch(scenarios, threads);
-    }
+    run_interruptible([&](const std::atomic<bool>& stop) { summaries = summarize_batch(scenarios, threads, &stop); });
     for (const auto& s : summaries) out.append(to_dict(s));
     return out;
   }
   std::vector<RunWithArrays<Scenario>> runs(scenarios.size());
-  {
-    py::gil_scoped_release release;
-    parallel_for(scenarios.size(), threads, [&](std::size_t i) { runs[i] = run_with_arrays(scenarios[i]); });
-  }
+  run_interruptible([&](const std::atomic<bool>& stop) {
+    parallel_for(
+        scenarios.size(), threads, [&](std::size_t i) { runs[i] = run_with_arrays(scenarios[i], &stop); }, &stop);
+  });
   for (auto& r : runs) out.append(to_dict(std::move(r)));
   return out;
 }

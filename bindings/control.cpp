@@ -88,6 +88,21 @@ void bind_control(py::module_& m) {
       .def_readwrite("rate_int_max", &P::rate_int_max, "[rad/s^2] rate integrator limit, [0, inf)")
       .def_readwrite("d_cutoff_hz", &P::d_cutoff_hz, "[Hz] low-pass cut-off of every D term, (0, inf)");
 
+  using G = GateParams<double>;
+  py::class_<G>(m, "GateParams",
+                "The measurement gate (section `control.gate`; docs/algorithm.md section 3, step 0; not in the paper): "
+                "a measured component whose innovation against a one-step prediction exceeds its gate is replaced "
+                "by the prediction. Every gate (0, inf], inf: off.")
+      .def(py::init<>())
+      .def_readwrite("position", &G::position, "[m] gate of x, y, z")
+      .def_readwrite("angle_deg", &G::angle_deg, "[deg] gate of phi, theta, psi")
+      .def_readwrite("acceleration", &G::acceleration, "[m/s^2] gate of u, v, w is h times this")
+      .def_readwrite("angular_acceleration_deg", &G::angular_acceleration_deg,
+                     "[deg/s^2] gate of p, q, r is h times this")
+      .def_readwrite("reinit_after", &G::reinit_after,
+                     "[steps] rejections in a row after which the measurement is accepted and the observers "
+                     "re-initialised, [1, 1000000]");
+
   using C = TrackingControllerParams<double>;
   py::class_<C>(m, "TrackingControllerParams", "Section `control` of a scenario.")
       .def(py::init<>())
@@ -99,7 +114,8 @@ void bind_control(py::module_& m) {
       .def_readwrite("outer", &C::outer)
       .def_readwrite("inner", &C::inner)
       .def_readwrite("ladrc", &C::ladrc)
-      .def_readwrite("pid", &C::pid);
+      .def_readwrite("pid", &C::pid)
+      .def_readwrite("gate", &C::gate);
 
   py::class_<TrackingSetpoint<double>>(m, "TrackingSetpoint")
       .def(py::init<>())
@@ -115,7 +131,13 @@ void bind_control(py::module_& m) {
       .def_readonly("attitude_ref", &Out::attitude_ref, "[rad] phi_d, theta_d (eq 25), psi_sp")
       .def_readonly("rate_ref", &Out::rate_ref, "[rad/s] arranged attitude rates")
       .def_readonly("saturated", &Out::saturated)
-      .def_readonly("valid", &Out::valid);
+      .def_readonly("rejected", &Out::rejected,
+                    "the measurement gate's rejections at this step: bit i set when state i was replaced by its "
+                    "prediction")
+      .def_readonly("reinitialised", &Out::reinitialised, "the observers were re-initialised at this step")
+      .def_readonly("valid", &Out::valid,
+                    "the command can be trusted; False: a non-finite input, no finite reset, or an internal "
+                    "overflow, and the command is the safe one (hover speed within the rotor limits)");
 
   py::class_<TrackingController<double>>(m, "TrackingController", R"doc(Tracking controller of one vehicle.
 
@@ -132,7 +154,10 @@ control_period : float
              return c;
            }),
            py::arg("plant"), py::arg("control"), py::arg("control_period") = 0.01)
-      .def("reset", &TrackingController<double>::reset, py::arg("state"))
+      .def("reset", &TrackingController<double>::reset, py::arg("state"),
+           "Reset at the state; False (nothing reset, every step then invalid until a finite reset) if it is not "
+           "finite.")
+      .def_property_readonly("initialised", &TrackingController<double>::initialised)
       .def("step", &TrackingController<double>::step, py::arg("state"), py::arg("setpoint"),
            "One control period; never raises. A non-finite input gives valid=False and the hover command.")
       .def_property_readonly("kind", [](const TrackingController<double>& c) { return c.params().kind; })

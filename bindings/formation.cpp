@@ -67,6 +67,8 @@ py::dict to_dict(const FormationSummary<double>& run) {
   out["failed_leader"] = run.failed_leader;
   out["new_leader"] = run.new_leader;
   out["failed_at"] = none_if_nan(run.failed_at);
+  out["gate_rejections"] = run.gate_rejections;
+  out["gate_reinits"] = run.gate_reinits;
   return out;
 }
 
@@ -119,7 +121,15 @@ void bind_formation(py::module_& m) {
              return c;
            }),
            py::arg("params"), py::arg("h"), py::arg("tau"))
-      .def("reset", &PairController<double>::reset, py::arg("lam"), py::arg("command") = Vector4<double>::Zero().eval())
+      .def(
+          "reset",
+          [](PairController<double>& c, const Vector4<double>& lam, const Vector4<double>& command) {
+            if (!lam.allFinite()) throw py::value_error("PairController.reset: lam must be 4 finite numbers");
+            if (!command.allFinite()) throw py::value_error("PairController.reset: command must be 4 finite numbers");
+            c.reset(lam, command);
+          },
+          py::arg("lam"), py::arg("command") = Vector4<double>::Zero().eval(),
+          "Reset at lambda and the current command; ValueError (nothing reset) if either is not finite.")
       .def(
           "step",
           [](PairController<double>& c, const Vector4<double>& lam, const Vector4<double>& ref) {
@@ -219,8 +229,9 @@ Returns
 -------
 dict
     2-D arrays with the vehicles side by side (``state`` (n, 12 N), ``lam`` (n, 4 N), ...), ``leader`` (n,)
-    0-based, ``diverged``, ``diverged_at``, ``failed_leader``, ``new_leader``, ``failed_at``, ``metrics`` (the
-    formation metrics dict of the README, computed in C++).
+    0-based, ``diverged``, ``diverged_at``, ``failed_leader``, ``new_leader``, ``failed_at``,
+    ``gate_rejections``, ``gate_reinits`` (summed over the vehicles), ``metrics`` (the formation metrics dict of
+    the README, computed in C++). Ctrl-C ends the run within about a thousand steps and raises KeyboardInterrupt.
 )doc");
 
   m.def(

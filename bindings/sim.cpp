@@ -49,6 +49,8 @@ py::dict to_dict(const TrackingSummary<double>& run) {
   out["diverged"] = run.diverged;
   out["diverged_at"] = none_if_nan(run.diverged_at);
   out["saturated_steps"] = run.saturated_steps;
+  out["gate_rejections"] = run.gate_rejections;
+  out["gate_reinits"] = run.gate_reinits;
   return out;
 }
 
@@ -73,7 +75,9 @@ void bind_sim(py::module_& m) {
       .def_readwrite("collision_distance", &S::collision_distance,
                      "[m] two vehicles closer than this count as a collision (formation metrics), [0, inf)")
       .def_readwrite("record_budget_mb", &S::record_budget_mb,
-                     "[MB] the largest record one run may allocate (refused before the run otherwise), [1, 1e9]");
+                     "[MB] the largest record one run may allocate (refused before the run otherwise), [1, 1e9]")
+      .def_readwrite("record_every", &S::record_every,
+                     "record the rows k = 0, e, 2e, ... and the last one (the metrics on those), [1, 1e6]");
 
   using In = InitialState<double>;
   py::class_<In>(m, "InitialState", "Section `initial` of a scenario.")
@@ -120,8 +124,9 @@ Returns
 -------
 dict
     ``t`` (n,), ``state`` (n, 12), ``reference`` (n, 12), ``control`` (n, 4, applied F and torques),
-    ``rotor_speed`` (n, 4), ``diverged``, ``diverged_at``, ``saturated_steps``, ``metrics`` (the metrics
-    dict of the README, computed in C++).
+    ``rotor_speed`` (n, 4), ``diverged``, ``diverged_at``, ``saturated_steps``, ``gate_rejections`` (steps at
+    which the measurement gate replaced a component), ``gate_reinits``, ``metrics`` (the metrics dict of the
+    README, computed in C++). Ctrl-C ends the run within about a thousand steps and raises KeyboardInterrupt.
 )doc");
 
   m.def(

@@ -142,7 +142,17 @@ def test_fuzzed_tracking_runs_are_finite_or_refused_by_name(o):
         assert named or ("sim.control_period" in o and "unstable at h = " in msg), msg
         return
     assert np.all(np.isfinite(r.control)) and np.all(np.isfinite(r.rotor_speed))
-    assert r.diverged or np.all(np.isfinite(r.state))
+    # The verdict is the rule of docs/algorithm.md section 4 applied to the recorded rows: the first row that is
+    # not finite, tilts beyond 80 deg or is 1000 m from its setpoint is the diverged one, and the last.
+    s = r.state
+    with np.errstate(invalid="ignore"):
+        tilt_cos = np.cos(s[:, 6]) * np.cos(s[:, 7])
+        error = np.linalg.norm(s[:, 0:3] - r.reference[:, 0:3], axis=1)
+        bad = ~np.all(np.isfinite(s), axis=1) | (tilt_cos < math.cos(math.radians(80))) | ~(error <= 1000.0)
+    if r.diverged:
+        assert bad[-1] and not bad[:-1].any() and r.diverged_at == pytest.approx(r.t[-1])
+    else:
+        assert not bad.any() and r.t[-1] == pytest.approx(0.5)
 
 
 state_values = st.floats(-1e4, 1e4, allow_nan=False) | odd_values
@@ -156,11 +166,21 @@ def test_fuzzed_controller_steps_never_emit_non_finite_numbers(state, sp, feedfo
     ctrl = _core.TrackingController(plant, _core.TrackingControllerParams(), 0.01)
     ctrl.reset(np.zeros(12))
     setpoint = _core.TrackingSetpoint(sp[:3], sp[3])
+    finite = bool(np.all(np.isfinite(state)) and np.all(np.isfinite(sp)))
     for _ in range(3):
         out = ctrl.step(np.array(state), setpoint)
         assert np.all(np.isfinite(out.rotor_speed)) and np.all(np.isfinite(out.wrench))
         assert plant.rotor_speed_min <= out.rotor_speed.min() and out.rotor_speed.max() <= plant.rotor_speed_max
-        assert out.valid == bool(np.all(np.isfinite(state)) and np.all(np.isfinite(sp)))
+        # `valid` means the command can be trusted: never on a non-finite input; an overflow inside is reported
+        # (re-initialised); and a valid step never used an absurd (1e300) component without rejecting it.
+        if not finite:
+            assert not out.valid
+        elif not out.valid:
+            assert out.reinitialised
+        else:
+            for i, v in enumerate(state):
+                if abs(v) >= 1e300:
+                    assert (out.rejected >> i) & 1 or out.reinitialised, (i, v)
 
 
 @settings(max_examples=200, deadline=None)
@@ -171,6 +191,7 @@ def test_fuzzed_pair_steps_never_emit_non_finite_numbers(lam, ref):
     for _ in range(3):
         u, u_rate, _virtual = pair.step(np.array(lam), np.array(ref))
         assert np.all(np.isfinite(u)) and np.all(np.isfinite(u_rate))
+        assert np.all(np.isfinite(pair.disturbance))  # the observers were not poisoned by what they refused
 
 
 @settings(max_examples=300, deadline=None)

@@ -308,7 +308,7 @@ TEST(FormationMetrics, BatchSummariesFromReusedBuffersEqualThoseOfSeparateRuns) 
   scs[1].sim.duration = 30.0;
   scs[1].events.leader_failure_at = 20.0;
   scs[2].sim.duration = 12.0;
-  scs[3] = qf::FormationScenario<double>{};  // paper: diverges at 38.89 s
+  scs[3] = qf::FormationScenario<double>{};  // paper: diverges at 27.2 s (vehicle 3's reference 1 km away)
   for (const auto& sc : scs) ASSERT_FALSE(sc.validate());
   const auto summaries = quadform_testing::BatchSummariesAgainstSeparateRuns(scs, [](const auto& got, const auto& want) {
     EXPECT_EQ(got.rows, want.rows);
@@ -333,7 +333,7 @@ TEST(FormationMetrics, BatchSummariesFromReusedBuffersEqualThoseOfSeparateRuns) 
     }
   });
   EXPECT_TRUE(summaries[3].diverged);
-  EXPECT_NEAR(summaries[3].diverged_at, 38.89, 1e-9);
+  EXPECT_NEAR(summaries[3].diverged_at, 27.2, 1e-9);  // the NumPy reference: 27.20 s too
   EXPECT_EQ(summaries[1].new_leader, 1);
   EXPECT_EQ(summaries[1].metrics.pairs.size(), 3u);  // (1,2), (1,3), then (2,3) after the failure
   EXPECT_EQ(summaries[1].metrics.pairs[2].leader, 2);

@@ -1,13 +1,21 @@
 // Issue 12, hostile input: a run that throws on a worker thread reaches the caller as a RunError naming the
 // run, a record whose allocation throws is left empty (never freed twice), a record beyond the memory budget
-// is refused before it is allocated, and the thread count is capped.
+// is refused before it is allocated, the thread count is capped; the measurement gate, what `valid` means,
+// verdicts on the tracking error, infeasible set-ups refused, sim.record_every and a run its caller stops.
 #include <atomic>
+#include <cmath>
+#include <cstdint>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
 
+#include "quadform/control/tracking_controller.hpp"
+#include "quadform/formation/pair_controller.hpp"
+#include "quadform/plant/mixer.hpp"
+#include "quadform/plant/quadrotor.hpp"
 #include "quadform/sim/batch.hpp"
 
 namespace qf = quadform;
@@ -111,4 +119,256 @@ TEST(MemoryBudget, TheVehicleCountIsBounded) {
   ASSERT_TRUE(v);
   EXPECT_EQ(v->field, "vehicles");
   EXPECT_NE(v->message.find("allowed 2..100"), std::string::npos) << v->message;
+}
+
+// ---- class 5: observers that one wild sample cannot poison; `valid` means the command can be trusted ----------
+
+namespace {
+using State = qf::State12<double>;
+
+struct HoverRun {
+  State final_state = State::Zero();
+  std::vector<std::uint16_t> rejected;  // per step
+  std::vector<bool> reinitialised, valid;
+};
+
+// 10 s of hover at (0, 0, 2) on the nominal plant; `corrupt(k, measured)` may spoil step k's measurement.
+template <typename Corrupt>
+HoverRun hover(const qf::TrackingControllerParamsd& p, const Corrupt& corrupt) {
+  const qf::QuadrotorParamsd plant;
+  qf::TrackingControllerd ctrl;
+  EXPECT_FALSE(ctrl.configure(plant, p, 0.01));
+  const qf::Quadrotord quad(plant);
+  State s = State::Zero();
+  s(qf::kZ) = 2.0;
+  ctrl.reset(s);
+  qf::TrackingSetpoint<double> sp;
+  sp.position << 0.0, 0.0, 2.0;
+  const auto calm = [](double) { return qf::Vector3<double>::Zero().eval(); };
+  HoverRun run;
+  for (int k = 0; k < 1000; ++k) {
+    State measured = s;
+    corrupt(k, measured);
+    const auto out = ctrl.step(measured, sp);
+    run.rejected.push_back(out.rejected);
+    run.reinitialised.push_back(out.reinitialised);
+    run.valid.push_back(out.valid);
+    quad.integrate(s, out.rotor_speed, 0.01 * k, 0.01, 1, calm);
+  }
+  run.final_state = s;
+  return run;
+}
+}  // namespace
+
+// GIVEN a hover, WHEN one measurement of z is wild (1e300, or 50 m off) for one step, THEN that step reports
+// the rejection of z (and nothing else is ever rejected), every step is valid, and the hover ends within
+// 0.05 m of its setpoint. Without the gate the 1e300 sample loses the vehicle (the test can fail).
+TEST(MeasurementGate, OneWildSampleIsRejectedAndTheHoverHolds) {
+  for (double wild : {1e300, 52.0}) {
+    SCOPED_TRACE(wild);
+    const auto run = hover(qf::TrackingControllerParamsd{}, [wild](int k, State& m) {
+      if (k == 300) m(qf::kZ) = wild;
+    });
+    for (int k = 0; k < 1000; ++k) {
+      EXPECT_EQ(run.rejected[k], k == 300 ? (1u << qf::kZ) : 0u) << k;
+      EXPECT_TRUE(run.valid[k]) << k;
+      EXPECT_FALSE(run.reinitialised[k]) << k;
+    }
+    EXPECT_LT((run.final_state.head<3>() - qf::Vector3<double>(0, 0, 2)).norm(), 0.05);
+  }
+  qf::TrackingControllerParamsd off;
+  off.gate.position = std::numeric_limits<double>::infinity();
+  const auto lost = hover(off, [](int k, State& m) {
+    if (k == 300) m(qf::kZ) = 1e300;
+  });
+  EXPECT_FALSE(lost.final_state.allFinite() && (lost.final_state.head<3>() - qf::Vector3<double>(0, 0, 2)).norm() < 0.05);
+}
+
+// GIVEN a hover, WHEN the z measurement jumps by 5 m for good (a real jump, e.g. a new position fix), THEN it
+// is rejected reinit_after times in a row, then accepted with the observers re-initialised, and never again.
+TEST(MeasurementGate, ARealJumpIsAcceptedAfterReinitAfterRejections) {
+  qf::TrackingControllerParamsd p;
+  p.gate.reinit_after = 20;
+  const auto run = hover(p, [](int k, State& m) {
+    if (k >= 300) m(qf::kZ) += 5.0;
+  });
+  for (int k = 0; k < 1000; ++k) {
+    const bool rejecting = k >= 300 && k < 320;
+    EXPECT_EQ(run.rejected[k] != 0, rejecting) << k;
+    EXPECT_EQ(run.reinitialised[k], k == 320) << k;
+    EXPECT_TRUE(run.valid[k]) << k;
+  }
+  // The controller then flies the measured z (true z + 5) to the setpoint: the true vehicle settles 5 m lower.
+  EXPECT_NEAR(run.final_state(qf::kZ), -3.0, 0.05);
+}
+
+// GIVEN a reset on a non-finite state, THEN reset says so and every step is the safe command with valid =
+// false (the old controller flew on with every rotor at 0 and valid = true) until a finite reset.
+TEST(Validity, ANonFiniteResetLeavesEveryStepInvalidUntilAFiniteOne) {
+  const qf::QuadrotorParamsd plant;
+  qf::TrackingControllerd ctrl;
+  State s = State::Zero();
+  s(qf::kZ) = 2.0;
+  State bad = s;
+  bad(qf::kU) = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_FALSE(ctrl.reset(bad));
+  EXPECT_FALSE(ctrl.initialised());
+  for (int k = 0; k < 3; ++k) {
+    const auto out = ctrl.step(s, qf::TrackingSetpoint<double>{});
+    EXPECT_FALSE(out.valid);
+    EXPECT_DOUBLE_EQ(out.rotor_speed.minCoeff(), plant.hover_rotor_speed());
+    EXPECT_DOUBLE_EQ(out.rotor_speed.maxCoeff(), plant.hover_rotor_speed());
+  }
+  EXPECT_TRUE(ctrl.reset(s));
+  EXPECT_TRUE(ctrl.step(s, qf::TrackingSetpoint<double>{}).valid);
+}
+
+// GIVEN finite measurements that overflow inside the laws (the gate off, rates of 1e300: p r = inf), THEN the
+// wrench is never mixed: the safe command, valid = false, the controller re-initialised, and the next sane
+// step valid with finite observers (the mixer used to turn the NaN into rotor_speed_min and call it valid).
+TEST(Validity, AnInternalOverflowGivesTheSafeCommandAndACleanStart) {
+  const qf::QuadrotorParamsd plant;
+  qf::TrackingControllerParamsd p;
+  p.gate.angular_acceleration_deg = std::numeric_limits<double>::infinity();
+  qf::TrackingControllerd ctrl;
+  ASSERT_FALSE(ctrl.configure(plant, p, 0.01));
+  State s = State::Zero();
+  s(qf::kZ) = 2.0;
+  ctrl.reset(s);
+  State wild = s;
+  wild(qf::kP) = 1e300;
+  wild(qf::kR) = 1e300;
+  const auto out = ctrl.step(wild, qf::TrackingSetpoint<double>{});
+  EXPECT_FALSE(out.valid);
+  EXPECT_TRUE(out.reinitialised);
+  EXPECT_DOUBLE_EQ(out.rotor_speed.maxCoeff(), plant.hover_rotor_speed());
+  EXPECT_DOUBLE_EQ(out.rotor_speed.minCoeff(), plant.hover_rotor_speed());
+  ctrl.reset(s);
+  const auto next = ctrl.step(s, qf::TrackingSetpoint<double>{});
+  EXPECT_TRUE(next.valid);
+  for (int c = 0; c < 4; ++c) {
+    const auto& eso = ctrl.inner().eso(static_cast<qf::InnerLoop<double>::Channel>(c));
+    EXPECT_TRUE(std::isfinite(eso.z1()) && std::isfinite(eso.z2()) && std::isfinite(eso.z3())) << c;
+  }
+}
+
+// The mixer reports a wrench it cannot turn into speeds; the safe command is inside the rotor limits even for
+// a vehicle whose hover speed is not (the validation refuses such a vehicle; the clamp is the last guard).
+TEST(Validity, TheMixerReportsANanAndTheSafeCommandIsInsideTheLimits) {
+  const qf::Mixerd mixer;
+  bool saturated = false, defined = true;
+  mixer.rotor_speeds(qf::Wrench<double>(std::numeric_limits<double>::quiet_NaN(), 0, 0, 0), &saturated, &defined);
+  EXPECT_FALSE(defined);
+  mixer.rotor_speeds(qf::Wrench<double>(9.81, 0, 0, 0), &saturated, &defined);
+  EXPECT_TRUE(defined);
+  qf::QuadrotorParamsd heavy;
+  heavy.mass = 10.0;  // hover 668 rad/s, above rotor_speed_max = 350
+  EXPECT_DOUBLE_EQ(qf::Mixerd::safe_rotor_speeds(heavy).maxCoeff(), heavy.rotor_speed_max);
+  qf::QuadrotorParamsd light;
+  light.rotor_speed_min = 300.0;  // above the 211 rad/s hover speed
+  EXPECT_DOUBLE_EQ(qf::Mixerd::safe_rotor_speeds(light).minCoeff(), 300.0);
+}
+
+// PairController.reset(command = inf) used to give an infinite output; it now resets nothing.
+TEST(Validity, APairControllerResetOnNonFiniteValuesResetsNothing) {
+  qf::FormationParams<double> p;
+  p.beta_1.setConstant(30.0);
+  qf::PairController<double> pc;
+  pc.configure(p, 0.01, 0.15);
+  ASSERT_TRUE(pc.reset(qf::Vector4<double>(1, -1, 0.5, 0.1), qf::Vector4<double>(0.2, 0, 0, 0)));
+  EXPECT_FALSE(pc.reset(qf::Vector4<double>(1, -1, 0.5, 0.1),
+                        qf::Vector4<double>(std::numeric_limits<double>::infinity(), 0, 0, 0)));
+  const auto out = pc.step(qf::Vector4<double>(1, -1, 0.5, 0.1), qf::Vector4<double>(-5, -5, 0, 0));
+  EXPECT_TRUE(out.valid);
+  EXPECT_TRUE(out.u.allFinite());
+}
+
+// ---- class 7: verdicts on the tracking error; infeasible vehicles, trajectories and angles refused -----------
+
+TEST(Verdicts, AHoverFarFromTheOriginIsNotDiverged) {
+  qf::TrackingScenario<double> sc;
+  sc.sim.duration = 2.0;
+  sc.initial.position << 2000.0, 0.0, 2.0;
+  sc.reference.position << 2000.0, 0.0, 2.0;
+  ASSERT_FALSE(sc.validate());
+  const auto rec = qf::simulate_tracking(sc);
+  EXPECT_FALSE(rec.diverged);
+  EXPECT_EQ(rec.rows, 201);
+  State s = State::Zero();
+  s(qf::kX) = 2000.0;
+  EXPECT_FALSE(qf::is_diverged(s, qf::Vector3<double>(2000, 0, 0)));
+  EXPECT_TRUE(qf::is_diverged(s, qf::Vector3<double>(0, 0, 0)));  // 2000 m from its reference
+}
+
+TEST(Verdicts, InfeasibleVehiclesTrajectoriesAndAnglesAreRefusedByName) {
+  const auto field_of = [](const auto& sc) { return sc.validate() ? sc.validate()->field : std::string("valid"); };
+  qf::TrackingScenario<double> sc;
+  sc.plant.rotor_speed_max = 200.0;  // below the 211 rad/s hover speed
+  EXPECT_EQ(field_of(sc), "plant.rotor_speed_max");
+  sc = {};
+  sc.plant.rotor_speed_min = 250.0;
+  EXPECT_EQ(field_of(sc), "plant.rotor_speed_min");
+  sc = {};
+  sc.initial.attitude_deg << 40.0, 0.0, 0.0;  // beyond tilt_max_deg = 30
+  EXPECT_EQ(field_of(sc), "initial.attitude_deg");
+  sc = {};
+  sc.reference.psi_deg = 1e20;
+  EXPECT_EQ(field_of(sc), "reference.psi_deg");
+  sc = {};
+  sc.control.gate.position = 0.0;
+  EXPECT_EQ(field_of(sc), "control.gate.position");
+  sc = {};
+  sc.sim.record_every = 0;
+  EXPECT_EQ(field_of(sc), "sim.record_every");
+
+  qf::FormationScenario<double> fs;
+  fs.leader.trajectory = "circle";
+  fs.leader.angular_rate = 1e200;  // derivatives overflow
+  EXPECT_EQ(field_of(fs), "leader.angular_rate");
+  fs.leader.angular_rate = 0.4;
+  EXPECT_EQ(field_of(fs), "valid");
+  fs.leader.trajectory = "waypoints";
+  fs.leader.waypoints = {{0.0, 0.0, 0.0, 0.0}, {1e-3, 100.0, 0.0, 0.0}};  // 1e5 m/s
+  EXPECT_EQ(field_of(fs), "leader.waypoints");
+  fs = {};
+  fs.vehicles[1].psi_deg = 1e20;
+  EXPECT_EQ(field_of(fs), "vehicles[1].psi_deg");
+}
+
+// ---- sim.record_every, and a run stopped by its caller -------------------------------------------------------
+
+TEST(Records, RecordEveryKeepsEveryKthRowAndTheLast) {
+  qf::TrackingScenario<double> sc;
+  sc.sim.duration = 1.05;  // N = 105
+  sc.sim.record_every = 10;
+  ASSERT_FALSE(sc.validate());
+  const auto rec = qf::simulate_tracking(sc);
+  ASSERT_EQ(rec.rows, 12);  // k = 0, 10, ..., 100 and the last, 105
+  for (long r = 0; r < 11; ++r) EXPECT_NEAR(rec.t(r), 0.1 * double(r), 1e-12);
+  EXPECT_NEAR(rec.t(11), 1.05, 1e-12);
+  qf::TrackingScenario<double> every = sc;
+  every.sim.record_every = 1;
+  const auto full = qf::simulate_tracking(every);
+  EXPECT_EQ(rec.state.row(5), full.state.row(50));  // the same run, fewer rows
+  EXPECT_EQ(rec.state.row(11), full.state.row(105));
+
+  qf::FormationScenario<double> fs;
+  fs.sim.duration = 1.0;
+  fs.sim.record_every = 25;
+  const auto frec = qf::simulate_formation(fs);
+  EXPECT_EQ(frec.rows, 5);
+  EXPECT_NEAR(frec.t(4), 1.0, 1e-12);
+}
+
+TEST(Records, ARunStoppedByItsCallerEndsEarlyAndSaysSo) {
+  qf::TrackingScenario<double> sc;
+  const std::atomic<bool> stop{true};
+  const auto rec = qf::simulate_tracking(sc, &stop);
+  EXPECT_TRUE(rec.cancelled);
+  EXPECT_EQ(rec.rows, 0);
+  std::atomic<int> ran{0};
+  qf::parallel_for(8, 2, [&](std::size_t) { ++ran; }, &stop);
+  EXPECT_EQ(ran.load(), 0);
+  const auto whole = qf::simulate_tracking(sc);
+  EXPECT_FALSE(whole.cancelled);
 }

@@ -26,18 +26,20 @@ namespace quadform {
   template class LinearAdrc<S>;                \
   template struct PidParams<S>;                \
   template class PidCascade<S>;                \
+  template struct GateParams<S>;               \
+  template class MeasurementGate<S>;           \
   template struct TrackingControllerParams<S>; \
   template class TrackingController<S>;        \
   template struct TrackingScenario<S>;         \
   template struct TrackingRecord<S>;           \
-  template TrackingRecord<S> simulate_tracking(const TrackingScenario<S>&);  \
+  template TrackingRecord<S> simulate_tracking(const TrackingScenario<S>&, const std::atomic<bool>*);  \
   template struct FormationParams<S>;                                       \
   template class PairController<S>;                                         \
   template class Link<S>;                                                   \
   template struct LeaderTrajectory<S>;                                      \
   template struct FormationScenario<S>;                                     \
   template struct FormationRecord<S>;                                       \
-  template FormationRecord<S> simulate_formation(const FormationScenario<S>&);
+  template FormationRecord<S> simulate_formation(const FormationScenario<S>&, const std::atomic<bool>*);
 QUADFORM_INSTANTIATE(float)
 QUADFORM_INSTANTIATE(double)
 #undef QUADFORM_INSTANTIATE

@@ -32,6 +32,16 @@ void expect_safe(const qf::TrackingOutput<double>& out, const qf::QuadrotorParam
   EXPECT_GE(out.rotor_speed.minCoeff(), plant.rotor_speed_min);
   EXPECT_LE(out.rotor_speed.maxCoeff(), plant.rotor_speed_max);
 }
+// Every observer state of the controller is finite (an overflow inside would poison every later step).
+bool observers_finite(const qf::TrackingControllerd& c) {
+  bool ok = std::isfinite(c.outer().eso_x().z1()) && std::isfinite(c.outer().eso_x().z2()) &&
+            std::isfinite(c.outer().eso_y().z1()) && std::isfinite(c.outer().eso_y().z2());
+  for (int ch = 0; ch < 4; ++ch) {
+    const auto& e = c.inner().eso(static_cast<qf::InnerLoop<double>::Channel>(ch));
+    ok = ok && std::isfinite(e.z1()) && std::isfinite(e.z2()) && std::isfinite(e.z3());
+  }
+  return ok;
+}
 }  // namespace
 
 // GIVEN a configured controller, WHEN any subset of its nine input groups is NaN, THEN the step reports itself
@@ -97,7 +107,11 @@ TEST(PairController, EveryCombinationOfValidAndNanInputs) {
   }
 }
 
-TEST(TrackingController, MillionRandomStepsStayFiniteAndWithinLimits) {
+// GIVEN 10^6 random states and setpoints (some with NaN / inf, some with a finite but absurd 1e300), THEN
+// `valid` is false exactly where an input was not finite or the controller had to start afresh (and said
+// so), the observers stay finite, and an absurd sample is never used unreported: its step rejects it (the
+// gate) or re-initialises, unless the gate had already given way to such a value (then it is no news). (The rotor limits hold by construction of the mixer; checked as well.)
+TEST(TrackingController, MillionRandomStepsKeepValidMeaningful) {
   const qf::QuadrotorParamsd plant;
   qf::TrackingControllerd ctrl;
   ASSERT_FALSE(ctrl.configure(plant, qf::TrackingControllerParamsd{}, 0.01));
@@ -106,7 +120,7 @@ TEST(TrackingController, MillionRandomStepsStayFiniteAndWithinLimits) {
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   std::uniform_int_distribution<int> pick(0, 99);
   const double scales[12] = {1e3, 1e3, 1e3, 50, 50, 50, 1.39, 1.39, 10, 20, 20, 20};
-  long invalid = 0;
+  long invalid = 0, rejected = 0, reinitialised = 0;
   for (long k = 0; k < 1'000'000; ++k) {
     State s;
     for (int j = 0; j < 12; ++j) s(j) = scales[j] * u(rng);
@@ -122,14 +136,29 @@ TEST(TrackingController, MillionRandomStepsStayFiniteAndWithinLimits) {
     if (r == 1) sp.position(0) = std::numeric_limits<double>::infinity();
     if (r == 2) s(qf::kX) = 1e300;                                     // finite but absurd
     if (r == 3) ctrl.reset(hover_state());
+    const double predicted_x = ctrl.gate().predict()(qf::kX);
     const auto out = ctrl.step(s, sp);
     invalid += out.valid ? 0 : 1;
+    rejected += out.rejected != 0 ? 1 : 0;
+    reinitialised += out.reinitialised ? 1 : 0;
+    const bool non_finite_input = r == 0 || r == 1;
+    if (non_finite_input) {
+      ASSERT_FALSE(out.valid) << k;
+    } else if (!out.valid) {
+      ASSERT_TRUE(out.reinitialised) << k;  // an overflow, reported
+    }
+    if (r == 2 && out.valid) {  // rejected, or a re-initialisation, or the gate had accepted such an x before
+      ASSERT_TRUE(((out.rejected >> qf::kX) & 1u) || out.reinitialised || std::abs(predicted_x) > 1e299) << k;
+    }
+    ASSERT_TRUE(observers_finite(ctrl)) << k;
     ASSERT_TRUE(out.rotor_speed.allFinite() && out.wrench.allFinite()) << k;
     ASSERT_GE(out.rotor_speed.minCoeff(), plant.rotor_speed_min) << k;
     ASSERT_LE(out.rotor_speed.maxCoeff(), plant.rotor_speed_max) << k;
   }
   EXPECT_GT(invalid, 10'000);   // the NaN / inf cases were seen and refused
   EXPECT_LT(invalid, 40'000);
+  EXPECT_GT(rejected, 500'000);     // random states are wild samples: the gate saw them
+  EXPECT_GT(reinitialised, 10'000);  // and gave way to them after reinit_after steps
 }
 
 TEST(PairController, MillionRandomStepsStayFinite) {
@@ -148,6 +177,8 @@ TEST(PairController, MillionRandomStepsStayFinite) {
     if (k % 97 == 0) lam(1) = kNaN;
     if (k % 10'000 == 0) pc.reset(lam.allFinite() ? lam : qf::Vector4<double>::Zero());
     const auto out = pc.step(lam, ref);
+    ASSERT_EQ(out.valid, lam.allFinite()) << k;  // invalid exactly when the input was
+    for (int c = 0; c < 4; ++c) ASSERT_TRUE(std::isfinite(pc.eso(c).z1()) && std::isfinite(pc.eso(c).z2())) << k;
     ASSERT_TRUE(out.u.allFinite() && out.u_rate.allFinite()) << k;
   }
 }
@@ -199,12 +230,14 @@ TEST(TrackingController, AnHourOfNoisyGustyHover) {
     std::normal_distribution<double> n(0.0, 1.0);
     const double sigma[12] = {0.01, 0.01, 0.01, 0.02, 0.02, 0.02, 0.003, 0.003, 0.003, 0.01, 0.01, 0.01};
     double worst_pos = 0.0, first_obs = 0.0, last_obs = 0.0;
+    long gated = 0;
     constexpr long kSteps = 360'000, kTenMinutes = 60'000;
     for (long k = 0; k < kSteps; ++k) {
       State measured = s;
       for (int j = 0; j < 12; ++j) measured(j) += sigma[j] * n(rng);
       const auto out = ctrl.step(measured, sp);
       ASSERT_TRUE(out.valid) << k;
+      gated += out.rejected != 0 ? 1 : 0;
       quad.integrate(s, out.rotor_speed, 0.01 * double(k), 0.01, 1, gust);
       ASSERT_TRUE(s.allFinite()) << k;
       worst_pos = std::max(worst_pos, (s.head<3>() - sp.position).norm());
@@ -216,8 +249,11 @@ TEST(TrackingController, AnHourOfNoisyGustyHover) {
       if (k >= kSteps - kTenMinutes) last_obs = std::max(last_obs, obs);
     }
     SCOPED_TRACE(eso);
-    EXPECT_LT(worst_pos, 20.0);  // bounded; how far it wanders is reported in the README, not pinned here
+    // The README reports the wander (5.3 m with the ESOs, 0.08 m without: the paper's r_xi limit cycle); a
+    // bound at 4x that (the old 20 m) could not see it double.
+    EXPECT_LT(worst_pos, eso ? 6.0 : 0.1);
     EXPECT_LT(last_obs, 100.0);
+    EXPECT_EQ(gated, 0);  // noise of this size is never mistaken for a wild sample
     EXPECT_LE(last_obs, 2.0 * first_obs + 1.0);
     std::printf("hour of noisy hover, eso=%d: worst position error %.3f m, largest observer state %.2f / %.2f\n",
                 eso, worst_pos, first_obs, last_obs);

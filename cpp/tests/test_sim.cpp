@@ -51,8 +51,11 @@ TEST(Simulation1, RecordsInTimeOrderAndStopsOnDivergence) {
   auto rec = qf::simulate_tracking(sc);
   EXPECT_EQ(rec.rows, 101);
   EXPECT_DOUBLE_EQ(rec.t(100), 1.0);
-  sc.initial.rates << 5.0, 0.0, 0.0;  // rolling at 5 rad/s with no authority left: tips over
-  sc.plant.rotor_speed_max = 1.0;
+  // Rolling at 30 rad/s with barely more thrust than the weight (a valid vehicle: the engine requires it):
+  // the torque left stops the roll only after it has tipped over.
+  sc.initial.rates << 30.0, 0.0, 0.0;
+  sc.plant.rotor_speed_max = 212.0;  // hover 211.2 rad/s
+  ASSERT_FALSE(sc.validate());
   rec = qf::simulate_tracking(sc);
   EXPECT_TRUE(rec.diverged);
   EXPECT_EQ(rec.rows, rec.t.size());

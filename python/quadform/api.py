@@ -44,6 +44,8 @@ class TrackingResult(_RunResult):
     rotor_speed : (n, 4) rad/s
     metrics : dict, see :mod:`quadform.metrics`
     diverged : bool; diverged_at : float or None
+    gate_rejections : steps at which the measurement gate replaced a measured component (docs/algorithm.md
+        section 3, step 0); gate_reinits : steps at which the controller re-initialised its observers
     scenario : dict, every field of the scenario as run
     """
 
@@ -60,6 +62,8 @@ class TrackingResult(_RunResult):
     preset: str
     eso: bool
     core: Any = field(repr=False)  #: the compiled scenario that was run
+    gate_rejections: int = 0
+    gate_reinits: int = 0
 
 
 @dataclass
@@ -78,6 +82,7 @@ class FormationResult(_RunResult):
     failsafe : (n, N) bool, True while a vehicle's link failsafe holds it in place
     metrics : dict, see :mod:`quadform.metrics`
     diverged, diverged_at; failed_leader, new_leader : 1-based vehicle numbers or None
+    gate_rejections, gate_reinits : as in TrackingResult, summed over the vehicles
     """
 
     t: np.ndarray | None
@@ -99,6 +104,8 @@ class FormationResult(_RunResult):
     preset: str
     predictor: bool
     core: Any = field(repr=False)  #: the compiled scenario that was run
+    gate_rejections: int = 0
+    gate_reinits: int = 0
 
 
 @functools.lru_cache(maxsize=32)
@@ -299,7 +306,7 @@ def _tracking_result(sc: _core.TrackingScenario, name: str, raw: dict) -> Tracki
         t=raw["t"], state=raw["state"], measured=raw["measured"], reference=raw["reference"], control=raw["control"],
         rotor_speed=raw["rotor_speed"], disturbance_estimate_x=raw["disturbance_estimate_x"],
         diverged=raw["diverged"], diverged_at=raw["diverged_at"], metrics=metrics, preset=name,
-        eso=sc.control.eso, core=sc,
+        eso=sc.control.eso, core=sc, gate_rejections=raw["gate_rejections"], gate_reinits=raw["gate_reinits"],
     )
 
 
@@ -325,5 +332,5 @@ def _formation_result(sc: _core.FormationScenario, name: str, raw: dict) -> Form
         t=raw["t"], **shaped, leader=raw["leader"], separation=raw["separation"],
         failsafe=failsafe, diverged=raw["diverged"],
         diverged_at=raw["diverged_at"], failed_leader=failed, new_leader=new, metrics=metrics, preset=name,
-        predictor=fp.predictor, core=sc,
+        predictor=fp.predictor, core=sc, gate_rejections=raw["gate_rejections"], gate_reinits=raw["gate_reinits"],
     )

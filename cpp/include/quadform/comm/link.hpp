@@ -37,8 +37,7 @@ struct LinkParams {
     c.in_range("loss_probability", loss_probability, 0.0, 1.0, false, true);
     c.in_range("loss_burst_length", loss_burst_length, 1.0, INFINITY, false, true);
     c.non_negative("jitter_max", jitter_max);
-    c.require(failsafe_timeout > Scalar(0), "failsafe_timeout",
-              "= " + detail::num(double(failsafe_timeout)) + " is out of range: allowed (0, inf]");
+    c.positive_or_off("failsafe_timeout", failsafe_timeout);
     if (c.ok() && loss_burst_length > Scalar(1)) {
       // Gilbert-Elliott: leave the lossy state with q = 1/B, enter it with p = L q / (1 - L) <= 1.
       const double q = 1.0 / double(loss_burst_length);

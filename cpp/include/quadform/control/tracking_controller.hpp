@@ -6,10 +6,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 
 #include "quadform/control/desired_attitude.hpp"
 #include "quadform/control/inner_loop.hpp"
 #include "quadform/control/ladrc.hpp"
+#include "quadform/control/measurement_gate.hpp"
 #include "quadform/control/outer_loop.hpp"
 #include "quadform/control/pid.hpp"
 #include "quadform/control/reference_arranger.hpp"
@@ -49,14 +51,22 @@ struct TrackingOutput {
   Vector3<Scalar> attitude_ref{Vector3<Scalar>::Zero()};  ///< [rad] phi_d, theta_d of eq 25, psi_sp
   Vector3<Scalar> rate_ref{Vector3<Scalar>::Zero()};      ///< [rad/s] arranged attitude rates
   bool saturated{false};    ///< a rotor speed or the tilt hit its limit
-  bool valid{false};        ///< false: a non-finite input; the output is the safe command (hover speed)
+  std::uint16_t rejected{0};  ///< the measurement gate's rejections (bit i: state i replaced by its prediction)
+  bool reinitialised{false};  ///< the observers were re-initialised at this step (gate, or an overflow)
+  /// The command can be trusted. False: a non-finite measurement or setpoint, no finite reset yet, or an
+  /// internal overflow; the output is then the safe command (every rotor at the hover speed, clamped into the
+  /// rotor limits; docs/algorithm.md section 3, "Validity").
+  bool valid{false};
 };
 
 /// One vehicle's tracking controller. Configure, reset on the initial state, then step once per control period.
 template <typename Scalar>
 class TrackingController {
  public:
-  TrackingController() { configure(QuadrotorParams<Scalar>{}, TrackingControllerParams<Scalar>{}, Scalar(0.01)); }
+  TrackingController() {
+    configure(QuadrotorParams<Scalar>{}, TrackingControllerParams<Scalar>{}, Scalar(0.01));
+    reset(State12<Scalar>::Zero());
+  }
 
   static Validation validate(const QuadrotorParams<Scalar>& plant, const TrackingControllerParams<Scalar>& p,
                              Scalar h) {
@@ -82,28 +92,37 @@ class TrackingController {
     kind_ = p.control_kind();
     ladrc_.configure(p.ladrc, plant, h);
     pid_.configure(p.pid, plant, h, deg_to_rad(p.yaw_rate_max_deg));
+    gate_.configure(p.gate, plant, h);
     return std::nullopt;
   }
 
-  /// TDs start at the initial state with zero rates, ESOs at the measurements with zero disturbance.
-  void reset(const State12<Scalar>& s) noexcept {
+  /// TDs start at the initial state with zero rates, ESOs at the measurements with zero disturbance, the
+  /// measurement gate at the state. A non-finite state resets nothing and every step is the safe command,
+  /// `valid = false`, until a finite reset (returns false).
+  bool reset(const State12<Scalar>& s) noexcept {
+    initialised_ = s.allFinite();
+    if (!initialised_) return false;
+    gate_.reset(s);
+    reset_observers(s);
     positions_.reset(s);
     attitudes_.reset(s);
-    outer_.reset(s);
-    inner_.reset(s);
-    ladrc_.reset(s);
     pid_.reset(s);
+    return true;
   }
 
-  /// One control period (docs/algorithm.md section 3, steps 1-9). Never throws; a non-finite state or
-  /// setpoint gives `valid = false` and every rotor at hover speed, with the internal state left unchanged.
-  TrackingOutput<Scalar> step(const State12<Scalar>& s, const TrackingSetpoint<Scalar>& sp) noexcept {
+  /// One control period (docs/algorithm.md section 3, steps 0-9). Never throws; a non-finite measurement or
+  /// setpoint, or no finite reset, gives the safe command with `valid = false` and the internal state left
+  /// unchanged; an internal overflow gives the safe command, `valid = false` and re-initialises at the state.
+  TrackingOutput<Scalar> step(const State12<Scalar>& measured,
+                              const TrackingSetpoint<Scalar>& sp) noexcept {
     TrackingOutput<Scalar> out;
-    if (!s.allFinite() || !sp.all_finite()) {
-      out.rotor_speed.setConstant(plant_.hover_rotor_speed());
-      out.wrench = mixer_.wrench(out.rotor_speed);
-      return out;
-    }
+    if (!initialised_ || !measured.allFinite() || !sp.all_finite()) return safe(out);
+    // 0. The measurement gate: a component beyond its gate is replaced by its prediction.
+    const GatedMeasurement<Scalar> g = gate_.gate(measured);
+    const State12<Scalar>& s = g.used;
+    out.rejected = g.rejected;
+    if (g.reinitialise) reset_observers(s);
+    out.reinitialised = g.reinitialise;
     const bool eso = p_.eso;
     const detail::AttitudeTrig<Scalar> trig(s);
     // 1-2. Position references (arranged by the TDs, or fed forward) and the horizontal virtual control: the
@@ -154,9 +173,15 @@ class TrackingController {
     const Scalar tilt_cos = std::max(trig.tilt_cos(), cos_floor);
     Wrench<Scalar> cmd;
     cmd << plant_.mass * a_z / tilt_cos, tau;
-    // 8. Mixing with saturation; the applied wrench is what the clamped rotor speeds give.
-    bool rotor_sat = false;
-    out.rotor_speed = mixer_.rotor_speeds(cmd, &rotor_sat);
+    // 8. Mixing with saturation; the applied wrench is what the clamped rotor speeds give. A wrench that is
+    //    not finite (an internal overflow) is never mixed: safe command, and a clean start at this state.
+    bool rotor_sat = false, defined = false;
+    if (cmd.allFinite()) out.rotor_speed = mixer_.rotor_speeds(cmd, &rotor_sat, &defined);
+    if (!defined) {
+      reset(s);
+      out.reinitialised = true;
+      return safe(out);
+    }
     out.wrench = mixer_.wrench(out.rotor_speed);
     out.saturated = rotor_sat || att.tilt_limited;
     // 9. Observers, fed the measurement and the input actually applied; the PID's integrators.
@@ -168,7 +193,8 @@ class TrackingController {
     } else if (eso) {
       ladrc_.update_observers(s, trig, out.wrench);
     }
-    out.valid = out.rotor_speed.allFinite();
+    gate_.commit(s, trig, out.wrench);
+    out.valid = true;
     return out;
   }
 
@@ -198,8 +224,27 @@ class TrackingController {
   const QuadrotorParams<Scalar>& plant() const noexcept { return plant_; }
   const TrackingControllerParams<Scalar>& params() const noexcept { return p_; }
   Scalar control_period() const noexcept { return h_; }
+  bool initialised() const noexcept { return initialised_; }
+  const MeasurementGate<Scalar>& gate() const noexcept { return gate_; }
 
  private:
+  /// Every observer at the state, as at reset (ADRC outer and inner ESOs, linear ADRC ESOs).
+  void reset_observers(const State12<Scalar>& s) noexcept {
+    outer_.reset(s);
+    inner_.reset(s);
+    ladrc_.reset(s);
+  }
+  /// The safe command (docs/algorithm.md section 3, "Validity"): hover speed within the limits, no references.
+  TrackingOutput<Scalar>& safe(TrackingOutput<Scalar>& out) const noexcept {
+    out.attitude_ref.setZero();
+    out.rate_ref.setZero();
+    out.saturated = false;
+    out.rotor_speed = Mixer<Scalar>::safe_rotor_speeds(plant_);
+    out.wrench = mixer_.wrench(out.rotor_speed);
+    out.valid = false;
+    return out;
+  }
+
   QuadrotorParams<Scalar> plant_{};
   TrackingControllerParams<Scalar> p_{};
   Scalar h_{Scalar(0.01)};
@@ -212,6 +257,8 @@ class TrackingController {
   ControlKind kind_{ControlKind::kAdrc};
   LinearAdrc<Scalar> ladrc_{};
   PidCascade<Scalar> pid_{};
+  MeasurementGate<Scalar> gate_{};
+  bool initialised_{true};  // a default-constructed controller is reset at the zero state
 };
 
 using TrackingControllerd = TrackingController<double>;

@@ -161,12 +161,30 @@ struct PidParams {
     c.non_negative("kd_vel_xy", kd_vel_xy).non_negative("kd_vel_z", kd_vel_z);
     c.non_negative("vel_int_max", vel_int_max);
     c.positive("kp_att", kp_att).positive("kp_yaw", kp_yaw);
-    c.require(rate_max_deg > Scalar(0), "rate_max_deg",
-              "= " + detail::num(double(rate_max_deg)) + " is out of range: allowed (0, inf]");
+    c.positive_or_off("rate_max_deg", rate_max_deg);
     c.positive("kp_rate_rp", kp_rate_rp).positive("kp_rate_yaw", kp_rate_yaw);
     c.non_negative("ki_rate_rp", ki_rate_rp).non_negative("ki_rate_yaw", ki_rate_yaw);
     c.non_negative("kd_rate_rp", kd_rate_rp).non_negative("kd_rate_yaw", kd_rate_yaw);
     c.non_negative("rate_int_max", rate_int_max).positive("d_cutoff_hz", d_cutoff_hz);
+    return c.result();
+  }
+};
+
+/// The measurement gate (docs/algorithm.md section 3, step 0; not in the paper). Each gate (0, inf], inf: off.
+template <typename Scalar>
+struct GateParams {
+  Scalar position{Scalar(1)};                       ///< [m] innovation gate of x, y, z, (0, inf]
+  Scalar angle_deg{Scalar(20)};                     ///< [deg] of phi, theta, psi, (0, inf]
+  Scalar acceleration{Scalar(200)};                 ///< [m/s^2] u, v, w: gate h * acceleration, (0, inf]
+  Scalar angular_acceleration_deg{Scalar(50000)};   ///< [deg/s^2] p, q, r: gate h * this, (0, inf]
+  int reinit_after{20};  ///< [steps] rejections in a row after which the measurement is accepted, [1, 1000000]
+
+  Validation validate() const {
+    detail::Checker c;
+    c.positive_or_off("position", position).positive_or_off("angle_deg", angle_deg);
+    c.positive_or_off("acceleration", acceleration);
+    c.positive_or_off("angular_acceleration_deg", angular_acceleration_deg);
+    c.in_range("reinit_after", reinit_after, 1, 1000000, false, false);
     return c.result();
   }
 };
@@ -186,6 +204,7 @@ struct TrackingControllerParams {
   InnerLoopParams<Scalar> inner{};
   LadrcParams<Scalar> ladrc{};
   PidParams<Scalar> pid{};
+  GateParams<Scalar> gate{};
 
   /// `kind` as the enum; anything else is refused by validate().
   ControlKind control_kind() const noexcept {
@@ -198,14 +217,13 @@ struct TrackingControllerParams {
     c.require(kind == "adrc" || kind == "ladrc" || kind == "pid", "kind",
               "= \"" + kind + "\" is not a controller: allowed \"adrc\", \"ladrc\", \"pid\"");
     c.in_range("tilt_max_deg", tilt_max_deg, 0.0, 90.0, true, true);
-    c.require(yaw_rate_max_deg > Scalar(0), "yaw_rate_max_deg",
-              "= " + detail::num(double(yaw_rate_max_deg)) + " is out of range: allowed (0, inf]");
+    c.positive_or_off("yaw_rate_max_deg", yaw_rate_max_deg);
     c.nested("td", td.validate());
     c.require(!(td.h0 < h), "td.h0",
               "= " + detail::num(double(td.h0)) + " is out of range: allowed [h, inf) with the control period h = " +
                   detail::num(double(h)) + " s (a filter factor below the sample period chatters)");
     c.nested("outer", outer.validate(h)).nested("inner", inner.validate(h));
-    c.nested("ladrc", ladrc.validate(h)).nested("pid", pid.validate());
+    c.nested("ladrc", ladrc.validate(h)).nested("pid", pid.validate()).nested("gate", gate.validate());
     return c.result();
   }
 };

@@ -47,6 +47,12 @@ class Checker {
     }
     return *this;
   }
+  /// value in (0, inf]: a positive limit or gate that `inf` turns off.
+  template <typename T>
+  Checker& positive_or_off(const char* field, T value) {
+    if (!error_ && !(static_cast<double>(value) > 0.0)) fail(field, value, "is out of range: allowed (0, inf]");
+    return *this;
+  }
   /// value in (lo, hi) / [lo, hi] as `lo_open` / `hi_open` say; infinite bounds are always open.
   template <typename T>
   Checker& in_range(const char* field, T value, double lo, double hi, bool lo_open, bool hi_open) {

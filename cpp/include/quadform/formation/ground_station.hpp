@@ -107,6 +107,9 @@ class GroundStation {
         p = leader_trajectory_.sample(t);
         p.position += trajectory_shift_;
         p.yaw += yaw_shift_;
+        // The leash holds the leader too (a leader back from a link outage rejoins its trajectory at a
+        // bounded pace instead of stepping onto where it has gone; docs/algorithm.md section 5).
+        leash(p.position, measured_[i]);
         continue;
       }
       const Vector4<Scalar> lam = relative_state(measured_[leader_], measured_[i]);
@@ -119,9 +122,7 @@ class GroundStation {
       }
       // Not in the paper (formation.reference_leash, off by default): the integrated reference may not run
       // further than the leash ahead of where the follower is measured (anti-windup of the integration).
-      const Vector3<Scalar> lead = p.position - measured_[i].template head<3>();
-      const Scalar leash = formation_.reference_leash;
-      if (lead.squaredNorm() > leash * leash) p.position = measured_[i].template head<3>() + lead * (leash / lead.norm());
+      leash(p.position, measured_[i]);
       p.velocity = to_earth_frame(cmd.u, psi_l);  // eq 13
       p.acceleration = to_earth_frame(cmd.u_rate, psi_l);
       p.yaw_rate = cmd.u(3);
@@ -143,6 +144,13 @@ class GroundStation {
  private:
   /// Follower slot of vehicle i in the schedule lists (vehicle 0, the first leader, has none).
   static std::size_t slot(std::size_t i) noexcept { return i - 1; }
+
+  /// formation.reference_leash: `position` pulled back to within the leash of the measured vehicle.
+  void leash(Vector3<Scalar>& position, const State12<Scalar>& measured) const noexcept {
+    const Vector3<Scalar> lead = position - measured.template head<3>();
+    const Scalar leash = formation_.reference_leash;
+    if (lead.squaredNorm() > leash * leash) position = measured.template head<3>() + lead * (leash / lead.norm());
+  }
 
   void measure(const std::vector<State12<Scalar>>& reported) noexcept {
     const bool noisy = noise_.position_std > Scalar(0) || noise_.yaw_std_deg > Scalar(0);

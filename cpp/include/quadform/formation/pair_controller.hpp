@@ -62,8 +62,7 @@ struct FormationParams {
                 idx + " = " + detail::num(double(k(i))) + " is out of range: allowed (0, inf)");
     }
     c.positive("td_r", td_r).positive("td_h0", td_h0);
-    c.require(reference_leash > Scalar(0), "reference_leash",
-              "= " + detail::num(double(reference_leash)) + " is out of range: allowed (0, inf]");
+    c.positive_or_off("reference_leash", reference_leash);
     c.require(td_h0 >= h, "td_h0",
               "= " + detail::num(double(td_h0)) + " is out of range: allowed [h, inf) with the control period h = " +
                   detail::num(double(h)) + " s");
@@ -101,14 +100,17 @@ class PairController {
   }
 
   /// ESO at the measured lambda with no disturbance estimate; TD at `command` (the follower's current
-  /// command in the leader frame, zero at the start) with zero rate.
-  void reset(const Vector4<Scalar>& lambda, const Vector4<Scalar>& command = Vector4<Scalar>::Zero()) noexcept {
+  /// command in the leader frame, zero at the start) with zero rate. A non-finite lambda or command resets
+  /// nothing (returns false): the controller goes on from where it was.
+  bool reset(const Vector4<Scalar>& lambda, const Vector4<Scalar>& command = Vector4<Scalar>::Zero()) noexcept {
+    if (!lambda.allFinite() || !command.allFinite()) return false;
     for (int c = 0; c < 4; ++c) {
       eso_[c].reset(lambda(c));
       td_[c].reset(command(c));
     }
     last_ = PairCommand<Scalar>{};
     last_.u = command;
+    return true;
   }
 
   /// One sample (docs/algorithm.md section 5): law (9) on the ESO state, TD (11) on U, predictor (12), then

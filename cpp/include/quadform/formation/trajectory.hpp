@@ -13,6 +13,11 @@
 
 namespace quadform {
 
+/// The fastest and the most accelerated leader trajectory accepted (a quadrotor of this kind flies neither):
+/// beyond them the references (and their derivatives) only saturate the vehicle or overflow.
+inline constexpr double kMaxLeaderSpeed = 50.0;         // [m/s]
+inline constexpr double kMaxLeaderAcceleration = 50.0;  // [m/s^2]
+
 template <typename Scalar>
 struct LeaderTrajectory {
   std::string trajectory{"ramp"};                                          ///< "ramp" | "circle" | "waypoints"
@@ -31,8 +36,21 @@ struct LeaderTrajectory {
     c.require(start.allFinite(), "start", "must be 3 finite numbers");
     c.require(velocity.allFinite(), "velocity", "must be 3 finite numbers");
     c.require(center.allFinite(), "center", "must be 3 finite numbers");
-    c.finite("psi_deg", psi_deg);
-    if (trajectory == "circle") c.positive("radius", radius).finite("angular_rate", angular_rate);
+    c.in_range("psi_deg", psi_deg, -360.0, 360.0, false, false);
+    const auto flyable = [&c](const char* field, double speed, double acceleration) {
+      c.require(!(speed > kMaxLeaderSpeed), field,
+                "gives a leader speed of " + detail::num(speed) + " m/s: allowed up to " +
+                    detail::num(kMaxLeaderSpeed) + " m/s");
+      c.require(!(acceleration > kMaxLeaderAcceleration), field,
+                "gives a leader acceleration of " + detail::num(acceleration) + " m/s^2: allowed up to " +
+                    detail::num(kMaxLeaderAcceleration) + " m/s^2");
+    };
+    if (trajectory == "ramp" && c.ok()) flyable("velocity", double(velocity.norm()), 0.0);
+    if (trajectory == "circle") {
+      c.positive("radius", radius).finite("angular_rate", angular_rate);
+      const double r = double(radius), w = std::abs(double(angular_rate));
+      if (c.ok()) flyable("angular_rate", r * w, r * w * w);
+    }
     if (trajectory == "waypoints") {
       c.require(!waypoints.empty(), "waypoints", "needs at least one [t, x, y, z] row");
       for (std::size_t i = 0; i < waypoints.size() && c.ok(); ++i) {
@@ -41,6 +59,15 @@ struct LeaderTrajectory {
         c.require(finite, "waypoints", "row " + std::to_string(i) + " has a non-finite number");
         c.require(i == 0 || waypoints[i][0] > waypoints[i - 1][0], "waypoints",
                   "row " + std::to_string(i) + ": times must increase strictly");
+        if (i > 0 && c.ok()) {
+          const Scalar dt = waypoints[i][0] - waypoints[i - 1][0];
+          const Vector3<Scalar> d(waypoints[i][1] - waypoints[i - 1][1], waypoints[i][2] - waypoints[i - 1][2],
+                                  waypoints[i][3] - waypoints[i - 1][3]);
+          const std::string row = "row " + std::to_string(i);
+          c.require(!(double(d.norm() / dt) > kMaxLeaderSpeed), "waypoints",
+                    row + " gives a leader speed of " + detail::num(double(d.norm() / dt)) +
+                        " m/s: allowed up to " + detail::num(kMaxLeaderSpeed) + " m/s");
+        }
       }
     }
     return c.result();

@@ -44,14 +44,18 @@ class Mixer {
   Wrench<Scalar> wrench(const RotorSpeeds<Scalar>& w) const noexcept { return m_ * w.cwiseAbs2(); }
 
   /// Inverse of eq 6 with each squared speed clamped to [w_min^2, w_max^2] (documented saturation).
-  /// `saturated`, when given, tells whether any rotor hit a limit. NaN input gives w_min on every rotor.
-  RotorSpeeds<Scalar> rotor_speeds(const Wrench<Scalar>& u, bool* saturated = nullptr) const noexcept {
+  /// `saturated`, when given, tells whether any rotor hit a limit; `defined`, whether every squared speed was
+  /// a number before the clamp (a NaN, from a non-finite wrench or an overflow, gives w_min there and false:
+  /// such a command is not to be trusted, TrackingController then uses its safe command).
+  RotorSpeeds<Scalar> rotor_speeds(const Wrench<Scalar>& u, bool* saturated = nullptr,
+                                   bool* defined = nullptr) const noexcept {
     const Wrench<Scalar> w2 = m_inv_ * u;
     RotorSpeeds<Scalar> w;
-    bool sat = false;
+    bool sat = false, number = true;
     for (int i = 0; i < 4; ++i) {
       Scalar v = w2(i);
       if (!(v >= w2_min_)) {  // also catches NaN
+        number = number && !std::isnan(v);
         v = w2_min_;
         sat = true;
       } else if (v > w2_max_) {
@@ -61,7 +65,17 @@ class Mixer {
       w(i) = std::sqrt(v);
     }
     if (saturated) *saturated = sat;
+    if (defined) *defined = number;
     return w;
+  }
+
+  /// The safe command: every rotor at the hover speed, clamped into [w_min, w_max] (finite for valid
+  /// parameters, whatever the hover speed).
+  static RotorSpeeds<Scalar> safe_rotor_speeds(const QuadrotorParams<Scalar>& p) noexcept {
+    const Scalar hover = p.hover_rotor_speed();
+    const Scalar w = std::isnan(hover) ? p.rotor_speed_min
+                                       : std::min(p.rotor_speed_max, std::max(p.rotor_speed_min, hover));
+    return RotorSpeeds<Scalar>::Constant(w);
   }
 
   const Matrix4& matrix() const noexcept { return m_; }

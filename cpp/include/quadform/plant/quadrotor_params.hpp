@@ -1,6 +1,9 @@
 // Physical parameters of one quadrotor (paper Table 1).
 #pragma once
 
+#include <cmath>
+#include <string>
+
 #include "quadform/detail/validate.hpp"
 
 namespace quadform {
@@ -26,6 +29,18 @@ struct QuadrotorParams {
     c.positive("inertia_x", inertia_x).positive("inertia_y", inertia_y).positive("inertia_z", inertia_z);
     c.positive("gravity", gravity).non_negative("rotor_speed_min", rotor_speed_min);
     c.in_range("rotor_speed_max", rotor_speed_max, double(rotor_speed_min), INFINITY, true, true);
+    if (c.ok()) {  // feasibility: the rotors must be able to carry the weight, and to let the vehicle descend
+      const double hover = double(hover_rotor_speed());
+      const std::string at = " sqrt(m g / (4 k_T)) = " + detail::num(hover) + " rad/s (with mass = " +
+                             detail::num(double(mass)) + ", gravity = " + detail::num(double(gravity)) +
+                             ", thrust_coefficient = " + detail::num(double(thrust_coefficient)) + ")";
+      c.require(hover < double(rotor_speed_max), "rotor_speed_max",
+                "= " + detail::num(double(rotor_speed_max)) + " is below the hover speed" + at +
+                    ": the vehicle cannot carry its weight");
+      c.require(hover > double(rotor_speed_min), "rotor_speed_min",
+                "= " + detail::num(double(rotor_speed_min)) + " is above the hover speed" + at +
+                    ": the vehicle cannot descend");
+    }
     return c.result();
   }
 

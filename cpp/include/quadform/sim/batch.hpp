@@ -68,8 +68,10 @@ inline std::string reason_of(const std::exception_ptr& e) {
 /// Nothing escapes a thread: when a job (or a local) throws, no index above it is started, every index below
 /// it still runs, and once every thread has joined RunError names the lowest index that failed and why (the
 /// same run whatever the number of threads). A thread that cannot be started leaves its share to the others.
+/// Once `stop` (may be null) is set no index is started any more (the caller asked to stop: Ctrl-C).
 template <typename MakeLocal, typename Job>
-void parallel_for_with(std::size_t n, unsigned threads, const MakeLocal& make_local, const Job& job) {
+void parallel_for_with(std::size_t n, unsigned threads, const MakeLocal& make_local, const Job& job,
+                       const std::atomic<bool>* stop = nullptr) {
   const unsigned t = batch_threads(threads, n);
   std::atomic<std::size_t> next{0};
   std::atomic<std::size_t> first{n};  // the lowest index that failed (n: none), and its exception, kept as is
@@ -91,7 +93,8 @@ void parallel_for_with(std::size_t n, unsigned threads, const MakeLocal& make_lo
       if (i < n) fail(i);
       return;
     }
-    for (std::size_t i = next.fetch_add(1); i < n && i < first.load(); i = next.fetch_add(1)) {
+    const auto stopped = [stop] { return stop != nullptr && stop->load(std::memory_order_relaxed); };
+    for (std::size_t i = next.fetch_add(1); i < n && i < first.load() && !stopped(); i = next.fetch_add(1)) {
       try {
         job(*local, i);
       } catch (...) {
@@ -112,8 +115,8 @@ void parallel_for_with(std::size_t n, unsigned threads, const MakeLocal& make_lo
 
 /// Calls `job(i)` for i in [0, n) on `threads` threads (0: all); each index exactly once.
 template <typename Job>
-void parallel_for(std::size_t n, unsigned threads, const Job& job) {
-  parallel_for_with(n, threads, [] { return 0; }, [&](int, std::size_t i) { job(i); });
+void parallel_for(std::size_t n, unsigned threads, const Job& job, const std::atomic<bool>* stop = nullptr) {
+  parallel_for_with(n, threads, [] { return 0; }, [&](int, std::size_t i) { job(i); }, stop);
 }
 
 /// What is kept of a Simulation-1 run when its time series are not: the metrics and the record's scalars.
@@ -123,7 +126,9 @@ struct TrackingSummary {
   bool diverged{false};
   Scalar diverged_at{std::numeric_limits<Scalar>::quiet_NaN()};
   long saturated_steps{0};
+  long gate_rejections{0}, gate_reinits{0};
   long rows{0};
+  bool cancelled{false};
 };
 
 /// What is kept of a Simulation-2 run when its time series are not: the metrics and the record's scalars.
@@ -134,7 +139,9 @@ struct FormationSummary {
   Scalar diverged_at{std::numeric_limits<Scalar>::quiet_NaN()};
   int failed_leader{-1}, new_leader{-1};
   Scalar failed_at{std::numeric_limits<Scalar>::quiet_NaN()};
+  long gate_rejections{0}, gate_reinits{0};
   long rows{0}, vehicles{0};
+  bool cancelled{false};
 };
 
 /// The summary of a finished Simulation-1 run `rec` of `sc`.
@@ -145,7 +152,10 @@ TrackingSummary<Scalar> summarize(const TrackingScenario<Scalar>& sc, const Trac
   out.diverged = rec.diverged;
   if (rec.diverged) out.diverged_at = rec.diverged_at;  // a reused record keeps an older run's value otherwise
   out.saturated_steps = rec.saturated_steps;
+  out.gate_rejections = rec.gate_rejections;
+  out.gate_reinits = rec.gate_reinits;
   out.rows = rec.rows;
+  out.cancelled = rec.cancelled;
   return out;
 }
 
@@ -159,19 +169,22 @@ FormationSummary<Scalar> summarize(const FormationScenario<Scalar>& sc, const Fo
   out.failed_leader = rec.failed_leader;
   out.new_leader = rec.new_leader;
   if (rec.failed_leader >= 0) out.failed_at = rec.failed_at;
+  out.gate_rejections = rec.gate_rejections;
+  out.gate_reinits = rec.gate_reinits;
   out.rows = rec.rows;
   out.vehicles = rec.vehicles;
+  out.cancelled = rec.cancelled;
   return out;
 }
 
 /// One run of either simulation with its whole record (simulate_tracking, simulate_formation).
 template <typename Scalar>
-TrackingRecord<Scalar> simulate(const TrackingScenario<Scalar>& sc) {
-  return simulate_tracking(sc);
+TrackingRecord<Scalar> simulate(const TrackingScenario<Scalar>& sc, const std::atomic<bool>* stop = nullptr) {
+  return simulate_tracking(sc, stop);
 }
 template <typename Scalar>
-FormationRecord<Scalar> simulate(const FormationScenario<Scalar>& sc) {
-  return simulate_formation(sc);
+FormationRecord<Scalar> simulate(const FormationScenario<Scalar>& sc, const std::atomic<bool>* stop = nullptr) {
+  return simulate_formation(sc, stop);
 }
 
 namespace detail {
@@ -185,11 +198,13 @@ FormationSimulation<Scalar> simulation_for(const FormationScenario<Scalar>&);
 template <typename Scenario>
 using SimulationOf = decltype(detail::simulation_for(std::declval<const Scenario&>()));
 
-/// Simulation 1 or 2 for every scenario (each must validate), in parallel, with their records.
+/// Simulation 1 or 2 for every scenario (each must validate), in parallel, with their records. `stop` (may
+/// be null): once set, the runs under way end early (`cancelled`) and no other starts (their records empty).
 template <typename Scenario>
-auto simulate_batch(const std::vector<Scenario>& scenarios, unsigned threads = 0) {
+auto simulate_batch(const std::vector<Scenario>& scenarios, unsigned threads = 0,
+                    const std::atomic<bool>* stop = nullptr) {
   std::vector<typename SimulationOf<Scenario>::Record> out(scenarios.size());
-  parallel_for(scenarios.size(), threads, [&](std::size_t i) { out[i] = simulate(scenarios[i]); });
+  parallel_for(scenarios.size(), threads, [&](std::size_t i) { out[i] = simulate(scenarios[i], stop); }, stop);
   return out;
 }
 
@@ -197,18 +212,22 @@ auto simulate_batch(const std::vector<Scenario>& scenarios, unsigned threads = 0
 /// thread records into one buffer that it reuses from run to run, so a batch of any size allocates a record
 /// per thread (not per run) and its memory stays that of one run per thread.
 template <typename Scenario>
-auto summarize_batch(const std::vector<Scenario>& scenarios, unsigned threads = 0) {
+auto summarize_batch(const std::vector<Scenario>& scenarios, unsigned threads = 0,
+                     const std::atomic<bool>* stop = nullptr) {
   using Simulation = SimulationOf<Scenario>;
   using Record = typename Simulation::Record;
   std::vector<decltype(summarize(std::declval<const Scenario&>(), std::declval<const Record&>()))> out(
       scenarios.size());
   const auto buffer = [] { return Record{}; };
-  parallel_for_with(scenarios.size(), threads, buffer, [&](Record& rec, std::size_t i) {
-    Simulation sim(scenarios[i]);
-    sim.fit(rec);
-    sim.run(rec);
-    out[i] = summarize(scenarios[i], rec);
-  });
+  parallel_for_with(
+      scenarios.size(), threads, buffer,
+      [&](Record& rec, std::size_t i) {
+        Simulation sim(scenarios[i]);
+        sim.fit(rec);
+        sim.run(rec, stop);
+        out[i] = summarize(scenarios[i], rec);
+      },
+      stop);
   return out;
 }
 

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -19,6 +20,7 @@
 #include "quadform/control/tracking_controller.hpp"
 #include "quadform/detail/math.hpp"
 #include "quadform/detail/seed.hpp"
+#include "quadform/detail/stop.hpp"
 #include "quadform/detail/validate.hpp"
 #include "quadform/formation/ground_station.hpp"
 #include "quadform/formation/pair_controller.hpp"
@@ -44,7 +46,7 @@ struct VehicleConfig {
   Validation validate(Scalar h, Scalar jitter_max) const {
     detail::Checker c;
     c.require(position.allFinite(), "position", "must be 3 finite numbers");
-    c.finite("psi_deg", psi_deg);
+    c.in_range("psi_deg", psi_deg, -360.0, 360.0, false, false);
     c.adopt(Link<Scalar>::validate_delay(delay, h, jitter_max));
     return c.result();
   }
@@ -164,6 +166,9 @@ struct FormationRecord {
   int failed_leader{-1};  ///< 0-based index of the vehicle that failed, or -1
   int new_leader{-1};     ///< 0-based index of the leader chosen after the failure, or -1
   Scalar failed_at{std::numeric_limits<Scalar>::quiet_NaN()};
+  long gate_rejections{0};  ///< vehicle steps at which a measurement gate replaced a component (all vehicles)
+  long gate_reinits{0};     ///< vehicle steps at which a controller re-initialised its observers
+  bool cancelled{false};    ///< stopped by the caller (run's `stop`) before its end
 
   /// [bytes] what one row of the arrays takes with `nv` vehicles.
   static constexpr long bytes_per_row(long nv) {
@@ -213,7 +218,14 @@ template <typename Scalar>
 class FormationSimulation {
  public:
   explicit FormationSimulation(const FormationScenario<Scalar>& sc)
-      : sc_(sc), nv_(sc.vehicles.size()), vehicle_(nv_), link_(nv_), initial_(nv_), reported_(nv_), command_(nv_) {
+      : sc_(sc),
+        nv_(sc.vehicles.size()),
+        vehicle_(nv_),
+        link_(nv_),
+        initial_(nv_),
+        reported_(nv_),
+        setpoint_(nv_),
+        output_(nv_) {
     const auto seed = static_cast<std::uint64_t>(sc.sim.seed);
     const Scalar h = sc.sim.control_period;
     const VehicleWorld<Scalar> world = sc.world();
@@ -232,7 +244,7 @@ class FormationSimulation {
 
   using Record = FormationRecord<Scalar>;
 
-  long rows_needed() const { return sc_.sim.steps() + 1; }
+  long rows_needed() const { return sc_.sim.record_rows(); }
   long vehicles() const { return static_cast<long>(nv_); }
 
   /// Allocates `rec` for this run unless it already holds at least `rows_needed()` rows of `vehicles()`
@@ -242,15 +254,22 @@ class FormationSimulation {
   }
 
   /// One step at t_k: the vehicles sense; a failure due is handled; the ground station steps and sends; each
-  /// vehicle hears its link and its controller steps; the row is recorded; every true plant flies on.
-  void run(FormationRecord<Scalar>& rec) noexcept {
+  /// vehicle hears its link and its controller steps; the row is recorded (every sim.record_every-th step,
+  /// the last and a diverged one); every true plant flies on. `stop`: as TrackingSimulation::run.
+  void run(FormationRecord<Scalar>& rec, const std::atomic<bool>* stop = nullptr) noexcept {
     reset();
     const Scalar h = sc_.sim.control_period;
     const long n_steps = sc_.sim.steps();
     rec.diverged = false;
+    rec.cancelled = false;
     rec.failed_leader = rec.new_leader = -1;
-    long k = 0;
-    for (; k <= n_steps; ++k) {
+    rec.gate_rejections = rec.gate_reinits = 0;
+    long r = 0;  // the record's row
+    for (long k = 0; k <= n_steps; ++k) {
+      if (detail::stop_requested(stop, k)) {
+        rec.cancelled = true;
+        break;
+      }
       const Scalar t = Scalar(k) * h;
       const std::size_t iv = interval_at(sc_.schedule, t);
       for (std::size_t i = 0; i < nv_; ++i) reported_[i] = vehicle_[i].sense();
@@ -261,18 +280,18 @@ class FormationSimulation {
       for (std::size_t i = 0; i < nv_; ++i) {
         if (!station_.failed(i) && !sc_.events.in_outage(i, t)) link_[i].send(station_.packet(i), k);
       }
-      const bool diverged = fly_and_record(rec, k, iv, t);
+      const bool diverged = control(rec, k, t);
+      if (diverged || sc_.sim.records(k)) record(rec, r++, iv, t);
       if (diverged) {
         rec.diverged = true;
         rec.diverged_at = t;
-        ++k;
         break;
       }
       if (k < n_steps) {
-        for (std::size_t i = 0; i < nv_; ++i) vehicle_[i].fly(command_[i], t, h, sc_.sim.plant_substeps);
+        for (std::size_t i = 0; i < nv_; ++i) vehicle_[i].fly(output_[i].rotor_speed, t, h, sc_.sim.plant_substeps);
       }
     }
-    rec.rows = k;
+    rec.rows = r;
   }
 
  private:
@@ -294,18 +313,30 @@ class FormationSimulation {
     if (chosen >= 0) rec.new_leader = chosen;
   }
 
-  /// Each vehicle hears its link, tracks its reference on its measurement; the row is recorded. True if any
-  /// vehicle diverged (its true state).
-  bool fly_and_record(FormationRecord<Scalar>& rec, long k, std::size_t iv, Scalar t) noexcept {
-    const Scalar nan = std::numeric_limits<Scalar>::quiet_NaN();
-    const std::size_t leader = station_.leader();
+  /// Each vehicle hears its link and tracks its reference on its measurement. True if any vehicle diverged
+  /// (its true state against the reference it tracks).
+  bool control(FormationRecord<Scalar>& rec, long k, Scalar t) noexcept {
     bool diverged = false;
     for (std::size_t i = 0; i < nv_; ++i) {
       Vehicle<Scalar>& v = vehicle_[i];
       v.receiver().hear(link_[i], k, t, reported_[i]);
-      const TrackingSetpoint<Scalar> sp = v.receiver().setpoint(t);
-      const TrackingOutput<Scalar> out = v.control(sp);
-      command_[i] = out.rotor_speed;
+      setpoint_[i] = v.receiver().setpoint(t);
+      output_[i] = v.control(setpoint_[i]);
+      rec.gate_rejections += output_[i].rejected != 0 ? 1 : 0;
+      rec.gate_reinits += output_[i].reinitialised ? 1 : 0;
+      diverged = diverged || is_diverged(v.state(), setpoint_[i].position);
+    }
+    return diverged;
+  }
+
+  /// Row `k` of the record: every vehicle's state, measurement, reference and command of this step.
+  void record(FormationRecord<Scalar>& rec, long k, std::size_t iv, Scalar t) noexcept {
+    const Scalar nan = std::numeric_limits<Scalar>::quiet_NaN();
+    const std::size_t leader = station_.leader();
+    for (std::size_t i = 0; i < nv_; ++i) {
+      const Vehicle<Scalar>& v = vehicle_[i];
+      const TrackingSetpoint<Scalar>& sp = setpoint_[i];
+      const TrackingOutput<Scalar>& out = output_[i];
       const State12<Scalar>& s = v.state();
       const long c12 = static_cast<long>(12 * i), c4 = static_cast<long>(4 * i);
       rec.state.row(k).segment(c12, 12) = s.transpose();
@@ -328,7 +359,6 @@ class FormationSimulation {
         rec.lambda_ref.row(k).segment(c4, 4) = station_.offset(iv, i).transpose();
       }
       rec.failsafe(k, static_cast<long>(i)) = v.receiver().holding() ? 1 : 0;
-      diverged = diverged || is_diverged(s);
     }
     Scalar closest = std::numeric_limits<Scalar>::infinity();
     for (std::size_t i = 0; i < nv_; ++i) {
@@ -340,7 +370,6 @@ class FormationSimulation {
     rec.separation(k) = std::sqrt(closest);
     rec.t(k) = t;
     rec.leader(k) = static_cast<int>(leader);
-    return diverged;
   }
 
   FormationScenario<Scalar> sc_;
@@ -350,13 +379,15 @@ class FormationSimulation {
   GroundStation<Scalar> station_;
   std::vector<State12<Scalar>> initial_;   // where each vehicle is put down
   std::vector<State12<Scalar>> reported_;  // each vehicle's measurement of this step
-  std::vector<RotorSpeeds<Scalar>> command_;  // each controller's rotor command of this step
+  std::vector<TrackingSetpoint<Scalar>> setpoint_;  // what each vehicle tracks at this step
+  std::vector<TrackingOutput<Scalar>> output_;      // each controller's output of this step
 };
 
 /// Runs Simulation 2 (requires `sc.validate()` to pass) and returns its whole record.
 template <typename Scalar>
-FormationRecord<Scalar> simulate_formation(const FormationScenario<Scalar>& sc) {
-  return detail::run_whole<FormationSimulation<Scalar>>(sc);
+FormationRecord<Scalar> simulate_formation(const FormationScenario<Scalar>& sc,
+                                           const std::atomic<bool>* stop = nullptr) {
+  return detail::run_whole<FormationSimulation<Scalar>>(sc, stop);
 }
 
 }  // namespace quadform

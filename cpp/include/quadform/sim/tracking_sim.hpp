@@ -1,6 +1,7 @@
 // Simulation 1 of the paper: the fixed-step closed loop of one vehicle, recorded into preallocated arrays.
 #pragma once
 
+#include <atomic>
 #include <cmath>
 #include <limits>
 
@@ -8,6 +9,7 @@
 
 #include "quadform/control/tracking_controller.hpp"
 #include "quadform/detail/math.hpp"
+#include "quadform/detail/stop.hpp"
 #include "quadform/detail/validate.hpp"
 #include "quadform/plant/gust.hpp"
 #include "quadform/plant/sensors.hpp"
@@ -28,6 +30,7 @@ struct SimParams {
   long long seed{0};                   ///< seed of the run's random numbers (noise, link faults), [0, 2^63)
   Scalar collision_distance{Scalar(0.48)};  ///< [m] two vehicles closer count as a collision, [0, inf); formation only
   Scalar record_budget_mb{Scalar(2048)};    ///< [MB] the largest record one run may allocate, [1, 1e9]
+  long long record_every{1};  ///< record the rows k = 0, e, 2e, ... (and the last), [1, 1e6]
 
   Validation validate() const {
     detail::Checker c;
@@ -39,21 +42,27 @@ struct SimParams {
     c.require(duration >= control_period, "duration",
               "= " + detail::num(double(duration)) + " is out of range: allowed [control_period, 1e6]");
     c.in_range("record_budget_mb", record_budget_mb, 1.0, 1e9, false, false);
+    c.in_range("record_every", record_every, 1.0, 1e6, false, false);
     return c.result();
   }
   long steps() const { return std::lround(double(duration) / double(control_period)); }
+  /// The most rows a record can take: every record_every-th step, the last one and a diverged one.
+  long record_rows() const { return record_every == 1 ? steps() + 1 : steps() / long(record_every) + 2; }
+  /// Whether step k (of steps()) is recorded when the run does not stop there.
+  bool records(long k) const noexcept { return k % long(record_every) == 0 || k == steps(); }
 
-  /// Refuses, before anything is allocated, a run whose record (steps() + 1 rows of `bytes_per_row`) would
+  /// Refuses, before anything is allocated, a run whose record (record_rows() of `bytes_per_row`) would
   /// exceed record_budget_mb; `what` says what sets the row size. Requires validate() to pass.
   Validation validate_record(double bytes_per_row, const std::string& what) const {
-    const double rows = double(steps()) + 1.0, mb = rows * bytes_per_row / 1e6;
+    const double rows = double(record_rows()), mb = rows * bytes_per_row / 1e6;
     detail::Checker c;
     c.require(!(mb > double(record_budget_mb)), "duration",
               "= " + detail::num(double(duration)) + " s at sim.control_period = " +
                   detail::num(double(control_period)) + " s needs a record of " + detail::num(mb) + " MB (" +
                   detail::num(rows) + " rows of " + detail::num(bytes_per_row) + " bytes, " + what +
                   "), above the budget sim.record_budget_mb = " + detail::num(double(record_budget_mb)) +
-                  ": shorten the run, lengthen the control period or raise the budget");
+                  ": shorten the run, record fewer rows (sim.record_every), lengthen the control period or "
+                  "raise the budget");
     return c.result();
   }
 };
@@ -74,6 +83,16 @@ struct InitialState {
     c.require(attitude_deg.head(2).cwiseAbs().maxCoeff() < Scalar(80), "attitude_deg",
               "is out of range: roll and pitch allowed (-80, 80) deg");
     c.require(rates.allFinite(), "rates", "must be 3 finite numbers");
+    c.require(!(std::abs(attitude_deg(2)) > Scalar(360)), "attitude_deg", "is out of range: yaw allowed [-360, 360] deg");
+    return c.result();
+  }
+  /// Refuses a vehicle that starts tilted beyond the controller's tilt limit (`tilt_max_deg`).
+  Validation validate_tilt(Scalar tilt_max_deg) const {
+    const Scalar tilt = rad_to_deg(std::acos(std::cos(deg_to_rad(attitude_deg(0))) * std::cos(deg_to_rad(attitude_deg(1)))));
+    detail::Checker c;
+    c.require(!(tilt > tilt_max_deg), "attitude_deg",
+              "tilts the vehicle " + detail::num(double(tilt)) + " deg: allowed within control.tilt_max_deg = " +
+                  detail::num(double(tilt_max_deg)) + " deg");
     return c.result();
   }
   State12<Scalar> state() const {
@@ -95,7 +114,7 @@ struct StepReference {
   Validation validate() const {
     detail::Checker c;
     c.require(position.allFinite(), "position", "must be 3 finite numbers");
-    c.finite("psi_deg", psi_deg);
+    c.in_range("psi_deg", psi_deg, -360.0, 360.0, false, false);
     return c.result();
   }
 };
@@ -124,6 +143,7 @@ struct TrackingScenario {
       c.adopt(TrackingController<Scalar>::validate(plant, control, sim.control_period));
     }
     c.nested("disturbance", disturbance.validate()).nested("initial", initial.validate());
+    if (c.ok()) c.nested("initial", initial.validate_tilt(control.tilt_max_deg));
     c.nested("reference", reference.validate());
     if (c.ok()) c.adopt(world().validate(sim.control_period));
     return c.result();
@@ -131,12 +151,13 @@ struct TrackingScenario {
   VehicleWorld<Scalar> world() const { return {truth, wind, sensors, disturbance}; }
 };
 
-/// Why a run was stopped early (docs/algorithm.md section 4).
+/// Why a run was stopped early (docs/algorithm.md section 4): a state that is not finite, a tilt beyond
+/// 80 deg, or a tracking error `|position - reference|` beyond 1000 m (distance from the origin is no verdict).
 template <typename Scalar>
-inline bool is_diverged(const State12<Scalar>& s) noexcept {
+inline bool is_diverged(const State12<Scalar>& s, const Vector3<Scalar>& reference) noexcept {
   if (!s.allFinite()) return true;
   if (std::cos(s(kPhi)) * std::cos(s(kTheta)) < Scalar(0.17364817766693033)) return true;  // tilt > 80 deg
-  return s.template head<3>().norm() > Scalar(1000);
+  return !((s.template head<3>() - reference).norm() <= Scalar(1000));
 }
 
 /// The time series of one run: rows k = 0 .. rows-1 at t_k = k h.
@@ -153,6 +174,9 @@ struct TrackingRecord {
   bool diverged{false};
   Scalar diverged_at{std::numeric_limits<Scalar>::quiet_NaN()};
   long saturated_steps{0};
+  long gate_rejections{0};  ///< steps at which the measurement gate replaced a component
+  long gate_reinits{0};     ///< steps at which the controller re-initialised its observers
+  bool cancelled{false};    ///< stopped by the caller (run's `stop`) before its end
 
   /// [bytes] what one row of the arrays takes.
   static constexpr long bytes_per_row() { return long(sizeof(Scalar)) * (1 + 3 * 12 + 2 * 4 + 1); }
@@ -197,15 +221,16 @@ class TrackingSimulation {
 
   using Record = TrackingRecord<Scalar>;
 
-  long rows_needed() const { return sc_.sim.steps() + 1; }
+  long rows_needed() const { return sc_.sim.record_rows(); }
 
   /// Allocates `rec` for this run unless it already holds at least `rows_needed()` rows (a reused buffer).
   void fit(Record& rec) const {
     if (rec.t.size() < rows_needed()) rec.allocate(rows_needed());
   }
 
-  /// docs/algorithm.md sections 4 and 6: sense, control, record, fly.
-  void run(TrackingRecord<Scalar>& rec) noexcept {
+  /// docs/algorithm.md sections 4 and 6: sense, control, record, fly. `stop`, when given, is polled every
+  /// kStopPollSteps steps: once it is set the run ends there with `rec.cancelled` (the rows so far kept).
+  void run(TrackingRecord<Scalar>& rec, const std::atomic<bool>* stop = nullptr) noexcept {
     const Scalar h = sc_.sim.control_period;
     const long n_steps = sc_.sim.steps();
     vehicle_.reset(sc_.initial.state());
@@ -213,35 +238,45 @@ class TrackingSimulation {
     sp.position = sc_.reference.position;
     sp.yaw = deg_to_rad(sc_.reference.psi_deg);
     rec.diverged = false;
-    rec.saturated_steps = 0;
-    long k = 0;
-    for (; k <= n_steps; ++k) {
+    rec.cancelled = false;
+    rec.saturated_steps = rec.gate_rejections = rec.gate_reinits = 0;
+    long r = 0;  // the record's row
+    for (long k = 0; k <= n_steps; ++k) {
+      if (detail::stop_requested(stop, k)) {
+        rec.cancelled = true;
+        break;
+      }
       const Scalar t = Scalar(k) * h;
       const State12<Scalar>& s = vehicle_.state();
-      const bool diverged = is_diverged(s);
-      rec.measured.row(k) = vehicle_.sense().transpose();
+      const bool diverged = is_diverged(s, sp.position);
+      const State12<Scalar>& measured = vehicle_.sense();
       const TrackingOutput<Scalar> out = vehicle_.control(sp);
-      rec.t(k) = t;
-      rec.state.row(k) = s.transpose();
-      auto ref = rec.reference.row(k);
-      ref.setZero();
-      ref.template segment<3>(kX) = sp.position.transpose();
-      ref(kPhi) = out.attitude_ref(0);
-      ref(kTheta) = out.attitude_ref(1);
-      ref(kPsi) = sp.yaw;
-      rec.control.row(k) = out.wrench.transpose();
-      rec.rotor_speed.row(k) = out.rotor_speed.transpose();
-      rec.disturbance_estimate_x(k) = vehicle_.controller().outer_disturbance()(0);
       rec.saturated_steps += out.saturated ? 1 : 0;
+      rec.gate_rejections += out.rejected != 0 ? 1 : 0;
+      rec.gate_reinits += out.reinitialised ? 1 : 0;
+      if (diverged || sc_.sim.records(k)) {
+        rec.t(r) = t;
+        rec.measured.row(r) = measured.transpose();
+        rec.state.row(r) = s.transpose();
+        auto ref = rec.reference.row(r);
+        ref.setZero();
+        ref.template segment<3>(kX) = sp.position.transpose();
+        ref(kPhi) = out.attitude_ref(0);
+        ref(kTheta) = out.attitude_ref(1);
+        ref(kPsi) = sp.yaw;
+        rec.control.row(r) = out.wrench.transpose();
+        rec.rotor_speed.row(r) = out.rotor_speed.transpose();
+        rec.disturbance_estimate_x(r) = vehicle_.controller().outer_disturbance()(0);
+        ++r;
+      }
       if (diverged) {  // the diverged state is the last row
         rec.diverged = true;
         rec.diverged_at = t;
-        ++k;
         break;
       }
       if (k < n_steps) vehicle_.fly(out.rotor_speed, t, h, sc_.sim.plant_substeps);
     }
-    rec.rows = k;
+    rec.rows = r;
   }
 
  private:
@@ -251,13 +286,13 @@ class TrackingSimulation {
 
 namespace detail {
 /// One whole run of a closed loop (TrackingSimulation, FormationSimulation): allocates the record, runs the
-/// loop (which allocates nothing), trims a diverged run.
+/// loop (which allocates nothing; `stop` as in run()), trims a run that ended early.
 template <typename Simulation, typename Scenario>
-typename Simulation::Record run_whole(const Scenario& sc) {
+typename Simulation::Record run_whole(const Scenario& sc, const std::atomic<bool>* stop = nullptr) {
   Simulation sim(sc);
   typename Simulation::Record rec;
   sim.fit(rec);
-  sim.run(rec);
+  sim.run(rec, stop);
   if (rec.rows < sim.rows_needed()) rec.shrink(rec.rows);
   return rec;
 }
@@ -265,8 +300,8 @@ typename Simulation::Record run_whole(const Scenario& sc) {
 
 /// Runs Simulation 1 (requires `sc.validate()` to pass) and returns its whole record.
 template <typename Scalar>
-TrackingRecord<Scalar> simulate_tracking(const TrackingScenario<Scalar>& sc) {
-  return detail::run_whole<TrackingSimulation<Scalar>>(sc);
+TrackingRecord<Scalar> simulate_tracking(const TrackingScenario<Scalar>& sc, const std::atomic<bool>* stop = nullptr) {
+  return detail::run_whole<TrackingSimulation<Scalar>>(sc, stop);
 }
 
 }  // namespace quadform
