@@ -7,7 +7,8 @@ Modules, by the blocks of the contract:
 
 * :mod:`.adrc` -- fal, fhan, TD, ESOs (section 1);  :mod:`.plant` -- eq 5, eq 6 (section 2);
 * :mod:`.tracking` -- the tracking controller and Simulation 1 (sections 3, 4), with the dispatch on
-  ``control.kind`` (section 7); :mod:`.ladrc` and :mod:`.pid` -- the baseline controllers (section 7);
+  ``control.kind`` (section 7); :mod:`.gate` -- the measurement gate and the validity of a step (section 3),
+  which every kind goes through; :mod:`.ladrc` and :mod:`.pid` -- the baseline controllers (section 7);
   :mod:`.control_steps` -- the steps of section 3 every kind shares;
 * :mod:`.formation` -- relative motion, the pair controller, the link, trajectories, schedule, leader
   failure, and the Simulation-2 loop (section 5); :mod:`.ground_station` -- the station's side;
@@ -61,6 +62,16 @@ from .formation import (
     to_earth_frame,
     to_leader_frame,
 )
+from .gate import (
+    GATE_DEFAULTS,
+    gate_params,
+    gate_prediction,
+    gate_reset,
+    gate_step,
+    gate_thresholds,
+    reinitialise,
+    safe_output,
+)
 from .ground_station import GroundStation
 from .ladrc import check_ladrc_stability, ladrc_betas, ladrc_params, ladrc_reset, ladrc_step
 from .metrics import collision_count, formation_metrics, ground_violation_at, min_separation
@@ -103,6 +114,7 @@ from .tracking import (
     controller_step,
     is_diverged,
     load_scenario,
+    recorded_rows,
     simulate_tracking,
     tracking_params,
 )
@@ -149,7 +161,17 @@ __all__ = [
     "controller_reset",
     "controller_step",
     "is_diverged",
+    "recorded_rows",
     "simulate_tracking",
+    # section 3, step 0 and "Validity": the measurement gate, the safe command
+    "GATE_DEFAULTS",
+    "gate_params",
+    "gate_thresholds",
+    "gate_reset",
+    "gate_prediction",
+    "gate_step",
+    "reinitialise",
+    "safe_output",
     "FEEDFORWARD_SIZE",
     # section 7: the baseline controllers
     "CONTROLLER_KINDS",

@@ -50,6 +50,7 @@ from .tracking import (
     check_observer_stability,
     is_diverged,
     load_scenario,
+    recorded_rows,
     tracking_params,
 )
 
@@ -687,7 +688,9 @@ def simulate_formation(scenario, predictor: bool = True, leader_failure_at: floa
     4. each vehicle's tracking controller steps on its measurement, in feed-forward mode; the row is recorded;
     5. for ``k < K`` each vehicle takes its wind for the period and its true plant is integrated.
 
-    A diverged vehicle (rule of section 4, on the true state) ends the arrays at its row.
+    A diverged vehicle (rule of section 4, on the true state: not finite, tilted beyond 80 deg, or more than
+    1000 m from the reference its receiver gives it at that step) ends the run at its row.  Only the rows with
+    ``k`` a multiple of ``sim.record_every`` are kept, and the last one; the metrics are on those.
 
     Returns a dict: ``t`` (n,), ``state`` (n, N, 12, true), ``measured`` (n, N, 12, the vehicles' sensor
     measurements), ``reference`` (n, N, 12: ``p_ref, v_ref, phi_d, theta_d, psi_ref, 0, 0, r_ref``),
@@ -700,7 +703,8 @@ def simulate_formation(scenario, predictor: bool = True, leader_failure_at: floa
     otherwise), ``delay_steps`` (N,), ``failure_step`` (int or None), ``failsafe`` (n, N) bool (True while
     a vehicle's link failsafe holds it), ``ground_reference`` (n, N, 4: the ground station's integrated
     ``p_ref, psi_ref`` of each follower as sent at row k, after the leash; NaN for the leader and failed
-    vehicles).
+    vehicles), ``gate_rejections`` and ``gate_reinits`` (ints: the measurement gate's steps with a rejection
+    and its re-initialisations, section 3 step 0, summed over the vehicles).
     """
     # The blocks import this module (relative motion, pair controller, link): imported here, not above.
     from .ground_station import GroundStation
@@ -754,6 +758,7 @@ def simulate_formation(scenario, predictor: bool = True, leader_failure_at: floa
         for k in range(rows):
             t_k = k * h
             state = np.array([v.state for v in vehicles])
+            # Not finite or tilted beyond 80 deg; the tracking error once the references are known (section 4).
             diverged = any(is_diverged(state[i]) for i in range(n_veh))
             # 1. Each vehicle's sensors measure its true state.
             measured = np.array([v.measure() for v in vehicles])
@@ -774,6 +779,8 @@ def simulate_formation(scenario, predictor: bool = True, leader_failure_at: floa
                 for i, veh in enumerate(vehicles):
                     ff = veh.setpoint(k, t_k)
                     failsafe_rec[k, i] = veh.receiver.failsafe
+                    # the tracking error against the reference this vehicle tracks at this step
+                    diverged = diverged or is_diverged(state[i], ff[0:3])
                     out = veh.control(feedforward=ff)
                     ref_rec[k, i] = [ff[0], ff[1], ff[2], ff[3], ff[4], ff[5],
                                      out["phi_d"], out["theta_d"], ff[9], 0.0, 0.0, ff[10]]
@@ -804,27 +811,31 @@ def simulate_formation(scenario, predictor: bool = True, leader_failure_at: floa
                 for veh in vehicles:
                     veh.advance(t_k)
 
-    t_out = t_rec[:n_rows]
-    state_out = state_rec[:n_rows]
+    # Section 4: only rows with k a multiple of sim.record_every, and the last one; the metrics on those.
+    keep = recorded_rows(n_rows, tp["record_every"])
+    t_out = t_rec[keep]
+    state_out = state_rec[keep]
     separation = min_separation(state_out)
     return {
         "t": t_out,
         "state": state_out,
-        "measured": measured_rec[:n_rows],
-        "reference": ref_rec[:n_rows],
-        "control": control_rec[:n_rows],
-        "rotor_speed": rotor_rec[:n_rows],
-        "lam": lam_rec[:n_rows],
-        "lam_ref": lam_ref_rec[:n_rows],
-        "leader": leader_rec[:n_rows],
+        "measured": measured_rec[keep],
+        "reference": ref_rec[keep],
+        "control": control_rec[keep],
+        "rotor_speed": rotor_rec[keep],
+        "lam": lam_rec[keep],
+        "lam_ref": lam_ref_rec[keep],
+        "leader": leader_rec[keep],
         "diverged_at": diverged_at,
         "separation": separation,
         "ground_violation_at": ground_violation_at(t_out, state_out),
         "collisions": collision_count(separation, fp["collision_distance"]),
-        "u_formation": u_rec[:n_rows],
+        "u_formation": u_rec[keep],
         "delay_steps": fp["delay_steps"].copy(),
         "failure_step": station.failure_step,
-        "failsafe": failsafe_rec[:n_rows],
-        "ground_reference": ground_rec[:n_rows],
+        "failsafe": failsafe_rec[keep],
+        "ground_reference": ground_rec[keep],
+        "gate_rejections": sum(v.gate_rejections for v in vehicles),
+        "gate_reinits": sum(v.gate_reinits for v in vehicles),
         "true_params": [v.true_params for v in vehicles],
     }

@@ -40,6 +40,7 @@ import numpy as np
 
 from . import ladrc, pid
 from .adrc import eso2_step, eso3_step, eso_spectral_radius_2, eso_spectral_radius_3, wrap_angle
+from .gate import gate_params, gate_reset, gate_step, gate_thresholds, reinitialise, safe_output
 from .control_steps import (
     FEEDFORWARD_SIZE,
     TILT_DIVERGED,
@@ -70,8 +71,19 @@ __all__ = [
     "simulate_tracking",
 ]
 
+#: [m] a tracking error ``|position - p_sp|`` beyond which a run is diverged (section 4).
+DIVERGED_TRACKING_ERROR = 1000.0
+
 #: ``control.kind``: the tracking controller of every vehicle (docs/algorithm.md section 7).
 CONTROLLER_KINDS = ("adrc", "ladrc", "pid")
+
+
+def controller_kind_of(params: dict | None) -> str:
+    """The kind a params dict (:func:`tracking_params`) selects: "adrc" without params or without ``kind``."""
+    kind = "adrc" if params is None else params.get("kind", "adrc")
+    if kind not in CONTROLLER_KINDS:
+        raise ValueError(f"control.kind must be one of {', '.join(repr(k) for k in CONTROLLER_KINDS)}, got {kind!r}")
+    return kind
 
 
 def controller_kind(control: dict) -> str:
@@ -143,7 +155,12 @@ def tracking_params(scenario) -> dict:
         "inner": {k: float(v) for k, v in control["inner"].items()},
         "world": world_params(sc),
         "kind": controller_kind(control),
+        # section 3, step 0: the measurement gate (control.gate, every field defaulted)
+        "gate": gate_params(control),
+        # section 4: only rows with k a multiple of sim.record_every are recorded (and the last one)
+        "record_every": record_every(sim),
     }
+    params["gate_thresholds"] = gate_thresholds(params["gate"], params["h"])
     # section 7: the baseline's own section, read only when it is selected; no defaults in the reference
     if params["kind"] == "ladrc":
         params["ladrc"] = ladrc.ladrc_params(control)
@@ -167,6 +184,24 @@ def tracking_params(scenario) -> dict:
     position_sp = np.asarray(reference.get("position", [0.0, 0.0, 0.0]), dtype=float)
     params["setpoint"] = np.array([position_sp[0], position_sp[1], position_sp[2], psi_sp])
     return params
+
+
+def record_every(sim: dict) -> int:
+    """``sim.record_every`` (section 4): an integer in [1, 1e6], default 1."""
+    raw = sim.get("record_every", 1)
+    if isinstance(raw, bool) or not isinstance(raw, (int, float)) or float(raw) != int(raw) \
+            or not 1 <= int(raw) <= 1_000_000:
+        raise ValueError(f"sim.record_every must be an integer in [1, 1e6], got {raw!r}")
+    return int(raw)
+
+
+def recorded_rows(n_rows: int, every: int) -> np.ndarray:
+    """The rows a run of ``n_rows`` rows (``k = 0 .. n_rows - 1``; the last one is ``k = N`` or the diverged
+    one) records: ``k`` a multiple of ``every``, and the last row (section 4)."""
+    rows = np.arange(0, n_rows, every)
+    if n_rows and rows[-1] != n_rows - 1:
+        rows = np.append(rows, n_rows - 1)
+    return rows
 
 
 def check_observer_stability(params: dict) -> dict:
@@ -207,13 +242,8 @@ def check_observer_stability(params: dict) -> dict:
 # --------------------------------------------------------------------------------------------
 
 
-def controller_reset(state0, params: dict | None = None) -> dict:
-    """Initial memory of the tracking controller of ``params["kind"]`` (docs/algorithm.md sections 3 and 7).
-
-    ``params`` (:func:`tracking_params`) selects the kind; without it, or without ``kind``, the ADRC of
-    section 3 (:func:`adrc_reset`).  "ladrc": :func:`.ladrc.ladrc_reset`; "pid": :func:`.pid.pid_reset`.
-    """
-    kind = "adrc" if params is None else params.get("kind", "adrc")
+def kind_reset(state0, kind: str) -> dict:
+    """The initial memory of ``kind``'s own controller (TDs, observers, integrators), without the gate."""
     if kind == "ladrc":
         return ladrc.ladrc_reset(state0)
     if kind == "pid":
@@ -221,6 +251,18 @@ def controller_reset(state0, params: dict | None = None) -> dict:
     if kind != "adrc":
         raise ValueError(f"control.kind must be one of {', '.join(repr(k) for k in CONTROLLER_KINDS)}, got {kind!r}")
     return adrc_reset(state0)
+
+
+def controller_reset(state0, params: dict | None = None) -> dict:
+    """Initial memory of the tracking controller of ``params["kind"]`` (docs/algorithm.md sections 3 and 7).
+
+    ``params`` (:func:`tracking_params`) selects the kind; without it, or without ``kind``, the ADRC of
+    section 3 (:func:`adrc_reset`).  "ladrc": :func:`.ladrc.ladrc_reset`; "pid": :func:`.pid.pid_reset`.
+    Every kind's memory also holds the measurement gate of section 3, step 0 (:func:`.gate.gate_reset`: ``s_u =
+    s0``, ``W_a = (m g, 0, 0, 0)``, every count 0) and whether ``s0`` was finite (a reset on a non-finite state
+    makes every step invalid until a finite reset).
+    """
+    return {**kind_reset(state0, controller_kind_of(params)), **gate_reset(state0, params)}
 
 
 def controller_step(memory: dict, state, setpoint, params: dict, eso: bool = True, feedforward=None):
@@ -232,21 +274,56 @@ def controller_step(memory: dict, state, setpoint, params: dict, eso: bool = Tru
     and the yaw TD, and ``setpoint`` is then ignored (may be None).  ``memory`` is that of
     :func:`controller_reset` with the same ``params``.  The kinds: "adrc" (the default) :func:`adrc_step`;
     "ladrc" :func:`.ladrc.ladrc_step`; "pid" :func:`.pid.pid_step` (``eso`` has no effect on it).
+
+    Every kind goes through the same two things here (section 3): the measurement gate of step 0
+    (:func:`.gate.gate_step`; the kind steps on the gated state, and a forced acceptance re-initialises its
+    observers at it first), and the validity: a non-finite measurement or reference, or a memory reset on a
+    non-finite state, gives the safe command (:func:`.gate.safe_output`) and leaves the memory unchanged; a
+    non-finite wrench of step 7 gives the safe command and re-initialises the observers, the TDs and the gate
+    at the gated state (the step's other updates, e.g. a PID's integrators, are not taken).
+
     Returns ``(new_memory, out)`` with ``out`` holding ``rotor_speed`` (4,), ``rotor_speed_squared`` (the
     clamped squares it is the root of), ``wrench`` (the applied ``F, tau_phi, tau_theta, tau_psi``, the
     nominal forward mixing of the clamped squares), ``wrench_commanded``, ``phi_d``, ``theta_d`` (eq 25),
     ``U`` (after the tilt limit), ``tilt_limited`` (whether the tilt limit was active) and the references
-    ``position_d``, ``attitude_d`` (and each kind's own diagnostics).
+    ``position_d``, ``attitude_d`` (and each kind's own diagnostics); and, from step 0 and the validity,
+    ``valid`` (bool), ``rejected`` (int, the 12-bit mask: bit i for state i), ``reinitialised`` (bool: the
+    gate re-initialised the observers) and ``used_state`` (12,: the gated state).
     """
-    kind = params.get("kind", "adrc")
+    kind = controller_kind_of(params)
     sp, ff = split_reference(setpoint, feedforward)
+    s = np.asarray(state, dtype=float)
+    reference = sp if ff is None else ff
+    copy = {key: value.copy() for key, value in memory.items()}
+    if not (bool(memory["reset_finite"]) and np.all(np.isfinite(s)) and np.all(np.isfinite(reference))):
+        out = safe_output(params)
+        out.update(valid=False, rejected=0, reinitialised=False, used_state=s.copy())
+        return copy, out  # the internal state is left unchanged
+
+    # 0. The measurement gate: the kind steps on the used state.
+    used, rejected, reinit, count = gate_step(copy, s, params)
+    if reinit:
+        reinitialise(copy, used, params, "observers")
     if kind == "adrc":
-        return adrc_step(memory, state, sp, ff, params, eso)
-    if kind == "ladrc":
-        return ladrc.ladrc_step(memory, state, sp, ff, params, eso)
-    if kind == "pid":
-        return pid.pid_step(memory, state, sp, ff, params)
-    raise ValueError(f"control.kind must be one of {', '.join(repr(k) for k in CONTROLLER_KINDS)}, got {kind!r}")
+        new, out = adrc_step(copy, used, sp, ff, params, eso)
+    elif kind == "ladrc":
+        new, out = ladrc.ladrc_step(copy, used, sp, ff, params, eso)
+    else:
+        new, out = pid.pid_step(copy, used, sp, ff, params)
+    mask = int(sum(1 << i for i in np.flatnonzero(rejected)))
+
+    if not np.all(np.isfinite(out["wrench_commanded"])):
+        # Validity: an internal overflow; the mixer never sees it.  Observers, TDs and gate at the used state.
+        reinitialise(copy, used, params, "all")
+        out = safe_output(params)
+        out.update(valid=False, rejected=mask, reinitialised=reinit, used_state=used)
+        return copy, out
+
+    new["gate_s_u"] = used.copy()
+    new["gate_W_a"] = np.array(out["wrench"], dtype=float)
+    new["gate_count"] = count
+    out.update(valid=True, rejected=mask, reinitialised=reinit, used_state=used)
+    return new, out
 
 
 def adrc_reset(state0) -> dict:
@@ -368,16 +445,23 @@ def adrc_step(memory: dict, state, sp, ff, params: dict, eso: bool = True):
 # --------------------------------------------------------------------------------------------
 
 
-def is_diverged(state) -> bool:
+def is_diverged(state, position_sp=None) -> bool:
     """Divergence test of docs/algorithm.md section 4 (and DESIGN.md "Metrics").
 
-    Not finite, or tilt ``acos(cos phi cos theta)`` above 80 deg, or ``|position| > 1000 m``.
+    Not finite, or tilt ``acos(cos phi cos theta)`` above 80 deg, or the tracking error
+    ``|position - p_sp| > 1000 m`` (``position_sp``: the position setpoint the controller was given at that
+    step; without it only the first two tests).  Distance from the origin alone is no verdict.
     """
     s = np.asarray(state, dtype=float)
     if not np.all(np.isfinite(s)):
         return True
     tilt = math.acos(min(1.0, max(-1.0, math.cos(s[6]) * math.cos(s[7]))))
-    return tilt > TILT_DIVERGED or float(np.linalg.norm(s[0:3])) > 1000.0
+    if tilt > TILT_DIVERGED:
+        return True
+    if position_sp is None:
+        return False
+    error = s[0:3] - np.asarray(position_sp, dtype=float)[0:3]
+    return float(np.linalg.norm(error)) > DIVERGED_TRACKING_ERROR
 
 
 def simulate_tracking(scenario, eso: bool = True) -> dict:
@@ -387,16 +471,19 @@ def simulate_tracking(scenario, eso: bool = True) -> dict:
     dict with dotted keys, or a path to a TOML file.  ``eso`` selects the two cases of Fig 2 (it
     overrides ``control.eso``).  One :class:`~.vehicle.Vehicle` (vehicle 0) flies the setpoint: rows
     ``k = 0..N``, ``N = round(duration / h)``, ``t_k = k h``; at each row its sensors measure the true
-    state, its controller steps on the measurement, the row is recorded, and for ``k < N`` the period's wind
-    is taken and the true plant is integrated to ``t_{k+1}`` with the rotor command held (section 6, "One
-    step").  A diverged true state (section 4) ends the arrays at its row.
+    state, its controller steps on the measurement (through the gate of section 3, step 0), the row is
+    recorded, and for ``k < N`` the period's wind is taken and the true plant is integrated to ``t_{k+1}`` with
+    the rotor command held (section 6, "One step").  A diverged true state (section 4: not finite, tilted
+    beyond 80 deg, or more than 1000 m from the setpoint) ends the run at its row.  Only the rows with ``k`` a
+    multiple of ``sim.record_every`` are kept, and the last one; the metrics are on those.
 
     Returns a dict of NumPy arrays: ``t`` (n,), ``state`` (n, 12, true), ``measured`` (n, 12, what the
     controller saw), ``reference`` (n, 12: ``x_sp y_sp z_sp u_sp v_sp w_sp phi_d theta_d psi_sp p_sp q_sp
     r_sp``), ``control`` (n, 4: applied ``F, tau_phi, tau_theta, tau_psi`` as the controller computes it
     with the nominal mixer), ``rotor_speed`` (n, 4, commanded), ``diverged_at`` (float or None),
-    ``ground_violation_at`` (float or None, :func:`.metrics.ground_violation_at`) and ``true_params`` (the
-    true vehicle's parameter dict).
+    ``ground_violation_at`` (float or None, :func:`.metrics.ground_violation_at`), ``gate_rejections`` (int:
+    the controller steps at which the gate rejected at least one component), ``gate_reinits`` (int: its
+    re-initialisations of the observers) and ``true_params`` (the true vehicle's parameter dict).
     """
     # The vehicle block imports this module's controller: imported here, not above.
     from .metrics import ground_violation_at
@@ -423,13 +510,13 @@ def simulate_tracking(scenario, eso: bool = True) -> dict:
         for k in range(n_steps + 1):
             t_k = k * h
             state = vehicle.state.copy()
-            diverged = is_diverged(state)
+            diverged = is_diverged(state, setpoint[0:3])
             measured = vehicle.measure()
             try:
                 out = vehicle.control(setpoint=setpoint)
                 control_k, rotor_k = out["wrench"], out["rotor_speed"]
                 phi_d, theta_d = out["phi_d"], out["theta_d"]
-            except (ValueError, OverflowError):  # math domain errors on a non-finite state
+            except (ValueError, OverflowError):  # math domain errors on a diverged state
                 if not diverged:
                     raise
                 control_k = rotor_k = np.full(4, np.nan)
@@ -448,14 +535,17 @@ def simulate_tracking(scenario, eso: bool = True) -> dict:
             if k < n_steps:
                 vehicle.advance(t_k)
 
+    rows = recorded_rows(n_rows, params["record_every"])
     return {
-        "t": t_rec[:n_rows],
-        "state": state_rec[:n_rows],
-        "measured": measured_rec[:n_rows],
-        "reference": ref_rec[:n_rows],
-        "control": control_rec[:n_rows],
-        "rotor_speed": rotor_rec[:n_rows],
+        "t": t_rec[rows],
+        "state": state_rec[rows],
+        "measured": measured_rec[rows],
+        "reference": ref_rec[rows],
+        "control": control_rec[rows],
+        "rotor_speed": rotor_rec[rows],
         "diverged_at": diverged_at,
-        "ground_violation_at": ground_violation_at(t_rec[:n_rows], state_rec[:n_rows]),
+        "ground_violation_at": ground_violation_at(t_rec[rows], state_rec[rows]),
+        "gate_rejections": vehicle.gate_rejections,
+        "gate_reinits": vehicle.gate_reinits,
         "true_params": vehicle.true_params,
     }

@@ -7,7 +7,8 @@ into a feed-forward reference.  Per control period, in the order of section 6 ("
 1. :meth:`Vehicle.measure` -- the sensors measure the true state (:class:`~.sensors.Sensors`);
 2. (formation) the ground station and the link, then :meth:`Vehicle.setpoint` -- the receiver's reference;
 3. :meth:`Vehicle.control` -- the tracking controller (section 3, or the baseline of ``control.kind``,
-   section 7) steps on the *measurement*;
+   section 7) steps on the *measurement*, through the measurement gate of section 3, step 0 (it counts the
+   steps with a rejection, ``gate_rejections``, and the gate's re-initialisations, ``gate_reinits``);
 4. :meth:`Vehicle.advance` -- the period's wind is taken (:class:`~.wind.Wind`), the true plant is
    integrated with the rotor command held through the motors, the vehicle's own gust and its drag
    (:class:`~.truth.TruePlant`).
@@ -55,6 +56,8 @@ class Vehicle:
         self.receiver = receiver
         self.measured = self.plant.state.copy()
         self.out: dict | None = None
+        self.gate_rejections = 0  # controller steps at which the gate rejected some component (section 3, step 0)
+        self.gate_reinits = 0     # the gate's re-initialisations of the observers
 
     @property
     def state(self) -> np.ndarray:
@@ -79,6 +82,8 @@ class Vehicle:
         self.memory, self.out = controller_step(
             self.memory, self.measured, setpoint, self.tracking, eso=self.eso, feedforward=feedforward
         )
+        self.gate_rejections += int(self.out["rejected"] != 0)
+        self.gate_reinits += int(self.out["reinitialised"])
         return self.out
 
     def advance(self, t_k: float) -> np.ndarray:

@@ -1,0 +1,211 @@
+"""The measurement gate and the validity of a controller step (docs/algorithm.md section 3, step 0 and
+"Validity"; not in the paper).
+
+Every ``control.kind`` (section 7) goes through these, in :func:`.tracking.controller_step`, the one place where
+the measured state enters a tracking controller and its applied wrench comes out:
+
+* :func:`gate_step` -- step 0: each of the 12 measured components against a one-step prediction from the state
+  the controller used at ``t_{k-1}`` (``s_u``) and the wrench it applied then (``W_a``); a component whose
+  innovation exceeds its gate is replaced by its prediction; one rejected ``reinit_after`` steps in a row is
+  accepted at the next step whatever its innovation, and then the observers are re-initialised at the used
+  state (:func:`reinitialise`, ``what="observers"``);
+* :func:`safe_output` -- the safe command of an invalid step (every rotor at the hover speed, clamped into the
+  rotor limits).
+
+The prediction uses the known-input terms of step 9 (:func:`.control_steps.known_input_terms`), evaluated on
+``s_u`` and ``W_a`` whatever the kind and ``control.eso``.
+
+Memory: the gate lives in the controller's memory (a flat dict of arrays, like the kinds' own), under the keys
+``gate_s_u`` (12,), ``gate_W_a`` (4,), ``gate_count`` (12,: how many steps in a row each component has been
+rejected) and ``reset_finite`` (0-d bool: the last reset was on a finite state).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .adrc import wrap_angle
+from .control_steps import known_input_terms, reference_memory
+
+__all__ = [
+    "GATE_DEFAULTS",
+    "GATE_KEYS",
+    "OBSERVER_KEYS",
+    "gate_params",
+    "gate_thresholds",
+    "gate_reset",
+    "gate_prediction",
+    "gate_step",
+    "reinitialise",
+    "safe_output",
+    "hover_wrench",
+]
+
+#: ``control.gate`` and its defaults (section 3, step 0; both presets): [m], [deg], [m/s^2], [deg/s^2], [steps].
+GATE_DEFAULTS = {
+    "position": 1.0,
+    "angle_deg": 20.0,
+    "acceleration": 200.0,
+    "angular_acceleration_deg": 50000.0,
+    "reinit_after": 20,
+}
+
+#: The gate's keys in a controller's memory.
+GATE_KEYS = ("gate_s_u", "gate_W_a", "gate_count")
+
+#: Each kind's observer memory (re-initialised by the gate; the PID cascade has none).
+OBSERVER_KEYS = {
+    "adrc": ("outer_z1", "outer_z2", "inner_z1", "inner_z2", "inner_z3"),
+    "ladrc": ("eso_z1", "eso_z2", "eso_z3"),
+    "pid": (),
+}
+
+#: The yaw column of the 12-vector: its innovation is wrapped to (-pi, pi].
+_PSI = 8
+
+
+def gate_params(control: dict) -> dict:
+    """``control.gate`` with its defaults (a missing field takes its default; an unknown one is refused).
+
+    The four gates are numbers in (0, inf] (``inf`` turns that gate off), ``reinit_after`` an integer >= 1.
+    (The contract states neither range; these are the reference's reading.)
+    """
+    section = control.get("gate", {}) or {}
+    if not isinstance(section, dict):
+        raise ValueError(f"control.gate must be a section, got {section!r}")
+    unknown = sorted(set(section) - set(GATE_DEFAULTS))
+    if unknown:
+        raise ValueError(f"control.gate: unknown field(s) {', '.join(unknown)} (known: {', '.join(GATE_DEFAULTS)})")
+    out = {}
+    for name, default in GATE_DEFAULTS.items():
+        raw = section.get(name, default)
+        if isinstance(raw, bool) or not isinstance(raw, (int, float)):
+            raise ValueError(f"control.gate.{name} must be a number, got {raw!r}")
+        if name == "reinit_after":
+            if float(raw) != int(raw) or int(raw) < 1:
+                raise ValueError(f"control.gate.reinit_after must be an integer >= 1, got {raw!r}")
+            out[name] = int(raw)
+        else:
+            value = float(raw)
+            if not value > 0.0:  # NaN and <= 0 refused; inf allowed (off)
+                raise ValueError(f"control.gate.{name} must be in (0, inf] (inf: off), got {raw!r}")
+            out[name] = value
+    return out
+
+
+def gate_thresholds(gate: dict, h: float) -> np.ndarray:
+    """The 12 thresholds on ``|measured - predicted|``: ``position`` for x, y, z; ``h acceleration`` for u, v, w;
+    ``angle_deg`` for phi, theta, psi; ``h angular_acceleration_deg`` for p, q, r (SI units, rad)."""
+    return np.array(
+        [gate["position"]] * 3
+        + [h * gate["acceleration"]] * 3
+        + [math.radians(gate["angle_deg"])] * 3
+        + [h * math.radians(gate["angular_acceleration_deg"])] * 3
+    )
+
+
+def hover_wrench(params: dict) -> np.ndarray:
+    """``(m g, 0, 0, 0)`` of the nominal plant: ``W_a`` at reset."""
+    pp = params["plant"]
+    return np.array([pp["m"] * pp["g"], 0.0, 0.0, 0.0])
+
+
+def gate_reset(state0, params: dict | None = None) -> dict:
+    """The gate at ``reset(s0)``: ``s_u = s0``, ``W_a = (m g, 0, 0, 0)``, every count 0; and whether ``s0`` is
+    finite.  Without ``params`` (the nominal plant unknown) ``W_a`` is NaN, read as ``(m g, 0, 0, 0)`` by
+    :func:`gate_prediction`."""
+    s = np.asarray(state0, dtype=float)
+    return {
+        "gate_s_u": s.copy(),
+        "gate_W_a": hover_wrench(params) if params is not None else np.full(4, np.nan),
+        "gate_count": np.zeros(12, dtype=np.int64),
+        "reset_finite": np.array(bool(np.all(np.isfinite(s)))),
+    }
+
+
+def gate_prediction(memory: dict, params: dict) -> np.ndarray:
+    """The one-step prediction of the 12 measured components from ``s_u`` and ``W_a``.
+
+    Position ``p_u + h v_u``, velocity ``v_u + h a``, angle ``xi_u + h Omega_u``, rate ``Omega_u + h alpha``
+    with ``a = (b_x, b_y, b_z)``, ``alpha = (b_phi, b_theta, b_psi)`` the known inputs of step 9.
+    """
+    h = params["h"]
+    s_u = memory["gate_s_u"]
+    W_a = memory["gate_W_a"]
+    if np.isnan(W_a[0]):
+        W_a = hover_wrench(params)
+    b_xy, b_inner = known_input_terms(s_u, W_a, params)
+    a = np.array([b_xy[0], b_xy[1], b_inner[0]])
+    alpha = b_inner[1:4]
+    return np.concatenate([
+        s_u[0:3] + h * s_u[3:6],
+        s_u[3:6] + h * a,
+        s_u[6:9] + h * s_u[9:12],
+        s_u[9:12] + h * alpha,
+    ])
+
+
+def gate_step(memory: dict, measured, params: dict):
+    """Step 0 on a finite measurement.  Returns ``(used, rejected, reinit, count)``.
+
+    ``used`` (12,) is the gated state (the measurement, each rejected component replaced by its prediction);
+    ``rejected`` (12,) bool; ``reinit`` whether some component had been rejected ``reinit_after`` steps in a
+    row (accepted now whatever its innovation: the observers are to be re-initialised at ``used``); ``count``
+    the new run lengths of rejections.
+    """
+    s = np.asarray(measured, dtype=float)
+    predicted = gate_prediction(memory, params)
+    innovation = s - predicted
+    innovation[_PSI] = wrap_angle(innovation[_PSI])
+    count = memory["gate_count"]
+    forced = count >= params["gate"]["reinit_after"]
+    rejected = (np.abs(innovation) > params["gate_thresholds"]) & ~forced
+    used = np.where(rejected, predicted, s)
+    new_count = np.where(rejected, count + 1, 0).astype(np.int64)
+    return used, rejected, bool(np.any(forced)), new_count
+
+
+def reinitialise(memory: dict, state, params: dict, what: str = "observers") -> None:
+    """Re-initialise, in place, parts of a controller's memory at ``state`` as at ``reset`` (section 3).
+
+    ``what="observers"`` (the gate's re-initialisation): the kind's observers only (:data:`OBSERVER_KEYS`; the
+    TDs are not, nor the PID's integrators and filters).  ``what="all"`` (an invalid step's, on a non-finite
+    wrench): the observers, the TDs and the gate.
+    """
+    from .tracking import controller_kind_of, kind_reset  # the kinds' resets live with their dispatch
+
+    kind = controller_kind_of(params)
+    fresh = kind_reset(state, kind)
+    keys = list(OBSERVER_KEYS[kind])
+    if what == "all":
+        keys += list(reference_memory(state, attitude=kind != "pid"))
+        fresh.update(gate_reset(state, params))
+        keys += list(GATE_KEYS)
+    elif what != "observers":
+        raise ValueError(f"what must be 'observers' or 'all', got {what!r}")
+    for key in keys:
+        memory[key] = fresh[key]
+
+
+def safe_output(params: dict) -> dict:
+    """The safe command of an invalid step: every rotor at the hover speed ``sqrt(m g / (4 k_T))`` clamped into
+    ``[rotor_speed_min, rotor_speed_max]``; the wrench the nominal forward mixing of those speeds; no
+    references (NaN)."""
+    pp = params["plant"]
+    speed = min(pp["w_max"], max(pp["w_min"], math.sqrt(pp["m"] * pp["g"] / (4.0 * pp["kT"]))))
+    squared = np.full(4, speed * speed)
+    wrench = pp["mixing"] @ squared
+    return {
+        "rotor_speed": np.full(4, speed),
+        "rotor_speed_squared": squared,
+        "wrench": wrench,
+        "wrench_commanded": wrench.copy(),
+        "phi_d": math.nan,
+        "theta_d": math.nan,
+        "position_d": np.full(3, np.nan),
+        "attitude_d": np.full(3, np.nan),
+        "U": np.full(2, np.nan),
+        "tilt_limited": False,
+    }
