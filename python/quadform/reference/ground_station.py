@@ -9,7 +9,8 @@ plus the station's own ``[noise]``):
   :func:`~.formation.to_earth_frame`), the leash (``formation.reference_leash``), the packet with the
   integrated reference ``p_ref(k)``, then the integration ``p_ref(k+1) = p_ref(k) + h v_ref(k)`` (and yaw);
 * the leader's packet: the mission trajectory at ``t_k`` (:func:`~.formation.leader_reference`), shifted
-  after a leader change so that it does not jump.
+  after a leader change so that it does not jump, its position held within the leash of the leader's measured
+  position (velocity and acceleration the trajectory's).
 
 :meth:`GroundStation.handle_failure` is the leader failure of section 5: the old leader is dropped, the new
 one is the surviving follower with the smallest offset (:func:`~.formation.select_new_leader`), the offsets
@@ -145,10 +146,15 @@ class GroundStation:
             self.psi_ref[j] = self.psi_ref[j] + h * vel[3]
             self.v_cmd_last[j] = vel
             u_sent[j] = pout["u"]
-        # The leader: the mission trajectory at t_k, shifted after a leader change.
+        # The leader: the mission trajectory at t_k, shifted after a leader change, and held by the same leash
+        # within `leash` of the leader as measured at k (its velocity and acceleration stay the trajectory's).
         traj = leader_reference(self.fp["leader"], t_k)
         traj[0:3] += self.shift[0:3]
         traj[9] += self.shift[3]
+        lead = traj[0:3] - meas[self.leader, 0:3]
+        dist = math.sqrt(float(lead @ lead))
+        if dist > leash:
+            traj[0:3] = meas[self.leader, 0:3] + lead * (leash / dist)
         packets[self.leader] = np.concatenate([[t_k], traj])
         self.p_ref[self.leader], self.psi_ref[self.leader] = traj[0:3], traj[9]
         self.v_cmd_last[self.leader] = traj[[3, 4, 5, 10]]
