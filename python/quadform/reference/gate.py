@@ -27,7 +27,7 @@ import math
 import numpy as np
 
 from .adrc import wrap_angle
-from .control_steps import known_input_terms, reference_memory
+from .control_steps import known_input_terms
 
 __all__ = [
     "GATE_DEFAULTS",
@@ -151,17 +151,18 @@ def gate_step(memory: dict, measured, params: dict):
     """Step 0 on a finite measurement.  Returns ``(used, rejected, reinit, count)``.
 
     ``used`` (12,) is the gated state (the measurement, each rejected component replaced by its prediction);
-    ``rejected`` (12,) bool; ``reinit`` whether some component had been rejected ``reinit_after`` steps in a
-    row (accepted now whatever its innovation: the observers are to be re-initialised at ``used``); ``count``
-    the new run lengths of rejections.
+    ``rejected`` (12,) bool; ``reinit`` whether some component beyond its gate had been rejected
+    ``reinit_after`` steps in a row (accepted now: the observers are to be re-initialised at ``used``; one that
+    is back within its gate is simply accepted); ``count`` the new run lengths of rejections.
     """
     s = np.asarray(measured, dtype=float)
     predicted = gate_prediction(memory, params)
     innovation = s - predicted
     innovation[_PSI] = wrap_angle(innovation[_PSI])
     count = memory["gate_count"]
-    forced = count >= params["gate"]["reinit_after"]
-    rejected = (np.abs(innovation) > params["gate_thresholds"]) & ~forced
+    beyond = np.abs(innovation) > params["gate_thresholds"]
+    forced = beyond & (count >= params["gate"]["reinit_after"])
+    rejected = beyond & ~forced
     used = np.where(rejected, predicted, s)
     new_count = np.where(rejected, count + 1, 0).astype(np.int64)
     return used, rejected, bool(np.any(forced)), new_count
@@ -172,18 +173,17 @@ def reinitialise(memory: dict, state, params: dict, what: str = "observers") -> 
 
     ``what="observers"`` (the gate's re-initialisation): the kind's observers only (:data:`OBSERVER_KEYS`; the
     TDs are not, nor the PID's integrators and filters).  ``what="all"`` (an invalid step's, on a non-finite
-    wrench): the observers, the TDs and the gate.
+    wrench): everything, as at reset (observers, TDs, the PID's integrators and filters, the gate).
     """
     from .tracking import controller_kind_of, kind_reset  # the kinds' resets live with their dispatch
 
     kind = controller_kind_of(params)
-    fresh = kind_reset(state, kind)
-    keys = list(OBSERVER_KEYS[kind])
+    fresh = {**kind_reset(state, kind), **gate_reset(state, params)}
     if what == "all":
-        keys += list(reference_memory(state, attitude=kind != "pid"))
-        fresh.update(gate_reset(state, params))
-        keys += list(GATE_KEYS)
-    elif what != "observers":
+        keys = list(fresh)
+    elif what == "observers":
+        keys = list(OBSERVER_KEYS[kind])
+    else:
         raise ValueError(f"what must be 'observers' or 'all', got {what!r}")
     for key in keys:
         memory[key] = fresh[key]
@@ -191,8 +191,8 @@ def reinitialise(memory: dict, state, params: dict, what: str = "observers") -> 
 
 def safe_output(params: dict) -> dict:
     """The safe command of an invalid step: every rotor at the hover speed ``sqrt(m g / (4 k_T))`` clamped into
-    ``[rotor_speed_min, rotor_speed_max]``; the wrench the nominal forward mixing of those speeds; no
-    references (NaN)."""
+    ``[rotor_speed_min, rotor_speed_max]``; the wrench the nominal forward mixing of those speeds; the desired
+    angles 0 (a safe output carries no NaN); the other references NaN (diagnostics, not recorded)."""
     pp = params["plant"]
     speed = min(pp["w_max"], max(pp["w_min"], math.sqrt(pp["m"] * pp["g"] / (4.0 * pp["kT"]))))
     squared = np.full(4, speed * speed)
@@ -202,8 +202,8 @@ def safe_output(params: dict) -> dict:
         "rotor_speed_squared": squared,
         "wrench": wrench,
         "wrench_commanded": wrench.copy(),
-        "phi_d": math.nan,
-        "theta_d": math.nan,
+        "phi_d": 0.0,
+        "theta_d": 0.0,
         "position_d": np.full(3, np.nan),
         "attitude_d": np.full(3, np.nan),
         "U": np.full(2, np.nan),

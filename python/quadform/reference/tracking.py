@@ -279,8 +279,8 @@ def controller_step(memory: dict, state, setpoint, params: dict, eso: bool = Tru
     (:func:`.gate.gate_step`; the kind steps on the gated state, and a forced acceptance re-initialises its
     observers at it first), and the validity: a non-finite measurement or reference, or a memory reset on a
     non-finite state, gives the safe command (:func:`.gate.safe_output`) and leaves the memory unchanged; a
-    non-finite wrench of step 7 gives the safe command and re-initialises the observers, the TDs and the gate
-    at the gated state (the step's other updates, e.g. a PID's integrators, are not taken).
+    non-finite wrench of step 7 gives the safe command, ``reinitialised``, and re-initialises everything at
+    the gated state as at reset (observers, TDs, the PID's integrators and filters, the gate).
 
     Returns ``(new_memory, out)`` with ``out`` holding ``rotor_speed`` (4,), ``rotor_speed_squared`` (the
     clamped squares it is the root of), ``wrench`` (the applied ``F, tau_phi, tau_theta, tau_psi``, the
@@ -312,11 +312,13 @@ def controller_step(memory: dict, state, setpoint, params: dict, eso: bool = Tru
         new, out = pid.pid_step(copy, used, sp, ff, params)
     mask = int(sum(1 << i for i in np.flatnonzero(rejected)))
 
-    if not np.all(np.isfinite(out["wrench_commanded"])):
-        # Validity: an internal overflow; the mixer never sees it.  Observers, TDs and gate at the used state.
+    wrench = out["wrench_commanded"]
+    if not (np.all(np.isfinite(wrench)) and not np.any(np.isnan(np.linalg.solve(params["plant"]["mixing"], wrench)))):
+        # Validity: an internal overflow (a wrench that is not finite, or whose inverse mixing is not a
+        # number); the mixer never sees it.  Everything starts afresh at the used state, as at reset.
         reinitialise(copy, used, params, "all")
         out = safe_output(params)
-        out.update(valid=False, rejected=mask, reinitialised=reinit, used_state=used)
+        out.update(valid=False, rejected=mask, reinitialised=True, used_state=used)
         return copy, out
 
     new["gate_s_u"] = used.copy()
