@@ -29,7 +29,8 @@ def test_simulation1_agrees_with_the_reference(preset, eso, overrides):
 
 
 def test_a_diverging_run_agrees_on_where_it_stops():
-    overrides = {"sim.duration": 3.0, "plant.rotor_speed_max": 1.0, "initial.rates": [4.0, 0.0, 0.0]}
+    # barely more thrust than the weight (a feasible vehicle) and rolling at 30 rad/s: it tips over
+    overrides = {"sim.duration": 3.0, "plant.rotor_speed_max": 212.0, "initial.rates": [30.0, 0.0, 0.0]}
     fast = quadform.run_tracking("paper", overrides=overrides)
     slow = ref.simulate_tracking(fast.scenario)
     assert fast.diverged and slow["diverged_at"] is not None
@@ -91,7 +92,7 @@ def _same_metrics(a, b, path="metrics"):
     [
         ("tuned", None, {}),
         ("tuned", 20.0, {}),                                          # a new leader: a third pair, four intervals
-        ("paper", None, {}),                                          # diverges at 38.89 s: the last interval ends there
+        ("paper", None, {}),                                          # diverges at 27.2 s: the second interval ends there
         ("tuned", None, {"events.link_outages": [[3, 20.0, 22.0]]}),
         ("tuned", None, {"noise.position_std": 0.01, "link.loss_probability": 0.3, "link.jitter_max": 0.3}),
     ],

@@ -15,7 +15,6 @@ import numpy as np
 import pytest
 
 import quadform
-from quadform import _core
 from quadform import reference as ref
 from quadform.reference.metrics import formation_metrics
 from test_crosscheck import _same_metrics
@@ -26,15 +25,8 @@ TOL_FORMATION_ONE = TOL_FORMATION["one"]
 
 
 def _engine_counts(result):
-    """``(gate_rejections, gate_reinits)`` of a compiled run: from the result object if the Python API carries
-    them, else from the engine's own result dict (bindings: beside ``saturated_steps`` and ``diverged``)."""
-    if hasattr(result, "gate_rejections"):
-        return result.gate_rejections, result.gate_reinits
-    if "gate_rejections" in result.metrics:
-        return result.metrics["gate_rejections"], result.metrics["gate_reinits"]
-    simulate = _core.simulate_tracking if isinstance(result, quadform.TrackingResult) else _core.simulate_formation
-    raw = simulate(result.core)
-    return raw["gate_rejections"], raw["gate_reinits"]
+    """``(gate_rejections, gate_reinits)`` of a compiled run."""
+    return result.gate_rejections, result.gate_reinits
 
 
 def _took(fast, overrides):
@@ -80,8 +72,8 @@ def _compare_formation(fast, slow, label):
 
 # ------------------------------------------------------------------------------------ (a) the gate, Simulation 1
 
-#: Runs in which the gate rejects samples (the reference's counts, adrc / ladrc / pid: "noisy" 71 / 69 / 71
-#: rejections and no re-initialisation; "tight" 258 / 256 / 255 and 1; "reinit" 232 / 230 / 231 and 19 / 18 / 18).
+#: Runs in which the gate rejects samples: "noisy" and "tight" without a re-initialisation (a component is
+#: never rejected 20 steps in a row), "reinit" with some (3 in a row).
 GATE_CASES = {
     # large position noise against the default gate of 1 m
     "noisy": {"sim.duration": 6.0, "sim.seed": 2, "sensors.position_std": 0.35},
@@ -100,7 +92,7 @@ def test_simulation1_with_gate_rejections_agrees_with_the_reference(kind, case):
     fast = quadform.run_tracking("tuned", eso=True, overrides=overrides)
     _took(fast, overrides)
     slow = ref.simulate_tracking({**fast.scenario, **overrides}, eso=True)
-    assert slow["gate_rejections"] > 0 and (case == "noisy" or slow["gate_reinits"] > 0)  # the gate acts
+    assert slow["gate_rejections"] > 0 and (case != "reinit" or slow["gate_reinits"] > 0)  # the gate acts
     _compare_tracking(fast, slow, f"Simulation 1, {kind}, {case}")
 
 
@@ -123,8 +115,10 @@ def test_simulation2_with_the_leaders_leash_agrees_with_the_reference():
 
 
 def test_simulation2_with_gate_rejections_agrees_with_the_reference():
-    """Every vehicle's sensors noisy, a 2 cm position gate: the counts summed over the three vehicles."""
-    overrides = {"sim.duration": 6.0, "sim.seed": 2, **SENSORS, "control.gate.position": 0.02}
+    """Every vehicle's sensors noisy, a 2 cm position gate, re-initialised after 3 rejections in a row: the counts
+    summed over the three vehicles."""
+    overrides = {"sim.duration": 6.0, "sim.seed": 2, **SENSORS, "control.gate.position": 0.02,
+                 "control.gate.reinit_after": 3}
     fast = quadform.run_formation("tuned", overrides=overrides)
     _took(fast, overrides)
     slow = ref.simulate_formation({**fast.scenario, **overrides})
@@ -159,8 +153,8 @@ def test_simulation1_record_every_agrees_with_the_reference(case):
 
 
 def test_a_diverging_run_with_record_every_agrees_on_its_last_row():
-    overrides = {"sim.duration": 3.0, "sim.record_every": 5, "plant.rotor_speed_max": 1.0,
-                 "initial.rates": [4.0, 0.0, 0.0]}
+    overrides = {"sim.duration": 3.0, "sim.record_every": 5, "plant.rotor_speed_max": 212.0,
+                 "initial.rates": [30.0, 0.0, 0.0]}
     fast = quadform.run_tracking("paper", overrides=overrides)
     slow = ref.simulate_tracking({**fast.scenario, **overrides})
     assert fast.diverged and slow["diverged_at"] is not None

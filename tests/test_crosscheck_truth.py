@@ -94,7 +94,7 @@ CORNERS = {
     "dryden_calm": ({"truth.drag": [0.1, 0.1, 0.1], "wind.model": "dryden", "wind.mean": [1.0, 1.0, 0.0]}, True),
     "substeps_lag_rigid": ({"sim.plant_substeps": 3, "truth.motor_time_constant": 0.05, "truth.dynamics": "rigid_body",
                             "truth.drag": [0.1, 0.1, 0.1], "wind.model": "constant", "wind.mean": [1.0, 2.0, 0.0]}, True),
-    "rigid_yaw_through_pi": ({"truth.dynamics": "rigid_body", "initial.attitude_deg": [20.0, -15.0, 170.0],
+    "rigid_yaw_through_pi": ({"truth.dynamics": "rigid_body", "initial.attitude_deg": [15.0, -12.0, 170.0],
                               "reference.psi_deg": -170.0, "initial.rates": [1.0, -1.0, 2.0]}, True),
     "mixer_scales": ({"truth.thrust_coefficient_scale": 0.8, "truth.drag_torque_coefficient_scale": 1.4,
                       "truth.arm_length_scale": 1.2}, True),

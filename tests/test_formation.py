@@ -72,8 +72,12 @@ def test_the_follower_with_the_longer_delay_is_slower(tuned):
 def test_paper_preset_reports_its_divergence():
     r = quadform.run_formation("paper")
     assert r.diverged and r.metrics["diverged"]
-    assert 30.0 < r.diverged_at < 45.0
+    assert r.diverged_at == pytest.approx(27.2)
     assert r.t[-1] == pytest.approx(r.diverged_at)
+    # The verdict is the tracking error (docs/algorithm.md section 4): vehicle 3's integrated reference has run
+    # 1 km ahead of it, while no vehicle is yet 1 km from the origin (the old rule waited until 38.89 s).
+    error = np.linalg.norm(r.state[-1, :, 0:3] - r.reference[-1, :, 0:3], axis=1)
+    assert error[2] > 1000.0 and np.linalg.norm(r.state[-1, :, 0:3], axis=1).max() < 1000.0
     # Why: Table 2's beta_1 = 200 at h = 0.01 s puts the ESO closed with law (9) outside the unit circle.
     assert all(abs(m) > 1.0 for m in r.metrics["formation_internal_multiplier"])
     tuned_m = quadform.run_formation("tuned", overrides={"sim.duration": 1.0}).metrics

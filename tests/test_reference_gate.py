@@ -140,7 +140,8 @@ def test_the_prediction_uses_step_9s_known_inputs(tracking):
 
 def test_reinitialisation_resets_the_observers_only(tracking):
     """The gate's re-initialisation: each kind's observers as at reset (ADRC outer and inner ESOs, LADRC ESOs;
-    the PID has none), not the TDs, not the PID's integrators and filters; an invalid step's: TDs and gate too."""
+    the PID has none), not the TDs, not the PID's integrators and filters; an invalid step's: everything, as at
+    reset (the TDs, the PID's integrators and filters and the gate too)."""
     rng = np.random.default_rng(8)
     s = rng.normal(0.0, 0.2, 12)
     observers = {"adrc": {"outer_z1", "outer_z2", "inner_z1", "inner_z2", "inner_z3"},
@@ -158,12 +159,10 @@ def test_reinitialisation_resets_the_observers_only(tracking):
             np.testing.assert_array_equal(mem[key], want, err_msg=f"{kind}: {key}")
         mem = copy.deepcopy(garbage)
         ref.reinitialise(mem, s, tp, "all")
-        tds = set(reference_memory(s, attitude=kind != "pid"))
-        gate = ref.gate_reset(s, tp)
+        everything = {**fresh, **ref.gate_reset(s, tp)}
+        assert set(mem) == set(everything)
         for key in mem:
-            want = fresh[key] if key in observers[kind] | tds else gate[key] if key.startswith("gate_") \
-                else garbage[key]
-            np.testing.assert_array_equal(mem[key], want, err_msg=f"{kind}: {key}")
+            np.testing.assert_array_equal(mem[key], everything[key], err_msg=f"{kind}: {key}")
         assert kind != "pid" or {"iv", "iw", "dv", "dw", "v_prev", "w_prev"} <= set(mem)
 
 
