@@ -63,10 +63,52 @@ def test_tuned_meets_the_formation_targets(tuned):
     assert w["overshoot"] <= 0.15
 
 
-def test_the_follower_with_the_longer_delay_is_slower(tuned):
-    pairs = {p["follower"]: p for p in tuned.metrics["pairs"]}
-    slow = pairs[2]["intervals"][1]["axes"]["z"]["t_within_fine"]  # tau = 0.15 s, 2 m climb
-    assert slow is not None and slow > 0
+def _per_follower(result, key):
+    """follower -> the list of `key` over every interval and axis x, y, z (9 numbers in the tuned preset)."""
+    return {p["follower"]: [iv["axes"][a][key] for iv in p["intervals"] for a in "xyz"]
+            for p in result.metrics["pairs"]}
+
+
+SWAPPED = {"vehicles.1.delay": 0.10, "vehicles.2.delay": 0.15}  # the tuned preset's two delays exchanged
+
+
+@pytest.mark.parametrize("predictor", [True, False])
+def test_the_longer_delay_overshoots_more_with_the_geometry_held(predictor):
+    # The two followers fly different manoeuvres (vehicle 2 from x = -3 m, vehicle 3 from +3 m, other
+    # offsets), so comparing them confounds delay and geometry. Here each follower is compared with itself:
+    # the tuned preset (vehicle 2 tau = 0.15 s, vehicle 3 tau = 0.10 s) against the same run with the two
+    # delays swapped. Measured (summed overshoot over 3 intervals x 3 axes, m): predictor on, vehicle 2
+    # 0.114 (0.15 s) vs 0.103 (0.10 s), vehicle 3 0.117 vs 0.101; predictor off, 0.170 vs 0.120 and 0.152 vs
+    # 0.119. In the preset as shipped vehicle 2 (the longer delay) also overshoots more than vehicle 3.
+    base = quadform.run_formation("tuned", predictor=predictor)
+    swap = quadform.run_formation("tuned", predictor=predictor, overrides=SWAPPED)
+    assert [p["tau"] for p in base.metrics["pairs"]] == [0.15, 0.10]
+    assert [p["tau"] for p in swap.metrics["pairs"]] == [0.10, 0.15]
+    over_base, over_swap = _per_follower(base, "overshoot"), _per_follower(swap, "overshoot")
+    assert sum(over_base[2]) > sum(over_swap[2]) * 1.05  # vehicle 2: tau 0.15 s (base) vs 0.10 s (swapped)
+    assert sum(over_swap[3]) > sum(over_base[3]) * 1.05  # vehicle 3: tau 0.15 s (swapped) vs 0.10 s (base)
+    assert sum(over_base[2]) > sum(over_base[3])         # the preset itself: the follower with 0.15 s
+
+
+@pytest.mark.parametrize("predictor", [True, False])
+def test_the_longer_delay_settles_slower_only_without_the_predictor(predictor):
+    # The paper's claim that the pair with the smaller delay settles faster, with the geometry held fixed
+    # (the swap of the test above). A follower's total time to within 0.02 m over 3 intervals x 3 axes, its
+    # delay 0.10 s -> 0.15 s, measured: with the predictor it gets shorter (vehicle 2 48.06 s -> 46.14 s,
+    # vehicle 3 49.17 s -> 48.62 s; presumably the lead of eq 10-12's u = x1 + tau x2 grows with tau);
+    # without it, longer (vehicle 2 50.44 s -> 52.04 s, vehicle 3 49.64 s -> 50.38 s). The differences
+    # between the preset's two followers (which the earlier name of this test claimed and never compared)
+    # come from their manoeuvres, not their delays.
+    base = quadform.run_formation("tuned", predictor=predictor)
+    swap = quadform.run_formation("tuned", predictor=predictor, overrides=SWAPPED)
+    fine_base, fine_swap = _per_follower(base, "t_within_fine"), _per_follower(swap, "t_within_fine")
+    assert None not in fine_base[2] + fine_base[3] + fine_swap[2] + fine_swap[3]
+    slower_2 = sum(fine_base[2]) - sum(fine_swap[2])  # vehicle 2: tau 0.15 s minus tau 0.10 s
+    slower_3 = sum(fine_swap[3]) - sum(fine_base[3])  # vehicle 3: likewise
+    if predictor:
+        assert slower_2 < 0.0 and slower_3 < 0.0
+    else:
+        assert slower_2 > 0.3 and slower_3 > 0.3
 
 
 def test_paper_preset_reports_its_divergence():
