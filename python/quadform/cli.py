@@ -1,7 +1,8 @@
 """The ``quadform`` command line: ``tracking`` (Simulation 1), ``formation`` (Simulation 2), ``paper`` (the
-main job: both simulations with both presets, the predictor study, the leader failure and a short robustness study), ``sweep`` (grids of
-runs on the batch engine, :mod:`quadform.sweep`), ``study`` (the truth world's effects and where the presets
-break, :mod:`quadform.study`) and ``bench`` (:mod:`quadform.bench`)."""
+main job: both simulations with both presets, the predictor study, the leader failure and a short robustness study), ``animate`` (a GIF or
+MP4 of a run's time series, :mod:`quadform.animation`), ``sweep`` (grids of runs on the batch engine,
+:mod:`quadform.sweep`), ``study`` (the truth world's effects and where the presets break,
+:mod:`quadform.study`) and ``bench`` (:mod:`quadform.bench`)."""
 
 from __future__ import annotations
 
@@ -24,9 +25,21 @@ FAILURE_AT = 20.0                       #: [s] when the leader fails in the main
 
 
 def _save_series(result, path: Path) -> None:
+    """The time series of a run (``quadform animate`` reads it back, :func:`quadform.animation.load_series`):
+    the arrays of the result (t, state, measured, reference, control, rotor_speed; a formation adds lam,
+    lam_ref, leader, failsafe, separation) and what an animation needs besides: kind, preset, note (ESO or
+    predictor), diverged_at (NaN if the run did not diverge), scenario (every field as run, JSON text)."""
     arrays = {k: getattr(result, k) for k in ("t", "state", "measured", "reference", "control", "rotor_speed")}
-    if isinstance(result, FormationResult):
-        arrays.update(lam=result.lam, lam_ref=result.lam_ref, leader=result.leader)
+    formation = isinstance(result, FormationResult)
+    if formation:
+        arrays.update(lam=result.lam, lam_ref=result.lam_ref, leader=result.leader, failsafe=result.failsafe,
+                      separation=result.separation)
+    note = ("predictor " + ("on" if result.predictor else "off")) if formation else (
+        "with ESO" if result.eso else "without ESO")
+    diverged_at = np.nan if result.diverged_at is None else result.diverged_at
+    arrays.update(kind=np.str_("formation" if formation else "tracking"), preset=np.str_(result.preset),
+                  note=np.str_(note), diverged_at=np.float64(diverged_at),
+                  scenario=np.str_(json.dumps(result.scenario)))
     np.savez_compressed(path, **arrays)
 
 
@@ -57,7 +70,25 @@ def _write_formation(out: Path, stem: str, result: FormationResult) -> None:
     _write_json(out / f"formation_{stem}.json", result.metrics)
 
 
+def _animation_options(args: argparse.Namespace, out: str, option: str) -> tuple:
+    """The checked output and timing of an animation (before anything runs): ``(path, fps, speed, period)``."""
+    from .animation import check_options
+
+    return check_options(out, args.fps, args.speed, args.frame_period,
+                         names={"out": option, "fps": "--fps", "speed": "--speed", "frame_period": "--frame-period"})
+
+
+def _animate(source, path: Path, fps: float, speed: float, frame_period: float) -> None:
+    from .animation import animate
+
+    info = animate(source, path, fps=fps, speed=speed, frame_period=frame_period)
+    print(f"quadform: wrote {info['path']}: {info['frames']} frames, one per {info['frame_period']:g} s at "
+          f"{info['fps']:g} fps (x{info['speed']:g}), vehicles drawn x{info['vehicle_scale']:.3g}, "
+          f"{info['seconds']:.1f} s to render", file=sys.stderr)
+
+
 def _cmd_tracking(args: argparse.Namespace) -> int:
+    anim = _animation_options(args, args.animate, "--animate") if args.animate else None
     overrides = parse_set(args.set)
     with_eso = run_tracking(args.preset, eso=True, overrides=overrides)
     without_eso = run_tracking(args.preset, eso=False, overrides=overrides)
@@ -65,16 +96,29 @@ def _cmd_tracking(args: argparse.Namespace) -> int:
         _write_tracking(Path(args.out), Path(str(args.preset)).stem, with_eso, without_eso)
     if args.json or not args.out:
         print(json.dumps((without_eso if args.no_eso else with_eso).metrics, indent=2))
+    if anim:
+        _animate(without_eso if args.no_eso else with_eso, *anim)
     return 0
 
 
 def _cmd_formation(args: argparse.Namespace) -> int:
+    anim = _animation_options(args, args.animate, "--animate") if args.animate else None
     result = run_formation(args.preset, predictor=not args.no_predictor, leader_failure_at=args.leader_failure_at,
                            overrides=parse_set(args.set), tau_scale=args.tau_scale)
     if args.out:
         _write_formation(Path(args.out), Path(str(args.preset)).stem, result)
     if args.json or not args.out:
         print(json.dumps(result.metrics, indent=2))
+    if anim:
+        _animate(result, *anim)
+    return 0
+
+
+def _cmd_animate(args: argparse.Namespace) -> int:
+    from .animation import load_series
+
+    anim = _animation_options(args, args.out, "--out")
+    _animate(load_series(args.result, name="RESULT"), *anim)
     return 0
 
 
@@ -174,8 +218,17 @@ def build_parser() -> argparse.ArgumentParser:
         s.add_argument("--out", help="write the figures, time series and metrics into this folder")
         s.add_argument("--json", action="store_true", help="print the metrics as JSON")
 
+    def timing(s: argparse.ArgumentParser) -> None:
+        s.add_argument("--fps", metavar="N", help="frames per second of the animation (default 10; speed = fps x "
+                       "frame period, any two of the three)")
+        s.add_argument("--speed", metavar="X", help="its speed-up over simulated time (default 1: real time)")
+        s.add_argument("--frame-period", metavar="S", help="simulated seconds between its frames (default 0.1)")
+
     t = sub.add_parser("tracking", help="Simulation 1: one vehicle tracking a step with gusts")
     common(t)
+    t.add_argument("--animate", metavar="FILE", help="render the run reported (with ESO, or without with "
+                   "--no-eso) to FILE.gif or FILE.mp4 (MP4 needs ffmpeg)")
+    timing(t)
     t.add_argument("--no-eso", action="store_true", help="report the run without ESO")
     t.set_defaults(func=_cmd_tracking)
 
@@ -184,11 +237,20 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument("--no-predictor", action="store_true", help="switch the delay predictor (eq 10-12) off")
     f.add_argument("--tau-scale", type=float, default=1.0, metavar="S", help="multiply every link delay by S")
     f.add_argument("--leader-failure-at", type=float, metavar="T", help="the leader fails at T seconds")
+    f.add_argument("--animate", metavar="FILE", help="render the run to FILE.gif or FILE.mp4 (MP4 needs ffmpeg)")
+    timing(f)
     f.set_defaults(func=_cmd_formation)
 
     a = sub.add_parser("paper", help="the main job: both simulations, both presets, figures and metrics")
     a.add_argument("--out", default="out", help="output folder (default: out)")
     a.set_defaults(func=_cmd_paper)
+
+    m = sub.add_parser("animate", help="a GIF or MP4 of a run's time series (the .npz that tracking/formation "
+                       "--out write)")
+    m.add_argument("result", metavar="RESULT.npz", help="a time series that quadform tracking/formation --out wrote")
+    m.add_argument("--out", required=True, metavar="FILE", help="FILE.gif (Pillow) or FILE.mp4 (needs ffmpeg)")
+    timing(m)
+    m.set_defaults(func=_cmd_animate)
 
     # Commands with a parser of their own: every argument after the command name is forwarded to it.
     for name, module, text in (("sweep", "sweep", "grids of runs on the batch engine (quadform sweep --help)"),
