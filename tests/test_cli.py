@@ -5,6 +5,7 @@ import subprocess
 import sys
 
 import pytest
+from PIL import Image
 
 from quadform import cli
 
@@ -54,3 +55,6 @@ def test_paper_main_job_writes_the_summary(tmp_path):
     summary = (tmp_path / "summary.md").read_text()
     assert "| paper | yes |" in summary and "| tuned | no |" in summary
     assert (tmp_path / "fig2_tracking_tuned.png").exists()
+    with Image.open(tmp_path / cli.PAPER_ANIMATION) as gif:  # the tuned Simulation 2, one frame per 0.2 s
+        assert gif.n_frames == 251 and gif.info["duration"] == 100
+    assert f"Animation of the tuned run: {cli.PAPER_ANIMATION} (251 frames" in summary

@@ -22,6 +22,9 @@ from .sweep import SweepInterrupted
 ROBUSTNESS_RUNS = 20  #: draws per simulation of the main job's short robustness study
 PREDICTOR_TAU_SCALES = (1.0, 2.0, 3.0)  #: the delays of the predictor study, as multiples of the paper's
 FAILURE_AT = 20.0                       #: [s] when the leader fails in the main job's failure run
+PAPER_ANIMATION = "sim2_tuned.gif"      #: the main job's animation of the tuned Simulation 2
+PAPER_FRAME_PERIOD = 0.2                #: [s] between its frames: 251 for the 50 s (about 15 s to render here)
+PAPER_SPEED = 2.0                       #: played twice as fast as real time (10 fps, a 25-s loop)
 
 
 def _save_series(result, path: Path) -> None:
@@ -177,11 +180,19 @@ def _cmd_paper(args: argparse.Namespace) -> int:
         r = run_formation(preset)
         _write_formation(out, preset, r)
         formation.append((preset, r, 0.0))
+    from .animation import animate
+
+    tuned = next(r for preset, r, _ in formation if preset == "tuned")
+    shown = animate(tuned, out / PAPER_ANIMATION, speed=PAPER_SPEED, frame_period=PAPER_FRAME_PERIOD)
     failure = run_formation("tuned", leader_failure_at=FAILURE_AT)
     _write_formation(out, "tuned_leader_failure", failure)
     formation.append((f"tuned, after the leader fails at {FAILURE_AT:g} s (new leader: vehicle {failure.new_leader})",
                       failure, FAILURE_AT))
     parts.append(formation_table(formation))
+    parts.append(f"\nAnimation of the tuned run: {PAPER_ANIMATION} ({shown['frames']} frames, one per "
+                 f"{PAPER_FRAME_PERIOD:g} s, x{PAPER_SPEED:g} real time; vehicles drawn "
+                 f"x{shown['vehicle_scale']:.2g}).\n")
+    print(f"quadform paper: {PAPER_ANIMATION} rendered in {shown['seconds']:.1f} s", file=sys.stderr)
 
     parts.append("\n## The delay predictor (eq 10-12), tuned preset\n")
     study = []
