@@ -1,5 +1,8 @@
 """The package's surface to its users: typing marker, the matplotlib backend left alone, plain CLI help."""
 
+import os
+import subprocess
+import sys
 import tomllib
 from pathlib import Path
 
@@ -16,3 +19,35 @@ def test_py_typed_marker_ships_with_the_package():
         settings = tomllib.load(handle)["tool"]["scikit-build"]
     assert settings["wheel"]["packages"] == ["python/quadform"]
     assert not (ROOT / "python" / "quadform" / "py.typed").read_bytes().strip()
+
+
+_BACKEND_CHECK = r"""
+import sys
+from pathlib import Path
+from types import SimpleNamespace
+
+import matplotlib
+import numpy as np
+
+import quadform
+import quadform.plotting
+from quadform import sweep
+
+out = Path(sys.argv[1])
+t = np.linspace(0.0, 1.0, 11)
+run = SimpleNamespace(t=t, state=np.zeros((11, 12)), reference=np.ones((11, 12)))
+quadform.plotting.figure_tracking(run, run, out / "tracking.png")
+rows = [{"a": 1.0, "m": 2.0}, {"a": 2.0, "m": 3.0}]
+sweep.plot(rows, [sweep.Axis("a", (1.0, 2.0))], "m", out / "sweep.png")
+print(matplotlib.get_backend())
+"""
+
+
+def test_importing_and_plotting_leave_the_users_backend_alone(tmp_path):
+    env = {**os.environ, "MPLBACKEND": "svg"}
+    p = subprocess.run([sys.executable, "-c", _BACKEND_CHECK, str(tmp_path)], env=env, capture_output=True,
+                       text=True, timeout=120)
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.strip() == "svg"
+    for name in ("tracking.png", "sweep.png"):
+        assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

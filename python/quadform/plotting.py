@@ -5,18 +5,26 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")  # files only; never a window
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+
+def agg_figure(**kwargs) -> Figure:
+    """A figure drawn by its own Agg canvas, for files only: no pyplot, so neither a window nor a change of the
+    user's matplotlib backend (importing or calling quadform leaves ``matplotlib.get_backend()`` alone)."""
+    fig = Figure(**kwargs)
+    FigureCanvasAgg(fig)
+    return fig
+
 
 _AXES = (("x", 0, "m", 1.0), ("y", 1, "m", 1.0), ("z", 2, "m", 1.0), ("psi", 8, "deg", float(np.degrees(1.0))))
 
 
 def figure_tracking(with_eso, without_eso, path: Path, title: str = "") -> Path:
     """Fig 2 of the paper: the four tracked channels with ESO, without ESO, and the reference."""
-    fig, axes = plt.subplots(2, 2, figsize=(11, 7), sharex=True)
+    fig = agg_figure(figsize=(11, 7))
+    axes = fig.subplots(2, 2, sharex=True)
     for ax, (name, col, unit, scale) in zip(axes.flat, _AXES):
         ax.plot(with_eso.t, with_eso.reference[:, col] * scale, "k--", lw=1.0, label="reference")
         ax.plot(with_eso.t, with_eso.state[:, col] * scale, lw=1.4, label="with ESO")
@@ -32,7 +40,8 @@ def figure_tracking(with_eso, without_eso, path: Path, title: str = "") -> Path:
 
 def figure_formation_errors(result, path: Path, title: str = "") -> Path:
     """Fig 3 of the paper: formation errors lambda - lambda_ref of every pair in x, y (and z, psi)."""
-    fig, axes = plt.subplots(2, 2, figsize=(11, 7), sharex=True)
+    fig = agg_figure(figsize=(11, 7))
+    axes = fig.subplots(2, 2, sharex=True)
     err = result.lam - result.lam_ref
     units = (("x", "m", 1.0), ("y", "m", 1.0), ("z", "m", 1.0), ("psi", "deg", float(np.degrees(1.0))))
     for c, (ax, (name, unit, scale)) in enumerate(zip(axes.flat, units)):
@@ -52,7 +61,7 @@ def figure_formation_errors(result, path: Path, title: str = "") -> Path:
 
 def figure_formation_paths(result, path: Path, title: str = "") -> Path:
     """Fig 4 of the paper: x, y, z of every vehicle against time, and the 3D view with formation triangles."""
-    fig = plt.figure(figsize=(13, 8))
+    fig = agg_figure(figsize=(13, 8))
     n = result.state.shape[1]
     for c, name in enumerate("xyz"):
         ax = fig.add_subplot(3, 2, 2 * c + 1)
@@ -98,5 +107,4 @@ def _save(fig, path: Path) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=120)
-    plt.close(fig)
     return path

@@ -352,13 +352,11 @@ def summary_json(data: dict) -> str:
 
 def plot(data: dict, sim: str, path: Path) -> Path:
     """The cumulative distribution of each metric per controller (a diverged run never reaches the curve's top)."""
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
+    from .plotting import agg_figure
 
     metrics = METRICS[sim]
-    fig, axes = plt.subplots(1, len(metrics), figsize=(5 * len(metrics), 4), constrained_layout=True)
+    fig = agg_figure(figsize=(5 * len(metrics), 4), constrained_layout=True)
+    axes = fig.subplots(1, len(metrics))
     for ax, (key, label, unit) in zip(np.atleast_1d(axes), metrics):
         for name, _, _ in CONTROLLERS:
             values = sorted(float(r[key]) for r in data["runs"] if r["sim"] == sim and r["controller"] == name
@@ -379,7 +377,6 @@ def plot(data: dict, sim: str, path: Path) -> Path:
     fig.suptitle(f"Simulation {1 if sim == 'tracking' else 2}: {data['runs_per_sim']} draws of vehicle and "
                  f"weather, every controller on the same draws (dotted: the robust preset's target)")
     fig.savefig(path, dpi=120)
-    plt.close(fig)
     return path
 
 

@@ -681,10 +681,7 @@ def _number(v: Any) -> float:
 def plot(rows: list[dict], axes: list[Axis], metric: str, path: str | Path, title: str | None = None) -> Path:
     """PNG of `metric` against the first axis, one line per combination of the other axes; a diverged run
     is marked with a red cross, a missing value (e.g. a time never reached) leaves a gap."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from .plotting import agg_figure
 
     axis_names = [a.name for a in axes]
     allowed = [c for c in columns(rows) if c not in axis_names]
@@ -694,7 +691,8 @@ def plot(rows: list[dict], axes: list[Axis], metric: str, path: str | Path, titl
     numeric = all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in first.values)
     xpos = {_text(v): (float(v) if numeric else float(i)) for i, v in enumerate(first.values)}
     others = axes[1:]
-    fig, ax = plt.subplots(figsize=(7.5, 4.5))
+    fig = agg_figure(figsize=(7.5, 4.5))
+    ax = fig.subplots()
     ys_all = []
     for combo in itertools.product(*[a.values for a in others]):
         key = dict(zip([a.name for a in others], combo))
@@ -722,7 +720,6 @@ def plot(rows: list[dict], axes: list[Axis], metric: str, path: str | Path, titl
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
-    plt.close(fig)
     return path
 
 
