@@ -6,7 +6,11 @@ import sys
 import tomllib
 from pathlib import Path
 
+import pytest
+
 import quadform
+from quadform import cli
+from quadform._help import plain
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -51,3 +55,31 @@ def test_importing_and_plotting_leave_the_users_backend_alone(tmp_path):
     assert p.stdout.strip() == "svg"
     for name in ("tracking.png", "sweep.png"):
         assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+HELP_COMMANDS = [[], ["tracking"], ["formation"], ["paper"], ["animate"], ["sweep"], ["sweep", "delay-margin"],
+                 ["sweep", "grid"], ["study"], ["study", "effects"], ["study", "robustness"], ["study", "baselines"],
+                 ["bench"]]
+
+
+@pytest.mark.parametrize("command", HELP_COMMANDS, ids=lambda c: " ".join(c) or "quadform")
+def test_help_is_plain_text(command, capsys):
+    with pytest.raises(SystemExit) as exit_:
+        cli.main([*command, "--help"])
+    assert exit_.value.code == 0
+    text = capsys.readouterr().out
+    assert text.startswith("usage: ")
+    assert "``" not in text and ":func:" not in text and ":mod:" not in text, text
+
+
+def test_the_entry_point_help_is_plain_text():
+    p = subprocess.run([sys.executable, "-m", "quadform.cli", "--help"], capture_output=True, text=True, timeout=60)
+    assert p.returncode == 0 and "usage: quadform" in p.stdout
+    assert "``" not in p.stdout and ":mod:" not in p.stdout
+
+
+def test_plain_strips_roles_and_literals():
+    assert plain("``quadform sweep`` (:mod:`quadform.sweep`, :func:`.truth.world_params`, "
+                 ":py:func:`~a.b`, :func:`the run <quadform.run>`)") == \
+        "quadform sweep (quadform.sweep, truth.world_params, a.b, the run)"
+    assert plain(None) is None

@@ -35,6 +35,8 @@ from typing import Any, Callable
 
 import numpy as np
 
+from ._help import plain
+
 # Targets of issue 4, shown beside the numbers (never asserted).
 TARGETS = {
     "adrc_step_ns": 10.0,
@@ -562,7 +564,7 @@ def markdown(r: dict) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m quadform.bench", description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(prog="python -m quadform.bench", description=plain(__doc__.split("\n\n")[0]))
     parser.add_argument("--json", metavar="FILE", help="write every number as JSON to FILE")
     parser.add_argument("--cpp-json", metavar="FILE", default=None,
                         help="Google Benchmark JSON of cpp/bench (quadform_bench --benchmark_out=FILE) to include")

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ._help import plain
 from .api import FormationResult, RunError, TrackingResult, run_formation, run_tracking
 from .metrics import worst_case
 from .scenarios import parse_set
@@ -219,7 +220,7 @@ def _cmd_paper(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="quadform", description=__doc__)
+    p = argparse.ArgumentParser(prog="quadform", description=plain(__doc__))
     sub = p.add_subparsers(dest="command", required=True)
 
     def common(s: argparse.ArgumentParser) -> None:

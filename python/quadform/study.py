@@ -30,6 +30,7 @@ from pathlib import Path
 from typing import Any
 
 from . import baselines, robustness
+from ._help import plain
 from .api import run_batch
 from .metrics import worst_case
 
@@ -217,7 +218,7 @@ def _severity(text: str) -> float:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="quadform study", description=__doc__,
+    p = argparse.ArgumentParser(prog="quadform study", description=plain(__doc__),
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = p.add_subparsers(dest="study", required=True)
     e = sub.add_parser("effects", help="what each truth-world effect does to both presets; where they break")
@@ -225,7 +226,7 @@ def main(argv: list[str] | None = None) -> int:
     e.add_argument("--threads", type=_positive_int, help="worker threads (default: every core)")
     e.add_argument("--seeds", type=_positive_int, default=5, help="seeds of the random effects (default 5)")
     r = sub.add_parser("robustness", help="ADRC against linear ADRC and PID on seeded draws of vehicle and weather",
-                       description=robustness.__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+                       description=plain(robustness.__doc__), formatter_class=argparse.RawDescriptionHelpFormatter)
     r.add_argument("--sim", choices=("tracking", "formation", "both"), default="both",
                    help="which simulation (default both)")
     r.add_argument("--runs", type=_positive_int, default=200, help="draws per simulation (default 200)")
@@ -240,7 +241,7 @@ def main(argv: list[str] | None = None) -> int:
                    help="keep the runs already in --out's robustness_runs.csv (checked to be this study's), run the rest")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
     b = sub.add_parser("baselines", help="rerun the tuning procedure of the linear ADRC and PID baselines",
-                       description=baselines.__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+                       description=plain(baselines.__doc__), formatter_class=argparse.RawDescriptionHelpFormatter)
     b.add_argument("--kind", choices=("ladrc", "pid", "both"), default="both", help="which baseline (default both)")
     b.add_argument("--threads", type=_positive_int, help="worker threads (default: every core)")
     b.add_argument("--robust", action="store_true", help="the robust presets' procedure (the study's first draws)")

@@ -63,6 +63,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Iterable, Iterator, Mapping, Sequence
 
+from ._help import plain
 from .scenarios import ScenarioError, parse_set, toml_value
 
 SPECIAL_AXES = ("tau_scale", "seed")
@@ -818,7 +819,7 @@ def _add_run_options(p: argparse.ArgumentParser, default_table: str) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="quadform sweep", description=__doc__.split("\n\n")[0])
+    p = argparse.ArgumentParser(prog="quadform sweep", description=plain(__doc__.split("\n\n")[0]))
     sub = p.add_subparsers(dest="sweep", required=True)
     d = sub.add_parser("delay-margin", help="tuned Simulation 2 over tau_scale 0.5..4, predictor on/off")
     d.add_argument("--preset", default="tuned", help="formation preset or file (default: tuned)")
