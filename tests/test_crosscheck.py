@@ -6,6 +6,33 @@ import pytest
 import quadform
 from quadform import reference as ref
 
+#: Tolerances of the whole-run comparisons (max abs difference; state and reference [m, m/s, rad, rad/s], control
+#: [N, N m], rotor speed [rad/s], lam [m]), about 10 x the largest difference measured (pytest -s prints them), rounded
+#: up to a 1-2-5 value (issue 14).  The runs are deterministic.  These are other runs than those of
+#: tests/test_crosscheck_baselines.py (ADRC with or without the ESO, not the baseline controllers), so they have
+#: their own constants.
+#: Simulation 1 (the three cases; largest of them): state 1.8e-14, control 8.0e-14, rotor speed 2.2e-12, reference
+#: 3.5e-15 (tuned, 3 plant substeps, yaw across +-180 deg).
+TOL_SIM1 = {"state": 2e-13, "control": 1e-12, "rotor_speed": 5e-11, "reference": 5e-14}
+#: The diverging Simulation 1 run (stops at 0.05 s): state 8.3e-17.
+TOL_SIM1_DIVERGING = {"state": 1e-15}
+#: Simulation 2, tuned (with and without the predictor, with a leader failure, with a link outage; largest of them):
+#: state 3.7e-13, reference 4.3e-14, control 5.5e-13, lam 1.2e-14.
+TOL_SIM2 = {"state": 5e-12, "reference": 5e-13, "control": 1e-11, "lam": 2e-13}
+#: The paper formation over t <= 15 s (it diverges at 27.2 s and the runs part well before): state 1.4e-8.
+TOL_SIM2_PAPER_EARLY = {"state": 2e-7}
+
+
+def _max_diff(name, fast, slow):
+    """Largest absolute difference of two arrays (NaN where both are NaN ignored), printed."""
+    fast, slow = np.asarray(fast, dtype=float), np.asarray(slow, dtype=float)
+    assert fast.shape == slow.shape, name
+    np.testing.assert_array_equal(np.isnan(fast), np.isnan(slow), err_msg=name)
+    d = np.abs(fast - slow)
+    m = float(np.nanmax(d)) if np.isfinite(d).any() else 0.0
+    print(f"  {name}: max abs difference {m:.2e}")
+    return m
+
 
 @pytest.mark.parametrize(
     "preset, eso, overrides",
@@ -20,10 +47,8 @@ def test_simulation1_agrees_with_the_reference(preset, eso, overrides):
     fast = quadform.run_tracking(preset, eso=eso, overrides=overrides)
     slow = ref.simulate_tracking(fast.scenario, eso=eso)
     assert fast.state.shape == slow["state"].shape
-    assert np.max(np.abs(fast.state - slow["state"])) < 1e-6
-    assert np.max(np.abs(fast.control - slow["control"])) < 1e-6
-    assert np.max(np.abs(fast.rotor_speed - slow["rotor_speed"])) < 1e-6
-    np.testing.assert_allclose(fast.reference, slow["reference"], atol=1e-6)
+    for name in ("state", "control", "rotor_speed", "reference"):
+        assert _max_diff(name, getattr(fast, name), slow[name]) < TOL_SIM1[name], name
     np.testing.assert_array_equal(fast.t, slow["t"])
     assert fast.diverged_at == slow["diverged_at"]
 
@@ -35,7 +60,7 @@ def test_a_diverging_run_agrees_on_where_it_stops():
     slow = ref.simulate_tracking(fast.scenario)
     assert fast.diverged and slow["diverged_at"] is not None
     assert fast.diverged_at == pytest.approx(slow["diverged_at"])
-    assert np.max(np.abs(fast.state - slow["state"])) < 1e-6
+    assert _max_diff("state", fast.state, slow["state"]) < TOL_SIM1_DIVERGING["state"]
 
 
 @pytest.mark.parametrize("predictor, failure", [(True, None), (False, 20.0)])
@@ -43,10 +68,8 @@ def test_simulation2_agrees_with_the_reference(predictor, failure):
     fast = quadform.run_formation("tuned", predictor=predictor, leader_failure_at=failure)
     slow = ref.simulate_formation(fast.scenario, predictor=predictor, leader_failure_at=failure)
     assert fast.state.shape == slow["state"].shape
-    assert np.max(np.abs(fast.state - slow["state"])) < 1e-6
-    assert np.max(np.abs(fast.reference - slow["reference"])) < 1e-6
-    assert np.max(np.abs(fast.control - slow["control"])) < 1e-6
-    np.testing.assert_allclose(fast.lam, slow["lam"], atol=1e-6)  # NaN where the reference has NaN
+    for name in ("state", "reference", "control", "lam"):  # lam: NaN where the reference has NaN
+        assert _max_diff(name, getattr(fast, name), slow[name]) < TOL_SIM2[name], name
     np.testing.assert_allclose(fast.lam_ref, slow["lam_ref"], atol=1e-12)
     np.testing.assert_array_equal(fast.leader, slow["leader"])
 
@@ -56,7 +79,7 @@ def test_the_diverging_paper_formation_agrees_until_chaos_takes_over():
     slow = ref.simulate_formation(fast.scenario)
     assert fast.diverged_at == pytest.approx(slow["diverged_at"])
     early = fast.t <= 15.0
-    assert np.max(np.abs(fast.state[early] - slow["state"][early])) < 1e-6
+    assert _max_diff("state (t <= 15 s)", fast.state[early], slow["state"][early]) < TOL_SIM2_PAPER_EARLY["state"]
 
 
 def test_simulation2_with_a_link_outage_agrees_with_the_reference():
@@ -64,9 +87,8 @@ def test_simulation2_with_a_link_outage_agrees_with_the_reference():
     fast = quadform.run_formation("tuned", overrides={"events.link_outages": [[3, 20.0, 22.0]]})
     slow = ref.simulate_formation(fast.scenario)
     assert fast.state.shape == slow["state"].shape
-    assert np.max(np.abs(fast.state - slow["state"])) < 1e-6
-    assert np.max(np.abs(fast.reference - slow["reference"])) < 1e-6
-    assert np.max(np.abs(fast.control - slow["control"])) < 1e-6
+    for name in ("state", "reference", "control"):
+        assert _max_diff(name, getattr(fast, name), slow[name]) < TOL_SIM2[name], name
     np.testing.assert_array_equal(fast.failsafe, slow["failsafe"])
     assert slow["failsafe"][:, 2].any()  # the failsafe did engage
 
