@@ -114,9 +114,10 @@ struct RunWithArrays {
 };
 
 template <typename Scenario>
-RunWithArrays<Scenario> run_with_arrays(const Scenario& sc, const std::atomic<bool>* stop = nullptr) {
+RunWithArrays<Scenario> run_with_arrays(const Scenario& sc, const std::atomic<bool>* stop = nullptr,
+                                        unsigned threads = 1) {
   RunWithArrays<Scenario> run;
-  run.record = simulate(sc, stop);
+  run.record = simulate(sc, stop, threads);
   run.summary = summarize(sc, run.record);
   return run;
 }
@@ -128,13 +129,17 @@ py::dict to_dict(RunWithArrays<Scenario>&& run) {
   return out;
 }
 
-/// One run for Python: validated (ValueError naming the field), run with the GIL released, as a dict.
+/// One run for Python: validated (ValueError naming the field), run with the GIL released, as a dict;
+/// `threads` share its vehicles (simulate); without arrays, the summary only (the record freed before return).
 template <typename Scenario>
-py::dict simulate_to_python(const Scenario& sc) {
+py::dict simulate_to_python(const Scenario& sc, unsigned threads = 1, bool keep_arrays = true) {
   raise_if_invalid(sc.validate());
   RunWithArrays<Scenario> run;
-  run_interruptible([&](const std::atomic<bool>& stop) { run = run_with_arrays(sc, &stop); });
-  return to_dict(std::move(run));
+  run_interruptible([&](const std::atomic<bool>& stop) {
+    run = run_with_arrays(sc, &stop, threads);
+    if (!keep_arrays) run.record = typename RunWithArrays<Scenario>::Record{};
+  });
+  return keep_arrays ? to_dict(std::move(run)) : to_dict(run.summary);
 }
 
 /// Many runs for Python on `threads` worker threads (0: all), the GIL released, dicts in the order of

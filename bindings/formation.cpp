@@ -13,6 +13,7 @@
 #include "quadform/sim/batch.hpp"
 #include "quadform/sim/formation_metrics.hpp"
 #include "quadform/sim/formation_sim.hpp"
+#include "quadform/sim/swarm.hpp"
 
 namespace quadform {
 namespace bindings {
@@ -218,12 +219,18 @@ void bind_formation(py::module_& m) {
   m.def(
       "simulate_formation",
       &simulate_to_python<S>,
-      py::arg("scenario"), R"doc(Run Simulation 2 in the compiled engine.
+      py::arg("scenario"), py::arg("threads") = 1u, py::arg("keep_arrays") = true,
+      R"doc(Run Simulation 2 in the compiled engine.
 
 Parameters
 ----------
 scenario : FormationScenario
     Validated first; a bad field raises ValueError naming its dotted path.
+threads : int
+    Threads that share the vehicles of each step (1: this one only; at most one per vehicle). The results are
+    bitwise the same for any number.
+keep_arrays : bool
+    False returns the metrics and flags only (the arrays None; the record is freed before the return).
 
 Returns
 -------
@@ -233,6 +240,20 @@ dict
     ``gate_rejections``, ``gate_reinits`` (summed over the vehicles), ``metrics`` (the formation metrics dict of
     the README, computed in C++). Ctrl-C ends the run within about a thousand steps and raises KeyboardInterrupt.
 )doc");
+
+  m.def(
+      "grid_formation",
+      [](const S& base, std::size_t followers, double spacing, std::size_t columns) {
+        if (followers < 1 || followers >= kMaxVehicles)
+          throw py::value_error("followers = " + std::to_string(followers) + " is out of range: allowed 1.." +
+                                std::to_string(kMaxVehicles - 1));
+        if (!(std::isfinite(spacing) && spacing > 0.0))
+          throw py::value_error("spacing = " + detail::num(spacing) + " is out of range: allowed (0, inf)");
+        return grid_formation(base, followers, spacing, columns);
+      },
+      py::arg("base"), py::arg("followers"), py::arg("spacing") = 4.0, py::arg("columns") = 0u,
+      "`base` with a leader at the origin and `followers` on a grid behind it, `columns` per row (0: square), "
+      "`spacing` m apart, held as one interval; delays 0.05 .. 0.15 s (quadform::grid_formation).");
 
   m.def(
       "simulate_formation_batch",

@@ -112,7 +112,7 @@ void bind_sim(py::module_& m) {
 
   m.def(
       "simulate_tracking",
-      &simulate_to_python<T>,
+      [](const T& sc) { return simulate_to_python(sc); },
       py::arg("scenario"), R"doc(Run Simulation 1 in the compiled engine.
 
 Parameters

@@ -58,6 +58,13 @@ def test_quick_run_writes_the_expected_json(tmp_path, capsys):
         assert _positive(f[key]), key
     assert f["diverged"] is False
 
+    swarm = r["swarm"]["rows"]
+    assert [(x["vehicles"], x["threads"]) for x in swarm] == [(10, 1), (10, 2), (100, 1), (100, 2)]
+    for x in swarm:
+        assert x["available"] is True and x["diverged"] is False and x["pairs"] == x["vehicles"] - 1, x
+        for key in ("wall_s", "per_vehicle_step_s", "peak_mb"):
+            assert _positive(x[key]), (x, key)
+
     assert all(t["met"] is None for t in r["targets"])  # the quick mode judges no target
 
 

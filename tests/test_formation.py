@@ -178,7 +178,7 @@ def test_other_leader_trajectories():
 @pytest.mark.parametrize(
     "overrides, message",
     [
-        ({"vehicles": [{"position": [0.0, 0.0, 0.0]}]}, r"vehicles has 1 entries: allowed 2\.\.100 \(a leader and at least one follower\)"),
+        ({"vehicles": [{"position": [0.0, 0.0, 0.0]}]}, r"vehicles has 1 entries: allowed 2\.\.100000 \(a leader and at least one follower\)"),
         ({"vehicles.1.delay": -0.1}, r"vehicles\[1\]\.delay = -0\.1 is out of range: allowed \[0, 2\.55\]"),
         ({"vehicles.7.delay": 0.1}, r"vehicles\.7: no such entry \(there are 3"),
         ({"vehicles.1.wings": 2}, r"vehicles\[1\]\.wings: unknown key"),

@@ -49,27 +49,13 @@ qf::FormationScenario<double> tuned_formation() {
   return sc;
 }
 
-/// The tuned Simulation 2 with `followers` followers: the leader at the origin on the paper's ramp, the
-/// followers at rest on a grid behind it (10 per row, 4 m apart), one interval whose offsets are that grid
-/// (the formation is held while the leader accelerates to 0.54 m/s; minimum separation ~4 m), delays spread
-/// over 0.05 .. 0.15 s. (Offsets that ask the outer followers to move several metres with 0.15 s delay make
-/// some pairs oscillate with the tuned gains, so the grid is held, not reshaped.)
+/// The tuned Simulation 2 with `followers` followers on the library's grid (quadform::grid_formation, 10 per
+/// row, 4 m apart; the formation is held while the leader accelerates to 0.54 m/s; minimum separation ~4 m).
+/// (Offsets that ask the outer followers to move several metres with 0.15 s delay make some pairs oscillate
+/// with the tuned gains, so the grid is held, not reshaped.)
 qf::FormationScenario<double> big_formation(int followers, double duration) {
-  qf::FormationScenario<double> sc = tuned_formation();
+  qf::FormationScenario<double> sc = qf::grid_formation(tuned_formation(), std::size_t(followers), 4.0, 10);
   sc.sim.duration = duration;
-  sc.vehicles.clear();
-  sc.vehicles.push_back({qf::Vector3<double>::Zero(), 0.0, 0.0});
-  qf::FormationInterval<double> iv;
-  iv.t0 = 0.0;
-  for (int j = 0; j < followers; ++j) {
-    const double col = double(j % 10) - 4.5, row = -1.0 - double(j / 10);
-    sc.vehicles.push_back({qf::Vector3<double>(4.0 * col, 4.0 * row, 0.0), 0.0, 0.05 + 0.01 * double(j % 11)});
-    iv.lambda_x.push_back(4.0 * col);
-    iv.lambda_y.push_back(4.0 * row);
-    iv.lambda_z.push_back(0.0);
-    iv.lambda_psi_deg.push_back(0.0);
-  }
-  sc.schedule = {iv};
   return sc;
 }
 
@@ -403,6 +389,41 @@ void BM_ClosedLoopPerVehicle(benchmark::State& state) {
 }
 BENCHMARK(BM_ClosedLoopPerVehicle);
 
+/// The same closed loop with the whole truth world on (issue 13, item 4), through the library's Vehicle (the
+/// block both simulations fly): the rigid-body dynamics, first-order motor lag (20 ms), quadratic drag, Dryden
+/// wind (2 m/s mean, light turbulence 0.77 m/s), the paper's gusts, a vehicle drawn +-10 % off the nominal one,
+/// and noisy sensors the controller reads. One RK4 sub-step per period; restarts from rest after each 30 s.
+void BM_ClosedLoopPerVehicleTruthWorld(benchmark::State& state) {
+  qf::TrackingScenario<double> sc;
+  sc.truth.dynamics = "rigid_body";
+  sc.truth.motor_time_constant = 0.02;
+  sc.truth.drag = qf::Vector3<double>::Constant(0.1);
+  sc.truth.spread = 0.1;
+  sc.wind.model = "dryden";
+  sc.wind.mean = qf::Vector3<double>(2.0, 0.0, 0.0);
+  sc.wind.turbulence = 0.77;
+  sc.sensors.position_std = 0.005;
+  sc.sensors.velocity_std = 0.02;
+  sc.sensors.attitude_std_deg = 0.1;
+  sc.sensors.rate_std_deg = 0.5;
+  if (!usable(state, sc)) return;
+  qf::Vehicle<double> v;
+  v.configure(sc.plant, sc.control, sc.sim.control_period, sc.world(), sc.sim.seed, 0);
+  const qf::State12<double> s0 = sc.initial.state();
+  v.reset(s0);
+  qf::TrackingSetpoint<double> sp;
+  sp.position = sc.reference.position;
+  sp.yaw = qf::deg_to_rad(sc.reference.psi_deg);
+  replay(state, static_cast<std::size_t>(sc.sim.steps()), [&] { v.reset(s0); }, [&](std::size_t k) {
+    v.sense();
+    const auto out = v.control(sp);
+    v.fly(out.rotor_speed, double(k) * kH, kH, 1);
+    benchmark::DoNotOptimize(v.state());
+  });
+  if (!v.state().allFinite()) state.SkipWithError("the closed loop diverged");
+}
+BENCHMARK(BM_ClosedLoopPerVehicleTruthWorld);
+
 // ---------------------------------------------------------------------------------------------------------
 // Whole runs
 
@@ -460,5 +481,33 @@ void BM_Formation100Followers(benchmark::State& state) {
   run_counters(state, double(sc.sim.steps()) * double(sc.vehicles.size()), "per_vehicle_step");
 }
 BENCHMARK(BM_Formation100Followers)->ArgName("followers")->Arg(100)->Unit(benchmark::kMillisecond);
+
+/// Swarm scale (issue 13): the tuned grid formation (square, 4 m apart) of `vehicles` vehicles on `threads`
+/// threads, recording every 10th row; the loop set up once and rerun (its record reused), so the time is the
+/// steps' and the rows'. 10 s of flight, 2 s for 10,000 vehicles (per vehicle-step the same family).
+void BM_Swarm(benchmark::State& state) {
+  const auto vehicles = static_cast<std::size_t>(state.range(0));
+  auto sc = qf::grid_formation(tuned_formation(), vehicles - 1);
+  sc.sim.duration = vehicles >= 10000 ? 2.0 : 10.0;
+  sc.sim.record_every = 10;
+  if (!usable(state, sc)) return;
+  qf::FormationSimulation<double> sim(sc, static_cast<unsigned>(state.range(1)));
+  qf::FormationRecord<double> rec;
+  sim.fit(rec);
+  bool diverged = false;
+  for (auto _ : state) {
+    sim.run(rec);
+    benchmark::DoNotOptimize(rec.state.data());
+    benchmark::ClobberMemory();
+    diverged = rec.diverged;
+  }
+  if (diverged) state.SkipWithError("the swarm diverged");
+  run_counters(state, double(sc.sim.steps() + 1) * double(vehicles), "per_vehicle_step");
+}
+BENCHMARK(BM_Swarm)
+    ->ArgNames({"vehicles", "threads"})
+    ->ArgsProduct({{10, 100, 1000, 10000}, {1, 2}})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 }  // namespace

@@ -9,7 +9,8 @@ add_executable(quadform_tests
   test_formation.cpp
   test_robustness.cpp
   test_truth.cpp
-  test_hostile.cpp)
+  test_hostile.cpp
+  test_swarm.cpp)
 # Every template for float and double: a compile check (and a float hover), the most expensive file to build.
 # The sanitizer build leaves it out: it would instrument a second copy of everything the double tests already run.
 if(NOT QUADFORM_SANITIZE)

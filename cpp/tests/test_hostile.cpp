@@ -118,7 +118,7 @@ TEST(MemoryBudget, TheVehicleCountIsBounded) {
   const qf::Validation v = fs.validate();
   ASSERT_TRUE(v);
   EXPECT_EQ(v->field, "vehicles");
-  EXPECT_NE(v->message.find("allowed 2..100"), std::string::npos) << v->message;
+  EXPECT_NE(v->message.find("allowed 2..100000 "), std::string::npos) << v->message;
 }
 
 // ---- class 5: observers that one wild sample cannot poison; `valid` means the command can be trusted ----------

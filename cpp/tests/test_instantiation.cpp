@@ -39,7 +39,10 @@ namespace quadform {
   template struct LeaderTrajectory<S>;                                      \
   template struct FormationScenario<S>;                                     \
   template struct FormationRecord<S>;                                       \
-  template FormationRecord<S> simulate_formation(const FormationScenario<S>&, const std::atomic<bool>*);
+  template class FormationSimulation<S>;                                    \
+  template class ClosestPair<S>;                                            \
+  template FormationScenario<S> grid_formation(FormationScenario<S>, std::size_t, S, std::size_t); \
+  template FormationRecord<S> simulate_formation(const FormationScenario<S>&, const std::atomic<bool>*, unsigned);
 QUADFORM_INSTANTIATE(float)
 QUADFORM_INSTANTIATE(double)
 #undef QUADFORM_INSTANTIATE

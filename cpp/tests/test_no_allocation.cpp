@@ -43,9 +43,9 @@ long allocations_during(F&& f) {
 }
 
 /// The loop of a valid formation scenario, set up (which allocates), then run with allocation forbidden.
-void expect_formation_run_allocates_nothing(const qf::FormationScenario<double>& fsc) {
+void expect_formation_run_allocates_nothing(const qf::FormationScenario<double>& fsc, unsigned threads = 1) {
   ASSERT_FALSE(fsc.validate());
-  qf::FormationSimulation<double> fsim(fsc);
+  qf::FormationSimulation<double> fsim(fsc, threads);
   qf::FormationRecord<double> frec;
   frec.resize(fsim.rows_needed(), fsim.vehicles());
   EXPECT_EQ(allocations_during([&] { fsim.run(frec); }), 0);
@@ -114,6 +114,12 @@ TEST(NoAllocation, SimulationLoops) {
   fsc.events.leader_failure_at = 20.0;
   fsc.sim.duration = 25.0;
   expect_formation_run_allocates_nothing(fsc);
+
+  // A swarm on two threads: the fork-join team, the grid search of the separation (more than 32 vehicles).
+  qf::FormationScenario<double> swarm = qf::grid_formation(fsc, 60);
+  swarm.events = {};
+  swarm.sim.duration = 2.0;
+  expect_formation_run_allocates_nothing(swarm, 2);
 }
 
 namespace {

@@ -6,10 +6,10 @@ the command line. ``quadform.reference`` is an independent NumPy implementation 
 """
 
 from ._core import __version__, fal, fhan
-from .api import FormationResult, RunError, TrackingResult, run_batch, run_formation, run_tracking
+from .api import FormationResult, RunError, TrackingResult, grid_formation, run_batch, run_formation, run_tracking
 from .scenarios import ScenarioError
 
 __all__ = [
-    "__version__", "fal", "fhan", "run_tracking", "run_formation", "run_batch", "TrackingResult", "FormationResult", "ScenarioError",
-    "RunError",
+    "__version__", "fal", "fhan", "run_tracking", "run_formation", "run_batch", "grid_formation", "TrackingResult",
+    "FormationResult", "ScenarioError", "RunError",
 ]

@@ -194,6 +194,8 @@ def run_formation(
     leader_failure_at: float | None = None,
     overrides: Mapping[str, Any] | None = None,
     tau_scale: float = 1.0,
+    threads: int | None = 1,
+    keep_arrays: bool = True,
 ) -> FormationResult:
     """Run Simulation 2 (one leader, N-1 followers, the ground station, the links) in the compiled engine.
 
@@ -209,6 +211,11 @@ def run_formation(
         Fields by dotted path, applied last (``vehicles.1.delay`` for an entry of an array).
     tau_scale : float
         Multiplies every vehicle's link delay.
+    threads : int, optional
+        Threads that share the vehicles of each step (``None``: every core; at most 64, at most one per
+        vehicle). The results are bitwise the same for any number; it pays from a few hundred vehicles.
+    keep_arrays : bool
+        False returns the metrics and flags only (the arrays ``None``), the record freed inside the engine.
 
     Returns
     -------
@@ -219,8 +226,39 @@ def run_formation(
     ValueError
         A bad preset, unknown path, wrong type or value out of range, naming the path and the allowed range.
     """
+    check_threads(threads)
     sc, name = formation_scenario(preset, predictor, leader_failure_at, overrides, tau_scale)
-    return _formation_result(sc, name, _core.simulate_formation(sc))
+    raw = _core.simulate_formation(sc, threads=threads or 0, keep_arrays=keep_arrays)
+    return _formation_result(sc, name, raw)
+
+
+def grid_formation(followers: int, spacing: float = 4.0, columns: int = 0) -> dict:
+    """Overrides that make any formation preset a large one, the same family at every size: a leader at the
+    origin (yaw 0, no delay) and `followers` at rest on a grid behind it, `columns` per row (0: a square),
+    `spacing` [m] apart, held as one interval from t = 0; link delays spread over 0.05 .. 0.15 s. Built by the
+    library (``quadform::grid_formation``), as the C++ benchmarks build theirs.
+
+    >>> r = run_formation("tuned", overrides={**grid_formation(999), "sim.record_every": 10}, threads=2)
+    """
+    for name, value, low in (("followers", followers, 1), ("columns", columns, 0)):
+        if isinstance(value, bool) or not isinstance(value, int) or value < low:
+            raise ScenarioError(f"{name} = {value!r} is out of range: allowed an integer >= {low}")
+    try:
+        sc = _core.grid_formation(_core.FormationScenario(), followers, float(spacing), columns)
+    except (TypeError, ValueError) as exc:
+        raise ScenarioError(str(exc)) from None
+    vehicles = [{"position": [float(x) for x in v.position], "psi_deg": v.psi_deg, "delay": v.delay}
+                for v in sc.vehicles]
+    iv = sc.schedule[0]
+    schedule = [{"t0": iv.t0, "lambda_x": list(iv.lambda_x), "lambda_y": list(iv.lambda_y),
+                 "lambda_z": list(iv.lambda_z), "lambda_psi_deg": list(iv.lambda_psi_deg)}]
+    return {"vehicles": vehicles, "schedule": schedule}
+
+
+def check_threads(threads: Any) -> None:
+    """Refuses a thread count that is not an integer >= 1 or None (all cores), naming it."""
+    if threads is not None and (isinstance(threads, bool) or not isinstance(threads, int) or threads < 1):
+        raise ScenarioError(f"threads = {threads!r} is out of range: allowed an integer >= 1, or None (all cores)")
 
 
 def run_batch(
@@ -264,8 +302,7 @@ def run_batch(
     """
     if kind not in KINDS:
         raise ScenarioError(f"kind = {kind!r} is not one of: {', '.join(KINDS)}")
-    if threads is not None and (isinstance(threads, bool) or not isinstance(threads, int) or threads < 1):
-        raise ScenarioError(f"threads = {threads!r} is out of range: allowed an integer >= 1, or None (all cores)")
+    check_threads(threads)
     # Names and types are checked here; the ranges and observer stability of every run in parallel, before any
     # run starts (so that a bad run is refused at once, not after the ones before it have flown).
     runs = [scenario(kind, preset, o, validate=False) for o in overrides]

@@ -15,6 +15,9 @@ What is measured (every number is a wall-clock time on this machine; nothing her
     the same for 40 tuned Simulation-2 runs.
 (d) 10,000 Simulation-1 runs through ``run_batch`` (all cores; skipped with ``--quick``).
 (e) A leader and 100 followers for 50 s, the tuned gains, from Python (``run_formation`` with overrides).
+(f) Swarm scale: the tuned grid formation (``quadform.grid_formation``) of 10, 100, 1,000 and 10,000 vehicles for
+    10 s, recording every 10th row, no arrays kept, on 1 and 2 threads of one run, each count in a fresh
+    interpreter for its peak resident memory.
 
 The machine (CPU model, cores, NumPy version) is printed with the table. ``--quick`` is a smoke mode
 (shorter runs, fewer repeats) for the test suite: its numbers are not comparable with a full run.
@@ -47,6 +50,11 @@ TARGETS = {
     "batch_speedup": 1.7,
     "batch_10000_s": 30.0,
     "formation_100_s": 1.0,
+    "step_vs_rotorpy_truth": 1000.0,   # issue 13: RotorPy (motors, drag) / quadform's truth world
+    "swarm_cost_ratio": 1.3,          # issue 13: per vehicle-step at 10,000 vehicles / at 10
+    "swarm_threads_speedup": 1.7,     # issue 13: 1000 vehicles, 2 threads / 1
+    "swarm_peak_mb": 1000.0,          # issue 13: 10,000 vehicles, 10 s, record_every = 10
+    "swarm_headline_s": 5.0,          # issue 13: 10,000 vehicles, 10 s of flight, 2 cores, with metrics
 }
 
 # Google Benchmark names (cpp/bench) shown in the table, with the ADRC-step target where it applies.
@@ -67,9 +75,14 @@ _CPP_ROWS = [
     ("BM_PairControllerStep", "PairController::step", None),
     ("BM_PlantIntegrate", "Quadrotor::integrate, 1 RK4 sub-step of 10 ms, gusts", None),
     ("BM_ClosedLoopPerVehicle", "closed loop, one vehicle, one control period", "closed_loop"),
+    ("BM_ClosedLoopPerVehicleTruthWorld", "closed loop, one vehicle, one control period, the whole truth world "
+     "(rigid body, motor lag, drag, Dryden wind, sensors)", "closed_loop_truth"),
     ("BM_Simulation1", "Simulation 1 (simulate_tracking, 3000 steps)", None),
     ("BM_Simulation2Tuned", "Simulation 2 tuned (simulate_formation, 3 vehicles x 5000 steps)", None),
     ("BM_Formation100Followers/followers:100", "101 vehicles x 5000 steps (simulate_formation)", None),
+    *[(f"BM_Swarm/vehicles:{n}/threads:{t}/real_time", f"swarm: {n:,} vehicles, {t} thread{'s' if t > 1 else ''}, "
+       f"{2 if n >= 10000 else 10} s, record_every 10 (FormationSimulation rerun)", None)
+      for n in (10, 100, 1000, 10000) for t in (1, 2)],
 ]
 
 
@@ -152,21 +165,11 @@ def _met(ok: bool | None) -> str:
 
 
 def big_formation_overrides(followers: int, duration: float) -> dict:
-    """Overrides on the tuned formation preset: the leader at the origin (yaw 0) on the preset's ramp, the
-    followers at rest on a grid behind it (10 per row, 4 m apart) and one interval whose offsets are that grid
-    (held while the leader accelerates; the same scenario as cpp/bench's BM_Formation100Followers), link delays
-    spread over 0.05 .. 0.15 s."""
-    vehicles = [{"position": [0.0, 0.0, 0.0], "psi_deg": 0.0, "delay": 0.0}]
-    lam_x, lam_y = [], []
-    for j in range(followers):
-        col, row = float(j % 10) - 4.5, -1.0 - float(j // 10)
-        vehicles.append({"position": [4.0 * col, 4.0 * row, 0.0], "psi_deg": 0.0,
-                         "delay": round(0.05 + 0.01 * (j % 11), 9)})
-        lam_x.append(4.0 * col)
-        lam_y.append(4.0 * row)
-    schedule = [{"t0": 0.0, "lambda_x": lam_x, "lambda_y": lam_y, "lambda_z": [0.0] * followers,
-                 "lambda_psi_deg": [0.0] * followers}]
-    return {"vehicles": vehicles, "schedule": schedule, "sim.duration": float(duration)}
+    """Overrides on the tuned formation preset: the library's grid formation, 10 followers per row, 4 m apart
+    (the same scenario as cpp/bench's BM_Formation100Followers)."""
+    from .api import grid_formation
+
+    return {**grid_formation(followers, 4.0, 10), "sim.duration": float(duration)}
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -266,6 +269,7 @@ def bench_step(quick: bool, cpp: dict) -> dict:
     t_sim1 = _median(lambda: _core.simulate_tracking(scenario), 3 if quick else 30)
     per_loop = t_sim1 / steps
     per_gb = _google_benchmark(cpp, "BM_ClosedLoopPerVehicle")
+    per_truth = _google_benchmark(cpp, "BM_ClosedLoopPerVehicleTruthWorld")
     rp = bench_rotorpy(10 if quick else 300)
     out = {
         "sim1_steps": steps,
@@ -275,11 +279,15 @@ def bench_step(quick: bool, cpp: dict) -> dict:
         "rotorpy": rp,
         "rotorpy_vs_sim1_loop": None,
         "rotorpy_vs_google_benchmark": None,
+        "quadform_truth_world_google_benchmark_per_step_s": per_truth,
+        "rotorpy_vs_truth_world": None,
     }
     if rp.get("available"):
         out["rotorpy_vs_sim1_loop"] = rp["per_step_s"] / per_loop
         if per_gb:
             out["rotorpy_vs_google_benchmark"] = rp["per_step_s"] / per_gb
+        if per_truth:  # RotorPy's Multirotor models its motors and drag by default: like against like
+            out["rotorpy_vs_truth_world"] = rp["per_step_s"] / per_truth
     return out
 
 
@@ -404,6 +412,54 @@ def bench_formation_100(quick: bool) -> dict:
 
 
 # ---------------------------------------------------------------------------------------------------------
+# (f) swarm scale
+
+_SWARM_CHILD = """
+import json, resource, sys, time
+import quadform
+n, duration, threads, repeats = int(sys.argv[1]), float(sys.argv[2]), int(sys.argv[3]), int(sys.argv[4])
+overrides = {**quadform.grid_formation(n - 1), "sim.duration": duration, "sim.record_every": 10}
+best = None
+for _ in range(repeats):
+    t0 = time.perf_counter()
+    r = quadform.run_formation("tuned", overrides=overrides, threads=threads, keep_arrays=False)
+    dt = time.perf_counter() - t0
+    best = dt if best is None else min(best, dt)
+print(json.dumps({"wall_s": best, "diverged": bool(r.diverged), "pairs": len(r.metrics["pairs"]),
+                  "peak_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0}))
+"""
+
+
+def _swarm_run(vehicles: int, duration: float, threads: int, repeats: int) -> dict:
+    """One count in a fresh interpreter (so that its peak resident memory is its own): the tuned grid
+    formation (quadform.grid_formation, square, 4 m), recording every 10th row, no arrays kept, best of
+    `repeats` wall times of run_formation (scenario built, run, metrics)."""
+    import subprocess
+
+    done = subprocess.run([sys.executable, "-c", _SWARM_CHILD, str(vehicles), str(duration), str(threads),
+                           str(repeats)], capture_output=True, text=True, timeout=3600)
+    if done.returncode != 0:
+        return {"available": False, "note": (done.stderr.strip().splitlines() or ["failed"])[-1]}
+    out = json.loads(done.stdout.strip().splitlines()[-1])
+    steps = int(round(duration / 0.01)) + 1
+    out.update(available=True, vehicles=vehicles, duration_s=duration, threads=threads, repeats=repeats,
+               per_vehicle_step_s=out["wall_s"] / (steps * vehicles))
+    return out
+
+
+def bench_swarm(quick: bool) -> dict:
+    """Issue 13: 10 .. 10,000 vehicles on 1 and 2 threads (10 s of flight; best of 3, 1 at 10,000)."""
+    counts = (10, 100) if quick else (10, 100, 1000, 10000)
+    duration = 1.0 if quick else 10.0
+    rows = []
+    for n in counts:
+        for threads in (1, 2):
+            repeats = 1 if quick or n >= 10000 else 3
+            rows.append(_swarm_run(n, duration, threads, repeats))
+    return {"duration_s": duration, "rows": rows}
+
+
+# ---------------------------------------------------------------------------------------------------------
 # Report
 
 
@@ -424,6 +480,9 @@ def _targets(r: dict) -> list[dict]:
         elif kind == "adrc_td3":
             v = cpp.get(key, {}).get("per_td")
             add(f"C++ {label}", None if v is None else v * 1e9, TARGETS["adrc_step_ns"], True, "ns per TD")
+    v = cpp.get("BM_ClosedLoopPerVehicleTruthWorld", {}).get("time_s")
+    add("C++ closed loop per vehicle per control period, truth world on", None if v is None else v * 1e6,
+        TARGETS["closed_loop_step_us"], True, "us")
     v = r["per_vehicle_step"]["quadform_google_benchmark_per_step_s"]
     add("C++ closed loop per vehicle per control period", None if v is None else v * 1e6,
         TARGETS["closed_loop_step_us"], True, "us")
@@ -434,6 +493,8 @@ def _targets(r: dict) -> list[dict]:
         TARGETS["sim2_vs_reference"], False, "x")
     add("per-vehicle step: RotorPy / quadform", r["per_vehicle_step"]["rotorpy_vs_sim1_loop"],
         TARGETS["step_vs_rotorpy"], False, "x")
+    add("per-vehicle step, motors and drag on in both: RotorPy / quadform truth world",
+        r["per_vehicle_step"]["rotorpy_vs_truth_world"], TARGETS["step_vs_rotorpy_truth"], False, "x")
     b = r["batch"]
     add(f"run_batch {b['runs']} runs: 2 threads / 1 thread", b.get("speedup_2_vs_1"), TARGETS["batch_speedup"], False,
         "x")
@@ -442,6 +503,19 @@ def _targets(r: dict) -> list[dict]:
     f = r["formation_100"]
     if f["followers"] == 100:
         add("100-follower 50 s formation from Python", f["run_formation_s"], TARGETS["formation_100_s"], True, "s")
+    sw = {(x["vehicles"], x["threads"]): x for x in r["swarm"]["rows"] if x.get("available")}
+    if (10, 1) in sw and (10000, 1) in sw:
+        add("swarm: per vehicle-step at 10,000 vehicles / at 10 (1 thread)",
+            sw[10000, 1]["per_vehicle_step_s"] / sw[10, 1]["per_vehicle_step_s"], TARGETS["swarm_cost_ratio"], True,
+            "x")
+    if (1000, 1) in sw and (1000, 2) in sw:
+        add("swarm: 1000 vehicles, 2 threads / 1", sw[1000, 1]["wall_s"] / sw[1000, 2]["wall_s"],
+            TARGETS["swarm_threads_speedup"], False, "x")
+    if (10000, 2) in sw:
+        add("swarm: 10,000 vehicles, 10 s, peak resident memory", sw[10000, 2]["peak_mb"], TARGETS["swarm_peak_mb"],
+            True, "MB")
+        add("swarm: 10,000 vehicles, 10 s of flight, 2 threads, wall", sw[10000, 2]["wall_s"],
+            TARGETS["swarm_headline_s"], True, "s")
     return rows
 
 
@@ -492,8 +566,9 @@ def markdown(r: dict) -> str:
         for counter, what in per.items():
             if counter in c:
                 value += f" ({_fmt_time(c[counter])} per {what})"
-        name = f"C++ {label}" if kind in ("adrc", "adrc_td3") else (
-            "C++ closed loop per vehicle per control period" if kind == "closed_loop" else None)
+        name = f"C++ {label}" if kind in ("adrc", "adrc_td3") else {
+            "closed_loop": "C++ closed loop per vehicle per control period",
+            "closed_loop_truth": "C++ closed loop per vehicle per control period, truth world on"}.get(kind)
         row(f"C++ (Google Benchmark): {label}", value, name)
     if not r["cpp"]:
         lines.append("| C++ (Google Benchmark) | not measured (no --cpp-json; scripts/bench.sh runs it) | | |")
@@ -520,6 +595,10 @@ def markdown(r: dict) -> str:
         if st["rotorpy_vs_google_benchmark"] is not None:
             row("per-vehicle control period: RotorPy / quadform (Google Benchmark)",
                 _fmt_ratio(st["rotorpy_vs_google_benchmark"]))
+        if st["rotorpy_vs_truth_world"] is not None:
+            row("per-vehicle control period, motors and drag on in both: RotorPy / quadform's truth world "
+                "(Google Benchmark)", _fmt_ratio(st["rotorpy_vs_truth_world"]),
+                "per-vehicle step, motors and drag on in both: RotorPy / quadform truth world")
     else:
         row("per-vehicle control period: RotorPy", rp["note"], "per-vehicle step: RotorPy / quadform")
 
@@ -560,6 +639,18 @@ def markdown(r: dict) -> str:
         "100-follower 50 s formation from Python")
     row(f"{ftag}: compiled loop _core.simulate_formation, no metrics",
         f"{_fmt_time(f['raw_compiled_s'])} ({_fmt_time(f['raw_per_vehicle_step_s'])} per vehicle-step)")
+
+    for x in r["swarm"]["rows"]:
+        if not x.get("available"):
+            row("swarm (tuned grid formation)", x["note"])
+            continue
+        row(f"swarm: {x['vehicles']:,} vehicles, {x['duration_s']:g} s, {x['threads']} thread"
+            f"{'s' if x['threads'] > 1 else ''} (run_formation, record_every 10, no arrays; best of {x['repeats']})",
+            f"{_fmt_time(x['wall_s'])} ({_fmt_time(x['per_vehicle_step_s'])} per vehicle-step, peak "
+            f"{x['peak_mb']:,.0f} MB{', DIVERGED' if x['diverged'] else ''})")
+    for t in r["targets"]:
+        if t["name"].startswith("swarm:"):
+            row(t["name"], f"{t['value']:.3g} {t['unit']}", t["name"])
     return "\n".join(lines)
 
 
@@ -592,6 +683,7 @@ def main(argv: list[str] | None = None) -> int:
     r["batch_formation"] = bench_batch(4 if args.quick else 40, args.quick, "formation")
     r["batch_10000"] = bench_batch_10000(args.quick)
     r["formation_100"] = bench_formation_100(args.quick)
+    r["swarm"] = bench_swarm(args.quick)
     r["targets"] = _targets(r)
     r["elapsed_s"] = time.perf_counter() - t_start
 

@@ -15,9 +15,9 @@ from pathlib import Path
 import numpy as np
 
 from ._help import plain
-from .api import FormationResult, RunError, TrackingResult, run_formation, run_tracking
+from .api import FormationResult, RunError, TrackingResult, grid_formation, run_formation, run_tracking
 from .metrics import worst_case
-from .scenarios import parse_set
+from .scenarios import ScenarioError, parse_set
 from .sweep import SweepInterrupted
 
 ROBUSTNESS_RUNS = 20  #: draws per simulation of the main job's short robustness study
@@ -107,8 +107,14 @@ def _cmd_tracking(args: argparse.Namespace) -> int:
 
 def _cmd_formation(args: argparse.Namespace) -> int:
     anim = _animation_options(args, args.animate, "--animate") if args.animate else None
+    overrides = parse_set(args.set)
+    if args.followers is not None:
+        overrides = {**grid_formation(args.followers, args.spacing), **overrides}
+    if args.threads < 0:
+        raise ScenarioError(f"--threads = {args.threads} is out of range: allowed an integer >= 0 (0: every core)")
     result = run_formation(args.preset, predictor=not args.no_predictor, leader_failure_at=args.leader_failure_at,
-                           overrides=parse_set(args.set), tau_scale=args.tau_scale)
+                           overrides=overrides, tau_scale=args.tau_scale, threads=args.threads or None,
+                           keep_arrays=bool(args.out or anim))
     if args.out:
         _write_formation(Path(args.out), Path(str(args.preset)).stem, result)
     if args.json or not args.out:
@@ -250,6 +256,11 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument("--tau-scale", type=float, default=1.0, metavar="S", help="multiply every link delay by S")
     f.add_argument("--leader-failure-at", type=float, metavar="T", help="the leader fails at T seconds")
     f.add_argument("--animate", metavar="FILE", help="render the run to FILE.gif or FILE.mp4 (MP4 needs ffmpeg)")
+    f.add_argument("--threads", type=int, default=1, metavar="N",
+                   help="threads that share the run's vehicles (0: every core); the results are the same")
+    f.add_argument("--followers", type=int, metavar="N", help="replace the preset's vehicles and schedule by a "
+                   "leader and N followers on a square grid held as one formation (quadform.grid_formation)")
+    f.add_argument("--spacing", type=float, default=4.0, metavar="M", help="the grid's spacing [m] (default 4)")
     timing(f)
     f.set_defaults(func=_cmd_formation)
 

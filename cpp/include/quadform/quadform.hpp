@@ -40,3 +40,5 @@
 #include "quadform/sim/batch.hpp"
 #include "quadform/sim/tracking_metrics.hpp"
 #include "quadform/sim/formation_metrics.hpp"
+#include "quadform/sim/separation.hpp"
+#include "quadform/sim/swarm.hpp"

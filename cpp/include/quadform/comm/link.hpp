@@ -106,18 +106,25 @@ class Link {
   /// already received arrived (`out` is then untouched: the receiver keeps its last packet).
   bool receive(long k, ReferencePacket<Scalar>& out) noexcept {
     bool got = false;
+    // Without jitter the packets arrive in the order they were sent: the first one not yet due ends the
+    // search (the buffer is kept as arrays, so the search reads the arrival steps only).
+    const bool in_order = !(faults_.jitter_max > Scalar(0));
     for (int i = 0; i < count_; ++i) {
-      Slot& s = slots_[(head_ + i) % Capacity];
-      if (s.delivered || s.arrival > k) continue;
-      s.delivered = true;
-      if (!have_newest_ || s.packet.stamp > newest_stamp_) {  // an older packet never replaces a newer one
-        out = s.packet;
-        newest_stamp_ = s.packet.stamp;
+      const int s = (head_ + i) % Capacity;
+      if (delivered_[s]) continue;
+      if (arrival_[s] > k) {
+        if (in_order) break;
+        continue;
+      }
+      delivered_[s] = true;
+      if (!have_newest_ || packet_[s].stamp > newest_stamp_) {  // an older packet never replaces a newer one
+        out = packet_[s];
+        newest_stamp_ = packet_[s].stamp;
         have_newest_ = true;
         got = true;
       }
     }
-    while (count_ > 0 && slots_[head_].delivered) {  // drop what is delivered from the front
+    while (count_ > 0 && delivered_[head_]) {  // drop what is delivered from the front
       head_ = (head_ + 1) % Capacity;
       --count_;
     }
@@ -136,24 +143,19 @@ class Link {
     return bad_;
   }
 
-  struct Slot {
-    ReferencePacket<Scalar> packet;
-    long arrival{0};
-    bool delivered{false};
-  };
   void push(const ReferencePacket<Scalar>& p, long arrival) noexcept {
     if (count_ == Capacity) {  // full: the oldest goes
       head_ = (head_ + 1) % Capacity;
       --count_;
     }
-    Slot& s = slots_[(head_ + count_) % Capacity];
-    s.packet = p;
-    s.arrival = arrival;
-    s.delivered = false;
+    const int s = (head_ + count_) % Capacity;
+    packet_[s] = p;
+    arrival_[s] = arrival;
+    delivered_[s] = false;
     ++count_;
   }
 
-  Slot slots_[Capacity]{};
+  // The small state first (one cache line or two), then the buffer, slot s of each array together.
   int head_{0}, count_{0};
   long delay_steps_{0};
   Scalar h_{Scalar(0.01)};
@@ -161,11 +163,14 @@ class Link {
   LinkParams<Scalar> faults_{};
   double enter_bad_{0}, leave_bad_{1};
   bool bad_{false};
-  std::uint64_t seed_{0};
-  std::mt19937_64 rng_{0};
-  std::uniform_real_distribution<double> uniform_{0.0, 1.0};
-  Scalar newest_stamp_{0};
   bool have_newest_{false};
+  Scalar newest_stamp_{0};
+  std::uint64_t seed_{0};
+  std::uniform_real_distribution<double> uniform_{0.0, 1.0};
+  long arrival_[Capacity]{};
+  bool delivered_[Capacity]{};
+  ReferencePacket<Scalar> packet_[Capacity]{};
+  std::mt19937_64 rng_{0};
 };
 
 }  // namespace quadform

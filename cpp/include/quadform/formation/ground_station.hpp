@@ -99,22 +99,33 @@ class GroundStation {
   /// Step k at t in interval iv: measure (the reports plus Delta(t)), the leader's mission reference, each
   /// follower's pair controller, eq 13 and the integration. The packets are then `packet(i)`.
   void step(long k, std::size_t iv, Scalar t, const std::vector<State12<Scalar>>& reported) noexcept {
+    begin_step(t, reported);
+    step_followers(k, iv, t, 0, nv_);
+  }
+
+  /// The first part of `step`: the measurement (one random stream, in vehicle order) and the leader's
+  /// reference. `step_followers` over every vehicle then completes the step; its ranges are independent
+  /// (each touches only its own vehicles), so they may run on different threads.
+  void begin_step(Scalar t, const std::vector<State12<Scalar>>& reported) noexcept {
     measure(reported);
-    for (std::size_t i = 0; i < nv_; ++i) {
-      if (failed_[i]) continue;
+    if (failed_[leader_]) return;
+    ReferencePacket<Scalar>& p = commanded_[leader_];
+    p = leader_trajectory_.sample(t);
+    p.position += trajectory_shift_;
+    p.yaw += yaw_shift_;
+    // The leash holds the leader too (a leader back from a link outage rejoins its trajectory at a bounded
+    // pace instead of stepping onto where it has gone; docs/algorithm.md section 5).
+    leash(p.position, measured_[leader_]);
+  }
+
+  /// The followers among vehicles [begin, end): pair controller (eq 8-12), eq 13 and the integration.
+  void step_followers(long k, std::size_t iv, Scalar t, std::size_t begin, std::size_t end) noexcept {
+    const Scalar psi_l = measured_[leader_](kPsi);
+    for (std::size_t i = begin; i < end; ++i) {
+      if (failed_[i] || i == leader_) continue;
       ReferencePacket<Scalar>& p = commanded_[i];
-      if (i == leader_) {
-        p = leader_trajectory_.sample(t);
-        p.position += trajectory_shift_;
-        p.yaw += yaw_shift_;
-        // The leash holds the leader too (a leader back from a link outage rejoins its trajectory at a
-        // bounded pace instead of stepping onto where it has gone; docs/algorithm.md section 5).
-        leash(p.position, measured_[i]);
-        continue;
-      }
       const Vector4<Scalar> lam = relative_state(measured_[leader_], measured_[i]);
       const PairCommand<Scalar> cmd = pair_[i].step(lam, offset(iv, i));
-      const Scalar psi_l = measured_[leader_](kPsi);
       p.stamp = t;
       if (k > 0) {  // p_ref(k) = p_ref(k-1) + h v_ref(k-1)
         p.position += h_ * p.velocity;

@@ -178,13 +178,17 @@ FormationSummary<Scalar> summarize(const FormationScenario<Scalar>& sc, const Fo
 }
 
 /// One run of either simulation with its whole record (simulate_tracking, simulate_formation).
+/// `threads`: the threads that share one run's vehicles (a formation's; one vehicle has nothing to share), as
+/// batch_threads (0: all hardware threads; at most one per vehicle).
 template <typename Scalar>
-TrackingRecord<Scalar> simulate(const TrackingScenario<Scalar>& sc, const std::atomic<bool>* stop = nullptr) {
+TrackingRecord<Scalar> simulate(const TrackingScenario<Scalar>& sc, const std::atomic<bool>* stop = nullptr,
+                                unsigned /*threads*/ = 1) {
   return simulate_tracking(sc, stop);
 }
 template <typename Scalar>
-FormationRecord<Scalar> simulate(const FormationScenario<Scalar>& sc, const std::atomic<bool>* stop = nullptr) {
-  return simulate_formation(sc, stop);
+FormationRecord<Scalar> simulate(const FormationScenario<Scalar>& sc, const std::atomic<bool>* stop = nullptr,
+                                 unsigned threads = 1) {
+  return simulate_formation(sc, stop, batch_threads(threads, sc.vehicles.size()));
 }
 
 namespace detail {

@@ -15,6 +15,7 @@
 #include <cmath>
 #include <limits>
 #include <tuple>
+#include <unordered_map>
 #include <utility>
 #include <vector>
 
@@ -138,6 +139,11 @@ FormationMetrics<Scalar> formation_metrics(const FormationRecord<Scalar>& rec, c
   const int first_leader = rec.leader(0) + 1;
   const Scalar* t_begin = rec.t.data();
   const Scalar* t_end = t_begin + n;
+  // Row by row (the record is row-major: one pass over memory), a channel accumulator per vehicle; the pair
+  // of (leader, follower) found through an index, so the whole is O(rows x vehicles).
+  std::vector<detail::AxisAccumulator<Scalar>> acc(static_cast<std::size_t>(4 * nv));
+  std::vector<int> lead(static_cast<std::size_t>(nv));
+  std::unordered_map<long long, std::size_t> pair_index;
   for (std::size_t j = 0; j + 1 < bounds.size(); ++j) {
     const Scalar t0 = bounds[j], t1 = bounds[j + 1];
     const bool last_interval = j + 2 == bounds.size();
@@ -145,32 +151,38 @@ FormationMetrics<Scalar> formation_metrics(const FormationRecord<Scalar>& rec, c
     const long stop = (last_interval ? std::upper_bound(t_begin, t_end, t1) : std::lower_bound(t_begin, t_end, t1)) -
                       t_begin;
     const long last_from = std::lower_bound(t_begin + start, t_begin + stop, t1 - M::kLast) - t_begin;
+    for (std::size_t a = 0; a < acc.size(); ++a) {
+      acc[a] = detail::AxisAccumulator<Scalar>{};
+      acc[a].coarse = M::kCoarse[a % 4];
+      acc[a].fine = M::kFine[a % 4];
+    }
+    std::fill(lead.begin(), lead.end(), -1);
+    for (long k = start; k < stop; ++k) {
+      const Scalar rel = rec.t(k) - t0;
+      const bool in_last = k >= last_from;
+      const auto lam = rec.lambda.row(k);
+      const auto ref = rec.lambda_ref.row(k);
+      for (long i = 0; i < nv; ++i) {
+        const long col = 4 * i;
+        if (!std::isfinite(lam(col))) continue;  // the leader, or a failed vehicle
+        if (lead[std::size_t(i)] < 0) lead[std::size_t(i)] = rec.leader(k) + 1;
+        for (int c = 0; c < 4; ++c) acc[std::size_t(col + c)].add((lam(col + c) - ref(col + c)) * scale[c], rel, in_last);
+      }
+    }
     for (long i = 0; i < nv; ++i) {
-      const long col = 4 * i;
-      detail::AxisAccumulator<Scalar> acc[4];
-      for (int c = 0; c < 4; ++c) {
-        acc[c].coarse = M::kCoarse[c];
-        acc[c].fine = M::kFine[c];
-      }
-      int lead = -1;
-      for (long k = start; k < stop; ++k) {
-        if (!std::isfinite(rec.lambda(k, col))) continue;  // the leader, or a failed vehicle
-        if (lead < 0) lead = rec.leader(k) + 1;
-        for (int c = 0; c < 4; ++c)
-          acc[c].add((rec.lambda(k, col + c) - rec.lambda_ref(k, col + c)) * scale[c], rec.t(k) - t0, k >= last_from);
-      }
-      if (lead < 0) continue;
-      auto pair = std::find_if(out.pairs.begin(), out.pairs.end(),
-                               [&](const auto& p) { return p.leader == lead && p.follower == i + 1; });
-      if (pair == out.pairs.end()) {
-        out.pairs.push_back({lead, int(i) + 1, sc.vehicles[std::size_t(i)].delay, {}});
-        pair = out.pairs.end() - 1;
+      const int l = lead[std::size_t(i)];
+      if (l < 0) continue;
+      const long long key = (long long)l * (nv + 1) + (i + 1);
+      auto found = pair_index.find(key);
+      if (found == pair_index.end()) {
+        found = pair_index.emplace(key, out.pairs.size()).first;
+        out.pairs.push_back({l, int(i) + 1, sc.vehicles[std::size_t(i)].delay, {}});
       }
       FormationIntervalMetrics<Scalar> iv;
       iv.t0 = t0;
       iv.t1 = t1;
-      for (int c = 0; c < 4; ++c) iv.axes[c] = acc[c].result();
-      pair->intervals.push_back(iv);
+      for (int c = 0; c < 4; ++c) iv.axes[c] = acc[std::size_t(4 * i + c)].result();
+      out.pairs[found->second].intervals.push_back(iv);
     }
   }
   std::stable_sort(out.pairs.begin(), out.pairs.end(), [&](const auto& a, const auto& b) {

@@ -18,6 +18,7 @@
 #include "quadform/comm/link.hpp"
 #include "quadform/comm/receiver.hpp"
 #include "quadform/control/tracking_controller.hpp"
+#include "quadform/detail/fork_join.hpp"
 #include "quadform/detail/math.hpp"
 #include "quadform/detail/seed.hpp"
 #include "quadform/detail/stop.hpp"
@@ -31,6 +32,7 @@
 #include "quadform/plant/sensors.hpp"
 #include "quadform/plant/truth.hpp"
 #include "quadform/plant/wind.hpp"
+#include "quadform/sim/separation.hpp"
 #include "quadform/sim/tracking_sim.hpp"
 #include "quadform/sim/vehicle.hpp"
 
@@ -87,8 +89,18 @@ struct EventParams {
 template <typename Scalar>
 struct FormationRecord;
 
-/// The most vehicles a formation may have (the closest-pair search of every step is quadratic in it).
-inline constexpr std::size_t kMaxVehicles = 100;
+/// The most vehicles a formation may have (every per-step computation is linear in it; the memory a run
+/// needs is checked against sim.record_budget_mb).
+inline constexpr std::size_t kMaxVehicles = 100000;
+
+/// [bytes] the state a formation run keeps per vehicle besides its record: the vehicle (plant, wind, sensors,
+/// controller, receiver), its link's buffer, its pair controller and the loop's per-vehicle arrays.
+template <typename Scalar>
+constexpr long formation_bytes_per_vehicle() {
+  return long(sizeof(Vehicle<Scalar>) + sizeof(Link<Scalar>) + sizeof(PairController<Scalar>) +
+              2 * sizeof(ReferencePacket<Scalar>) + 3 * sizeof(State12<Scalar>) + sizeof(TrackingSetpoint<Scalar>) +
+              sizeof(TrackingOutput<Scalar>) + 64);
+}
 
 template <typename Scalar>
 struct FormationScenario {
@@ -135,8 +147,15 @@ struct FormationScenario {
                   " (a leader and at least one follower)");
     if (c.ok()) {
       const long nv = static_cast<long>(vehicles.size());
-      c.nested("sim", sim.validate_record(double(FormationRecord<Scalar>::bytes_per_row(nv)),
-                                          std::to_string(nv) + " vehicles"));
+      const double state_mb = double(nv) * double(formation_bytes_per_vehicle<Scalar>()) / 1e6;
+      c.require(!(state_mb > double(sim.record_budget_mb)), "vehicles",
+                "has " + std::to_string(nv) + " entries: their run state needs " + detail::num(state_mb) + " MB (" +
+                    std::to_string(formation_bytes_per_vehicle<Scalar>()) +
+                    " bytes each), above the budget sim.record_budget_mb = " +
+                    detail::num(double(sim.record_budget_mb)) + ": fewer vehicles or a larger budget");
+      if (c.ok())
+        c.nested("sim", sim.validate_record(double(FormationRecord<Scalar>::bytes_per_row(nv)),
+                                            std::to_string(nv) + " vehicles"));
     }
     for (std::size_t i = 0; i < vehicles.size() && c.ok(); ++i) {
       c.nested(("vehicles[" + std::to_string(i) + "]").c_str(), vehicles[i].validate(h, link.jitter_max));
@@ -212,12 +231,14 @@ struct FormationRecord {
 };
 
 /// The closed loop of Simulation 2 (docs/algorithm.md sections 5 and 6), set up once: vehicles, links, the
-/// ground station. Requires `sc.validate()` to pass. The constructor allocates; `run()` does not (the record
+/// ground station. Requires `sc.validate()` to pass. The constructor allocates (and starts `threads` - 1
+/// worker threads: the vehicles of each step are split between them, the ground station's measurement and
+/// leader in between; the results do not depend on the thread count); `run()` does not allocate (the record
 /// must have been allocated for at least `rows_needed()` rows of `vehicles()` vehicles: `fit()`).
 template <typename Scalar>
 class FormationSimulation {
  public:
-  explicit FormationSimulation(const FormationScenario<Scalar>& sc)
+  explicit FormationSimulation(const FormationScenario<Scalar>& sc, unsigned threads = 1)
       : sc_(sc),
         nv_(sc.vehicles.size()),
         vehicle_(nv_),
@@ -225,7 +246,9 @@ class FormationSimulation {
         initial_(nv_),
         reported_(nv_),
         setpoint_(nv_),
-        output_(nv_) {
+        output_(nv_),
+        team_(std::max(1u, std::min<unsigned>(threads, static_cast<unsigned>(nv_)))),
+        tally_(team_.size()) {
     const auto seed = static_cast<std::uint64_t>(sc.sim.seed);
     const Scalar h = sc.sim.control_period;
     const VehicleWorld<Scalar> world = sc.world();
@@ -240,12 +263,14 @@ class FormationSimulation {
       initial_[i](kPsi) = deg_to_rad(v.psi_deg);
     }
     station_.configure(sc.formation, sc.leader, sc.schedule, sc.noise, delays, h, detail::derive_seed(seed, 0));
+    closest_.configure(nv_);
   }
 
   using Record = FormationRecord<Scalar>;
 
   long rows_needed() const { return sc_.sim.record_rows(); }
   long vehicles() const { return static_cast<long>(nv_); }
+  unsigned threads() const { return team_.size(); }
 
   /// Allocates `rec` for this run unless it already holds at least `rows_needed()` rows of `vehicles()`
   /// vehicles (a reused buffer).
@@ -253,54 +278,91 @@ class FormationSimulation {
     if (rec.t.size() < rows_needed() || rec.vehicles != vehicles()) rec.resize(rows_needed(), vehicles());
   }
 
-  /// One step at t_k: the vehicles sense; a failure due is handled; the ground station steps and sends; each
-  /// vehicle hears its link and its controller steps; the row is recorded (every sim.record_every-th step,
-  /// the last and a diverged one); every true plant flies on. `stop`: as TrackingSimulation::run.
+  /// One step at t_k: a failure due is handled; the ground station measures the vehicles' reports and steps;
+  /// each vehicle hears its link and its controller steps; the row is recorded (every sim.record_every-th
+  /// step, the last and a diverged one); every true plant flies on and senses for the next step. `stop`: as
+  /// TrackingSimulation::run.
   void run(FormationRecord<Scalar>& rec, const std::atomic<bool>* stop = nullptr) noexcept {
     reset();
-    const Scalar h = sc_.sim.control_period;
     const long n_steps = sc_.sim.steps();
     rec.diverged = false;
     rec.cancelled = false;
     rec.failed_leader = rec.new_leader = -1;
     rec.gate_rejections = rec.gate_reinits = 0;
     long r = 0;  // the record's row
-    for (long k = 0; k <= n_steps; ++k) {
+    Scalar t = 0;
+    long k = 0;
+    std::size_t iv = 0;
+    bool recording = false;
+    // The vehicles' part of a step, on the team: pair controllers, links, controllers, the row's vehicle part.
+    auto control = [&](unsigned c, std::size_t b, std::size_t e) noexcept {
+      Tally& tally = tally_[c];
+      tally = Tally{};
+      for (std::size_t i = b; i < e; ++i) {
+        station_.step_followers(k, iv, t, i, i + 1);
+        if (!station_.failed(i) && !sc_.events.in_outage(i, t)) link_[i].send(station_.packet(i), k);
+        tally.diverged = control_vehicle(tally, i, k, t) || tally.diverged;
+        if (recording) record_vehicle(rec, r, iv, i);
+      }
+    };
+    auto record_all = [&](unsigned, std::size_t b, std::size_t e) noexcept {
+      for (std::size_t i = b; i < e; ++i) record_vehicle(rec, r, iv, i);
+    };
+    auto fly = [&](unsigned, std::size_t b, std::size_t e) noexcept {
+      for (std::size_t i = b; i < e; ++i) {
+        vehicle_[i].fly(output_[i].rotor_speed, t, sc_.sim.control_period, sc_.sim.plant_substeps);
+        reported_[i] = vehicle_[i].sense();
+      }
+    };
+    auto sense = [&](unsigned, std::size_t b, std::size_t e) noexcept {
+      for (std::size_t i = b; i < e; ++i) reported_[i] = vehicle_[i].sense();
+    };
+    team_.run(nv_, sense);
+    for (k = 0; k <= n_steps; ++k) {
       if (detail::stop_requested(stop, k)) {
         rec.cancelled = true;
         break;
       }
-      const Scalar t = Scalar(k) * h;
-      const std::size_t iv = interval_at(sc_.schedule, t);
-      for (std::size_t i = 0; i < nv_; ++i) reported_[i] = vehicle_[i].sense();
+      t = Scalar(k) * sc_.sim.control_period;
+      iv = interval_at(sc_.schedule, t);
       if (rec.failed_leader < 0 && t + kEventTimeTolerance<Scalar> >= sc_.events.leader_failure_at) {
         fail_leader(rec, iv, t);
       }
-      station_.step(k, iv, t, reported_);
-      for (std::size_t i = 0; i < nv_; ++i) {
-        if (!station_.failed(i) && !sc_.events.in_outage(i, t)) link_[i].send(station_.packet(i), k);
+      station_.begin_step(t, reported_);
+      recording = sc_.sim.records(k);
+      team_.run(nv_, control);
+      bool diverged = false;
+      for (const Tally& c : tally_) {
+        rec.gate_rejections += c.rejections;
+        rec.gate_reinits += c.reinits;
+        diverged = diverged || c.diverged;
       }
-      const bool diverged = control(rec, k, t);
-      if (diverged || sc_.sim.records(k)) record(rec, r++, iv, t);
+      if (diverged && !recording) team_.run(nv_, record_all);
+      if (diverged || recording) record_row(rec, r++, t);
       if (diverged) {
         rec.diverged = true;
         rec.diverged_at = t;
         break;
       }
-      if (k < n_steps) {
-        for (std::size_t i = 0; i < nv_; ++i) vehicle_[i].fly(output_[i].rotor_speed, t, h, sc_.sim.plant_substeps);
-      }
+      if (k < n_steps) team_.run(nv_, fly);
     }
     rec.rows = r;
   }
 
  private:
+  /// What one chunk of vehicles counts in a step (summed in chunk order: the same for any thread count).
+  struct Tally {
+    long rejections{0}, reinits{0};
+    bool diverged{false};
+  };
+
   void reset() noexcept {
     for (std::size_t i = 0; i < nv_; ++i) {
       vehicle_[i].reset(initial_[i], sc_.link.failsafe_timeout);
       link_[i].reset();
     }
     station_.reset(initial_);
+    closest_.reset();
   }
 
   /// The leader holds where it measures itself; the ground station picks the new leader and remaps.
@@ -313,63 +375,56 @@ class FormationSimulation {
     if (chosen >= 0) rec.new_leader = chosen;
   }
 
-  /// Each vehicle hears its link and tracks its reference on its measurement. True if any vehicle diverged
-  /// (its true state against the reference it tracks).
-  bool control(FormationRecord<Scalar>& rec, long k, Scalar t) noexcept {
-    bool diverged = false;
-    for (std::size_t i = 0; i < nv_; ++i) {
-      Vehicle<Scalar>& v = vehicle_[i];
-      v.receiver().hear(link_[i], k, t, reported_[i]);
-      setpoint_[i] = v.receiver().setpoint(t);
-      output_[i] = v.control(setpoint_[i]);
-      rec.gate_rejections += output_[i].rejected != 0 ? 1 : 0;
-      rec.gate_reinits += output_[i].reinitialised ? 1 : 0;
-      diverged = diverged || is_diverged(v.state(), setpoint_[i].position);
-    }
-    return diverged;
+  /// Vehicle i hears its link and tracks its reference on its measurement. True if it diverged (its true
+  /// state against the reference it tracks).
+  bool control_vehicle(Tally& tally, std::size_t i, long k, Scalar t) noexcept {
+    Vehicle<Scalar>& v = vehicle_[i];
+    v.receiver().hear(link_[i], k, t, reported_[i]);
+    setpoint_[i] = v.receiver().setpoint(t);
+    output_[i] = v.control(setpoint_[i]);
+    tally.rejections += output_[i].rejected != 0 ? 1 : 0;
+    tally.reinits += output_[i].reinitialised ? 1 : 0;
+    return is_diverged(v.state(), setpoint_[i].position);
   }
 
-  /// Row `k` of the record: every vehicle's state, measurement, reference and command of this step.
-  void record(FormationRecord<Scalar>& rec, long k, std::size_t iv, Scalar t) noexcept {
+  /// Vehicle i's part of row `row`: its state, measurement, reference and command of this step.
+  void record_vehicle(FormationRecord<Scalar>& rec, long row, std::size_t iv, std::size_t i) noexcept {
     const Scalar nan = std::numeric_limits<Scalar>::quiet_NaN();
     const std::size_t leader = station_.leader();
-    for (std::size_t i = 0; i < nv_; ++i) {
-      const Vehicle<Scalar>& v = vehicle_[i];
-      const TrackingSetpoint<Scalar>& sp = setpoint_[i];
-      const TrackingOutput<Scalar>& out = output_[i];
-      const State12<Scalar>& s = v.state();
-      const long c12 = static_cast<long>(12 * i), c4 = static_cast<long>(4 * i);
-      rec.state.row(k).segment(c12, 12) = s.transpose();
-      rec.measured.row(k).segment(c12, 12) = reported_[i].transpose();
-      auto ref = rec.reference.row(k).segment(c12, 12);
-      ref.setZero();
-      ref.segment(kX, 3) = sp.position.transpose();
-      ref.segment(kU, 3) = sp.velocity.transpose();
-      ref(kPhi) = out.attitude_ref(0);
-      ref(kTheta) = out.attitude_ref(1);
-      ref(kPsi) = sp.yaw;
-      ref(kR) = sp.yaw_rate;
-      rec.control.row(k).segment(c4, 4) = out.wrench.transpose();
-      rec.rotor_speed.row(k).segment(c4, 4) = out.rotor_speed.transpose();
-      if (station_.failed(i) || i == leader) {
-        rec.lambda.row(k).segment(c4, 4).setConstant(nan);
-        rec.lambda_ref.row(k).segment(c4, 4).setConstant(nan);
-      } else {
-        rec.lambda.row(k).segment(c4, 4) = relative_state(vehicle_[leader].state(), s).transpose();
-        rec.lambda_ref.row(k).segment(c4, 4) = station_.offset(iv, i).transpose();
-      }
-      rec.failsafe(k, static_cast<long>(i)) = v.receiver().holding() ? 1 : 0;
+    const Vehicle<Scalar>& v = vehicle_[i];
+    const TrackingSetpoint<Scalar>& sp = setpoint_[i];
+    const TrackingOutput<Scalar>& out = output_[i];
+    const State12<Scalar>& s = v.state();
+    const long c12 = static_cast<long>(12 * i), c4 = static_cast<long>(4 * i);
+    rec.state.row(row).segment(c12, 12) = s.transpose();
+    rec.measured.row(row).segment(c12, 12) = reported_[i].transpose();
+    auto ref = rec.reference.row(row).segment(c12, 12);
+    ref.setZero();
+    ref.segment(kX, 3) = sp.position.transpose();
+    ref.segment(kU, 3) = sp.velocity.transpose();
+    ref(kPhi) = out.attitude_ref(0);
+    ref(kTheta) = out.attitude_ref(1);
+    ref(kPsi) = sp.yaw;
+    ref(kR) = sp.yaw_rate;
+    rec.control.row(row).segment(c4, 4) = out.wrench.transpose();
+    rec.rotor_speed.row(row).segment(c4, 4) = out.rotor_speed.transpose();
+    if (station_.failed(i) || i == leader) {
+      rec.lambda.row(row).segment(c4, 4).setConstant(nan);
+      rec.lambda_ref.row(row).segment(c4, 4).setConstant(nan);
+    } else {
+      rec.lambda.row(row).segment(c4, 4) = relative_state(vehicle_[leader].state(), s).transpose();
+      rec.lambda_ref.row(row).segment(c4, 4) = station_.offset(iv, i).transpose();
     }
-    Scalar closest = std::numeric_limits<Scalar>::infinity();
-    for (std::size_t i = 0; i < nv_; ++i) {
-      for (std::size_t j = i + 1; j < nv_; ++j) {
-        closest = std::min(closest, (vehicle_[i].state().template head<3>() -
-                                     vehicle_[j].state().template head<3>()).squaredNorm());
-      }
-    }
-    rec.separation(k) = std::sqrt(closest);
-    rec.t(k) = t;
-    rec.leader(k) = static_cast<int>(leader);
+    rec.failsafe(row, static_cast<long>(i)) = v.receiver().holding() ? 1 : 0;
+  }
+
+  /// The row's own columns once every vehicle's part is in: t, the leader, the separation (expected O(N)).
+  void record_row(FormationRecord<Scalar>& rec, long row, Scalar t) noexcept {
+    const auto positions = rec.state.row(row);
+    rec.separation(row) = closest_.min_distance(
+        nv_, [&](std::size_t i) { return positions.segment(static_cast<long>(12 * i), 3).transpose(); });
+    rec.t(row) = t;
+    rec.leader(row) = static_cast<int>(station_.leader());
   }
 
   FormationScenario<Scalar> sc_;
@@ -381,13 +436,17 @@ class FormationSimulation {
   std::vector<State12<Scalar>> reported_;  // each vehicle's measurement of this step
   std::vector<TrackingSetpoint<Scalar>> setpoint_;  // what each vehicle tracks at this step
   std::vector<TrackingOutput<Scalar>> output_;      // each controller's output of this step
+  detail::ForkJoin team_;
+  std::vector<Tally> tally_;  // one per chunk of the team
+  ClosestPair<Scalar> closest_;
 };
 
 /// Runs Simulation 2 (requires `sc.validate()` to pass) and returns its whole record.
+/// `threads`: as FormationSimulation (the record is the same for any count).
 template <typename Scalar>
 FormationRecord<Scalar> simulate_formation(const FormationScenario<Scalar>& sc,
-                                           const std::atomic<bool>* stop = nullptr) {
-  return detail::run_whole<FormationSimulation<Scalar>>(sc, stop);
+                                           const std::atomic<bool>* stop = nullptr, unsigned threads = 1) {
+  return detail::run_whole<FormationSimulation<Scalar>>(sc, stop, threads);
 }
 
 }  // namespace quadform

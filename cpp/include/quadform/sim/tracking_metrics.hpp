@@ -7,7 +7,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
+#include <vector>
 
 #include "quadform/detail/math.hpp"
 #include "quadform/sim/tracking_sim.hpp"
@@ -45,20 +47,17 @@ template <typename Scalar, typename Rows>
 Scalar first_ground_violation(const Eigen::Matrix<Scalar, Eigen::Dynamic, 1>& t, const Rows& state, long rows,
                               long vehicles) {
   const Scalar margin = Scalar(0.05);
-  Scalar first = std::numeric_limits<Scalar>::quiet_NaN();
-  for (long i = 0; i < vehicles; ++i) {
-    const long col = 12 * i + kZ;
-    bool airborne = false;
-    for (long k = 0; k < rows; ++k) {
-      const Scalar z = state(k, col);
-      if ((airborne && z < Scalar(0)) || z < -margin) {
-        if (!(t(k) >= first)) first = t(k);
-        break;
-      }
-      if (z > margin) airborne = true;
+  // Row by row (the record is row-major), an airborne flag per vehicle: the first row with a violation is
+  // the first violation (rows are in time order).
+  std::vector<std::int8_t> airborne(static_cast<std::size_t>(vehicles), 0);
+  for (long k = 0; k < rows; ++k) {
+    for (long i = 0; i < vehicles; ++i) {
+      const Scalar z = state(k, 12 * i + kZ);
+      if ((airborne[std::size_t(i)] && z < Scalar(0)) || z < -margin) return t(k);
+      if (z > margin) airborne[std::size_t(i)] = 1;
     }
   }
-  return first;
+  return std::numeric_limits<Scalar>::quiet_NaN();
 }
 }  // namespace detail
 

@@ -286,10 +286,11 @@ class TrackingSimulation {
 
 namespace detail {
 /// One whole run of a closed loop (TrackingSimulation, FormationSimulation): allocates the record, runs the
-/// loop (which allocates nothing; `stop` as in run()), trims a run that ended early.
-template <typename Simulation, typename Scenario>
-typename Simulation::Record run_whole(const Scenario& sc, const std::atomic<bool>* stop = nullptr) {
-  Simulation sim(sc);
+/// loop (which allocates nothing; `stop` as in run()), trims a run that ended early. `args` go to the
+/// loop's constructor after the scenario.
+template <typename Simulation, typename Scenario, typename... Args>
+typename Simulation::Record run_whole(const Scenario& sc, const std::atomic<bool>* stop, Args... args) {
+  Simulation sim(sc, args...);
   typename Simulation::Record rec;
   sim.fit(rec);
   sim.run(rec, stop);

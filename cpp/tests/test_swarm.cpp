@@ -1,0 +1,190 @@
+// Swarm scale (issue 13): the expected-O(N) closest-pair search against the quadratic one, the fork-join
+// team, one run on several threads bitwise equal to one thread, and the bounds on the vehicle count.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cmath>
+#include <limits>
+#include <random>
+#include <vector>
+
+#include "quadform/detail/fork_join.hpp"
+#include "quadform/sim/batch.hpp"
+#include "quadform/sim/formation_metrics.hpp"
+#include "quadform/sim/separation.hpp"
+#include "quadform/sim/swarm.hpp"
+
+namespace qf = quadform;
+
+namespace {
+using Points = std::vector<qf::Vector3<double>>;
+
+double grid_answer(qf::ClosestPair<double>& cp, const Points& p) {
+  return cp.min_distance(p.size(), [&](std::size_t i) { return p[i]; });
+}
+double quadratic_answer(const Points& p) {
+  return qf::ClosestPair<double>::brute_force(p.size(), [&](std::size_t i) { return p[i]; });
+}
+}  // namespace
+
+TEST(ClosestPair, EqualsTheQuadraticSearchOnHostileLayouts) {
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  qf::ClosestPair<double> cp;
+  cp.configure(3000);
+  const double nan = std::numeric_limits<double>::quiet_NaN(), inf = std::numeric_limits<double>::infinity();
+  for (int trial = 0; trial < 60; ++trial) {
+    const std::size_t n = 33 + std::size_t(trial) * 47 % 2900;
+    Points p(n);
+    const int layout = trial % 6;
+    for (std::size_t i = 0; i < n; ++i) {
+      switch (layout) {
+        case 0: p[i] = 100.0 * qf::Vector3<double>(u(rng), u(rng), u(rng)); break;            // a cube
+        case 1: p[i] = {4.0 * double(i % 50) + 0.01 * u(rng), 4.0 * double(i / 50), 0.0}; break;  // a plane grid
+        case 2: p[i] = {1e4 * u(rng), 0.0, 0.0}; break;                                       // a line
+        case 3: p[i] = (i < n / 2 ? 1e-6 : 1e3) * qf::Vector3<double>(u(rng), u(rng), u(rng)); break;  // clusters
+        case 4: p[i] = 5.0 * qf::Vector3<double>(u(rng), u(rng), u(rng)) + qf::Vector3<double>(1e6, -2e6, 3e5); break;
+        default: p[i] = qf::Vector3<double>(double(i % 7), 0.0, 0.0); break;  // duplicates: the answer is 0
+      }
+    }
+    if (trial % 4 == 1) {  // some points not finite: ignored by both searches
+      p[0] = {nan, 0.0, 0.0};
+      p[n / 3] = {inf, 1.0, 2.0};
+    }
+    const double expected = quadratic_answer(p);
+    EXPECT_EQ(grid_answer(cp, p), expected) << "trial " << trial << ", layout " << layout << ", n " << n;
+    // Again from the answer just given (the hint), and after the points spread out or close in tenfold.
+    EXPECT_EQ(grid_answer(cp, p), expected) << "trial " << trial << " (hinted)";
+    for (double scale : {10.0, 0.1}) {
+      Points q = p;
+      for (auto& x : q) x *= scale;
+      EXPECT_EQ(grid_answer(cp, q), quadratic_answer(q)) << "trial " << trial << ", scaled by " << scale;
+      cp.reset();
+    }
+  }
+}
+
+TEST(ClosestPair, FewerThanTwoFinitePointsIsInfinite) {
+  qf::ClosestPair<double> cp;
+  cp.configure(100);
+  Points p(40, qf::Vector3<double>::Constant(std::numeric_limits<double>::quiet_NaN()));
+  EXPECT_TRUE(std::isinf(grid_answer(cp, p)));
+  p[3] = qf::Vector3<double>(1.0, 2.0, 3.0);
+  EXPECT_TRUE(std::isinf(grid_answer(cp, p)));
+  p[9] = qf::Vector3<double>(1.0, 2.0, 5.0);
+  EXPECT_EQ(grid_answer(cp, p), 2.0);
+}
+
+TEST(ForkJoin, EveryIndexOnceOnAnyTeam) {
+  for (unsigned threads : {1u, 2u, 3u, 5u}) {
+    qf::detail::ForkJoin team(threads);
+    for (std::size_t n : {std::size_t(0), std::size_t(1), std::size_t(2), std::size_t(7), std::size_t(1000)}) {
+      for (int rep = 0; rep < 200; ++rep) {
+        std::vector<int> hits(n, 0);
+        std::atomic<unsigned> chunks{0};
+        auto fn = [&](unsigned c, std::size_t b, std::size_t e) noexcept {
+          EXPECT_EQ(b, qf::detail::ForkJoin::chunk_begin(n, c, team.size()));
+          for (std::size_t i = b; i < e; ++i) ++hits[i];
+          chunks.fetch_add(1);
+        };
+        team.run(n, fn);
+        for (std::size_t i = 0; i < n; ++i) ASSERT_EQ(hits[i], 1) << "index " << i << ", threads " << threads;
+        EXPECT_EQ(chunks.load(), n < 2 ? 1u : team.size());
+      }
+    }
+  }
+}
+
+namespace {
+/// A formation with everything that draws random numbers or branches per vehicle: ground-station noise,
+/// lossy jittery links, an outage, a leader failure, the truth world with wind and sensors.
+qf::FormationScenario<double> busy_formation(std::size_t followers) {
+  qf::FormationScenario<double> base;
+  base.control.tilt_max_deg = 20;
+  base.formation.beta_1.setConstant(30.0);
+  base.formation.k.setConstant(0.7);
+  base.formation.reference_leash = 1.0;
+  auto sc = qf::grid_formation(base, followers, 3.0);
+  sc.sim.duration = 4.0;
+  sc.sim.seed = 11;
+  sc.noise.position_std = 0.005;
+  sc.link.loss_probability = 0.2;
+  sc.link.jitter_max = 0.03;
+  sc.events.leader_failure_at = 2.0;
+  sc.events.link_outages = {{3.0, 0.5, 1.5}};
+  sc.truth.spread = 0.1;
+  sc.truth.motor_time_constant = 0.02;
+  sc.truth.drag = qf::Vector3<double>::Constant(0.1);
+  sc.wind.model = "dryden";
+  sc.wind.mean = qf::Vector3<double>(2.0, 0.0, 0.0);
+  sc.wind.turbulence = 0.5;
+  sc.sensors.position_std = 0.002;
+  return sc;
+}
+}  // namespace
+
+TEST(Swarm, OneRunOnSeveralThreadsIsBitwiseOneThread) {
+  const auto sc = busy_formation(40);
+  ASSERT_FALSE(sc.validate()) << sc.validate()->what();
+  const auto one = qf::simulate_formation(sc, nullptr, 1);
+  ASSERT_GT(one.rows, 100);
+  EXPECT_GE(one.failed_leader, 0);
+  for (unsigned threads : {2u, 3u, 8u}) {
+    const auto many = qf::simulate_formation(sc, nullptr, threads);
+    ASSERT_EQ(many.rows, one.rows) << threads;
+    const auto same = [](const auto& a, const auto& b) {  // NaN where NaN, every other value bitwise equal
+      return ((a.array() == b.array()) || (a.array() != a.array() && b.array() != b.array())).all();
+    };
+    EXPECT_TRUE(same(many.state, one.state)) << threads;
+    EXPECT_TRUE(same(many.measured, one.measured)) << threads;
+    EXPECT_TRUE(same(many.reference, one.reference)) << threads;
+    EXPECT_TRUE(same(many.rotor_speed, one.rotor_speed)) << threads;
+    EXPECT_TRUE(same(many.lambda, one.lambda)) << threads;
+    EXPECT_TRUE(same(many.separation, one.separation)) << threads;
+    EXPECT_TRUE((many.failsafe.array() == one.failsafe.array()).all()) << threads;
+    EXPECT_EQ(many.gate_rejections, one.gate_rejections);
+    EXPECT_EQ(many.gate_reinits, one.gate_reinits);
+    EXPECT_EQ(many.new_leader, one.new_leader);
+  }
+}
+
+TEST(Swarm, TwoThousandVehiclesSeparationAndMetricsPerRow) {
+  auto sc = qf::grid_formation(busy_formation(1), 1999, 4.0);
+  sc.sim.duration = 1.0;
+  sc.sim.record_every = 10;
+  ASSERT_FALSE(sc.validate()) << sc.validate()->what();
+  const auto rec = qf::simulate_formation(sc, nullptr, 2);
+  ASSERT_EQ(rec.rows, 11);
+  for (long k = 0; k < rec.rows; ++k) {
+    const auto row = rec.state.row(k);
+    const double expected = qf::ClosestPair<double>::brute_force(
+        sc.vehicles.size(), [&](std::size_t i) { return row.segment(long(12 * i), 3).transpose(); });
+    EXPECT_EQ(rec.separation(k), expected) << "row " << k;
+  }
+  const auto m = qf::formation_metrics(rec, sc);
+  EXPECT_EQ(m.pairs.size(), 1999u);
+  for (std::size_t j = 0; j < m.pairs.size(); ++j) {  // ordered by follower, each with its own delay
+    EXPECT_EQ(m.pairs[j].follower, int(j) + 2);
+    EXPECT_EQ(m.pairs[j].tau, sc.vehicles[j + 1].delay);
+    ASSERT_EQ(m.pairs[j].intervals.size(), 1u);
+  }
+}
+
+TEST(Swarm, TheVehicleCountAndItsMemoryAreBounded) {
+  qf::FormationScenario<double> base;
+  auto sc = qf::grid_formation(base, 60000);
+  sc.sim.duration = 0.1;
+  auto v = sc.validate();  // 60,001 vehicles' run state is above the default 2048 MB
+  ASSERT_TRUE(v);
+  EXPECT_EQ(v->field, "vehicles");
+  EXPECT_NE(v->message.find("run state needs"), std::string::npos) << v->message;
+  EXPECT_NE(v->message.find("sim.record_budget_mb = 2048"), std::string::npos) << v->message;
+  sc.sim.record_budget_mb = 1e4;
+  v = sc.validate();
+  EXPECT_FALSE(v) << v->what();
+  sc.sim.duration = 10.0;  // 1001 rows of 60,001 vehicles: 25 GB of record
+  v = sc.validate();
+  ASSERT_TRUE(v);
+  EXPECT_EQ(v->field, "sim.duration");
+  EXPECT_NE(v->message.find("60001 vehicles"), std::string::npos) << v->message;
+}
