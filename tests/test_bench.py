@@ -42,13 +42,13 @@ def test_quick_run_writes_the_expected_json(tmp_path, capsys):
     else:
         assert "rotorpy" in rp["note"]
 
-    for section in ("batch", "batch_formation", "batch_10000"):
+    for section in ("batch", "batch_arrays", "batch_formation", "batch_10000"):
         b = r[section]
         assert isinstance(b["available"], bool) and _positive(b["runs"])
         if not b["available"]:
             assert b["note"]
     assert r["batch_10000"]["available"] is False  # skipped in the quick mode
-    for section in ("batch", "batch_formation"):
+    for section in ("batch", "batch_arrays", "batch_formation"):
         if r[section]["available"]:
             for key in ("threads_1_s", "threads_2_s", "runs_per_s_1", "runs_per_s_2", "speedup_2_vs_1"):
                 assert _positive(r[section][key]), (section, key)

@@ -48,6 +48,7 @@ TARGETS = {
     "sim2_vs_reference": 300.0,
     "step_vs_rotorpy": 300.0,
     "batch_speedup": 1.7,
+    "batch_arrays_speedup": 1.8,      # issue 13: run_batch with its default keep_arrays=True
     "batch_10000_s": 30.0,
     "formation_100_s": 1.0,
     "step_vs_rotorpy_truth": 1000.0,   # issue 13: RotorPy (motors, drag) / quadform's truth world
@@ -303,36 +304,36 @@ def _batch_overrides(n: int, kind: str = "tracking") -> list[dict]:
     return [{"vehicles.1.delay": round(0.10 + 0.10 * i / max(n - 1, 1), 2)} for i in range(n)]
 
 
-def _run_batch(n: int, threads: int | None, kind: str = "tracking") -> float:
+def _run_batch(n: int, threads: int | None, kind: str = "tracking", keep_arrays: bool = False) -> float:
     import quadform
 
     overrides = _batch_overrides(n, kind)
     t0 = time.perf_counter()
     results = quadform.run_batch(kind=kind, preset="paper" if kind == "tracking" else "tuned", overrides=overrides,
-                                 threads=threads, keep_arrays=False)
+                                 threads=threads, keep_arrays=keep_arrays)
     elapsed = time.perf_counter() - t0
     if len(results) != n:
         raise RuntimeError(f"run_batch returned {len(results)} results for {n} runs")
     return elapsed
 
 
-def bench_batch(n: int, quick: bool, kind: str = "tracking") -> dict:
+def bench_batch(n: int, quick: bool, kind: str = "tracking", keep_arrays: bool = False) -> dict:
     import quadform
 
     if not hasattr(quadform, "run_batch"):
         return {"available": False, "runs": n, "note": "run_batch not available"}
     repeats = 1 if quick else 3
     try:
-        _run_batch(min(n, 4), 1, kind)  # warm-up
-        t1 = statistics.median(_run_batch(n, 1, kind) for _ in range(repeats))
-        t2 = statistics.median(_run_batch(n, 2, kind) for _ in range(repeats))
+        _run_batch(min(n, 4), 1, kind, keep_arrays)  # warm-up
+        t1 = statistics.median(_run_batch(n, 1, kind, keep_arrays) for _ in range(repeats))
+        t2 = statistics.median(_run_batch(n, 2, kind, keep_arrays) for _ in range(repeats))
     except Exception as exc:  # the row says what failed; the benchmark goes on
         return {"available": False, "runs": n, "note": f"run_batch failed: {type(exc).__name__}: {exc}"}
     out = {
-        "available": True, "runs": n, "repeats": repeats, "threads_1_s": t1, "threads_2_s": t2,
-        "runs_per_s_1": n / t1, "runs_per_s_2": n / t2, "speedup_2_vs_1": t1 / t2,
+        "available": True, "runs": n, "repeats": repeats, "keep_arrays": keep_arrays, "threads_1_s": t1,
+        "threads_2_s": t2, "runs_per_s_1": n / t1, "runs_per_s_2": n / t2, "speedup_2_vs_1": t1 / t2,
     }
-    if kind != "tracking":
+    if kind != "tracking" or keep_arrays:
         return out
     try:
         out.update(_batch_breakdown(n))
@@ -425,8 +426,10 @@ for _ in range(repeats):
     r = quadform.run_formation("tuned", overrides=overrides, threads=threads, keep_arrays=False)
     dt = time.perf_counter() - t0
     best = dt if best is None else min(best, dt)
-print(json.dumps({"wall_s": best, "diverged": bool(r.diverged), "pairs": len(r.metrics["pairs"]),
-                  "peak_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0}))
+# VmHWM: this process's own peak (ru_maxrss keeps the parent's across exec on Linux).
+hwm = [line.split()[1] for line in open("/proc/self/status") if line.startswith("VmHWM:")]
+peak = float(hwm[0]) / 1024.0 if hwm else resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+print(json.dumps({"wall_s": best, "diverged": bool(r.diverged), "pairs": len(r.metrics["pairs"]), "peak_mb": peak}))
 """
 
 
@@ -498,6 +501,9 @@ def _targets(r: dict) -> list[dict]:
     b = r["batch"]
     add(f"run_batch {b['runs']} runs: 2 threads / 1 thread", b.get("speedup_2_vs_1"), TARGETS["batch_speedup"], False,
         "x")
+    ba = r["batch_arrays"]
+    add(f"run_batch {ba['runs']} runs with their arrays: 2 threads / 1 thread", ba.get("speedup_2_vs_1"),
+        TARGETS["batch_arrays_speedup"], False, "x")
     add("10,000 Simulation-1 runs through run_batch", r["batch_10000"].get("seconds"), TARGETS["batch_10000_s"], True,
         "s")
     f = r["formation_100"]
@@ -617,6 +623,14 @@ def markdown(r: dict) -> str:
                 "(no arrays) / results", " / ".join(_fmt_time(b[k]) for k in parts))
     else:
         row(f"run_batch, {b['runs']} Simulation-1 runs, 1 and 2 threads", b["note"], bname)
+    ba = r["batch_arrays"]
+    ba_name = f"run_batch {ba['runs']} runs with their arrays: 2 threads / 1 thread"
+    if ba.get("available"):
+        row(f"run_batch, {ba['runs']} Simulation-1 runs with their arrays (keep_arrays=True), 1 / 2 threads",
+            f"{_fmt_time(ba['threads_1_s'])} / {_fmt_time(ba['threads_2_s'])} ({_fmt_ratio(ba['speedup_2_vs_1'])})",
+            ba_name)
+    else:
+        row(f"run_batch, {ba['runs']} Simulation-1 runs with their arrays", ba["note"], ba_name)
     bf = r["batch_formation"]
     bf_name = f"run_batch, {bf['runs']} tuned Simulation-2 runs (keep_arrays=False), 1 / 2 threads"
     if bf.get("available"):
@@ -680,6 +694,7 @@ def main(argv: list[str] | None = None) -> int:
     r["simulation2"] = bench_simulation2(args.quick)
     r["per_vehicle_step"] = bench_step(args.quick, cpp_json)
     r["batch"] = bench_batch(n_batch, args.quick)
+    r["batch_arrays"] = bench_batch(n_batch, args.quick, keep_arrays=True)
     r["batch_formation"] = bench_batch(4 if args.quick else 40, args.quick, "formation")
     r["batch_10000"] = bench_batch_10000(args.quick)
     r["formation_100"] = bench_formation_100(args.quick)
