@@ -107,7 +107,21 @@ void bind_formation(py::module_& m) {
       .def_readwrite("k", &F::k)
       .def_readwrite("td_r", &F::td_r)
       .def_readwrite("td_h0", &F::td_h0)
-      .def_readwrite("predictor", &F::predictor)
+      .def_property(
+          "predictor", [](const F& p) { return p.predictor; },
+          [](F& p, const py::object& v) {  // true / false: the paper's switch of eq 10-12
+            if (py::isinstance<py::bool_>(v)) {
+              p.predictor = v.cast<bool>() ? "paper" : "none";
+            } else if (py::isinstance<py::str>(v)) {
+              p.predictor = v.cast<std::string>();
+            } else {
+              throw py::type_error("predictor: expected paper, none, smith, true or false");
+            }
+          },
+          "paper (eq 10-12; true) | none (false) | smith")
+      .def_readwrite("acceleration_feedforward", &F::acceleration_feedforward, "derivative | rate | none")
+      .def_readwrite("leader_feedforward", &F::leader_feedforward,
+                     "none | measured | reference: the leader's velocity and yaw rate (eq 7's f) fed forward")
       .def_readwrite("reference_leash", &F::reference_leash, "[m] anti-windup of the integrated reference; inf: off")
       .def("internal_loop_multiplier", &F::internal_loop_multiplier, py::arg("channel"), py::arg("h"),
            "1 - h beta_1 - h k delta^(alpha-1): the ESO closed with law (9); |.| >= 1 grows without bound.")
@@ -151,7 +165,8 @@ void bind_formation(py::module_& m) {
       .def_readwrite("radius", &L::radius)
       .def_readwrite("angular_rate", &L::angular_rate)
       .def_readwrite("waypoints", &L::waypoints, "[[t, x, y, z], ...]")
-      .def_readwrite("psi_deg", &L::psi_deg)
+      .def_readwrite("psi_deg", &L::psi_deg, "[deg] yaw (along_path: an offset to the heading)")
+      .def_readwrite("yaw", &L::yaw, "constant | along_path")
       .def(
           "sample",
           [](const L& l, double t) {

@@ -136,7 +136,8 @@ def test_simulation2_in_the_truth_world_agrees_with_the_reference(effect, nomina
     assert fast.metrics["collisions"] == slow["collisions"]
     assert fast.metrics["ground_violation_at"] == slow["ground_violation_at"]
     assert fast.diverged_at == slow["diverged_at"]
-    assert np.max(np.abs(fast.state - nominal_formation.state)) > 1e-4  # the effect is on
+    n = min(len(fast.t), len(nominal_formation.t))  # "all" diverges at 6.97 s (the tuned k = 0.8; 0.7 does not)
+    assert np.max(np.abs(fast.state[:n] - nominal_formation.state[:n])) > 1e-4  # the effect is on
 
 
 def test_simulation2_leader_failure_with_sensors_and_spread_agrees():

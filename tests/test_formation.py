@@ -25,7 +25,7 @@ def test_result_has_the_documented_arrays(tuned):
     assert np.all(np.isnan(tuned.lam[:, 0])) and np.all(np.isfinite(tuned.lam[:, 1:]))
     assert np.all(tuned.leader == 0)
     m = tuned.metrics
-    assert m["preset"] == "tuned" and m["predictor"] is True and m["diverged"] is False
+    assert m["preset"] == "tuned" and m["predictor"] == "smith" and m["diverged"] is False
     assert [(p["leader"], p["follower"], p["tau"]) for p in m["pairs"]] == [(1, 2, 0.15), (1, 3, 0.1)]
     iv = m["pairs"][0]["intervals"]
     assert [(i["t0"], i["t1"]) for i in iv] == [(0.0, 15.0), (15.0, 30.0), (30.0, 50.0)]
@@ -72,14 +72,15 @@ def _per_follower(result, key):
 SWAPPED = {"vehicles.1.delay": 0.10, "vehicles.2.delay": 0.15}  # the tuned preset's two delays exchanged
 
 
-@pytest.mark.parametrize("predictor", [True, False])
+@pytest.mark.parametrize("predictor", ["smith", "paper", "none"])
 def test_the_longer_delay_overshoots_more_with_the_geometry_held(predictor):
     # The two followers fly different manoeuvres (vehicle 2 from x = -3 m, vehicle 3 from +3 m, other
     # offsets), so comparing them confounds delay and geometry. Here each follower is compared with itself:
     # the tuned preset (vehicle 2 tau = 0.15 s, vehicle 3 tau = 0.10 s) against the same run with the two
-    # delays swapped. Measured (summed overshoot over 3 intervals x 3 axes, m): predictor on, vehicle 2
-    # 0.114 (0.15 s) vs 0.103 (0.10 s), vehicle 3 0.117 vs 0.101; predictor off, 0.170 vs 0.120 and 0.152 vs
-    # 0.119. In the preset as shipped vehicle 2 (the longer delay) also overshoots more than vehicle 3.
+    # delays swapped. Measured (summed overshoot over 3 intervals x 3 axes, m; 0.15 s vs 0.10 s): smith,
+    # vehicle 2 0.0485 vs 0.0385, vehicle 3 0.0485 vs 0.0385; paper 0.0514 vs 0.0275, 0.121 vs 0.0746; none
+    # 0.0558 vs 0.0392, 0.135 vs 0.123. Between the preset's two followers the order is the geometry's
+    # (paper and none: vehicle 3, the shorter delay, overshoots more).
     base = quadform.run_formation("tuned", predictor=predictor)
     swap = quadform.run_formation("tuned", predictor=predictor, overrides=SWAPPED)
     assert [p["tau"] for p in base.metrics["pairs"]] == [0.15, 0.10]
@@ -87,28 +88,27 @@ def test_the_longer_delay_overshoots_more_with_the_geometry_held(predictor):
     over_base, over_swap = _per_follower(base, "overshoot"), _per_follower(swap, "overshoot")
     assert sum(over_base[2]) > sum(over_swap[2]) * 1.05  # vehicle 2: tau 0.15 s (base) vs 0.10 s (swapped)
     assert sum(over_swap[3]) > sum(over_base[3]) * 1.05  # vehicle 3: tau 0.15 s (swapped) vs 0.10 s (base)
-    assert sum(over_base[2]) > sum(over_base[3])         # the preset itself: the follower with 0.15 s
 
 
-@pytest.mark.parametrize("predictor", [True, False])
-def test_the_longer_delay_settles_slower_only_without_the_predictor(predictor):
+@pytest.mark.parametrize("predictor", ["smith", "paper"])
+def test_the_shorter_delay_settles_faster_only_with_the_smith_predictor(predictor):
     # The paper's claim that the pair with the smaller delay settles faster, with the geometry held fixed
     # (the swap of the test above). A follower's total time to within 0.02 m over 3 intervals x 3 axes, its
-    # delay 0.10 s -> 0.15 s, measured: with the predictor it gets shorter (vehicle 2 48.06 s -> 46.14 s,
-    # vehicle 3 49.17 s -> 48.62 s; presumably the lead of eq 10-12's u = x1 + tau x2 grows with tau);
-    # without it, longer (vehicle 2 50.44 s -> 52.04 s, vehicle 3 49.64 s -> 50.38 s). The differences
-    # between the preset's two followers (which the earlier name of this test claimed and never compared)
-    # come from their manoeuvres, not their delays.
+    # delay 0.10 s -> 0.15 s, measured: smith, longer for both (vehicle 2 43.89 s -> 44.19 s, vehicle 3
+    # 41.85 s -> 42.48 s); paper, vehicle 2 shorter (39.14 s -> 36.51 s: the lead of eq 12's u = x1 + tau x2
+    # grows with tau) and vehicle 3 longer (38.24 s -> 39.95 s); none, vehicle 2 shorter (43.93 s -> 43.39 s)
+    # and vehicle 3 longer (41.76 s -> 42.58 s), so not asserted. The differences between the preset's two
+    # followers come from their manoeuvres, not their delays.
     base = quadform.run_formation("tuned", predictor=predictor)
     swap = quadform.run_formation("tuned", predictor=predictor, overrides=SWAPPED)
     fine_base, fine_swap = _per_follower(base, "t_within_fine"), _per_follower(swap, "t_within_fine")
     assert None not in fine_base[2] + fine_base[3] + fine_swap[2] + fine_swap[3]
     slower_2 = sum(fine_base[2]) - sum(fine_swap[2])  # vehicle 2: tau 0.15 s minus tau 0.10 s
     slower_3 = sum(fine_swap[3]) - sum(fine_base[3])  # vehicle 3: likewise
-    if predictor:
-        assert slower_2 < 0.0 and slower_3 < 0.0
+    if predictor == "smith":
+        assert slower_2 > 0.15 and slower_3 > 0.3
     else:
-        assert slower_2 > 0.3 and slower_3 > 0.3
+        assert slower_2 < -1.0 and slower_3 > 1.0
 
 
 def test_paper_preset_reports_its_divergence():
@@ -227,7 +227,7 @@ def test_formation_cli_json_and_out(tmp_path, capsys):
     assert cli.main(["formation", "--preset", "tuned", "--no-predictor", "--tau-scale", "2", "--json",
                      "--set", "sim.duration=20"]) == 0
     m = json.loads(capsys.readouterr().out)
-    assert m["predictor"] is False and m["pairs"][0]["tau"] == pytest.approx(0.3)
+    assert m["predictor"] == "none" and m["pairs"][0]["tau"] == pytest.approx(0.3)
     assert cli.main(["formation", "--preset", "tuned", "--leader-failure-at", "20", "--out", str(tmp_path)]) == 0
     names = {p.name for p in tmp_path.iterdir()}
     assert {"fig3_formation_errors_tuned.png", "fig4_formation_tuned.png", "formation_tuned.npz",

@@ -55,7 +55,11 @@ PIN_RUNS = {
         _scenario("tracking_tuned.toml", **{"sim.duration": 3.0, "initial.attitude_deg": [2.0, -3.0, 170.0],
                                             "reference.psi_deg": -170.0}), eso=True),
     "sim1_noeso": lambda: simulate_tracking(_scenario("tracking_tuned.toml", **{"sim.duration": 2.0}), eso=False),
-    "sim2": lambda: simulate_formation(_scenario("formation_tuned.toml", **{"sim.duration": 1.5})),
+    # Issue 11 changed the tuned preset's pair controller (acceleration_feedforward "rate", leader_feedforward
+    # "reference", predictor "smith", k = 0.8): the overrides put back the configuration this pin was made with.
+    "sim2": lambda: simulate_formation(_scenario("formation_tuned.toml", **{
+        "sim.duration": 1.5, "formation.acceleration_feedforward": "derivative",
+        "formation.leader_feedforward": "none", "formation.predictor": "paper", "formation.k": [0.7] * 4})),
 }
 PIN_ARRAYS = ("state", "control", "rotor_speed", "reference")
 

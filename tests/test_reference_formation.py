@@ -5,7 +5,10 @@ eq 9, TD eq 11, predictor eq 12), the link delay, the leader trajectories, the s
 selection and remapping, the feed-forward mode of the tracking controller, and whole Simulation-2
 runs (short ones, and one 50 s run of a converging tuned-like variant), and the link faults (loss
 model, jitter, outages with dead reckoning and the failsafe, the reference leash: one 30 s run with an
-outage and one 50 s run with loss and jitter, both on the tuned preset).
+outage and one 50 s run with loss and jitter, both on the tuned preset), and the three choices not in
+the paper (``formation.acceleration_feedforward``, ``formation.leader_feedforward`` with the turning frame's
+term of eq 13, ``leader.yaw``), and ``formation.predictor`` as a string ("paper" | "none" | "smith", the Smith
+predictor's store, prediction, ESO feed and ``g_then``).
 """
 
 import copy
@@ -17,16 +20,21 @@ import numpy as np
 import pytest
 
 from quadform.reference import (
+    GroundStation,
     Link,
     LossModel,
     check_formation_stability,
     controller_reset,
     controller_step,
     fal,
+    fhan,
     follower_input,
     formation_f,
     formation_f_as_printed,
+    formation_params,
     gilbert_elliott_probabilities,
+    leader_feedforward_state,
+    leader_feedforward_term,
     leader_reference,
     link_delay_steps,
     link_rng,
@@ -34,6 +42,8 @@ from quadform.reference import (
     pair_params,
     pair_reset,
     pair_step,
+    predictor_kind,
+    smith_prediction,
     relative_rate,
     relative_state,
     remap_offsets,
@@ -44,6 +54,8 @@ from quadform.reference import (
     to_earth_frame,
     to_leader_frame,
     tracking_params,
+    turning_frame_acceleration,
+    waypoint_headings,
     wrap_angle,
 )
 
@@ -597,6 +609,9 @@ def test_reference_leash_bounds_the_integrated_reference(tuned):
     reference runs ahead of them; the leash holds it to 1 m, without it it runs further."""
     sc = copy.deepcopy(tuned)
     sc["sim"]["duration"] = 1.5
+    # eq 12's predictor and k = 0.7, as when this was written (the Smith predictor's followers, at k = 0.8, do not
+    # run 1 m ahead of their reference within 1.5 s: 0.94 m)
+    sc["formation"].update(predictor="paper", k=[0.7] * 4)
     on = simulate_formation(sc)
     sc["formation"]["reference_leash"] = math.inf
     off = simulate_formation(sc)
@@ -713,3 +728,635 @@ def test_link_outage_rows_are_checked(tuned):
         sc["events"]["link_outages"] = bad
         with pytest.raises(ValueError):
             simulate_formation(sc)
+
+
+# ------------------------------------------------- choices not in the paper: u', g, the leader's yaw
+
+
+def test_new_fields_have_their_documented_defaults(paper):
+    fm = {key: value for key, value in paper["formation"].items()
+          if key not in ("acceleration_feedforward", "leader_feedforward")}
+    pp = pair_params(fm, 0.01)
+    assert pp["acceleration_feedforward"] == "derivative" and pp["leader_feedforward"] == "none"
+    for kind in ("derivative", "rate", "none"):
+        assert pair_params(dict(fm, acceleration_feedforward=kind), 0.01)["acceleration_feedforward"] == kind
+    for kind in ("none", "measured", "reference"):
+        assert pair_params(dict(fm, leader_feedforward=kind), 0.01)["leader_feedforward"] == kind
+    for bad in (True, False, "predicted"):  # a bool (the switch's earlier form) does not say which state
+        with pytest.raises(ValueError, match="leader_feedforward"):
+            pair_params(dict(fm, leader_feedforward=bad), 0.01)
+    with pytest.raises(ValueError, match="acceleration_feedforward"):
+        pair_params(dict(fm, acceleration_feedforward="derivate"), 0.01)
+    leader = {key: value for key, value in paper["leader"].items() if key != "yaw"}
+    circle = dict(leader, trajectory="circle", radius=5.0, angular_rate=0.4, psi_deg=30.0)
+    for t in (0.0, 3.7, 40.0):  # constant (the paper's) when absent, even on a circle
+        np.testing.assert_array_equal(leader_reference(circle, t)[9:12], [math.radians(30.0), 0.0, 0.0])
+        np.testing.assert_array_equal(leader_reference(circle, t), leader_reference(dict(circle, yaw="constant"), t))
+    with pytest.raises(ValueError, match="leader.yaw"):
+        leader_reference(dict(circle, yaw="along_track"), 0.0)
+
+
+@pytest.mark.parametrize("predictor", [True, False])
+def test_acceleration_feedforward_kinds(stable_pp, predictor):
+    """u' = x2 + tau a ("derivative", with the predictor; x2 without), x2 ("rate"), 0 ("none"); the kind
+    changes only what is sent as u', not u, U or the controller's memory."""
+    rng = np.random.default_rng(21)
+    tau, h = 0.15, stable_pp["h"]
+    kinds = {kind: dict(stable_pp, acceleration_feedforward=kind) for kind in ("derivative", "rate", "none")}
+    default = {key: value for key, value in stable_pp.items() if key != "acceleration_feedforward"}
+    for _ in range(20):
+        mem = {key: rng.normal(size=4) for key in ("s1", "s2", "x1", "x2")}
+        lam, ref = rng.normal(size=4), rng.normal(size=4)
+        steps = {kind: pair_step(mem, lam, ref, pp, tau, predictor=predictor) for kind, pp in kinds.items()}
+        new_d, out_d = steps["derivative"]
+        for kind in ("rate", "none"):
+            new, out = steps[kind]
+            for key in new_d:
+                np.testing.assert_array_equal(new[key], new_d[key])
+            for key in ("u", "U", "a"):
+                np.testing.assert_array_equal(out[key], out_d[key])
+        a = (new_d["x2"] - mem["x2"]) / h  # the TD's acceleration of this step
+        assert np.all(np.abs(a) > 0.0)     # so that the difference below is not trivially 0
+        np.testing.assert_array_equal(steps["rate"][1]["u_dot"], new_d["x2"])
+        np.testing.assert_allclose(out_d["u_dot"] - steps["rate"][1]["u_dot"], tau * a if predictor else 0.0,
+                                   rtol=1e-9, atol=1e-12)
+        np.testing.assert_array_equal(steps["none"][1]["u_dot"], np.zeros(4))
+        # absent: "derivative"
+        np.testing.assert_array_equal(pair_step(mem, lam, ref, default, tau, predictor=predictor)[1]["u_dot"],
+                                      out_d["u_dot"])
+
+
+def _leader_state():
+    sl = np.zeros(12)
+    sl[0:3] = [2.0, -1.0, 4.0]
+    sl[3:6] = [1.0, 2.0, 0.5]     # u_L, v_L, w_L
+    sl[8] = math.pi / 6           # psi_L
+    sl[11] = 0.3                  # r_L
+    return sl
+
+
+def test_leader_feedforward_term_by_hand():
+    """g = f(lambda_ref, leader) of eq 7 (erratum 4 fixed), by hand for psi_L = 30 deg,
+    (u, v, w)_L = (1, 2, 0.5), r_L = 0.3, lambda_ref = (-5, 3, 1, 0.2)."""
+    c, s = math.sqrt(3.0) / 2.0, 0.5
+    want = [3.0 * 0.3 - c * 1.0 - s * 2.0,    # lambda_y r_L - cos psi u - sin psi v   = -0.9660254
+            5.0 * 0.3 - c * 2.0 + s * 1.0,    # -lambda_x r_L - cos psi v + sin psi u  =  0.2679492
+            -0.5, -0.3]
+    g = leader_feedforward_term([-5.0, 3.0, 1.0, 0.2], _leader_state())
+    np.testing.assert_allclose(g, want, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(g, [-0.9660254037844386, 0.2679491924311228, -0.5, -0.3], rtol=0, atol=1e-15)
+
+
+def test_leader_feedforward_single_step_by_hand(stable_pp):
+    """One step with g: U = k fal(e) - s2 - g; the TD runs on that U; the ESO is fed U + g."""
+    pp, h, tau = stable_pp, stable_pp["h"], 0.15
+    mem = {"s1": np.array([-4.0, 2.5, 0.8, 0.1]), "s2": np.array([0.2, -0.1, 0.05, 0.02]),
+           "x1": np.array([-0.22, 0.44, 0.73, 0.43]), "x2": np.array([0.1, -0.1, 0.05, 0.0])}
+    lam = np.array([-4.1, 2.45, 0.82, 0.12])
+    ref = np.array([-5.0, 3.0, 1.0, 0.2])
+    g = leader_feedforward_term(ref, _leader_state())
+    new, out = pair_step(mem, lam, ref, pp, tau, predictor=True, g=g)
+    for c in range(4):
+        e = ref[c] - mem["s1"][c]
+        U = pp["k"][c] * fal(e, pp["alpha"][c], pp["delta"][c]) - mem["s2"][c] - g[c]
+        a = fhan(mem["x1"][c] - U, mem["x2"][c], pp["td_r"][c], pp["td_h0"][c])
+        x1 = mem["x1"][c] + h * mem["x2"][c]
+        x2 = mem["x2"][c] + h * a
+        e_o = mem["s1"][c] - lam[c]
+        s1 = mem["s1"][c] + h * (-pp["beta_1"][c] * e_o + U + g[c] + mem["s2"][c])
+        s2 = mem["s2"][c] - h * pp["beta_2"][c] * fal(e_o, pp["alpha_ob"], pp["delta_ob"])
+        assert abs(a) < pp["td_r"][c]  # the TD in its linear region here (x1 near U): a depends on g
+        assert out["U"][c] == pytest.approx(U, rel=1e-12, abs=1e-12), c
+        assert new["x1"][c] == pytest.approx(x1, rel=1e-12, abs=1e-12), c
+        assert new["x2"][c] == pytest.approx(x2, rel=1e-12, abs=1e-12), c
+        assert out["u"][c] == pytest.approx(x1 + tau * x2, rel=1e-12, abs=1e-12), c
+        assert out["u_dot"][c] == pytest.approx(x2 + tau * a, rel=1e-12, abs=1e-12), c
+        assert new["s1"][c] == pytest.approx(s1, rel=1e-12, abs=1e-12), c
+        assert new["s2"][c] == pytest.approx(s2, rel=1e-12, abs=1e-12), c
+    # Against the paper's step (g = 0): U is shifted by exactly -g; the ESO, fed U + g, is the same as the
+    # paper's fed its U, so its memory does not change; the TD (on U) and what is sent do.
+    new0, out0 = pair_step(mem, lam, ref, pp, tau, predictor=True)
+    np.testing.assert_allclose(out["U"], out0["U"] - g, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(new["s1"], new0["s1"], rtol=0, atol=1e-15)
+    np.testing.assert_array_equal(new["s2"], new0["s2"])
+    np.testing.assert_array_equal(new["x1"], new0["x1"])  # x1 integrates the old x2
+    assert np.all(new["x2"] != new0["x2"]) and np.all(out["u"] != out0["u"])
+    np.testing.assert_array_equal(pair_step(mem, lam, ref, pp, tau, predictor=True, g=np.zeros(4))[0]["x2"],
+                                  new0["x2"])
+
+
+def test_leader_feedforward_leaves_the_eso_only_the_unknown_part(stable_pp):
+    """lambda' = f(lambda) + U (eq 7, no delay, Delta = 0) behind a leader at constant velocity and yaw rate:
+    with g = f(lambda_ref) the ESO's s2 estimates f - g, which vanishes as lambda -> lambda_ref; without it
+    s2 estimates the whole f."""
+    h = stable_pp["h"]
+    sl = _leader_state()
+    ref = np.array([-5.0, 3.0, 1.0, 0.2])
+    final = {}
+    for use_g in (True, False):
+        lam = np.array([-3.0, 1.0, 0.0, 0.0])
+        mem = pair_reset(lam)
+        for _ in range(3000):
+            g = leader_feedforward_term(ref, sl) if use_g else None
+            mem, out = pair_step(mem, lam, ref, stable_pp, tau=0.0, predictor=False, g=g)
+            lam = lam + h * (formation_f(lam, sl) + out["U"])
+        np.testing.assert_allclose(lam, ref, atol=1e-6)
+        final[use_g] = mem["s2"]
+    np.testing.assert_allclose(final[True], 0.0, atol=1e-6)
+    np.testing.assert_allclose(final[False], formation_f(ref, sl), atol=1e-6)
+    assert np.all(np.abs(formation_f(ref, sl)) > 0.2)
+
+
+def test_the_turning_frame_term_is_the_derivative_of_eq13():
+    """d/dt of eq 13's R(psi_L) u with psi_L' = r_L: R(psi_L) u' + r_L (-v_ref_y, v_ref_x, 0)."""
+    rng = np.random.default_rng(13)
+    dt = 1e-6
+    for _ in range(20):
+        u0, u1 = rng.normal(size=4), rng.normal(size=4)
+        psi0, r_l = rng.uniform(-math.pi, math.pi), rng.uniform(-1.0, 1.0)
+        fd = (to_earth_frame(u0 + dt * u1, psi0 + dt * r_l) - to_earth_frame(u0 - dt * u1, psi0 - dt * r_l)) / (2 * dt)
+        v_ref = to_earth_frame(u0, psi0)
+        np.testing.assert_allclose(to_earth_frame(u1, psi0)[0:3] + turning_frame_acceleration(v_ref, r_l), fd[0:3],
+                                   rtol=0, atol=1e-8)
+    np.testing.assert_array_equal(turning_frame_acceleration([1.0, 2.0, 3.0], 0.5), [-1.0, 0.5, 0.0])
+
+
+def test_leader_feedforward_state_measured_or_reference():
+    meas = _leader_state()
+    packet = np.array([9.0, 9.0, 9.0, 0.3, 0.4, 0.2, 0.01, 0.02, 0.0, 2.0, 0.25, 0.0])  # (p, v, a, psi, r, r')
+    assert leader_feedforward_state("none", meas, packet) is None
+    np.testing.assert_array_equal(leader_feedforward_state("measured", meas, packet), meas)
+    known = leader_feedforward_state("reference", meas, packet)
+    np.testing.assert_array_equal(known[3:6], [0.3, 0.4, 0.2])
+    assert known[11] == 0.25
+    assert known[8] == meas[8]  # the yaw is the measured one, not the packet's
+    np.testing.assert_array_equal(known[[0, 1, 2, 6, 7, 9, 10]], meas[[0, 1, 2, 6, 7, 9, 10]])
+    np.testing.assert_array_equal(meas, _leader_state())  # not modified
+    with pytest.raises(ValueError):
+        leader_feedforward_state("measure", meas, packet)
+
+
+@pytest.mark.parametrize("kind", ["measured", "reference"])
+def test_ground_station_feeds_g_at_lambda_ref(tuned, kind):
+    """One station step with leader_feedforward: what it sends is pair_step with g = f(lambda_ref, leader) --
+    the rotation terms at the commanded offset, not at the measured lambda; the leader's yaw the measured one,
+    its velocity and yaw rate the measured ones ("measured") or those of its packet of this step, the mission
+    trajectory at t_k ("reference") -- converted by eq 13, a_ref with the turning frame's term at that r_L;
+    with "none", g = 0 and no such term.  (The pair's TD is set near its input so that it is in its linear
+    region and what is sent depends on g, not only on its sign.)"""
+    sc = copy.deepcopy(tuned)
+    sc["leader"].update(trajectory="circle", radius=5.0, angular_rate=0.4, yaw="along_path", center=[0.0, 0.0, 0.0])
+    sc["formation"]["reference_leash"] = math.inf
+    sc["formation"]["predictor"] = "paper"  # g through eq 12's predictor ("smith": g_then, the test further down)
+    fp = formation_params(sc)
+    k, t_k = 37, 0.37
+    traj = leader_reference(fp["leader"], t_k)
+    meas = fp["state0"].copy()
+    meas[0] = _leader_state()          # the leader measured: other velocity and yaw rate than its trajectory's
+    meas[1, 0:3] += [0.4, -0.3, 0.2]   # a follower away from its initial place
+    meas[1, 3:6] = [0.2, -0.1, 0.0]
+    pp, psi_l, tau = fp["pair"], meas[0, 8], fp["delay"][1]
+    lam_ref = fp["offsets"][0, 1]
+    lam_m = relative_state(meas[0], meas[1])
+    assert np.linalg.norm(lam_m[0:2] - lam_ref[0:2]) > 1.0
+    known = meas[0].copy()
+    if kind == "reference":
+        known[3:6], known[11] = traj[3:6], traj[10]
+        assert np.linalg.norm(known[3:6] - meas[0, 3:6]) > 1.0 and known[11] == 0.4 != meas[0, 11]
+    g_ref = formation_f(lam_ref, known)
+    mem = pair_reset(lam_m + 0.05)
+    mem["x1"] = pair_step(mem, lam_m, lam_ref, pp, tau, g=g_ref)[1]["U"] + 0.01
+    assert np.all(np.abs(pair_step(mem, lam_m, lam_ref, pp, tau, g=g_ref)[1]["a"]) < pp["td_r"])
+
+    def station_packet(leader_feedforward):
+        sc["formation"]["leader_feedforward"] = leader_feedforward
+        station = GroundStation(formation_params(sc))
+        station.pair_mem[1] = copy.deepcopy(mem)
+        sent = station.step(k, t_k, meas)["packets"]
+        np.testing.assert_array_equal(sent[0][1:], traj)  # the leader's packet: its trajectory at t_k
+        return sent[1][4:10]  # v_ref, a_ref
+
+    def packet(g, r_l=None):
+        out = pair_step(mem, lam_m, lam_ref, pp, tau, g=g)[1]
+        v_ref, a_ref = to_earth_frame(out["u"], psi_l), to_earth_frame(out["u_dot"], psi_l)
+        if r_l is not None:
+            a_ref[0:3] += r_l * np.array([-v_ref[1], v_ref[0], 0.0])
+        return np.concatenate([v_ref[0:3], a_ref[0:3]])
+
+    on = station_packet(kind)
+    np.testing.assert_array_equal(on, packet(g_ref, known[11]))
+    assert not np.allclose(on, packet(g_ref), rtol=0, atol=1e-4)  # the turning frame's term
+    assert not np.allclose(on, packet(formation_f(lam_m, known), known[11]), rtol=0, atol=1e-4)
+    other = meas[0].copy() if kind == "reference" else known.copy()
+    if kind == "measured":
+        other[3:6], other[11] = traj[3:6], traj[10]
+    assert not np.allclose(on, packet(formation_f(lam_ref, other), other[11]), rtol=0, atol=1e-4)
+    np.testing.assert_array_equal(station_packet("none"), packet(None))
+    assert not np.allclose(on, packet(None), rtol=0, atol=1e-3)
+
+
+@pytest.mark.parametrize("w", [0.4, -0.4])
+@pytest.mark.parametrize("psi_deg", [0.0, 30.0])
+def test_along_path_yaw_on_a_circle(w, psi_deg):
+    """psi = w t + pi/2 (w t - pi/2 if w < 0) + psi_deg: the heading of the velocity, continuous in t
+    (20 rad after 50 s, not wrapped), yaw rate w."""
+    circle = {"trajectory": "circle", "center": [1.0, -2.0, 3.0], "radius": 5.0, "angular_rate": w,
+              "psi_deg": psi_deg, "yaw": "along_path"}
+    psi0 = math.radians(psi_deg)
+    ts = np.arange(0.0, 50.0 + 1e-9, 0.05)
+    traj = np.array([leader_reference(circle, t) for t in ts])
+    heading = np.arctan2(traj[:, 4], traj[:, 3])
+    np.testing.assert_allclose(wrap_angle(traj[:, 9] - psi0 - heading), 0.0, atol=1e-12)
+    np.testing.assert_allclose(traj[:, 9] - traj[0, 9], w * ts, rtol=0, atol=1e-12)
+    assert traj[0, 9] == pytest.approx(psi0 + math.copysign(math.pi / 2, w), abs=1e-15)
+    assert abs(traj[-1, 9] - traj[0, 9]) == pytest.approx(20.0)
+    np.testing.assert_array_equal(traj[:, 10], w)
+    np.testing.assert_array_equal(traj[:, 11], 0.0)
+    constant = np.array([leader_reference(dict(circle, yaw="constant"), t) for t in ts])
+    np.testing.assert_array_equal(constant[:, 0:9], traj[:, 0:9])  # the yaw changes nothing else
+
+
+def test_along_path_yaw_on_a_ramp():
+    ramp = {"trajectory": "ramp", "start": [1.0, 2.0, 3.0], "velocity": [0.3, 0.4, 0.2], "psi_deg": 10.0,
+            "yaw": "along_path"}
+    for t in (0.0, 5.0, 50.0):
+        np.testing.assert_allclose(leader_reference(ramp, t)[9:12],
+                                   [math.atan2(0.4, 0.3) + math.radians(10.0), 0.0, 0.0], rtol=0, atol=1e-15)
+    back = dict(ramp, velocity=[-0.3, 0.0, 0.1], psi_deg=0.0)
+    assert leader_reference(back, 7.0)[9] == pytest.approx(math.pi, abs=1e-15)
+    climb = dict(ramp, velocity=[0.0, 0.0, 0.5])  # no horizontal velocity: psi_deg alone
+    np.testing.assert_array_equal(leader_reference(climb, 3.0)[9:12], [math.radians(10.0), 0.0, 0.0])
+
+
+def test_along_path_yaw_on_waypoints():
+    """Each leg's heading is the previous one's plus the short turn (a reversal turns by +pi, (-pi, pi]);
+    a leg without horizontal motion keeps the heading before it, those before the first moving leg take its
+    heading; the hold after the last point the last leg's; yaw rate 0."""
+    pts = [[0, 0, 0, 0],
+           [1, 0, 0, 1],   # leg 0: climb only        -> the first moving leg's heading, 0
+           [3, 2, 0, 1],   # leg 1: east               0
+           [5, 2, 2, 1],   # leg 2: north              pi/2
+           [6, 2, 2, 2],   # leg 3: climb only         keeps pi/2
+           [8, 2, 0, 2],   # leg 4: south, a reversal  pi/2 + wrap(-pi/2 - pi/2) = pi/2 + pi = 3 pi/2
+           [9, 1, 0, 2],   # leg 5: west, right turn   3 pi/2 - pi/2 = pi
+           [10, 2, 0, 2],  # leg 6: east, reversal     pi + pi = 2 pi
+           [11, 2, -1, 2]]  # leg 7: south             2 pi - pi/2 = 3 pi/2
+    want = np.array([0.0, 0.0, 0.5, 0.5, 1.5, 1.0, 2.0, 1.5]) * math.pi
+    np.testing.assert_allclose(waypoint_headings(pts), want, rtol=0, atol=1e-15)
+    wp = {"trajectory": "waypoints", "waypoints": pts, "psi_deg": -20.0, "yaw": "along_path"}
+    psi0 = math.radians(-20.0)
+    for leg, (t_a, t_b) in enumerate(zip([p[0] for p in pts][:-1], [p[0] for p in pts][1:])):
+        for t in (t_a, 0.5 * (t_a + t_b), t_b - 1e-6):  # the leg is [t_i, t_i+1): the heading steps at t_i
+            np.testing.assert_allclose(leader_reference(wp, t)[9:12], [want[leg] + psi0, 0.0, 0.0],
+                                       rtol=0, atol=1e-15, err_msg=f"leg {leg}, t = {t}")
+    for t in (11.0, 30.0):  # held at the last point: the last leg's heading
+        out = leader_reference(wp, t)
+        np.testing.assert_array_equal(out[3:6], 0.0)
+        assert out[9] == pytest.approx(want[-1] + psi0, abs=1e-15)
+    # Short turns across +-pi: 170 deg, then -170 deg is +20 deg on (190 deg), then 170 deg again.
+    d = [math.radians(a) for a in (170.0, -170.0, 170.0)]
+    cross = [[0, 0, 0, 0]]
+    for i, a in enumerate(d):
+        cross.append([i + 1, cross[-1][1] + math.cos(a), cross[-1][2] + math.sin(a), 0.0])
+    np.testing.assert_allclose(waypoint_headings(cross), np.radians([170.0, 190.0, 170.0]), rtol=0, atol=1e-12)
+    # Before the first point (a mission starting at 2 s): the first leg's heading.
+    late = dict(wp, waypoints=[[2, 0, 0, 0], [4, 0, 1, 0], [5, -1, 1, 0]], psi_deg=0.0)
+    assert leader_reference(late, 0.0)[9] == pytest.approx(math.pi / 2)
+    assert leader_reference(late, 4.5)[9] == pytest.approx(math.pi)
+    # No horizontal motion at all, or a single point: psi_deg alone (the contract is silent; as the ramp).
+    for flat in ([[0, 0, 0, 0], [2, 0, 0, 1], [4, 0, 0, 2]], [[0, 1, 2, 3]]):
+        for t in (0.0, 1.0, 9.0):
+            assert leader_reference(dict(wp, waypoints=flat), t)[9] == psi0
+
+
+def test_along_path_leader_is_flown_with_its_yaw_rate(tuned):
+    """A short reference run: the leader's packets carry psi = w t + pi/2 and r_ref = w (no delay), and a
+    follower's recorded yaw reference follows the turning leader."""
+    sc = copy.deepcopy(tuned)
+    sc["sim"]["duration"] = 3.0
+    sc["leader"].update(trajectory="circle", radius=5.0, angular_rate=0.4, yaw="along_path", psi_deg=0.0)
+    sc["formation"]["leader_feedforward"] = "reference"
+    sc["vehicles"][0]["position"] = [5.0, 0.0, 0.0]
+    sc["vehicles"][0]["psi_deg"] = 90.0
+    res = simulate_formation(sc)
+    assert res["diverged_at"] is None
+    t, ref = res["t"], res["reference"]
+    np.testing.assert_allclose(ref[:, 0, 8], 0.4 * t + math.pi / 2, rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(ref[:, 0, 11], 0.4)
+    assert np.all(np.diff(ref[20:, 1:, 8], axis=0) > 0.0)  # the followers turn with it
+
+
+# ------------------------------------------------------------------- formation.predictor = "smith"
+
+
+def test_predictor_values_and_their_boolean_forms(paper):
+    """"paper" | "none" | "smith"; a bool (a scenario's earlier form) maps true -> "paper", false -> "none";
+    anything else is refused, by pair_params, pair_step and simulate_formation alike."""
+    assert [predictor_kind(v) for v in (True, False, np.bool_(True), "paper", "none", "smith")] == \
+        ["paper", "none", "paper", "paper", "none", "smith"]
+    fm = dict(paper["formation"])
+    assert pair_params(dict(fm, predictor=True), 0.01)["predictor"] == "paper"
+    assert pair_params(dict(fm, predictor=False), 0.01)["predictor"] == "none"
+    assert pair_params(dict(fm, predictor="smith"), 0.01)["predictor"] == "smith"
+    assert pair_params({k: v for k, v in fm.items() if k != "predictor"}, 0.01)["predictor"] == "paper"
+    for bad in ("Smith", "true", "", 1, 0, None, 0.5):
+        with pytest.raises(ValueError, match="predictor"):
+            pair_params(dict(fm, predictor=bad), 0.01)
+    pp = pair_params(fm, 0.01)
+    with pytest.raises(ValueError, match="predictor"):
+        pair_step(pair_reset(np.zeros(4)), np.zeros(4), np.ones(4), pp, 0.1, predictor="smyth")
+    sc = copy.deepcopy(paper)
+    sc["sim"]["duration"] = 0.02
+    with pytest.raises(ValueError, match="predictor"):
+        simulate_formation(sc, predictor="smyth")
+    sc["formation"]["predictor"] = "smyth"
+    with pytest.raises(ValueError, match="predictor"):
+        simulate_formation(sc)
+
+
+def test_simulate_formation_takes_the_scenarios_predictor_unless_told(tuned_like):
+    """predictor=None takes the scenario's (here true -> "paper"); a bool or a string overrides it."""
+    sc = copy.deepcopy(tuned_like)
+    sc["sim"]["duration"] = 0.6
+    sc["formation"]["predictor"] = True
+    base = simulate_formation(sc)
+    np.testing.assert_array_equal(base["state"], simulate_formation(sc, predictor="paper")["state"])
+    np.testing.assert_array_equal(base["state"], simulate_formation(sc, predictor=True)["state"])
+    sc["formation"]["predictor"] = "smith"
+    smith = simulate_formation(sc)
+    np.testing.assert_array_equal(smith["state"], simulate_formation(tuned_like | {"sim": sc["sim"]},
+                                                                     predictor="smith")["state"])
+    assert not np.allclose(smith["reference"][-1, 1], base["reference"][-1, 1])
+    none = simulate_formation(sc, predictor=False)
+    np.testing.assert_array_equal(none["state"], simulate_formation(sc, predictor="none")["state"])
+    assert not np.allclose(none["reference"][-1, 1], smith["reference"][-1, 1])
+
+
+def test_smith_step_by_hand(stable_pp):
+    """One "smith" step, h = 0.01, tau = 0.03 (n = 3), x channel by hand:
+    lambda_hat = s1 + n h (s2 + g) + h (u(k-1) + u(k-2) + u(k-3))
+               = 1.0 + 0.03 (0.2 + 0.1) + 0.01 (0.5 + 0.4 + 0.3) = 1.021;
+    the law on lambda_ref - lambda_hat with g_then, u = x1 (after the TD), u' = x2, the ESO fed u(k-3) + g
+    (the oldest of the store, 0.5), and the store shifted with u(k) at the end."""
+    pp = dict(stable_pp, acceleration_feedforward="derivative")
+    h, tau = pp["h"], 0.03
+    assert h == 0.01 and link_delay_steps(tau, h) == 3
+    store = np.array([[0.5, 0.1, -0.2, 0.05],    # u(k-3), the oldest: what acts now
+                      [0.4, 0.2, -0.1, 0.04],    # u(k-2)
+                      [0.3, 0.3, 0.0, 0.03]])    # u(k-1)
+    mem = {"s1": np.array([1.0, -2.0, 0.4, 0.1]), "s2": np.array([0.2, -0.1, 0.05, 0.02]),
+           "x1": np.array([0.25, 0.35, -0.05, 0.02]), "x2": np.array([-0.1, 0.1, 0.05, 0.0]), "store": store.copy()}
+    g = np.array([0.1, -0.3, 0.02, -0.01])
+    g_then = np.array([0.15, -0.25, 0.02, 0.01])
+    lam = np.array([1.01, -1.98, 0.41, 0.12])
+    ref = np.array([1.5, -1.0, 0.2, 0.3])
+    lam_hat = smith_prediction(mem, h, g)
+    assert lam_hat[0] == pytest.approx(1.021, abs=1e-15)
+    # U does not depend on the TD's state: put x1 near it, so the TD is in its linear region
+    mem["x1"] = pair_step(mem, lam, ref, pp, tau, predictor="smith", g=g, g_then=g_then)[1]["U"] + 0.01
+    new, out = pair_step(mem, lam, ref, pp, tau, predictor="smith", g=g, g_then=g_then)
+    for c in range(4):
+        lh = mem["s1"][c] + 3 * h * (mem["s2"][c] + g[c]) + h * (store[0, c] + store[1, c] + store[2, c])
+        assert lam_hat[c] == pytest.approx(lh, rel=1e-14, abs=1e-15)
+        e = ref[c] - lh
+        U = pp["k"][c] * fal(e, pp["alpha"][c], pp["delta"][c]) - mem["s2"][c] - g_then[c]
+        a = fhan(mem["x1"][c] - U, mem["x2"][c], pp["td_r"][c], pp["td_h0"][c])
+        x1 = mem["x1"][c] + h * mem["x2"][c]
+        x2 = mem["x2"][c] + h * a
+        e_o = mem["s1"][c] - lam[c]
+        s1 = mem["s1"][c] + h * (-pp["beta_1"][c] * e_o + store[0, c] + g[c] + mem["s2"][c])
+        s2 = mem["s2"][c] - h * pp["beta_2"][c] * fal(e_o, pp["alpha_ob"], pp["delta_ob"])
+        assert abs(a) < pp["td_r"][c]  # the TD in its linear region: a depends on U, not only on its sign
+        assert out["e"][c] == pytest.approx(e, rel=1e-13, abs=1e-14), c
+        assert out["U"][c] == pytest.approx(U, rel=1e-13, abs=1e-14), c
+        assert out["u"][c] == x1 == new["x1"][c], c        # u = x1: no tau x2
+        assert new["x2"][c] == pytest.approx(x2, rel=1e-13, abs=1e-14), c
+        assert out["u_dot"][c] == new["x2"][c], c           # "derivative" without the predictor: x2
+        assert new["s1"][c] == pytest.approx(s1, rel=1e-13, abs=1e-14), c
+        assert new["s2"][c] == pytest.approx(s2, rel=1e-13, abs=1e-14), c
+    np.testing.assert_array_equal(out["fed"], store[0])
+    np.testing.assert_array_equal(new["store"], np.vstack([store[1:], out["u"]]))
+    np.testing.assert_array_equal(mem["store"], store)  # the caller's memory is not modified
+    # The ESO is fed u(k-n) + g, not U + g: against "none" (same memory), only s1 differs, by h (u(k-3) - U_none).
+    new_none, out_none = pair_step(mem, lam, ref, pp, tau, predictor="none", g=g, g_then=g_then)
+    np.testing.assert_array_equal(new_none["s2"], new["s2"])
+    np.testing.assert_allclose(new["s1"] - new_none["s1"], h * (store[0] - out_none["U"]), rtol=0, atol=1e-15)
+    # A store of the wrong length (not the link's n) is refused.
+    with pytest.raises(ValueError, match="store"):
+        pair_step(dict(mem, store=store[1:]), lam, ref, pp, tau, predictor="smith", g=g)
+    # "rate" and "none": u' = x2 and 0, as without the predictor.
+    assert np.array_equal(pair_step(mem, lam, ref, dict(pp, acceleration_feedforward="rate"), tau, predictor="smith",
+                                    g=g)[1]["u_dot"], pair_step(mem, lam, ref, pp, tau, predictor="smith", g=g)[0]["x2"])
+    np.testing.assert_array_equal(pair_step(mem, lam, ref, dict(pp, acceleration_feedforward="none"), tau,
+                                            predictor="smith", g=g)[1]["u_dot"], 0.0)
+
+
+def test_smith_with_no_delay_is_the_eso_fed_this_steps_u(stable_pp):
+    """tau = 0 (n = 0): lambda_hat = s1, an empty store, and the ESO fed the u of this step (x1 after the TD
+    step) instead of U; so against "none" only s1 differs, by h (u - U)."""
+    pp, h = stable_pp, stable_pp["h"]
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        mem = pair_reset(rng.normal(size=4), rng.normal(size=4), n_store=0)
+        mem["x2"], mem["s2"] = rng.normal(size=4), rng.normal(size=4) * 0.1
+        assert mem["store"].shape == (0, 4)
+        np.testing.assert_array_equal(smith_prediction(mem, h, rng.normal(size=4)), mem["s1"])
+        lam, ref, g = rng.normal(size=4), rng.normal(size=4), rng.normal(size=4) * 0.2
+        new_s, out_s = pair_step(mem, lam, ref, pp, 0.0, predictor="smith", g=g)
+        new_n, out_n = pair_step(mem, lam, ref, pp, 0.0, predictor="none", g=g)
+        np.testing.assert_array_equal(out_s["U"], out_n["U"])
+        np.testing.assert_array_equal(out_s["u"], out_n["u"])
+        np.testing.assert_array_equal(out_s["fed"], out_s["u"])
+        np.testing.assert_array_equal(new_s["s2"], new_n["s2"])
+        np.testing.assert_allclose(new_s["s1"] - new_n["s1"], h * (out_s["u"] - out_n["U"]), rtol=0, atol=1e-14)
+        assert np.all(np.abs(new_s["s1"] - new_n["s1"]) > 1e-6)
+        assert new_s["store"].shape == (0, 4)
+
+
+def test_pair_reset_fills_the_store_with_the_command():
+    """At a reset the n stored commands are all the reset's command (the TD's x1); zero at the start."""
+    cmd = np.array([0.3, -0.2, 0.1, 0.05])
+    mem = pair_reset(np.ones(4), cmd, n_store=15)
+    assert mem["store"].shape == (15, 4)
+    np.testing.assert_array_equal(mem["store"], np.tile(cmd, (15, 1)))
+    np.testing.assert_array_equal(mem["x1"], cmd)
+    np.testing.assert_array_equal(pair_reset(np.ones(4), n_store=10)["store"], np.zeros((10, 4)))
+    # lambda_hat with the store full of the command: s1 + n h (s2 + g) + n h cmd
+    np.testing.assert_allclose(smith_prediction(mem, 0.01), 1.0 + 15 * 0.01 * cmd, rtol=0, atol=1e-15)
+
+
+def _delayed_integrator(pp, predictor, tau, d, ref, steps, lam0=None):
+    """The pair controller on lambda(k+1) = lambda(k) + h (d + u(k-n)), n = ceil(tau / h - 1e-9), the u's of
+    the n steps before the start zero; returns lambda (steps, 4)."""
+    h = pp["h"]
+    n = link_delay_steps(tau, h)
+    lam = np.zeros(4) if lam0 is None else np.asarray(lam0, dtype=float)
+    mem = pair_reset(lam, n_store=n)
+    pipe = [np.zeros(4)] * n
+    hist = np.empty((steps, 4))
+    for k in range(steps):
+        mem, out = pair_step(mem, lam, ref, pp, tau, predictor=predictor)
+        pipe.append(out["u"])
+        lam = lam + h * (d + pipe.pop(0))
+        hist[k] = lam
+    return hist
+
+
+@pytest.fixture(scope="module")
+def smith_pp(tuned):
+    """The tuned preset's pair controller with k = 0.8 (the gain it flies the Smith predictor with)."""
+    return pair_params(dict(tuned["formation"], k=[0.8] * 4), tuned["sim"]["control_period"])
+
+
+def test_smith_without_disturbance_is_the_undelayed_loop_shifted_by_n(smith_pp):
+    """With d = 0 the ESO is exact (s1 = lambda, s2 = 0), so lambda_hat(k) = lambda(k + n): the delayed
+    Smith loop is the undelayed one (n = 0) shifted by n samples, to round-off -- which an off-by-one in the
+    store, the prediction or the ESO's feed would break."""
+    ref = np.array([1.0, -1.0, 0.5, 0.2])
+    base = _delayed_integrator(smith_pp, "smith", 0.0, np.zeros(4), ref, 800)
+    for tau in (0.1, 0.15, 0.45):
+        n = link_delay_steps(tau, smith_pp["h"])
+        lam = _delayed_integrator(smith_pp, "smith", tau, np.zeros(4), ref, 800 + n)
+        np.testing.assert_array_equal(lam[:n], 0.0)  # nothing has acted yet
+        np.testing.assert_allclose(lam[n:], base, rtol=0, atol=1e-12, err_msg=f"tau = {tau}")
+    # Not so with eq 12's predictor: its response changes with the delay.
+    paper = _delayed_integrator(smith_pp, "paper", 0.45, np.zeros(4), ref, 845)
+    assert np.max(np.abs(paper[45:] - base)) > 0.05
+
+
+#: Overshoot (% of the step) on the delay-n integrator with d = (0.1, -0.05, 0.05, 0.02), steps
+#: (1, -1, 0.5, 0.2), the tuned pair controller with k = 0.8, measured: "smith" 0.15-0.24 % at tau = 0.15 s,
+#: 0.29-0.46 % at 0.45 s, 0.39-0.61 % at 0.6 s (the ESO's transient on d, times n h, in lambda_hat);
+#: "paper" 0 % at 0.15 s, 5.4-20.5 % at 0.45 s, 29-89 % at 0.6 s. The Smith loop settles (1 %) in 3.0-4.0 s at
+#: every delay; "paper" in 14.6-19.4 s at 0.45 s and not within 30 s at 0.6 s.
+SMITH_OVERSHOOT_MAX = 1.0   # %, every delay
+PAPER_OVERSHOOT_MIN = 3.0   # %, from tau = 0.45 s
+SMITH_SETTLE_MAX = 5.0      # s, within 1 %
+
+
+def _overshoot_and_settling(hist, ref, h):
+    over = 100.0 * np.max((hist - ref) * np.sign(ref), axis=0) / np.abs(ref)
+    late = np.abs(hist - ref) > 0.01 * np.abs(ref)
+    settle = np.array([h * (np.nonzero(late[:, c])[0].max() + 1) if late[:, c].any() else 0.0 for c in range(4)])
+    return over, settle
+
+
+@pytest.mark.parametrize("tau", [0.15, 0.45, 0.6])
+def test_smith_settles_without_overshoot_where_the_paper_predictor_overshoots(smith_pp, tau):
+    """Constant d, a step of lambda_ref: the Smith loop settles with (practically) no overshoot and in the same
+    time at every delay; eq 12's predictor overshoots from tau = 0.45 s (3x the paper's largest delay)."""
+    h = smith_pp["h"]
+    ref, d = np.array([1.0, -1.0, 0.5, 0.2]), np.array([0.1, -0.05, 0.05, 0.02])
+    smith = _delayed_integrator(smith_pp, "smith", tau, d, ref, 3000)
+    over, settle = _overshoot_and_settling(smith, ref, h)
+    assert np.all(over < SMITH_OVERSHOOT_MAX), over
+    assert np.all(settle < SMITH_SETTLE_MAX), settle
+    np.testing.assert_allclose(smith[-1], ref, rtol=0, atol=1e-9)  # and converges (the ESO took d)
+    paper = _delayed_integrator(smith_pp, "paper", tau, d, ref, 3000)
+    p_over, p_settle = _overshoot_and_settling(paper, ref, h)
+    if tau >= 0.45:
+        assert np.all(p_over > PAPER_OVERSHOOT_MIN), p_over
+        assert np.all(p_settle > 2.0 * SMITH_SETTLE_MAX), p_settle
+    else:  # at the paper's delays eq 12's predictor does not overshoot here either
+        assert np.all(p_over < SMITH_OVERSHOOT_MAX), p_over
+
+
+def test_g_then_enters_only_the_smith_law(stable_pp):
+    """g_then replaces g in the law only, and only with "smith": U shifts by -(g_then - g), the ESO (fed
+    u(k-n) + g) and the prediction (s2 + g) do not see it; "paper" and "none" ignore it."""
+    pp, h, tau = stable_pp, stable_pp["h"], 0.05
+    rng = np.random.default_rng(11)
+    mem = pair_reset(rng.normal(size=4), rng.normal(size=4) * 0.3, n_store=5)
+    mem["store"] = rng.normal(size=(5, 4)) * 0.3
+    lam, ref = mem["s1"] + 0.01, mem["s1"] + 0.5
+    g, g_then = rng.normal(size=4) * 0.2, rng.normal(size=4) * 0.2
+    new, out = pair_step(mem, lam, ref, pp, tau, predictor="smith", g=g, g_then=g_then)
+    new_g, out_g = pair_step(mem, lam, ref, pp, tau, predictor="smith", g=g)  # g_then None: g
+    np.testing.assert_array_equal(pair_step(mem, lam, ref, pp, tau, predictor="smith", g=g, g_then=g)[1]["U"],
+                                  out_g["U"])
+    np.testing.assert_allclose(out["U"] - out_g["U"], -(g_then - g), rtol=0, atol=1e-14)
+    np.testing.assert_array_equal(out["e"], out_g["e"])
+    np.testing.assert_array_equal(new["s1"], new_g["s1"])
+    np.testing.assert_array_equal(new["s2"], new_g["s2"])
+    for other in ("paper", "none"):
+        a = pair_step(mem, lam, ref, pp, tau, predictor=other, g=g, g_then=g_then)
+        b = pair_step(mem, lam, ref, pp, tau, predictor=other, g=g)
+        for key in ("s1", "s2", "x1", "x2"):
+            np.testing.assert_array_equal(a[0][key], b[0][key])
+        np.testing.assert_array_equal(a[1]["u"], b[1]["u"])
+
+
+@pytest.mark.parametrize("predictor, feedforward", [("smith", "reference"), ("smith", "measured"),
+                                                    ("paper", "reference")])
+def test_ground_station_gives_g_then_from_the_trajectory_ahead(tuned, predictor, feedforward):
+    """The station passes g_then = f(lambda_ref, leader then), the leader's trajectory velocity and yaw rate at
+    t_k + tau_i - tau_L (the yaw measured), only with "smith", "reference" and tau_i - tau_L > 0; else None
+    (g).  Delays (0.1, 0.15, 0.1): vehicle 2 looks 0.05 s ahead, vehicle 3 (as late as the leader) not."""
+    import quadform.reference.ground_station as gs
+
+    sc = copy.deepcopy(tuned)
+    sc["leader"].update(trajectory="circle", radius=5.0, angular_rate=0.4, yaw="along_path", center=[0.0, 0.0, 0.0])
+    sc["formation"].update(predictor=predictor, leader_feedforward=feedforward)
+    for veh, tau in zip(sc["vehicles"], (0.1, 0.15, 0.1)):
+        veh["delay"] = tau
+    fp = formation_params(sc)
+    station = GroundStation(fp)
+    assert [m["store"].shape for m in station.pair_mem[1:]] == [(15, 4), (10, 4)]
+    seen = {}
+    real = gs.pair_step
+
+    def spy(memory, lam, lam_ref, pp, tau, predictor=None, g=None, g_then=None):
+        seen[round(tau, 9)] = (np.array(lam_ref), g, g_then)
+        return real(memory, lam, lam_ref, pp, tau, predictor=predictor, g=g, g_then=g_then)
+
+    k, t_k = 37, 0.37
+    meas = fp["state0"].copy()
+    meas[0] = _leader_state()
+    try:
+        gs.pair_step = spy
+        station.step(k, t_k, meas)
+    finally:
+        gs.pair_step = real
+    lam_ref2, g2, g_then2 = seen[0.15]
+    assert g2 is not None
+    _, g3, g_then3 = seen[0.1]
+    assert g_then3 is None
+    if predictor != "smith" or feedforward != "reference":
+        assert g_then2 is None
+        return
+    then = meas[0].copy()
+    ahead = leader_reference(fp["leader"], t_k + 0.05)
+    then[3:6], then[11] = ahead[3:6], ahead[10]
+    np.testing.assert_allclose(g_then2, formation_f(lam_ref2, then), rtol=0, atol=1e-15)
+    now = leader_reference(fp["leader"], t_k)
+    assert np.linalg.norm(ahead[3:5] - now[3:5]) > 0.03  # the circle's velocity turned meanwhile (0.04 m/s)
+    assert not np.allclose(g_then2, g2, rtol=0, atol=1e-3)
+    wrong = meas[0].copy()  # tau_i alone (the leader's own delay forgotten) is another time
+    late = leader_reference(fp["leader"], t_k + 0.15)
+    wrong[3:6], wrong[11] = late[3:6], late[10]
+    assert not np.allclose(g_then2, formation_f(lam_ref2, wrong), rtol=0, atol=1e-2)
+
+
+def test_the_smith_store_is_refilled_with_the_command_after_a_leader_failure(tuned):
+    """After the failure each new pair's store holds n_j copies of its reset command (the follower's last
+    commanded velocity in the new leader's frame), and the run flies on."""
+    sc = copy.deepcopy(tuned)
+    sc["formation"]["predictor"] = "smith"
+    fp = formation_params(sc)
+    station = GroundStation(fp, leader_failure_at=0.5)
+    meas = fp["state0"].copy()
+    for k in range(51):
+        t_k = k * fp["h"]
+        station.handle_failure(k, t_k, meas)
+        station.step(k, t_k, meas)
+        if k == 49:
+            v_last = station.v_cmd_last.copy()
+    assert station.failure_step == 50 and station.leader == 1
+    new_leader_psi = meas[1, 8]
+    mem = station.pair_mem[2]
+    # the store after the failure step: n - 1 copies of the command, then this step's u
+    cmd = to_leader_frame(v_last[2], new_leader_psi)
+    n = int(fp["delay_steps"][2])
+    assert mem["store"].shape == (n, 4) and n > 1
+    np.testing.assert_allclose(mem["store"][:-1], np.tile(cmd, (n - 1, 1)), rtol=0, atol=1e-15)
+    assert np.abs(cmd).max() > 1e-3

@@ -145,7 +145,7 @@ def test_formation_paper_preset_is_table_2_exactly():
     assert (f["alpha_ob"], f["delta_ob"]) == (0.65, 0.005)
     assert f["beta_1"][:3] == [200.0] * 3 and f["beta_2"][:3] == [4.0] * 3
     assert f["alpha"] == [0.75, 0.75, 0.75, 0.85] and f["delta"] == [0.2, 0.2, 0.2, 0.1]
-    assert f["predictor"] is True and f["reference_leash"] == float("inf")
+    assert f["predictor"] == "paper" and f["reference_leash"] == float("inf")
     assert [v["delay"] for v in doc["vehicles"]] == [0.0, 0.15, 0.10]
     assert [v["position"] for v in doc["vehicles"]] == [[0.0, 0.0, 0.0], [-3.0, 0.0, 0.0], [3.0, 0.0, 0.0]]
     assert [v["psi_deg"] for v in doc["vehicles"]] == [10.0, 0.0, 0.0]

@@ -172,11 +172,11 @@ def test_cli_delay_margin_writes_the_summary(tmp_path, capsys):
                      "--chunk", "5"])
     assert code == 0
     summary = json.loads((tmp_path / "delay_margin_summary.json").read_text())
-    assert summary["tau_scales"] == [0.5, 1, 1.5, 2, 2.5, 3, 4] and summary["runs"] == 14
-    assert set(summary["predictor"]) == {"true", "false"}
-    assert summary["predictor"]["true"]["delay_margin"] is None
-    assert len(read_csv(tmp_path / "delay_margin.csv")) == 15
-    assert "predictor off: none" in capsys.readouterr().out
+    assert summary["tau_scales"] == [0.5, 1, 1.5, 2, 2.5, 3, 3.33, 4] and summary["runs"] == 24
+    assert set(summary["predictor"]) == {"smith", "paper", "none"}
+    assert summary["predictor"]["paper"]["delay_margin"] is None
+    assert len(read_csv(tmp_path / "delay_margin.csv")) == 25
+    assert "predictor none: none" in capsys.readouterr().out
 
 
 def test_cli_bad_axis_is_one_line_and_exit_2():

@@ -48,14 +48,22 @@ def test_tracking_defaults_are_the_ideal_world_bit_for_bit(preset, eso, sim1):
     _subset(sim1[(preset, eso)].metrics, IDEAL[f"trk_{preset}_{eso}"])
 
 
+#: The tuned ground station before issue 11 (the record in data/ was made with it): eq 12's predictor with
+#: k = 0.7, the derivative of u as the acceleration, no leader feed-forward.
+FEEDFORWARD_BEFORE = {"formation.acceleration_feedforward": "derivative", "formation.leader_feedforward": "none",
+                      "formation.predictor": "paper", "formation.k": [0.7] * 4}
+#: The record's boolean predictor switch, as formation.predictor names it since issue 11.
+PREDICTOR_NAME = {True: "paper", False: "none"}
+
+
 @pytest.mark.parametrize(
     "name, kwargs",
-    [("frm_paper", {"preset": "paper"}), ("frm_tuned", {"preset": "tuned"}),
-     ("frm_tuned_fail", {"preset": "tuned", "leader_failure_at": 20.0})],
+    [("frm_paper", {"preset": "paper"}), ("frm_tuned", {"preset": "tuned", "overrides": FEEDFORWARD_BEFORE}),
+     ("frm_tuned_fail", {"preset": "tuned", "leader_failure_at": 20.0, "overrides": FEEDFORWARD_BEFORE})],
 )
 def test_formation_defaults_are_the_ideal_world_bit_for_bit(name, kwargs):
     r = quadform.run_formation(**kwargs)
-    _subset(r.metrics, IDEAL[name])
+    _subset(r.metrics, {**IDEAL[name], "predictor": PREDICTOR_NAME[IDEAL[name]["predictor"]]})
     np.testing.assert_array_equal(r.measured, r.state)  # no sensors: the controllers read the truth
     assert r.metrics["collisions"] == 0
 

@@ -1,5 +1,6 @@
 // Formation layer: relative motion (eq 1-3, 7, erratum 4), the pair controller (eq 8-12), eq 13, the link,
 // the schedule, leader selection, and Simulation 2 closed in C++.
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <utility>
@@ -118,7 +119,7 @@ TEST(PairController, PredictorAddsTauTimesTheRate) {
   p.beta_1.setConstant(30.0);
   qf::PairController<double> with, without;
   with.configure(p, 0.01, 0.15);
-  p.predictor = false;
+  p.predictor = "none";
   without.configure(p, 0.01, 0.15);
   const qf::Vector4<double> lam = qf::Vector4<double>::Zero(), ref(2.0, 0.0, -1.0, 0.0);
   with.reset(lam);
@@ -129,6 +130,153 @@ TEST(PairController, PredictorAddsTauTimesTheRate) {
     // Same TD state (the predictor only changes the output): u_with - u_without = tau x2 = tau u_rate_without.
     EXPECT_LT((a.u - b.u - 0.15 * b.u_rate).norm(), 1e-12);
   }
+}
+
+// formation.acceleration_feedforward (not in the paper): "derivative" is d/dt of eq 12's u, x2 + tau a;
+// "rate" leaves out tau a (the TD's bang-bang second derivative); "none" sends no acceleration. u is the same.
+TEST(PairController, AccelerationFeedforwardModes) {
+  qf::FormationParams<double> p;
+  p.beta_1.setConstant(30.0);
+  qf::PairController<double> derivative, rate, none;
+  derivative.configure(p, 0.01, 0.15);
+  p.acceleration_feedforward = "rate";
+  rate.configure(p, 0.01, 0.15);
+  p.acceleration_feedforward = "none";
+  none.configure(p, 0.01, 0.15);
+  const qf::Vector4<double> ref = qf::Vector4<double>::Zero();  // a follower held in its slot
+  std::mt19937_64 rng(3);
+  std::normal_distribution<double> noise(0.0, 0.01);
+  qf::Vector4<double> lam = qf::Vector4<double>::Zero();
+  for (auto* c : {&derivative, &rate, &none}) c->reset(lam);
+  double spread_derivative = 0.0, spread_rate = 0.0;
+  for (int k = 0; k < 400; ++k) {
+    for (int c = 0; c < 4; ++c) lam(c) = noise(rng);  // the station's noise on a follower held in place
+    const auto d = derivative.step(lam, ref), r = rate.step(lam, ref), n = none.step(lam, ref);
+    EXPECT_EQ(d.u, r.u);
+    EXPECT_EQ(d.u, n.u);
+    EXPECT_EQ(n.u_rate, qf::Vector4<double>::Zero());
+    if (k >= 200) {
+      spread_derivative = std::max(spread_derivative, d.u_rate.head<3>().cwiseAbs().maxCoeff());
+      spread_rate = std::max(spread_rate, r.u_rate.head<3>().cwiseAbs().maxCoeff());
+    }
+  }
+  // 1 cm of noise alone: the derivative's tau a (a bang-bang within +-td_r) sends over 1 m/s^2 (measured
+  // 1.3); the rate stays below 0.5 (measured 0.19).
+  EXPECT_GT(spread_derivative, 1.0);
+  EXPECT_LT(spread_rate, 0.5);
+  p.acceleration_feedforward = "jerk";
+  const auto err = p.validate(0.01);
+  ASSERT_TRUE(err);
+  EXPECT_EQ(err->field, "acceleration_feedforward");
+  p.acceleration_feedforward = "rate";
+  p.leader_feedforward = "true";
+  ASSERT_TRUE(p.validate(0.01));
+  EXPECT_EQ(p.validate(0.01)->field, "leader_feedforward");
+}
+
+// formation.leader_feedforward: the known part g of eq 7's f is cancelled in law (9) and fed to the ESO, so
+// the ESO sees the same input as without it (on a step from the same state) and U differs by exactly -g.
+TEST(PairController, KnownPartOfFIsCancelledAndFedToTheEso) {
+  qf::FormationParams<double> p;
+  p.beta_1.setConstant(30.0);
+  qf::PairController<double> plain, known;
+  plain.configure(p, 0.01, 0.15);
+  known.configure(p, 0.01, 0.15);
+  const qf::Vector4<double> lam(1.0, -2.0, 0.5, 0.1), ref(0.0, -3.0, 1.0, 0.0), g(-0.3, 0.4, -0.2, 0.05);
+  plain.reset(lam);
+  known.reset(lam);
+  const auto a = plain.step(lam, ref);
+  const auto b = known.step(lam, ref, g);
+  EXPECT_LT((b.virtual_control - (a.virtual_control - g)).norm(), 1e-15);
+  for (int c = 0; c < 4; ++c) {
+    EXPECT_NEAR(known.eso(c).z1(), plain.eso(c).z1(), 1e-15) << c;  // fed U + g: the same as U without g
+  }
+  // A follower whose lambda' = g + u (f fully known): the ESO's disturbance estimate stays zero.
+  qf::Vector4<double> l = lam;
+  for (int k = 0; k < 2000; ++k) {
+    const auto out = known.step(l, ref, g);
+    l += 0.01 * (g + out.virtual_control);
+  }
+  EXPECT_LT(known.disturbance_estimate().norm(), 1e-9);
+  EXPECT_LT((l - ref).head<3>().norm(), 0.01);
+  qf::Vector4<double> bad = g;
+  bad(1) = std::nan("");
+  EXPECT_FALSE(known.step(l, ref, bad).valid);
+}
+
+// formation.predictor = "smith" (not in the paper) on the model the pair controller is designed for, eq 7
+// with a constant f and the command acting n = 50 samples (0.5 s) late: it settles with no overshoot, where
+// eq 12's predictor is left oscillating and no compensation overshoots by a third of a metre.
+// Measured (worst |lambda - lambda_ref| over the last 10 s; largest excursion past lambda_ref over x, y, z):
+// smith 0 / 0.0005 m, paper 0.060 / 0.111 m, none 0.037 / 0.371 m.
+TEST(PairController, SmithPredictorSettlesALongDelay) {
+  const double h = 0.01, tau = 0.5;
+  const int n = 50;
+  const qf::Vector4<double> ref(2.0, -1.0, 0.5, 0.2), d(0.1, -0.05, 0.02, 0.0);
+  const auto run = [&](const char* predictor) {
+    qf::FormationParams<double> p;
+    p.beta_1.setConstant(30.0);
+    p.k.setConstant(0.8);
+    p.predictor = predictor;
+    p.acceleration_feedforward = "rate";
+    EXPECT_FALSE(p.validate(h));
+    qf::PairController<double> c;
+    c.configure(p, h, tau);
+    qf::Vector4<double> lam = qf::Vector4<double>::Zero();
+    c.reset(lam);
+    std::vector<qf::Vector4<double>> flying(n, qf::Vector4<double>::Zero());  // the link
+    double late = 0.0, past = 0.0;
+    for (int k = 0; k < 3000; ++k) {
+      const auto out = c.step(lam, ref);
+      EXPECT_TRUE(out.valid);
+      const qf::Vector4<double> acting = flying[static_cast<std::size_t>(k % n)];
+      flying[static_cast<std::size_t>(k % n)] = out.u;
+      lam += h * (d + acting);
+      for (int a = 0; a < 3; ++a) {
+        const double e = lam(a) - ref(a);
+        past = std::max(past, ref(a) > 0 ? e : -e);
+        if (k >= 2000) late = std::max(late, std::abs(e));
+      }
+    }
+    return std::make_pair(late, past);
+  };
+  const auto [smith_late, smith_past] = run("smith");
+  const auto [paper_late, paper_past] = run("paper");
+  const auto [none_late, none_past] = run("none");
+  EXPECT_LT(smith_late, 1e-4);
+  EXPECT_LT(smith_past, 0.005);
+  EXPECT_GT(paper_late, 0.02);
+  EXPECT_GT(none_past, 0.2);
+  qf::FormationParams<double> p;
+  p.predictor = "smyth";
+  ASSERT_TRUE(p.validate(h));
+  EXPECT_EQ(p.validate(h)->field, "predictor");
+}
+
+// "smith" with no delay: nothing in flight, the ESO fed this step's u; after a reset the store holds the
+// reset's command, so a controller reset with the command it was sending goes on without a jump.
+TEST(PairController, SmithPredictorWithoutDelayAndAfterAReset) {
+  qf::FormationParams<double> p;
+  p.beta_1.setConstant(30.0);
+  p.predictor = "smith";
+  qf::PairController<double> c, again;
+  c.configure(p, 0.01, 0.0);
+  const qf::Vector4<double> lam(0.5, 0.0, -0.2, 0.0), ref = qf::Vector4<double>::Zero();
+  c.reset(lam);
+  const auto out = c.step(lam, ref);
+  // s1 after the step: s1 + h(-beta_1 (s1 - lambda) + u + s2) with s1 = lambda, s2 = 0: lambda + h u.
+  for (int a = 0; a < 4; ++a) EXPECT_NEAR(c.eso(a).z1(), lam(a) + 0.01 * out.u(a), 1e-15) << a;
+  again.configure(p, 0.01, 0.3);
+  const qf::Vector4<double> command(0.2, -0.1, 0.05, 0.0);
+  again.reset(lam, command);
+  const auto first = again.step(lam, ref);
+  // Predicted 30 samples ahead with the command in flight: the law sees lambda + 0.3 command.
+  qf::FormationParams<double> q = p;
+  q.predictor = "none";
+  qf::PairController<double> plain;
+  plain.configure(q, 0.01, 0.3);
+  plain.reset(lam + 0.3 * command, command);
+  EXPECT_LT((first.virtual_control - plain.step(lam + 0.3 * command, ref).virtual_control).norm(), 1e-12);
 }
 
 TEST(Link, DelaysByTheRoundedUpNumberOfSamples) {
@@ -199,6 +347,47 @@ TEST(Trajectory, RampCircleAndWaypoints) {
   EXPECT_NEAR((tr.sample(25.0).position - qf::Vector3<double>(5.0, 5.0, 1.0)).norm(), 0.0, 1e-12);
   tr.trajectory = "spiral";
   EXPECT_EQ(tr.validate()->field, "trajectory");
+}
+
+// leader.yaw = "along_path" (not in the paper): the heading of the horizontal velocity, continuous in t.
+TEST(Trajectory, YawAlongThePath) {
+  const double pi = 3.141592653589793;
+  qf::LeaderTrajectory<double> tr;
+  tr.yaw = "along_path";
+  ASSERT_FALSE(tr.validate());
+  EXPECT_NEAR(tr.sample(3.0).yaw, std::atan2(0.4, 0.3), 1e-15);  // the ramp's heading
+  tr.psi_deg = 90.0;                                              // an offset to it
+  EXPECT_NEAR(tr.sample(3.0).yaw, std::atan2(0.4, 0.3) + pi / 2, 1e-12);
+  tr.psi_deg = 0.0;
+  tr.trajectory = "circle";
+  for (double w : {0.4, -0.4}) {
+    tr.angular_rate = w;
+    double last = tr.sample(0.0).yaw;
+    for (double t = 0.5; t <= 40.0; t += 0.5) {
+      const auto p = tr.sample(t);
+      // Along the velocity, and continuous: 0.5 s at 0.4 rad/s turns 0.2 rad, never a 2 pi jump.
+      EXPECT_NEAR(std::cos(p.yaw), p.velocity(0) / p.velocity.norm(), 1e-12) << w << " " << t;
+      EXPECT_NEAR(std::sin(p.yaw), p.velocity(1) / p.velocity.norm(), 1e-12) << w << " " << t;
+      EXPECT_NEAR(p.yaw - last, 0.5 * w, 1e-12);
+      EXPECT_EQ(p.yaw_rate, w);
+      last = p.yaw;
+    }
+  }
+  tr.trajectory = "waypoints";
+  // up (no horizontal motion), east, north, back south-west past the start, up again, then held.
+  tr.waypoints = {{0, 0, 0, 0}, {2, 0, 0, 2}, {4, 2, 0, 2}, {6, 2, 2, 2}, {8, 0, -1, 2}, {10, 0, -1, 4}};
+  ASSERT_FALSE(tr.validate());
+  const double east = 0.0, north = pi / 2, back = north + std::remainder(std::atan2(-3.0, -2.0) - north, 2 * pi);
+  const std::pair<double, double> expected[] = {{1.0, east}, {3.0, east}, {5.0, north}, {7.0, back},
+                                                 {9.0, back}, {20.0, back}};
+  for (const auto& [t, heading] : expected) EXPECT_NEAR(tr.sample(t).yaw, heading, 1e-12) << t;
+  EXPECT_GT(back, pi);  // north then south-west: the short way is on through west (+2.55 rad), not back through east
+  tr.yaw = "sideways";
+  EXPECT_EQ(tr.validate()->field, "yaw");
+  tr.yaw = "constant";
+  tr.psi_deg = 30.0;
+  EXPECT_NEAR(tr.sample(5.0).yaw, pi / 6, 1e-15);
+  EXPECT_EQ(tr.sample(5.0).yaw_rate, 0.0);
 }
 
 using quadform_testing::tuned_scenario;

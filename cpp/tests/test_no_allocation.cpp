@@ -106,6 +106,10 @@ TEST(NoAllocation, SimulationLoops) {
   fsc.formation.beta_1.setConstant(30.0);
   fsc.formation.k.setConstant(0.7);
   fsc.formation.reference_leash = 1.0;
+  fsc.formation.predictor = "smith";  // its store of commands in flight is sized at configure
+  fsc.formation.leader_feedforward = "reference";
+  fsc.formation.acceleration_feedforward = "rate";
+  fsc.leader.yaw = "along_path";
   fsc.noise.position_std = 0.01;
   fsc.link.loss_probability = 0.3;
   fsc.link.loss_burst_length = 3.0;

@@ -104,6 +104,8 @@ qf::FormationScenario<double> busy_formation(std::size_t followers) {
   base.formation.beta_1.setConstant(30.0);
   base.formation.k.setConstant(0.7);
   base.formation.reference_leash = 1.0;
+  base.formation.predictor = "smith";
+  base.formation.leader_feedforward = "measured";
   auto sc = qf::grid_formation(base, followers, 3.0);
   sc.sim.duration = 4.0;
   sc.sim.seed = 11;

@@ -52,7 +52,10 @@ inline quadform::FormationScenario<double> tuned_scenario() {
   c.outer.beta_02 = 6000;
   c.tilt_max_deg = 20;
   sc.formation.beta_1.setConstant(30.0);
-  sc.formation.k.setConstant(0.7);
+  sc.formation.k.setConstant(0.8);
+  sc.formation.predictor = "smith";
+  sc.formation.acceleration_feedforward = "rate";
+  sc.formation.leader_feedforward = "reference";
   return sc;
 }
 

@@ -88,7 +88,7 @@ class Series:
     schedule: list = field(default_factory=list)
     preset: str = ""
     diverged_at: float | None = None
-    note: str = ""  #: e.g. "with ESO", "predictor off"
+    note: str = ""  #: e.g. "with ESO", "predictor none"
 
     @property
     def vehicles(self) -> int:
@@ -117,7 +117,7 @@ def series_of(source: Any) -> Series:
             arm_length=float(scenario["plant"]["arm_length"]),
             schedule=[float(iv["t0"]) for iv in scenario.get("schedule", [])], preset=str(source.preset),
             diverged_at=source.diverged_at,
-            note=("predictor " + ("on" if source.predictor else "off")) if formation
+            note=f"predictor {source.predictor}" if formation
             else ("with ESO" if source.eso else "without ESO"))
     if isinstance(source, (str, Path)):
         return load_series(source, name="result =")

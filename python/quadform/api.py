@@ -102,7 +102,7 @@ class FormationResult(_RunResult):
     new_leader: int | None
     metrics: dict
     preset: str
-    predictor: bool
+    predictor: str  #: formation.predictor as run: "paper" (eq 10-12), "none" or "smith"
     core: Any = field(repr=False)  #: the compiled scenario that was run
     gate_rejections: int = 0
     gate_reinits: int = 0
@@ -151,11 +151,11 @@ def tracking_scenario(preset: str | Path = "paper", eso: bool = True,
     return scenario("tracking", preset, {"control.eso": eso, **as_overrides(overrides)})
 
 
-def formation_scenario(preset: str | Path = "paper", predictor: bool = True, leader_failure_at: float | None = None,
-                       overrides: Mapping[str, Any] | None = None,
+def formation_scenario(preset: str | Path = "paper", predictor: bool | str | None = None,
+                       leader_failure_at: float | None = None, overrides: Mapping[str, Any] | None = None,
                        tau_scale: float = 1.0) -> tuple[_core.FormationScenario, str]:
     """The validated compiled scenario of a formation run, and the name of its source."""
-    flags: dict[str, Any] = {"formation.predictor": predictor}
+    flags: dict[str, Any] = {} if predictor is None else {"formation.predictor": predictor}
     if leader_failure_at is not None:
         flags["events.leader_failure_at"] = leader_failure_at
     return scenario("formation", preset, {**flags, **as_overrides(overrides)}, tau_scale)
@@ -190,7 +190,7 @@ def run_tracking(
 
 def run_formation(
     preset: str | Path = "paper",
-    predictor: bool = True,
+    predictor: bool | str | None = None,
     leader_failure_at: float | None = None,
     overrides: Mapping[str, Any] | None = None,
     tau_scale: float = 1.0,
@@ -203,8 +203,10 @@ def run_formation(
     ----------
     preset : {"paper", "tuned", "robust"} or path
         A preset shipped in the package or a scenario TOML file.
-    predictor : bool
-        The delay predictor of eq 10-12 on or off. Sets ``formation.predictor``.
+    predictor : {"paper", "none", "smith"}, bool, optional
+        The delay compensation (``formation.predictor``): eq 10-12 (``"paper"``, or True), none (``"none"``, or
+        False), or a Smith predictor (``"smith"``, not in the paper; docs/algorithm.md section 5). Default:
+        the preset's.
     leader_failure_at : float, optional
         [s] the leader fails at this time (sets ``events.leader_failure_at``).
     overrides : dict, optional

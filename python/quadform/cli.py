@@ -1,5 +1,5 @@
 """The ``quadform`` command line: ``tracking`` (Simulation 1), ``formation`` (Simulation 2), ``paper`` (the
-main job: both simulations with both presets, the predictor study, the leader failure and a short robustness study), ``animate`` (a GIF or
+main job: both simulations with both presets, the predictor study, the leader failure, the feed-forward study and a short robustness study), ``animate`` (a GIF or
 MP4 of a run's time series, :mod:`quadform.animation`), ``sweep`` (grids of runs on the batch engine,
 :mod:`quadform.sweep`), ``study`` (the truth world's effects and where the presets break,
 :mod:`quadform.study`) and ``bench`` (:mod:`quadform.bench`)."""
@@ -21,7 +21,8 @@ from .scenarios import ScenarioError, parse_set
 from .sweep import SweepInterrupted
 
 ROBUSTNESS_RUNS = 20  #: draws per simulation of the main job's short robustness study
-PREDICTOR_TAU_SCALES = (1.0, 2.0, 3.0)  #: the delays of the predictor study, as multiples of the paper's
+PREDICTOR_TAU_SCALES = (1.0, 2.0, 3.0, 3.33)  #: the delays of the predictor study, as multiples of the paper's
+PREDICTORS = ("smith", "paper", "none")  #: formation.predictor in the predictor study
 FAILURE_AT = 20.0                       #: [s] when the leader fails in the main job's failure run
 PAPER_ANIMATION = "sim2_tuned.gif"      #: the main job's animation of the tuned Simulation 2
 PAPER_FRAME_PERIOD = 0.2                #: [s] between its frames: 251 for the 50 s (about 15 s to render here)
@@ -38,7 +39,7 @@ def _save_series(result, path: Path) -> None:
     if formation:
         arrays.update(lam=result.lam, lam_ref=result.lam_ref, leader=result.leader, failsafe=result.failsafe,
                       separation=result.separation)
-    note = ("predictor " + ("on" if result.predictor else "off")) if formation else (
+    note = f"predictor {result.predictor}" if formation else (
         "with ESO" if result.eso else "without ESO")
     diverged_at = np.nan if result.diverged_at is None else result.diverged_at
     arrays.update(kind=np.str_("formation" if formation else "tracking"), preset=np.str_(result.preset),
@@ -112,7 +113,8 @@ def _cmd_formation(args: argparse.Namespace) -> int:
         overrides = {**grid_formation(args.followers, args.spacing), **overrides}
     if args.threads < 0:
         raise ScenarioError(f"--threads = {args.threads} is out of range: allowed an integer >= 0 (0: every core)")
-    result = run_formation(args.preset, predictor=not args.no_predictor, leader_failure_at=args.leader_failure_at,
+    result = run_formation(args.preset, predictor="none" if args.no_predictor else args.predictor,
+                           leader_failure_at=args.leader_failure_at,
                            overrides=overrides, tau_scale=args.tau_scale, threads=args.threads or None,
                            keep_arrays=bool(args.out or anim))
     if args.out:
@@ -201,13 +203,20 @@ def _cmd_paper(args: argparse.Namespace) -> int:
                  f"x{shown['vehicle_scale']:.2g}).\n")
     print(f"quadform paper: {PAPER_ANIMATION} rendered in {shown['seconds']:.1f} s", file=sys.stderr)
 
-    parts.append("\n## The delay predictor (eq 10-12), tuned preset\n")
+    parts.append("\n## The delay compensation (formation.predictor), tuned preset\n")
     study = []
     for scale in PREDICTOR_TAU_SCALES:
-        for predictor in (True, False):
+        for predictor in PREDICTORS:
             r = run_formation("tuned", predictor=predictor, tau_scale=scale)
-            study.append((f"tau x{scale:g}, predictor {'on' if predictor else 'off'}", r, 0.0))
+            study.append((f"tau x{scale:g}, predictor {predictor}", r, 0.0))
     parts.append(formation_table(study))
+
+    from . import feedforward
+
+    parts.append("\n## Station noise and the leaders (quadform study feedforward)\n")
+    ff = feedforward.study()
+    feedforward.write(ff, out)
+    parts.append(feedforward.text(ff))
 
     # A short version of `quadform study robustness` (200 draws per simulation in the README).
     from . import robustness
@@ -252,7 +261,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     f = sub.add_parser("formation", help="Simulation 2: leader-follower formation with delays")
     common(f)
-    f.add_argument("--no-predictor", action="store_true", help="switch the delay predictor (eq 10-12) off")
+    f.add_argument("--no-predictor", action="store_true", help="switch the delay predictor off (--predictor none)")
+    f.add_argument("--predictor", choices=("paper", "none", "smith"),
+                   help="the delay compensation: paper (eq 10-12), none, smith (default: the preset's)")
     f.add_argument("--tau-scale", type=float, default=1.0, metavar="S", help="multiply every link delay by S")
     f.add_argument("--leader-failure-at", type=float, metavar="T", help="the leader fails at T seconds")
     f.add_argument("--animate", metavar="FILE", help="render the run to FILE.gif or FILE.mp4 (MP4 needs ffmpeg)")
@@ -278,7 +289,7 @@ def build_parser() -> argparse.ArgumentParser:
     # Commands with a parser of their own: every argument after the command name is forwarded to it.
     for name, module, text in (("sweep", "sweep", "grids of runs on the batch engine (quadform sweep --help)"),
                                ("study", "study", "the truth world's effects, ADRC against linear ADRC and PID, the "
-                                         "baselines' tuning (quadform study --help)"),
+                                         "baselines' tuning, the ground station's feed-forward (quadform study --help)"),
                                ("bench", "bench", "timings of the compiled engine (quadform bench --help)")):
         s = sub.add_parser(name, help=text, add_help=False)
         s.set_defaults(func=lambda args, m=module: importlib.import_module(f"quadform.{m}").main(args.rest))

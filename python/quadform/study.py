@@ -1,7 +1,9 @@
 """Studies on the truth world (``quadform study``): what each way the real vehicle differs from the
 controller's model does to both simulations, and where the presets break; and the robustness study of the
 paper's ADRC against linear ADRC and PID (``quadform study robustness``, :mod:`quadform.robustness`) and the
-tuning procedure of those baselines (``quadform study baselines``, :mod:`quadform.baselines`).
+tuning procedure of those baselines (``quadform study baselines``, :mod:`quadform.baselines`); and the ground
+station's feed-forward against station noise and turning leaders (``quadform study feedforward``,
+:mod:`quadform.feedforward`).
 
 ``quadform study effects [--out DIR] [--threads N] [--seeds S]``
 
@@ -29,7 +31,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from . import baselines, robustness
+from . import baselines, feedforward, robustness
 from ._help import plain
 from .api import run_batch
 from .metrics import worst_case
@@ -240,6 +242,10 @@ def main(argv: list[str] | None = None) -> int:
     r.add_argument("--resume", action="store_true",
                    help="keep the runs already in --out's robustness_runs.csv (checked to be this study's), run the rest")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
+    f = sub.add_parser("feedforward", help="station noise and fast, turning leaders against the ground station's "
+                       "feed-forward", description=plain(feedforward.__doc__),
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
+    f.add_argument("--out", help="write feedforward.md and feedforward.json into this folder")
     b = sub.add_parser("baselines", help="rerun the tuning procedure of the linear ADRC and PID baselines",
                        description=plain(baselines.__doc__), formatter_class=argparse.RawDescriptionHelpFormatter)
     b.add_argument("--kind", choices=("ladrc", "pid", "both"), default="both", help="which baseline (default both)")
@@ -261,6 +267,13 @@ def main(argv: list[str] | None = None) -> int:
             return 2
     if args.study == "robustness":
         return robustness.run_cli(args)
+    if args.study == "feedforward":
+        result = feedforward.study()
+        print(feedforward.text(result))
+        if out is not None:
+            feedforward.write(result, out)
+            print(f"written to {out}/feedforward.md and feedforward.json")
+        return 0
     if args.study == "baselines":
         kinds = ("ladrc", "pid") if args.kind == "both" else (args.kind,)
         results = [baselines.tune(k, args.threads, robust=args.robust) for k in kinds]

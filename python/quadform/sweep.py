@@ -38,9 +38,9 @@ Commands (``quadform sweep ...``)::
     quadform sweep grid --kind formation --preset tuned --axis formation.k=0.5,0.6,0.7 --axis tau_scale=1,2 \\
         [--axis seed=0,1,2] [--set sim.duration=20] [--out DIR] [--table NAME.csv|NAME.parquet] [--resume] ...
 
-``delay-margin`` is the tuned Simulation 2 over tau_scale in 0.5..4 with the predictor on and off; its summary
-(the largest tau_scale at which the run does not diverge and every switch settles within 0.1 m, per predictor
-setting) is printed and written beside the table as ``<table stem>_summary.json``.
+``delay-margin`` is the tuned Simulation 2 over tau_scale in 0.5..4 with each delay compensation
+(``formation.predictor`` = smith, paper, none); its summary (the largest tau_scale at which the run does not
+diverge and every switch settles within 0.1 m, per compensation) is printed and written beside the table as ``<table stem>_summary.json``.
 """
 
 from __future__ import annotations
@@ -73,9 +73,9 @@ TRACKING_METRICS = ("x_p2p_ss", "y_p2p_ss", "z_p2p_ss", "x_settling_time_2pct", 
 DEFAULT_METRIC = {"formation": "rms_last5", "tracking": "x_p2p_ss"}
 DEFAULT_CHUNK = 64
 
-#: the first sweep shipped: tuned Simulation 2, link delays x0.5 .. x4, predictor on / off
-DELAY_MARGIN_TAU_SCALES = (0.5, 1, 1.5, 2, 2.5, 3, 4)
-DELAY_MARGIN_PREDICTOR = (True, False)
+#: the first sweep shipped: tuned Simulation 2, link delays x0.5 .. x4, each delay compensation
+DELAY_MARGIN_TAU_SCALES = (0.5, 1, 1.5, 2, 2.5, 3, 3.33, 4)  #: 3.33: 0.5 s on vehicle 2
+DELAY_MARGIN_PREDICTOR = ("smith", "paper", "none")  #: every formation.predictor
 
 
 @dataclass(frozen=True)
@@ -754,14 +754,15 @@ def settles(row: Mapping[str, Any]) -> bool:
 
 def delay_margin(rows: Iterable[Mapping[str, Any]], axis: str = "tau_scale",
                  by: str = "formation.predictor") -> dict:
-    """Per value of `by` (the predictor on / off), from the sweep's rows:
+    """Per value of `by` (the delay compensation), from the sweep's rows:
 
     * ``delay_margin``: the largest `axis` value whose run passes :func:`settles` (None: none does);
     * ``stable_up_to``: the largest value below which every run passes (None: the smallest fails), which is
       smaller than the margin when the loop fails at some delay and recovers at a larger one;
     * ``first_failure``: the smallest value whose run fails (None: none fails);
     * ``runs``: each value with its verdict, in increasing order.
-    Keys of the result are ``by``'s values as text (``"true"``, ``"false"``).
+    Keys of the result are ``by``'s values as text (``"smith"``, ``"paper"``, ``"none"``; a boolean sweep's
+    ``"true"``, ``"false"``).
     """
     groups: dict[str, list[tuple[float, bool]]] = {}
     for r in rows:
@@ -821,7 +822,7 @@ def _add_run_options(p: argparse.ArgumentParser, default_table: str) -> None:
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="quadform sweep", description=plain(__doc__.split("\n\n")[0]))
     sub = p.add_subparsers(dest="sweep", required=True)
-    d = sub.add_parser("delay-margin", help="tuned Simulation 2 over tau_scale 0.5..4, predictor on/off")
+    d = sub.add_parser("delay-margin", help="tuned Simulation 2 over tau_scale 0.5..4, each delay compensation")
     d.add_argument("--preset", default="tuned", help="formation preset or file (default: tuned)")
     _add_run_options(d, "delay_margin.csv")
     g = sub.add_parser("grid", help="any grid of overrides")

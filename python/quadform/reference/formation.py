@@ -8,10 +8,15 @@ Written from the paper and docs/algorithm.md section 5 only (independent of the 
   :func:`to_leader_frame` / :func:`to_earth_frame` (eq 7's ``u`` from velocities and its inverse,
   eq 13);
 * the per-channel pair controller of the ground station: :func:`pair_reset`, :func:`pair_step`
-  (ESO eq 8, law eq 9, TD eq 11, predictor eq 12 with the predictor switch);
+  (ESO eq 8, law eq 9, TD eq 11; ``formation.predictor`` :func:`predictor_kind`: eq 12's "paper", "none" or
+  the Smith predictor "smith", :func:`smith_prediction` on the store of the last n commands; the two choices not in the
+  paper: ``formation.acceleration_feedforward``, the kind of ``u'`` sent, and ``formation.leader_feedforward``,
+  the known part of f, :func:`leader_feedforward_term` on :func:`leader_feedforward_state`, with the turning
+  frame's term of eq 13's derivative, :func:`turning_frame_acceleration`);
 * the radio link: :func:`link_delay_steps`, :class:`Link` (delay, jitter, newest packet by stamp),
   :class:`LossModel` / :func:`loss_pattern` (independent or Gilbert-Elliott burst loss), :func:`link_rng`;
-* leader trajectories (:func:`leader_reference`: ramp, circle, waypoints), the formation schedule
+* leader trajectories (:func:`leader_reference`: ramp, circle, waypoints; yaw constant or along the path,
+  :func:`waypoint_headings`), the formation schedule
   (:func:`schedule_index`, :func:`schedule_table`), leader failure (:func:`select_new_leader`,
   :func:`remap_offsets`);
 * :func:`simulate_formation`: the whole of Simulation 2, a thin loop wiring the blocks: each
@@ -66,6 +71,14 @@ __all__ = [
     "check_formation_stability",
     "pair_reset",
     "pair_step",
+    "leader_feedforward_term",
+    "leader_feedforward_state",
+    "turning_frame_acceleration",
+    "ACCELERATION_FEEDFORWARD",
+    "LEADER_FEEDFORWARD",
+    "PREDICTOR",
+    "predictor_kind",
+    "smith_prediction",
     "link_delay_steps",
     "gilbert_elliott_probabilities",
     "LossModel",
@@ -74,6 +87,8 @@ __all__ = [
     "Link",
     "LINK_CAPACITY",
     "leader_reference",
+    "LEADER_YAW",
+    "waypoint_headings",
     "schedule_index",
     "schedule_table",
     "select_new_leader",
@@ -190,7 +205,8 @@ def to_earth_frame(u, psi_leader: float) -> np.ndarray:
         w_2 = u_z,   r_2 = u_psi
 
     The inverse of :func:`to_leader_frame` (eq 7's ``u``).  Applied to ``u'`` it gives ``a_ref`` and
-    ``r_ref'`` (the rotation's own rate ``r_L`` is neglected, as the paper assumes).
+    ``r_ref'`` (the rotation's own rate ``r_L`` is neglected, as the paper assumes; with
+    ``formation.leader_feedforward`` the station adds :func:`turning_frame_acceleration`).
     """
     uu = np.asarray(u, dtype=float)
     c, s = math.cos(psi_leader), math.sin(psi_leader)
@@ -231,8 +247,52 @@ def pair_params(formation: dict, h: float) -> dict:
         "k": _vec4(formation["k"], "k"),
         "td_r": _vec4(formation["td_r"], "td_r"),
         "td_h0": _vec4(formation["td_h0"], "td_h0"),
-        "predictor": bool(formation.get("predictor", True)),
+        "predictor": predictor_kind(formation.get("predictor", "paper")),
+        "acceleration_feedforward": _acceleration_feedforward(formation),
+        "leader_feedforward": _leader_feedforward(formation),
     }
+
+
+#: The values of ``formation.acceleration_feedforward`` (docs/algorithm.md section 5; default "derivative").
+ACCELERATION_FEEDFORWARD = ("derivative", "rate", "none")
+
+
+#: The values of ``formation.predictor`` (docs/algorithm.md section 5): "paper" (eq 10-12), "none", "smith".
+PREDICTOR = ("paper", "none", "smith")
+
+
+def predictor_kind(value) -> str:
+    """``formation.predictor`` as a string: "paper" | "none" | "smith"; a bool (the switch's earlier form, still
+    accepted in scenarios) maps True -> "paper", False -> "none".  Anything else is refused."""
+    if isinstance(value, (bool, np.bool_)):
+        return "paper" if bool(value) else "none"
+    if isinstance(value, str) and value in PREDICTOR:
+        return value
+    raise ValueError(f"formation.predictor must be one of {', '.join(PREDICTOR)} (or a bool: true = paper, "
+                     f"false = none), got {value!r}")
+
+
+#: The values of ``formation.leader_feedforward`` (docs/algorithm.md section 5; default "none", the paper's).
+LEADER_FEEDFORWARD = ("none", "measured", "reference")
+
+
+def _leader_feedforward(formation: dict) -> str:
+    """``formation.leader_feedforward``: "none" (the default), "measured" or "reference" (a string: a bool,
+    the switch's earlier form, is refused, as it does not say which leader state g is on)."""
+    value = formation.get("leader_feedforward", "none")
+    kind = value if isinstance(value, str) else None
+    if kind not in LEADER_FEEDFORWARD:
+        raise ValueError(f"formation.leader_feedforward must be one of {', '.join(LEADER_FEEDFORWARD)}, "
+                         f"got {value!r}")
+    return kind
+
+
+def _acceleration_feedforward(formation: dict) -> str:
+    kind = str(formation.get("acceleration_feedforward", "derivative"))
+    if kind not in ACCELERATION_FEEDFORWARD:
+        raise ValueError(f"formation.acceleration_feedforward must be one of {', '.join(ACCELERATION_FEEDFORWARD)},"
+                         f" got {kind!r}")
+    return kind
 
 
 def check_formation_stability(pp: dict) -> np.ndarray:
@@ -253,62 +313,169 @@ def check_formation_stability(pp: dict) -> np.ndarray:
     return radii
 
 
-def pair_reset(lambda_measured, td_x1=None) -> dict:
+def pair_reset(lambda_measured, td_x1=None, n_store: int = 0) -> dict:
     """Initial pair-controller memory: ESO ``s1 = lambda`` measured, ``s2 = 0``; TD ``x1`` (0 unless
-    given, e.g. the follower's last commanded velocity after a leader change), ``x2 = 0``."""
+    given, e.g. the follower's last commanded velocity after a leader change), ``x2 = 0``; and the Smith
+    predictor's store of the last ``n_store`` commands ``u(k-n) .. u(k-1)`` ((n_store, 4), oldest first), every
+    row the reset's command ``x1`` (zero at the start; used by ``predictor = "smith"`` only, section 5)."""
+    x1 = np.zeros(4) if td_x1 is None else np.asarray(td_x1, dtype=float).copy()
+    n_store = int(n_store)
+    if n_store < 0:
+        raise ValueError(f"n_store must be >= 0, got {n_store}")
     return {
         "s1": np.asarray(lambda_measured, dtype=float).copy(),
         "s2": np.zeros(4),
-        "x1": np.zeros(4) if td_x1 is None else np.asarray(td_x1, dtype=float).copy(),
+        "x1": x1,
         "x2": np.zeros(4),
+        "store": np.tile(x1, (n_store, 1)),
     }
 
 
-def pair_step(memory: dict, lambda_measured, lambda_ref, pp: dict, tau: float, predictor: bool | None = None):
+def smith_prediction(memory: dict, h: float, g=None) -> np.ndarray:
+    """The Smith predictor's ``lambda_hat = s1 + n h (s2 + g) + h (u(k-1) + ... + u(k-n))`` (4,), lambda ``n``
+    samples ahead (``n`` the rows of ``memory["store"]``; ``n = 0``: ``s1``).  Not wrapped (the law wraps
+    ``lambda_ref - lambda_hat`` on psi)."""
+    store = np.asarray(memory["store"], dtype=float).reshape(-1, 4)
+    n = store.shape[0]
+    g = np.zeros(4) if g is None else np.asarray(g, dtype=float)
+    return memory["s1"] + n * h * (memory["s2"] + g) + h * store.sum(axis=0)
+
+
+def leader_feedforward_term(lambda_ref, leader_state) -> np.ndarray:
+    """``g = f(lambda_ref, leader)``: the known part of eq 7's ``f`` (erratum 4 fixed), fed to the pair
+    controller when ``formation.leader_feedforward`` is not "none" (docs/algorithm.md section 5).
+
+    ::
+
+        g = ( lambda_ref_y r_L - cos psi_L u_L - sin psi_L v_L,
+             -lambda_ref_x r_L - cos psi_L v_L + sin psi_L u_L,
+             -w_L,
+             -r_L )
+
+    ``leader_state`` (12,) gives the leader's yaw ``psi_L`` (index 8, the measured one), velocity
+    ``(u_L, v_L, w_L)`` (3:6) and yaw rate ``r_L`` (11): the measured ones ("measured") or those of the
+    leader's packet ("reference"; see :func:`leader_feedforward_state`).  The rotation terms are evaluated at
+    the commanded offset ``lambda_ref``, not at the measured lambda.
+    """
+    return formation_f(lambda_ref, leader_state)
+
+
+def leader_feedforward_state(kind: str, leader_measured, leader_packet) -> np.ndarray | None:
+    """The leader state g is evaluated on, for ``formation.leader_feedforward = kind`` (section 5): None for
+    "none"; the station's measurement of the leader for "measured"; for "reference" that measurement with its
+    velocity and yaw rate replaced by those of the leader's packet of this step (``leader_packet``,
+    ``(p, v, a, psi, r, r')`` (12,): its mission trajectory at ``t_k``); the yaw is the measured one in both."""
+    if kind == "none":
+        return None
+    state = np.array(leader_measured, dtype=float, copy=True)
+    if kind == "reference":
+        packet = np.asarray(leader_packet, dtype=float)
+        state[3:6] = packet[3:6]
+        state[11] = packet[10]
+    elif kind != "measured":
+        raise ValueError(f"leader_feedforward must be one of {', '.join(LEADER_FEEDFORWARD)}, got {kind!r}")
+    return state
+
+
+def turning_frame_acceleration(v_ref, r_leader: float) -> np.ndarray:
+    """The term eq 13's derivative gains when the leader's frame turns at ``r_L``:
+    ``r_L (-v_ref_y, v_ref_x, 0)``, added to ``a_ref`` with ``leader_feedforward`` (the ``r_L`` of g)."""
+    v = np.asarray(v_ref, dtype=float)
+    return float(r_leader) * np.array([-v[1], v[0], 0.0])
+
+
+def pair_step(memory: dict, lambda_measured, lambda_ref, pp: dict, tau: float,
+              predictor: bool | str | None = None, g=None, g_then=None):
     """One control period of the pair controller, all four channels (docs/algorithm.md section 5).
 
     ::
 
         e   = lambda_ref - s1                         (psi: wrapped)
-        U   = k fal(e, alpha, delta) - s2             (eq 9)
+        U   = k fal(e, alpha, delta) - s2 - g         (eq 9; g = 0 in the paper)
         a   = fhan(x1 - U, x2, td_r, td_h0);  x1 <- x1 + h x2;  x2 <- x2 + h a      (eq 11)
-        u   = x1 + tau x2,  u' = x2 + tau a           with the predictor (eq 12)
-        u   = x1,           u' = x2                   without
+        u   = x1 + tau x2                             with the predictor (eq 12);  u = x1 without
+        u'  = x2 + tau a  (x2 without the predictor)  acceleration_feedforward = "derivative"
+            = x2                                      "rate"
+            = 0                                       "none"
         e_o = s1 - lambda                             (psi: wrapped)
-        s1 <- s1 + h (-beta_1 e_o + U + s2);  s2 <- s2 - h beta_2 fal(e_o, alpha_ob, delta_ob)   (eq 8)
+        s1 <- s1 + h (-beta_1 e_o + U + g + s2);  s2 <- s2 - h beta_2 fal(e_o, alpha_ob, delta_ob)   (eq 8)
 
-    The ESO update uses the values before the step and is fed ``U`` (the virtual control
-    ``U(t) = u(t - tau)``).  ``predictor=None`` takes ``pp["predictor"]``.
-    Returns ``(new_memory, out)``, ``out`` with ``U``, ``u``, ``u_dot``, ``e`` (each (4,)).
+    The ESO update uses the values before the step and is fed ``U + g`` (``U`` the virtual control
+    ``U(t) = u(t - tau)``).  ``g`` is the known part of f (:func:`leader_feedforward_term`; None: zero,
+    the paper's law, whatever ``pp["leader_feedforward"]`` says: the caller supplies it).
+    ``predictor=None`` takes ``pp["predictor"]`` (a bool: True "paper", False "none"); the kind of ``u'`` is
+    ``pp["acceleration_feedforward"]`` ("derivative" when absent).
+
+    ``predictor = "smith"`` (section 5, not in the paper), with ``n = ceil(tau / h - 1e-9)`` and the store of
+    the last n commands sent ``memory["store"]`` ((n, 4), oldest ``u(k-n)`` first; see :func:`pair_reset`)::
+
+        lambda_hat = s1 + n h (s2 + g) + h (u(k-1) + ... + u(k-n))        (:func:`smith_prediction`)
+        e   = lambda_ref - lambda_hat             (psi: wrapped)
+        U   = k fal(e, alpha, delta) - s2 - g_then
+        u   = x1 (after the TD step),  u' as without the predictor
+        s1 <- s1 + h (-beta_1 e_o + u(k-n) + g + s2)   (n = 0: this step's u)
+
+    and ``u(k)`` replaces ``u(k-n)`` in the store.  ``g_then`` (None: ``g``) is the known part of f when
+    this command acts (the caller evaluates it: with ``leader_feedforward = "reference"`` and
+    ``tau_i - tau_L > 0`` on the leader's trajectory at ``t_k + tau_i - tau_L``); only "smith" uses it.
+    Returns ``(new_memory, out)``, ``out`` with ``U``, ``u``, ``u_dot``, ``e``, ``a`` (the TD's
+    acceleration of this step) and ``g`` (each (4,)).
     """
-    if predictor is None:
-        predictor = pp["predictor"]
+    predictor = predictor_kind(pp["predictor"] if predictor is None else predictor)
+    kind = pp.get("acceleration_feedforward", "derivative")
+    if kind not in ACCELERATION_FEEDFORWARD:
+        raise ValueError(f"acceleration_feedforward must be one of {', '.join(ACCELERATION_FEEDFORWARD)}, "
+                         f"got {kind!r}")
     h = pp["h"]
     lam = np.asarray(lambda_measured, dtype=float)
     ref = np.asarray(lambda_ref, dtype=float)
+    g = np.zeros(4) if g is None else np.asarray(g, dtype=float)
+    g_then = g if g_then is None else np.asarray(g_then, dtype=float)
     s1, s2, x1, x2 = memory["s1"], memory["s2"], memory["x1"], memory["x2"]
-
-    e = ref - s1
+    smith = predictor == "smith"
+    paper = predictor == "paper"
+    if smith:
+        n = link_delay_steps(tau, h)
+        store = memory.get("store")
+        store = np.zeros((n, 4)) if store is None else np.asarray(store, dtype=float).reshape(-1, 4)
+        if store.shape[0] != n:
+            raise ValueError(f"the Smith predictor's store holds {store.shape[0]} commands, the link's delay is "
+                             f"{n} samples (tau = {tau}, h = {h}): reset the pair with pair_reset(..., n_store={n})")
+        e = ref - smith_prediction({"s1": s1, "s2": s2, "store": store}, h, g)
+        law_g = g_then
+    else:
+        e = ref - s1
+        law_g = g
     e = np.where(_PSI, wrap_angle(e), e)
-    U = pp["k"] * np.asarray(fal(e, pp["alpha"], pp["delta"])) - s2
+    U = pp["k"] * np.asarray(fal(e, pp["alpha"], pp["delta"])) - s2 - law_g
 
     a = np.asarray(fhan(x1 - U, x2, pp["td_r"], pp["td_h0"]))
     x1_new = x1 + h * x2
     x2_new = x2 + h * a
-    if predictor:
-        u = x1_new + tau * x2_new
-        u_dot = x2_new + tau * a
-    else:
-        u = x1_new.copy()
+    u = x1_new + tau * x2_new if paper else x1_new.copy()
+    if kind == "derivative":
+        u_dot = x2_new + tau * a if paper else x2_new.copy()
+    elif kind == "rate":
         u_dot = x2_new.copy()
+    else:  # "none"
+        u_dot = np.zeros(4)
 
     e_o = s1 - lam
     e_o = np.where(_PSI, wrap_angle(e_o), e_o)
-    s1_new = s1 + h * (-pp["beta_1"] * e_o + U + s2)
+    if smith:  # the ESO is fed the command that acts now, u(k-n) (n = 0: this step's)
+        fed = store[0] if n > 0 else u
+    else:      # the virtual control U(t) = u(t - tau)
+        fed = U
+    s1_new = s1 + h * (-pp["beta_1"] * e_o + fed + g + s2)
     s2_new = s2 - h * pp["beta_2"] * np.asarray(fal(e_o, pp["alpha_ob"], pp["delta_ob"]))
 
     new = {"s1": s1_new, "s2": s2_new, "x1": x1_new, "x2": x2_new}
-    return new, {"U": U, "u": u, "u_dot": u_dot, "e": e}
+    if smith:
+        new["store"] = np.vstack([store[1:], u[None, :]]) if n > 0 else np.zeros((0, 4))
+    elif "store" in memory:
+        new["store"] = memory["store"]
+    return new, {"U": U, "u": u, "u_dot": u_dot, "e": e, "a": a, "g": g.copy(), "g_then": g_then.copy(),
+                 "fed": np.array(fed, dtype=float, copy=True)}
 
 
 # --------------------------------------------------------------------------------------------
@@ -474,6 +641,35 @@ def _initial_packet(state0) -> np.ndarray:
 # --------------------------------------------------------------------------------------------
 
 
+#: The values of ``leader.yaw`` (docs/algorithm.md section 5, "Leader trajectories"; default "constant").
+LEADER_YAW = ("constant", "along_path")
+
+
+def waypoint_headings(points) -> np.ndarray:
+    """The along-path heading of each leg of ``leader.waypoints`` ``[[t, x, y, z], ...]`` (n - 1 legs), rad.
+
+    Leg j's heading is ``atan2(dy, dx)`` of its horizontal displacement, made continuous: each leg's is the
+    previous one's plus the short turn to it, ``wrap(atan2(dy, dx) - previous)`` in (-pi, pi] (a reversal is
+    a turn of +pi).  A leg without horizontal motion (``dx = dy = 0``) keeps the heading before it; the legs
+    before the first moving one take that leg's heading.  Without any moving leg every heading is 0 (the
+    contract is silent there; 0 as the ramp's ``v_x = v_y = 0``).  ``psi_deg`` is not included.
+    """
+    pts = np.asarray(points, dtype=float)
+    n_legs = max(len(pts) - 1, 0)
+    headings = np.zeros(n_legs)
+    moving = [j for j in range(n_legs)
+              if not (pts[j + 1, 1] - pts[j, 1] == 0.0 and pts[j + 1, 2] - pts[j, 2] == 0.0)]
+    if not moving:
+        return headings
+    previous = math.atan2(pts[moving[0] + 1, 2] - pts[moving[0], 2], pts[moving[0] + 1, 1] - pts[moving[0], 1])
+    for j in range(n_legs):
+        if j in moving and j != moving[0]:
+            raw = math.atan2(pts[j + 1, 2] - pts[j, 2], pts[j + 1, 1] - pts[j, 1])
+            previous = previous + float(wrap_angle(raw - previous))
+        headings[j] = previous
+    return headings
+
+
 def leader_reference(leader: dict, t: float) -> np.ndarray:
     """The mission trajectory at ``t`` as a feed-forward reference ``(p, v, a, psi, r, r')`` (12,).
 
@@ -485,16 +681,30 @@ def leader_reference(leader: dict, t: float) -> np.ndarray:
       ``v`` the slope of the segment containing ``t`` (``[t_i, t_i+1)``), ``a = 0``; held at the first
       point before it and at the last point after it (``v = 0``).
 
-    Yaw: ``psi_deg`` (or ``psi`` in rad), constant; ``r = r' = 0``.
+    Yaw, ``leader.yaw`` (``psi0 = psi_deg``, or ``psi`` in rad):
+
+    * ``"constant"`` (the paper's, the default): ``psi = psi0``, ``r = r' = 0``;
+    * ``"along_path"``: the heading of the horizontal velocity plus ``psi0``, continuous in t: ramp
+      ``atan2(v_y, v_x)`` (``psi0`` alone if ``v_x = v_y = 0``), ``r = 0``; circle ``w t + pi/2``
+      (``w t - pi/2`` if ``w < 0``), ``r = w``; waypoints the leg's heading of :func:`waypoint_headings`
+      (before the first point the first leg's, during the hold after the last point the last leg's), ``r = 0``
+      (the heading steps at a waypoint).  ``r' = 0`` in every case.
     """
     kind = str(leader.get("trajectory", "ramp"))
+    yaw = str(leader.get("yaw", "constant"))
+    if yaw not in LEADER_YAW:
+        raise ValueError(f"leader.yaw must be one of {', '.join(LEADER_YAW)}, got {yaw!r}")
+    along = yaw == "along_path"
     p = np.zeros(3)
     v = np.zeros(3)
     a = np.zeros(3)
+    heading, rate = 0.0, 0.0
     if kind == "ramp":
         start = np.asarray(leader.get("start", [0.0, 0.0, 0.0]), dtype=float)
         vel = np.asarray(leader.get("velocity", [0.0, 0.0, 0.0]), dtype=float)
         p, v = start + vel * t, vel.copy()
+        if along and not (vel[0] == 0.0 and vel[1] == 0.0):
+            heading = math.atan2(vel[1], vel[0])
     elif kind == "circle":
         center = np.asarray(leader.get("center", [0.0, 0.0, 0.0]), dtype=float)
         radius = float(leader["radius"])
@@ -503,6 +713,9 @@ def leader_reference(leader: dict, t: float) -> np.ndarray:
         p = center + radius * np.array([c, s, 0.0])
         v = radius * w * np.array([-s, c, 0.0])
         a = -radius * w * w * np.array([c, s, 0.0])
+        if along:
+            heading = w * t - math.pi / 2 if w < 0.0 else w * t + math.pi / 2
+            rate = w
     elif kind == "waypoints":
         pts = np.asarray(leader.get("waypoints", leader.get("points")), dtype=float)
         if pts.ndim != 2 or pts.shape[1] != 4 or len(pts) < 1:
@@ -512,17 +725,22 @@ def leader_reference(leader: dict, t: float) -> np.ndarray:
             raise ValueError("leader.waypoints times must be strictly increasing")
         if t < times[0]:
             p = pts[0, 1:].copy()
+            leg = 0
         elif t >= times[-1]:
             p = pts[-1, 1:].copy()
+            leg = len(pts) - 2
         else:
             i = int(np.searchsorted(times, t, side="right")) - 1
             slope = (pts[i + 1, 1:] - pts[i, 1:]) / (times[i + 1] - times[i])
             p = pts[i, 1:] + slope * (t - times[i])
             v = slope
+            leg = i
+        if along and len(pts) >= 2:
+            heading = float(waypoint_headings(pts)[leg])
     else:
         raise ValueError(f"leader.trajectory must be ramp, circle or waypoints, got {kind!r}")
-    psi = math.radians(float(leader["psi_deg"])) if "psi_deg" in leader else float(leader.get("psi", 0.0))
-    return np.concatenate([p, v, a, [psi, 0.0, 0.0]])
+    psi0 = math.radians(float(leader["psi_deg"])) if "psi_deg" in leader else float(leader.get("psi", 0.0))
+    return np.concatenate([p, v, a, [heading + psi0, rate, 0.0]])
 
 
 def schedule_index(t0s, t: float) -> int:
@@ -669,11 +887,12 @@ def link_down(outages, vehicle: int, t: float) -> bool:
     return any(v == vehicle and t >= start - _T_EPS and not (t >= end - _T_EPS) for v, start, end in outages)
 
 
-def simulate_formation(scenario, predictor: bool = True, leader_failure_at: float | None = None) -> dict:
+def simulate_formation(scenario, predictor: bool | str | None = None, leader_failure_at: float | None = None) -> dict:
     """Simulation 2 of the paper (Section V) on the NumPy reference (docs/algorithm.md sections 5 and 6).
 
     ``scenario``: nested dict (as parsed from ``presets/formation_paper.toml``), dict with dotted keys,
-    or a TOML path.  ``predictor`` overrides ``formation.predictor``; ``leader_failure_at`` [s] overrides
+    or a TOML path.  ``predictor`` ("paper" | "none" | "smith", or a bool: True "paper", False "none")
+    overrides ``formation.predictor`` when not None (None: the scenario's); ``leader_failure_at`` [s] overrides
     ``events.leader_failure_at`` when not None (inf: never).
 
     The loop wires the blocks together, in the order of section 6 ("One step, both simulations"), at each
@@ -715,7 +934,8 @@ def simulate_formation(scenario, predictor: bool = True, leader_failure_at: floa
     fp = formation_params(scenario)
     tp = fp["tracking"]
     pp = fp["pair"]
-    pp["predictor"] = bool(predictor)
+    if predictor is not None:
+        pp["predictor"] = predictor_kind(predictor)
     eso = tp["eso"]
     if eso:
         check_observer_stability(tp)

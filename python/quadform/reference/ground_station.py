@@ -4,11 +4,19 @@ Per control period (:meth:`GroundStation.step`), from the vehicles' measurements
 plus the station's own ``[noise]``):
 
 * for each follower of the current leader, in vehicle order: ``lambda`` (eq 2) from the measurements,
-  ``lambda_ref`` from the schedule interval containing ``t_k``, the pair controller (eq 8-12,
-  :func:`~.formation.pair_step`), the conversion to earth-frame references (eq 13,
-  :func:`~.formation.to_earth_frame`), the leash (``formation.reference_leash``), the packet with the
-  integrated reference ``p_ref(k)``, then the integration ``p_ref(k+1) = p_ref(k) + h v_ref(k)`` (and yaw);
-* the leader's packet: the mission trajectory at ``t_k`` (:func:`~.formation.leader_reference`), shifted
+  ``lambda_ref`` from the schedule interval containing ``t_k``, with ``formation.leader_feedforward`` the known
+  part of f, ``g = f(lambda_ref, leader)`` (:func:`~.formation.leader_feedforward_term`, the leader's velocity
+  and yaw rate measured or its packet's, :func:`~.formation.leader_feedforward_state`), the pair controller
+  (eq 8-12, :func:`~.formation.pair_step`; ``u'`` of the kind ``formation.acceleration_feedforward`` says), the
+  conversion to earth-frame references (eq 13, :func:`~.formation.to_earth_frame`; with the leader feed-forward
+  ``a_ref`` gains the turning frame's term, :func:`~.formation.turning_frame_acceleration`), the leash
+  (``formation.reference_leash``), the packet with the integrated reference ``p_ref(k)``, then the integration
+  ``p_ref(k+1) = p_ref(k) + h v_ref(k)`` (and yaw);
+  with ``formation.predictor = "smith"`` the pair's store of its last commands (filled with the reset's command
+  after a leader change) and, with ``leader_feedforward = "reference"``, the law's ``g_then`` from the leader's
+  trajectory at ``t_k + tau_i - tau_L``;
+* the leader's packet: the mission trajectory at ``t_k`` (:func:`~.formation.leader_reference`, with its yaw
+  constant or along the path, ``leader.yaw``), shifted
   after a leader change so that it does not jump, its position held within the leash of the leader's measured
   position (velocity and acceleration the trajectory's).
 
@@ -29,6 +37,8 @@ import math
 import numpy as np
 
 from .formation import (
+    leader_feedforward_state,
+    leader_feedforward_term,
     leader_reference,
     pair_reset,
     pair_step,
@@ -38,6 +48,7 @@ from .formation import (
     select_new_leader,
     to_earth_frame,
     to_leader_frame,
+    turning_frame_acceleration,
 )
 
 __all__ = ["GroundStation"]
@@ -71,8 +82,10 @@ class GroundStation:
         # section 5): like the vehicles' controllers, a reset sees the known initial state, no sensor
         # measurement is drawn for it (the first is drawn at row 0).
         self.pair_mem: list[dict | None] = [None] * self.n
+        # The Smith predictor's store of the last n_j commands (n_j the link's delay in samples) starts at zero.
+        self.n_store = [int(n) for n in fp["delay_steps"]]
         for j in range(1, self.n):
-            self.pair_mem[j] = pair_reset(relative_state(state0[self.leader], state0[j]))
+            self.pair_mem[j] = pair_reset(relative_state(state0[self.leader], state0[j]), n_store=self.n_store[j])
         self.failed: list[int] = []
         self.shift = np.zeros(4)  # mission-trajectory shift (p, psi) after a leader change
         t_fail = float(leader_failure_at)
@@ -105,7 +118,10 @@ class GroundStation:
                 self.pair_mem[j] = None
                 continue
             lam_m = relative_state(measured[self.leader], measured[j])
-            self.pair_mem[j] = pair_reset(lam_m, to_leader_frame(self.v_cmd_last[j], measured[self.leader, 8]))
+            # TD x1 = the follower's last commanded velocity in the new leader's frame; the Smith store filled
+            # with that command (section 5: "all equal to the reset's command at a reset").
+            self.pair_mem[j] = pair_reset(lam_m, to_leader_frame(self.v_cmd_last[j], measured[self.leader, 8]),
+                                          n_store=self.n_store[j])
         return old
 
     def measure(self, measured) -> np.ndarray:
@@ -129,12 +145,41 @@ class GroundStation:
         packets: dict[int, np.ndarray] = {}
         u_sent: dict[int, np.ndarray] = {}
         ground: dict[int, np.ndarray] = {}
+        # The leader's packet of this step: the mission trajectory at t_k, shifted after a leader change, and
+        # held by the same leash within `leash` of the leader as measured at k (its velocity and acceleration
+        # stay the trajectory's).  Computed first: leader_feedforward = "reference" takes its velocity and yaw
+        # rate (sent after the followers' packets, as in section 5's step 2; it does not depend on them).
+        traj = leader_reference(self.fp["leader"], t_k)
+        traj[0:3] += self.shift[0:3]
+        traj[9] += self.shift[3]
+        lead = traj[0:3] - meas[self.leader, 0:3]
+        dist = math.sqrt(float(lead @ lead))
+        if dist > leash:
+            traj[0:3] = meas[self.leader, 0:3] + lead * (leash / dist)
+        # formation.leader_feedforward: g = f(lambda_ref, leader), cancelled by the law and fed to the ESO as a
+        # known input, and the turning frame's term added to a_ref (section 5); g = 0 (the paper's) for "none".
+        known = leader_feedforward_state(self.pp["leader_feedforward"], meas[self.leader], traj)
+        # predictor = "smith" with leader_feedforward = "reference": the law's known part g_then is that of the
+        # leader when the command acts, its mission trajectory's velocity and yaw rate at t_k + tau_i - tau_L
+        # (tau_L the current leader's own link delay), when tau_i - tau_L > 0; else g (section 5).
+        ahead = self.pp["predictor"] == "smith" and self.pp["leader_feedforward"] == "reference"
+        tau_l = float(self.fp["delay"][self.leader])
         for j in self.followers():
             lam_m = relative_state(meas[self.leader], meas[j])
-            self.pair_mem[j], pout = pair_step(self.pair_mem[j], lam_m, self.offsets[iv, j], self.pp,
-                                               self.fp["delay"][j])
+            lam_ref = self.offsets[iv, j]
+            g = None if known is None else leader_feedforward_term(lam_ref, known)
+            g_then = None
+            lead_time = float(self.fp["delay"][j]) - tau_l
+            if ahead and lead_time > 0.0:
+                then = leader_feedforward_state("reference", meas[self.leader],
+                                                leader_reference(self.fp["leader"], t_k + lead_time))
+                g_then = leader_feedforward_term(lam_ref, then)
+            self.pair_mem[j], pout = pair_step(self.pair_mem[j], lam_m, lam_ref, self.pp, self.fp["delay"][j],
+                                               g=g, g_then=g_then)
             vel = to_earth_frame(pout["u"], psi_l)    # eq 13: (v_ref, r_ref)
             acc = to_earth_frame(pout["u_dot"], psi_l)  # and their derivatives (a_ref, r_ref')
+            if known is not None:                       # with the frame turning at the r_L of g
+                acc[0:3] += turning_frame_acceleration(vel, known[11])
             # The leash: the reference sent at step k stays within `leash` of the follower as measured at k.
             lead = self.p_ref[j] - meas[j, 0:3]
             dist = math.sqrt(float(lead @ lead))
@@ -146,15 +191,6 @@ class GroundStation:
             self.psi_ref[j] = self.psi_ref[j] + h * vel[3]
             self.v_cmd_last[j] = vel
             u_sent[j] = pout["u"]
-        # The leader: the mission trajectory at t_k, shifted after a leader change, and held by the same leash
-        # within `leash` of the leader as measured at k (its velocity and acceleration stay the trajectory's).
-        traj = leader_reference(self.fp["leader"], t_k)
-        traj[0:3] += self.shift[0:3]
-        traj[9] += self.shift[3]
-        lead = traj[0:3] - meas[self.leader, 0:3]
-        dist = math.sqrt(float(lead @ lead))
-        if dist > leash:
-            traj[0:3] = meas[self.leader, 0:3] + lead * (leash / dist)
         packets[self.leader] = np.concatenate([[t_k], traj])
         self.p_ref[self.leader], self.psi_ref[self.leader] = traj[0:3], traj[9]
         self.v_cmd_last[self.leader] = traj[[3, 4, 5, 10]]

@@ -121,11 +121,35 @@ class GroundStation {
   /// The followers among vehicles [begin, end): pair controller (eq 8-12), eq 13 and the integration.
   void step_followers(long k, std::size_t iv, Scalar t, std::size_t begin, std::size_t end) noexcept {
     const Scalar psi_l = measured_[leader_](kPsi);
+    // formation.leader_feedforward: the leader's velocity and yaw rate (measured, or of its reference).
+    const bool feedforward = formation_.leader_feedforward != "none";
+    State12<Scalar> leader = measured_[leader_];
+    const bool reference = formation_.leader_feedforward == "reference";
+    const bool look_ahead = reference && formation_.predictor == "smith";
+    if (reference) {
+      leader.template segment<3>(kU) = commanded_[leader_].velocity;
+      leader(kR) = commanded_[leader_].yaw_rate;
+    }
     for (std::size_t i = begin; i < end; ++i) {
       if (failed_[i] || i == leader_) continue;
       ReferencePacket<Scalar>& p = commanded_[i];
       const Vector4<Scalar> lam = relative_state(measured_[leader_], measured_[i]);
-      const PairCommand<Scalar> cmd = pair_[i].step(lam, offset(iv, i));
+      const Vector4<Scalar> ref = offset(iv, i);
+      // formation.leader_feedforward: eq 7's f from the leader's velocity and yaw rate, its rotation terms at
+      // the commanded offset (at the measured one a follower far out in a turning frame would be asked for
+      // r1 |lambda|, beyond what it can fly; the ESO takes the difference).
+      const Vector4<Scalar> known = feedforward ? formation_f(ref, leader) : Vector4<Scalar>::Zero();
+      Vector4<Scalar> known_then = known;
+      // "smith" on the leader's reference: its velocity and yaw rate when this command acts, tau_i - tau_L on.
+      const Scalar lead = pair_[i].tau() - pair_[leader_].tau();
+      if (look_ahead && lead > Scalar(0)) {
+        const ReferencePacket<Scalar> then = leader_trajectory_.sample(t + lead);
+        State12<Scalar> later = leader;
+        later.template segment<3>(kU) = then.velocity;
+        later(kR) = then.yaw_rate;
+        known_then = formation_f(ref, later);
+      }
+      const PairCommand<Scalar> cmd = pair_[i].step(lam, ref, known, known_then);
       p.stamp = t;
       if (k > 0) {  // p_ref(k) = p_ref(k-1) + h v_ref(k-1)
         p.position += h_ * p.velocity;
@@ -136,6 +160,9 @@ class GroundStation {
       leash(p.position, measured_[i]);
       p.velocity = to_earth_frame(cmd.u, psi_l);  // eq 13
       p.acceleration = to_earth_frame(cmd.u_rate, psi_l);
+      if (feedforward) {  // d/dt of eq 13 with the frame's rotation: + r_L (-v_y, v_x, 0)
+        p.acceleration += leader(kR) * Vector3<Scalar>(-p.velocity(1), p.velocity(0), Scalar(0));
+      }
       p.yaw_rate = cmd.u(3);
       p.yaw_acceleration = cmd.u_rate(3);
     }

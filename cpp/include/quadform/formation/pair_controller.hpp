@@ -5,6 +5,7 @@
 #include <limits>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "quadform/adrc/eso2.hpp"
 #include "quadform/adrc/fal.hpp"
@@ -27,7 +28,20 @@ struct FormationParams {
   Vector4<Scalar> k{Vector4<Scalar>::Ones()};  ///< [1/s] law gains of eq 9, (0, inf)
   Scalar td_r{Scalar(20)};                     ///< speed factor of the TD of eq 11 on U, (0, inf)
   Scalar td_h0{Scalar(0.05)};                  ///< [s] its filter factor, [h, inf)
-  bool predictor{true};                        ///< eq 10-12: u = x1 + tau x2 (else u = x1)
+  /// The delay compensation: "paper" (eq 10-12: u = x1 + tau x2), "none" (u = x1), or, not in the paper,
+  /// "smith" (a Smith predictor: the ESO is fed the command that acts now, the one sent n = ceil(tau/h)
+  /// samples ago, and law (9) acts on lambda predicted n samples ahead with the commands still in flight;
+  /// u = x1; docs/algorithm.md section 5).
+  std::string predictor{"paper"};
+  /// Not in the paper (which sends velocities only): the acceleration fed forward with u.
+  /// "derivative": d/dt of eq 12's u, x2 + tau a (the TD's second derivative, bang-bang under noise);
+  /// "rate": x2, the TD's rate of U (the predictor's part left out); "none": zero.
+  std::string acceleration_feedforward{"derivative"};
+  /// Not in the paper: the part of eq 7's f known from the leader's velocity and yaw rate is cancelled in the
+  /// law and enters the ESO as a known input, so the ESO estimates only the rest (docs/algorithm.md section 5).
+  /// "none": eq 8-9 as printed; "measured": the leader's measured velocity and yaw rate; "reference": those
+  /// of the leader's reference (its mission trajectory, as sent to it).
+  std::string leader_feedforward{"none"};
   Scalar reference_leash{std::numeric_limits<Scalar>::infinity()};  ///< [m] not in the paper: how far the
       ///< integrated position reference may run ahead of the measured follower, (0, inf]; inf: off
 
@@ -63,6 +77,13 @@ struct FormationParams {
     }
     c.positive("td_r", td_r).positive("td_h0", td_h0);
     c.positive_or_off("reference_leash", reference_leash);
+    c.require(predictor == "paper" || predictor == "none" || predictor == "smith", "predictor",
+              "= '" + predictor + "' is not one of: paper, none, smith (true: paper, false: none)");
+    c.require(acceleration_feedforward == "derivative" || acceleration_feedforward == "rate" ||
+                  acceleration_feedforward == "none",
+              "acceleration_feedforward", "= '" + acceleration_feedforward + "' is not one of: derivative, rate, none");
+    c.require(leader_feedforward == "none" || leader_feedforward == "measured" || leader_feedforward == "reference",
+              "leader_feedforward", "= '" + leader_feedforward + "' is not one of: none, measured, reference");
     c.require(td_h0 >= h, "td_h0",
               "= " + detail::num(double(td_h0)) + " is out of range: allowed [h, inf) with the control period h = " +
                   detail::num(double(h)) + " s");
@@ -92,6 +113,14 @@ class PairController {
   void configure(const FormationParams<Scalar>& p, Scalar h, Scalar tau) {
     p_ = p;
     tau_ = tau;
+    smith_ = p.predictor == "smith";
+    lead_ = p.predictor == "paper" ? tau : Scalar(0);
+    const long n = static_cast<long>(std::ceil(double(tau) / double(h) - 1e-9));  // the link's rounding
+    in_flight_.assign(static_cast<std::size_t>(smith_ && n > 0 ? n : 0), Vector4<Scalar>::Zero());
+    h_ = h;
+    acceleration_ = p.acceleration_feedforward == "rate"   ? Feedforward::kRate
+                    : p.acceleration_feedforward == "none" ? Feedforward::kNone
+                                                           : Feedforward::kDerivative;
     for (int c = 0; c < 4; ++c) {
       eso_[c] = Eso2<Scalar>(p.eso(c, h), /*wrap_error=*/c == 3);
       td_[c] = TrackingDifferentiator<Scalar>(TdParams<Scalar>{p.td_r, p.td_h0, h});
@@ -108,31 +137,59 @@ class PairController {
       eso_[c].reset(lambda(c));
       td_[c].reset(command(c));
     }
+    for (auto& u : in_flight_) u = command;
+    oldest_ = 0;
     last_ = PairCommand<Scalar>{};
     last_.u = command;
     return true;
   }
 
-  /// One sample (docs/algorithm.md section 5): law (9) on the ESO state, TD (11) on U, predictor (12), then
-  /// the ESO (8) fed the measurement and U.
-  /// A non-finite lambda or lambda_ref leaves the state unchanged and repeats the last command, with
+  /// One sample (docs/algorithm.md section 5): law (9) on the ESO state (with "smith", on lambda predicted
+  /// n samples ahead), TD (11) on U, predictor (12) with "paper", then the ESO (8) fed the measurement and U
+  /// (with "smith", the command sent n samples ago). `known` is the part of eq 7's f known to the station
+  /// (zero: the paper; formation.leader_feedforward: formation_f at lambda_ref): the law cancels it and the
+  /// ESO takes it as an input, so z2 estimates the rest of f + Delta.
+  /// A non-finite lambda, lambda_ref or known leaves the state unchanged and repeats the last command, with
   /// `valid = false` (the documented safe output: the follower keeps doing what it was doing).
-  PairCommand<Scalar> step(const Vector4<Scalar>& lambda, const Vector4<Scalar>& lambda_ref) noexcept {
-    if (!lambda.allFinite() || !lambda_ref.allFinite()) return held();
+  PairCommand<Scalar> step(const Vector4<Scalar>& lambda, const Vector4<Scalar>& lambda_ref,
+                           const Vector4<Scalar>& known = Vector4<Scalar>::Zero()) noexcept {
+    return step(lambda, lambda_ref, known, known);
+  }
+
+  /// The same, with the known part of f when this command will act (`known_then`, in the law) apart from
+  /// the one now (`known`, in the ESO): "smith" with leader_feedforward = "reference" looks tau ahead.
+  PairCommand<Scalar> step(const Vector4<Scalar>& lambda, const Vector4<Scalar>& lambda_ref,
+                           const Vector4<Scalar>& known, const Vector4<Scalar>& known_then) noexcept {
+    if (!lambda.allFinite() || !lambda_ref.allFinite() || !known.allFinite() || !known_then.allFinite()) {
+      return held();
+    }
     PairCommand<Scalar> out;
+    const Scalar pred = lead_;
+    // "smith": the commands sent and not yet acting (n of them), and the one acting now (the oldest).
+    Vector4<Scalar> flying = Vector4<Scalar>::Zero();
+    for (const auto& u : in_flight_) flying += u;
+    const Scalar ahead = h_ * Scalar(in_flight_.size());
     for (int c = 0; c < 4; ++c) {
-      Scalar e = lambda_ref(c) - eso_[c].z1();
+      // "smith": lambda n samples ahead, by the ESO's model lambda' = s2 + g + u(k - n).
+      const Scalar lam = smith_ ? eso_[c].z1() + ahead * (eso_[c].z2() + known(c)) + h_ * flying(c) : eso_[c].z1();
+      Scalar e = lambda_ref(c) - lam;
       if (c == 3) e = wrap_angle(e);
-      const Scalar u_virtual = p_.k(c) * law_[c](e) - eso_[c].z2();  // eq 9
-      td_[c].step(u_virtual);                                        // eq 11
-      const Scalar pred = p_.predictor ? tau_ : Scalar(0);
-      out.u(c) = td_[c].x1() + pred * td_[c].x2();                   // eq 12
-      out.u_rate(c) = td_[c].x2() + pred * td_[c].acceleration();
+      const Scalar u_virtual = p_.k(c) * law_[c](e) - eso_[c].z2() - known_then(c);  // eq 9
+      td_[c].step(u_virtual);                                                    // eq 11
+      out.u(c) = td_[c].x1() + pred * td_[c].x2();                               // eq 12
+      out.u_rate(c) = acceleration_ == Feedforward::kDerivative ? td_[c].x2() + pred * td_[c].acceleration()
+                      : acceleration_ == Feedforward::kRate     ? td_[c].x2()
+                                                                : Scalar(0);
       out.virtual_control(c) = u_virtual;
-      eso_[c].step(lambda(c), u_virtual);                            // eq 8
+      const Scalar acting = !smith_ ? u_virtual : in_flight_.empty() ? out.u(c) : in_flight_[oldest_](c);
+      eso_[c].step(lambda(c), acting + known(c));                                // eq 8
     }
     out.valid = out.u.allFinite() && out.u_rate.allFinite();
     if (!out.valid) return held();  // cannot happen with finite inputs and valid parameters; a guard
+    if (!in_flight_.empty()) {  // the newest command replaces the one that has now acted
+      in_flight_[oldest_] = out.u;
+      oldest_ = (oldest_ + 1) % in_flight_.size();
+    }
     last_ = out;
     return out;
   }
@@ -151,8 +208,16 @@ class PairController {
     return h;
   }
 
+  enum class Feedforward { kDerivative, kRate, kNone };
+
   FormationParams<Scalar> p_{};
   Scalar tau_{0};
+  Feedforward acceleration_{Feedforward::kDerivative};
+  bool smith_{false};
+  Scalar lead_{0};  // eq 12's tau ("paper"), else 0
+  Scalar h_{Scalar(0.01)};
+  std::vector<Vector4<Scalar>> in_flight_{};  // "smith": the last n commands, a ring; oldest_ is u(k - n)
+  std::size_t oldest_{0};
   Eso2<Scalar> eso_[4]{};
   TrackingDifferentiator<Scalar> td_[4]{};
   Fal<Scalar> law_[4]{};

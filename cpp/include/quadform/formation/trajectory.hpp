@@ -27,12 +27,17 @@ struct LeaderTrajectory {
   Scalar radius{Scalar(5)};                                                ///< [m] circle, (0, inf)
   Scalar angular_rate{Scalar(0.1)};                                        ///< [rad/s] circle, finite
   std::vector<std::array<Scalar, 4>> waypoints{};                          ///< waypoints: [t, x, y, z] rows
-  Scalar psi_deg{Scalar(0)};                                               ///< [deg] yaw, constant
+  Scalar psi_deg{Scalar(0)};                                               ///< [deg] yaw (along_path: offset)
+  /// Not in the paper (its leader keeps psi_1d = 0): "constant": yaw = psi_deg; "along_path": the
+  /// direction of the horizontal velocity plus psi_deg, unwrapped (circle: yaw rate = angular_rate; waypoints:
+  /// each leg's heading, turned the short way at each waypoint, held while not moving horizontally).
+  std::string yaw{"constant"};
 
   Validation validate() const {
     detail::Checker c;
     c.require(trajectory == "ramp" || trajectory == "circle" || trajectory == "waypoints", "trajectory",
               "= '" + trajectory + "' is not one of: ramp, circle, waypoints");
+    c.require(yaw == "constant" || yaw == "along_path", "yaw", "= '" + yaw + "' is not one of: constant, along_path");
     c.require(start.allFinite(), "start", "must be 3 finite numbers");
     c.require(velocity.allFinite(), "velocity", "must be 3 finite numbers");
     c.require(center.allFinite(), "center", "must be 3 finite numbers");
@@ -73,16 +78,23 @@ struct LeaderTrajectory {
     return c.result();
   }
 
-  /// The reference at time t (yaw rate and acceleration zero).
+  /// The reference at time t (acceleration and yaw rate where the trajectory has them, else zero).
   ReferencePacket<Scalar> sample(Scalar t) const noexcept {
     ReferencePacket<Scalar> r;
     r.stamp = t;
-    r.yaw = deg_to_rad(psi_deg);
+    const Scalar psi0 = deg_to_rad(psi_deg);
+    const bool along = yaw == "along_path";
+    r.yaw = psi0;
     if (trajectory == "circle") {
       const Scalar wt = angular_rate * t, c = std::cos(wt), s = std::sin(wt);
       r.position = center + radius * Vector3<Scalar>(c, s, Scalar(0));
       r.velocity = radius * angular_rate * Vector3<Scalar>(-s, c, Scalar(0));
       r.acceleration = -radius * angular_rate * angular_rate * Vector3<Scalar>(c, s, Scalar(0));
+      if (along) {  // the tangent, continuous in t: wt + pi/2 turning left, wt - pi/2 turning right
+        const Scalar half_pi = Scalar(1.5707963267948966);
+        r.yaw = psi0 + wt + (angular_rate < Scalar(0) ? -half_pi : half_pi);
+        r.yaw_rate = angular_rate;
+      }
     } else if (trajectory == "waypoints") {
       const auto at = [&](std::size_t i) {
         return Vector3<Scalar>(waypoints[i][1], waypoints[i][2], waypoints[i][3]);
@@ -96,11 +108,33 @@ struct LeaderTrajectory {
         r.velocity = (at(i + 1) - at(i)) / dt;
         r.position = at(i) + r.velocity * (t - waypoints[i][0]);
       }
+      if (along) r.yaw = psi0 + leg_heading(t < waypoints[0][0] ? 0 : i);
     } else {  // ramp
       r.position = start + velocity * t;
       r.velocity = velocity;
+      if (along && (velocity(0) != Scalar(0) || velocity(1) != Scalar(0))) {
+        r.yaw = psi0 + std::atan2(velocity(1), velocity(0));
+      }
     }
     return r;
+  }
+
+ private:
+  /// waypoints, yaw along_path: the heading flown on leg `last` (from row last to last + 1; after the last
+  /// row, the last leg's), each leg's heading the previous one's plus the short turn to it; legs without
+  /// horizontal motion keep the heading before them, and the legs before the first moving one take its heading.
+  Scalar leg_heading(std::size_t last) const noexcept {
+    Scalar heading{0};
+    bool found = false;
+    const std::size_t legs = waypoints.size() > 1 ? waypoints.size() - 1 : 0;
+    for (std::size_t j = 0; j < legs && (j <= last || !found); ++j) {
+      const Scalar dx = waypoints[j + 1][1] - waypoints[j][1], dy = waypoints[j + 1][2] - waypoints[j][2];
+      if (dx == Scalar(0) && dy == Scalar(0)) continue;
+      const Scalar direction = std::atan2(dy, dx);
+      heading = found ? heading + wrap_angle(direction - heading) : direction;
+      found = true;
+    }
+    return heading;
   }
 };
 

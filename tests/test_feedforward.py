@@ -1,0 +1,98 @@
+"""The ground station's feed-forward (issue 11 items 1 and 4; docs/algorithm.md section 5): station noise
+against formation.acceleration_feedforward, fast and turning leaders against formation.leader_feedforward and
+leader.yaw, and the study that makes the README's tables (quadform study feedforward)."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+import quadform
+from quadform import feedforward
+from quadform.metrics import worst_case
+
+NOISE = {"noise.position_std": 0.01}
+TARGET_RMS_NOISE = 0.03  #: [m] the worst last-5-s RMS with 1 cm of station noise (issue 11 item 1)
+TARGET_TILT_NOISE = 3.0  #: [deg] the followers' tilt RMS where the formation holds, with that noise
+TARGET_RMS_LEADER = 0.1  #: [m] the worst last-5-s RMS behind a leader at 2 m/s (item 4)
+
+
+def _run(overrides):
+    r = quadform.run_formation("tuned", overrides=overrides)
+    assert not r.diverged
+    return r, worst_case(r.metrics)
+
+
+def _hold_tilt(r):
+    ivs = r.metrics["pairs"][0]["intervals"]
+    return feedforward.follower_tilt_rms(r, [(iv["t1"] - 5.0, iv["t1"] + 1e-6) for iv in ivs])
+
+
+def test_tuned_preset_rejects_station_noise():
+    r, w = _run(NOISE)
+    assert w["rms_last5"] <= TARGET_RMS_NOISE  # measured 0.0064 m
+    assert _hold_tilt(r) <= TARGET_TILT_NOISE  # measured 1.2 deg
+    assert w["t_within_coarse"] is not None  # every switch settles within 0.1 m
+
+
+@pytest.mark.parametrize("feedforward, quiet", [("derivative", False), ("rate", True), ("none", True)])
+def test_eq_12s_derivative_feedforward_amplifies_the_noise(feedforward, quiet):
+    # With eq 12's predictor the old feed-forward (x2 + tau a) tilts the followers by 14.5 deg where they
+    # hold (0.11 m RMS); "rate" and "none" leave out tau a (measured 1.4 and 1.0 deg, 0.0065 and 0.0068 m).
+    r, w = _run({**NOISE, "formation.predictor": "paper", "formation.acceleration_feedforward": feedforward})
+    if quiet:
+        assert w["rms_last5"] <= TARGET_RMS_NOISE and _hold_tilt(r) <= TARGET_TILT_NOISE
+    else:
+        assert w["rms_last5"] > 3 * TARGET_RMS_NOISE and _hold_tilt(r) > 3 * TARGET_TILT_NOISE
+
+
+@pytest.mark.parametrize("yaw", ["constant", "along_path"])
+def test_waypoints_at_2_m_s(yaw):
+    _, w = _run({**feedforward.WAYPOINTS, "leader.yaw": yaw})
+    assert w["rms_last5"] <= TARGET_RMS_LEADER  # measured 0.0017 m (constant), 0.047 m (along the path)
+
+
+def test_circle_at_2_m_s_needs_the_leader_feedforward():
+    _, w = _run(feedforward.CIRCLE)
+    assert w["rms_last5"] <= TARGET_RMS_LEADER  # measured 0.057 m
+    _, without = _run({**feedforward.CIRCLE, "formation.leader_feedforward": "none"})
+    assert without["rms_last5"] > 10 * TARGET_RMS_LEADER  # measured 1.75 m: the ESO's estimate of f lags
+
+
+def test_along_path_turns_the_leader_and_its_frame():
+    r = quadform.run_formation("tuned", overrides={**feedforward.CIRCLE, "leader.yaw": "along_path"})
+    psi = r.state[:, 0, 8]
+    # The leader's yaw follows its heading: 0.4 rad/s after the first approach.
+    late = r.t >= 20.0
+    rate = (psi[late][-1] - psi[late][0]) / (r.t[late][-1] - r.t[late][0])
+    assert rate == pytest.approx(0.4, rel=0.01)
+
+
+def test_paper_preset_keeps_the_paper_structure():
+    sc = quadform.run_formation("paper", overrides={"sim.duration": 1.0}).scenario
+    assert sc["formation"]["leader_feedforward"] == "none" and sc["leader"]["yaw"] == "constant"
+
+
+@pytest.mark.parametrize("field, value, allowed", [
+    ("formation.acceleration_feedforward", '"jerk"', "derivative, rate, none"),
+    ("formation.leader_feedforward", '"sideways"', "none, measured, reference"),
+    ("leader.yaw", '"spin"', "constant, along_path"),
+])
+def test_cli_names_a_bad_choice(field, value, allowed):
+    p = subprocess.run([sys.executable, "-m", "quadform.cli", "formation", "--preset", "tuned", "--set",
+                        f"{field}={value}", "--json"], capture_output=True, text=True, timeout=120)
+    assert p.returncode == 2
+    assert "Traceback" not in p.stderr
+    assert field.split(".")[-1] in p.stderr and allowed in p.stderr
+
+
+def test_study_writes_both_tables(tmp_path):
+    p = subprocess.run([sys.executable, "-m", "quadform.cli", "study", "feedforward", "--out", str(tmp_path)],
+                       capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    data = json.loads((tmp_path / "feedforward.json").read_text())
+    assert len(data["noise"]) == len(feedforward.NOISE_STD) * len(feedforward.NOISE_CASES)
+    assert len(data["leaders"]) == len(feedforward.LEADERS) * len(feedforward.LEADER_FEEDFORWARD)
+    md = (tmp_path / "feedforward.md").read_text()
+    assert "predictor paper, acceleration_feedforward = rate" in md and "leader_feedforward = reference" in md
