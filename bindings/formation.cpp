@@ -170,6 +170,7 @@ void bind_formation(py::module_& m) {
       .def(
           "sample",
           [](const L& l, double t) {
+            raise_if_invalid(l.validate(), "leader.");  // sample() requires a valid trajectory (waypoints: a row)
             const auto p = l.sample(t);
             return py::make_tuple(p.position, p.velocity, p.acceleration, p.yaw);
           },

@@ -96,3 +96,27 @@ def test_study_writes_both_tables(tmp_path):
     assert len(data["leaders"]) == len(feedforward.LEADERS) * len(feedforward.LEADER_FEEDFORWARD)
     md = (tmp_path / "feedforward.md").read_text()
     assert "predictor paper, acceleration_feedforward = rate" in md and "leader_feedforward = reference" in md
+
+
+@pytest.mark.parametrize("value", [1, 1.0, [True], {"a": 1}])
+def test_predictor_of_the_wrong_type_names_the_choices(value):
+    with pytest.raises(ValueError, match=r"formation\.predictor must be one of: paper, none, smith, true"):
+        quadform.run_formation("tuned", overrides={"formation.predictor": value, "sim.duration": 1.0})
+
+
+def test_conflicting_cli_choices_are_refused():
+    for args in (["--predictor", "smith", "--no-predictor"],):
+        p = subprocess.run([sys.executable, "-m", "quadform.cli", "formation", "--preset", "tuned", *args,
+                            "--set", "sim.duration=1"], capture_output=True, text=True, timeout=120)
+        assert p.returncode == 2 and "not allowed with argument" in p.stderr and "Traceback" not in p.stderr
+    p = subprocess.run([sys.executable, "-m", "quadform.cli", "sweep", "delay-margin", "--set",
+                        'formation.predictor="paper"', "--quiet"], capture_output=True, text=True, timeout=120)
+    assert p.returncode == 2 and "formation.predictor" in p.stderr and "Traceback" not in p.stderr
+
+
+def test_sampling_a_trajectory_without_waypoints_is_refused_not_a_crash():
+    # The raw binding: sample() reads the first row; an empty list used to read out of bounds (exit 139).
+    tr = quadform._core.LeaderTrajectory()
+    tr.trajectory = "waypoints"
+    with pytest.raises(ValueError, match="waypoints"):
+        tr.sample(1.0)

@@ -261,9 +261,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     f = sub.add_parser("formation", help="Simulation 2: leader-follower formation with delays")
     common(f)
-    f.add_argument("--no-predictor", action="store_true", help="switch the delay predictor off (--predictor none)")
-    f.add_argument("--predictor", choices=("paper", "none", "smith"),
-                   help="the delay compensation: paper (eq 10-12), none, smith (default: the preset's)")
+    compensation = f.add_mutually_exclusive_group()
+    compensation.add_argument("--no-predictor", action="store_true",
+                              help="switch the delay predictor off (--predictor none)")
+    compensation.add_argument("--predictor", choices=("paper", "none", "smith"),
+                              help="the delay compensation: paper (eq 10-12), none, smith (default: the preset's)")
     f.add_argument("--tau-scale", type=float, default=1.0, metavar="S", help="multiply every link delay by S")
     f.add_argument("--leader-failure-at", type=float, metavar="T", help="the leader fails at T seconds")
     f.add_argument("--animate", metavar="FILE", help="render the run to FILE.gif or FILE.mp4 (MP4 needs ffmpeg)")

@@ -190,15 +190,19 @@ def _kind(value: Any) -> str:
     )
 
 
-#: Text fields that also take a boolean, and what it stands for (``formation.predictor``: the paper's switch
-#: of eq 10-12, true = "paper", false = "none").
+#: Text fields that also take a boolean: what each boolean stands for, and every value allowed
+#: (``formation.predictor``: the paper's switch of eq 10-12, true = "paper", false = "none").
 BOOLEAN_CHOICES = {"formation.predictor": {True: "paper", False: "none"}}
+BOOLEAN_CHOICES_ALLOWED = {"formation.predictor": "paper, none, smith, true (paper), false (none)"}
 
 
 def _converted(current: Any, value: Any, source: str, dotted: str) -> Any:
     if isinstance(current, str):
         if isinstance(value, bool) and dotted in BOOLEAN_CHOICES:
             return BOOLEAN_CHOICES[dotted][value]
+        if not isinstance(value, str) and dotted in BOOLEAN_CHOICES:
+            raise ScenarioError(f"{source}: {dotted} must be one of: {BOOLEAN_CHOICES_ALLOWED[dotted]}; got "
+                                f"{_kind(value)} {value!r}")
         if not isinstance(value, str):
             raise ScenarioError(f"{source}: {dotted} must be a string, got {_kind(value)} {value!r}")
         return value

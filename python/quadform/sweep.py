@@ -875,6 +875,9 @@ def _cmd_grid(args) -> int:
 
 def _cmd_delay_margin(args) -> int:
     axes = [Axis("tau_scale", DELAY_MARGIN_TAU_SCALES), Axis("formation.predictor", DELAY_MARGIN_PREDICTOR)]
+    for axis in axes:
+        if axis.name in parse_set(args.set):
+            raise ScenarioError(f"--set {axis.name}: the delay-margin sweep sets it itself (its axis); drop it")
     _check_metric("formation", args.metric)
     rows, files, png, elapsed = _run_and_write(args, "formation", axes)
     delays = preset_delays(args.preset, parse_set(args.set))
