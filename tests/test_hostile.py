@@ -157,7 +157,7 @@ def test_a_sweep_checks_out_before_the_first_run(tmp_path, monkeypatch):
     def no_run(*args, **kwargs):
         raise AssertionError("a run started before --out was checked")
 
-    monkeypatch.setattr(sweep, "run_sweep", no_run)
+    monkeypatch.setattr(sweep.command, "run_sweep", no_run)  # where main looks it up
     existing = tmp_path / "a_file"
     existing.write_text("")
     with pytest.raises(quadform.ScenarioError, match=r"--out '.*a_file': cannot be written"):

@@ -51,7 +51,7 @@ def interrupt_after(monkeypatch, calls: int):
             raise KeyboardInterrupt
         return real(*args, **kwargs)
 
-    monkeypatch.setattr(sweep, "run_chunk", fake)
+    monkeypatch.setattr(sweep.runner, "run_chunk", fake)
     return seen
 
 
@@ -63,7 +63,7 @@ def counting(monkeypatch):
         runs.append(len(args[2]))
         return real(*args, **kwargs)
 
-    monkeypatch.setattr(sweep, "run_chunk", count)
+    monkeypatch.setattr(sweep.runner, "run_chunk", count)
     return runs
 
 
@@ -150,7 +150,7 @@ def test_resume_of_a_complete_table_runs_nothing(full, tmp_path, monkeypatch, ca
     table, _ = full
     path = tmp_path / "sweep.csv"
     path.write_bytes(table)
-    monkeypatch.setattr(sweep, "run_chunk", lambda *a, **k: pytest.fail("a run started on a complete table"))
+    monkeypatch.setattr(sweep.runner, "run_chunk", lambda *a, **k: pytest.fail("a run started on a complete table"))
     assert cli.main([*ARGS, "--out", str(tmp_path), "--resume"]) == 0
     assert path.read_bytes() == table
     assert "8 runs in" in capsys.readouterr().out and (tmp_path / "sweep.png").stat().st_size > 10_000
