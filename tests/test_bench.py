@@ -1,4 +1,4 @@
-"""Smoke test of the benchmark script (python/quadform/bench.py): it runs in its quick mode and writes its JSON.
+"""Smoke test of the benchmark script (the quadform.bench package): it runs in its quick mode and writes its JSON.
 
 No time is checked against any threshold (benchmarks go in the table, not in tests); this only pins that the
 script runs, with or without RotorPy and run_batch, and reports positive numbers under the expected keys.

@@ -58,7 +58,7 @@ CONTROLLERS: list[tuple[str, str, dict[str, Any]]] = [
 SENSOR_LEVELS = {"sensors.position_std": 0.005, "sensors.velocity_std": 0.02, "sensors.attitude_std_deg": 0.2,
                  "sensors.rate_std_deg": 1.0}
 
-#: Targets of the robust preset (the issue): Simulation 1's 95th percentile x/y p2p; Simulation 2's fraction of
+#: Targets of the robust preset: Simulation 1's 95th percentile x/y p2p; Simulation 2's fraction of
 #: draws with every switch within 0.1 m in 10 s and its 95th percentile worst last-5-s RMS.
 TARGET_P2P = 0.05
 TARGET_SWITCH_S = 10.0

@@ -1,0 +1,59 @@
+"""The C++ rows of the benchmark: Google Benchmark's JSON of cpp/bench (``--cpp-json``) read into the report's
+rows (:data:`_CPP_ROWS`, :func:`_cpp_rows`)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+# Google Benchmark names (cpp/bench) shown in the table, with the ADRC-step target where it applies.
+_CPP_ROWS = [
+    ("BM_Fal/alpha_x100:50/outer:1", "fal, alpha 0.5, abs(e) > delta", "adrc"),
+    ("BM_Fal/alpha_x100:50/outer:0", "fal, alpha 0.5, abs(e) <= delta", "adrc"),
+    ("BM_Fal/alpha_x100:65/outer:1", "fal, alpha 0.65, abs(e) > delta", "adrc"),
+    ("BM_Fal/alpha_x100:65/outer:0", "fal, alpha 0.65, abs(e) <= delta", "adrc"),
+    ("BM_FalFreeFunction/alpha_x100:50", "fal(e, alpha, delta) free function, alpha 0.5", None),
+    ("BM_FalFreeFunction/alpha_x100:65", "fal(e, alpha, delta) free function, alpha 0.65", None),
+    ("BM_Fhan", "fhan", "adrc"),
+    ("BM_TdStep", "TD step (eq 11), one TD: a serial chain, its latency", "adrc"),
+    ("BM_TdStepThreeInterleaved", "TD step, 3 independent TDs stepped together (time of 3)", "adrc_td3"),
+    ("BM_Eso2Step", "ESO2 step (eq 23, Table 1)", "adrc"),
+    ("BM_Eso3Step", "ESO3 step (eq 27, Table 1)", "adrc"),
+    ("BM_TrackingControllerStepArranged", "TrackingController::step, arranged setpoint", None),
+    ("BM_TrackingControllerStepFeedforward", "TrackingController::step, fed-forward setpoint", None),
+    ("BM_PairControllerStep", "PairController::step", None),
+    ("BM_PlantIntegrate", "Quadrotor::integrate, 1 RK4 sub-step of 10 ms, gusts", None),
+    ("BM_ClosedLoopPerVehicle", "closed loop, one vehicle, one control period", "closed_loop"),
+    ("BM_ClosedLoopPerVehicleTruthWorld", "closed loop, one vehicle, one control period, the whole truth world "
+     "(rigid body, motor lag, drag, Dryden wind, sensors)", "closed_loop_truth"),
+    ("BM_Simulation1", "Simulation 1 (simulate_tracking, 3000 steps)", None),
+    ("BM_Simulation2Tuned", "Simulation 2 tuned (simulate_formation, 3 vehicles x 5000 steps)", None),
+    ("BM_Formation100Followers/followers:100", "101 vehicles x 5000 steps (simulate_formation)", None),
+    *[(f"BM_Swarm/vehicles:{n}/threads:{t}/real_time", f"swarm: {n:,} vehicles, {t} thread{'s' if t > 1 else ''}, "
+       f"{2 if n >= 10000 else 10} s, record_every 10 (FormationSimulation rerun)", None)
+      for n in (10, 100, 1000, 10000) for t in (1, 2)],
+]
+
+
+def _google_benchmark(cpp: dict, name: str) -> float | None:
+    """Real time of one iteration of benchmark `name` in seconds, or None."""
+    for b in cpp.get("benchmarks", []):
+        if b.get("name") == name and b.get("run_type", "iteration") == "iteration" and "error_occurred" not in b:
+            scale = {"ns": 1e-9, "us": 1e-6, "ms": 1e-3, "s": 1.0}[b.get("time_unit", "ns")]
+            return float(b["real_time"]) * scale
+    return None
+
+
+def _cpp_rows(cpp_json: dict) -> dict:
+    out = {}
+    for key, label, _ in _CPP_ROWS:
+        t = _google_benchmark(cpp_json, key)
+        if t is None:
+            continue
+        row: dict[str, Any] = {"label": label, "time_s": t}
+        for b in cpp_json.get("benchmarks", []):
+            if b.get("name") == key:
+                for counter in ("per_step", "per_vehicle_step", "per_td", "items_per_second"):
+                    if counter in b:
+                        row[counter] = float(b[counter])
+        out[key] = row
+    return out

@@ -1,0 +1,230 @@
+"""The benchmark's report: its targets (:data:`TARGETS`, :func:`_targets`) and the markdown table of every number
+(:func:`markdown`)."""
+
+from __future__ import annotations
+
+from .cpp import _CPP_ROWS
+
+# The performance targets, shown beside the numbers (never asserted).
+TARGETS = {
+    "adrc_step_ns": 10.0,
+    "closed_loop_step_us": 0.5,
+    "sim2_python_ms": 10.0,
+    "sim2_vs_reference": 300.0,
+    "step_vs_rotorpy": 300.0,
+    "batch_speedup": 1.7,
+    "batch_arrays_speedup": 1.8,      # run_batch with its default keep_arrays=True
+    "batch_10000_s": 30.0,
+    "formation_100_s": 1.0,
+    "step_vs_rotorpy_truth": 1000.0,   # RotorPy (motors, drag) / quadform's truth world
+    "swarm_cost_ratio": 1.3,          # per vehicle-step at 10,000 vehicles / at 10
+    "swarm_threads_speedup": 1.7,     # 1000 vehicles, 2 threads / 1
+    "swarm_peak_mb": 1000.0,          # 10,000 vehicles, 10 s, record_every = 10
+    "swarm_headline_s": 5.0,          # 10,000 vehicles, 10 s of flight, 2 cores, with metrics
+}
+
+
+def _fmt_time(seconds: float | None) -> str:
+    if seconds is None:
+        return "-"
+    if seconds >= 1.0:
+        return f"{seconds:.3g} s"
+    if seconds >= 1e-3:
+        return f"{seconds * 1e3:.3g} ms"
+    if seconds >= 1e-6:
+        return f"{seconds * 1e6:.3g} us"
+    return f"{seconds * 1e9:.3g} ns"
+
+
+def _fmt_ratio(x: float | None) -> str:
+    return "-" if x is None else f"{x:,.0f}x" if x >= 100 else f"{x:.3g}x"
+
+
+def _met(ok: bool | None) -> str:
+    return "-" if ok is None else ("yes" if ok else "**no**")
+
+
+def _targets(r: dict) -> list[dict]:
+    """Each target of :data:`TARGETS` with the measured value (None when not measured) and whether it is met (None
+    when not measured, and always in the quick mode, whose shortened runs are not what the targets are about)."""
+    rows = []
+
+    def add(name: str, value: float | None, target: float, at_most: bool, unit: str) -> None:
+        met = None if value is None or r["quick"] else (value <= target if at_most else value >= target)
+        rows.append({"name": name, "value": value, "target": target, "at_most": at_most, "unit": unit, "met": met})
+
+    cpp = r["cpp"]
+    for key, label, kind in _CPP_ROWS:
+        if kind == "adrc":
+            v = cpp.get(key, {}).get("time_s")
+            add(f"C++ {label}", None if v is None else v * 1e9, TARGETS["adrc_step_ns"], True, "ns")
+        elif kind == "adrc_td3":
+            v = cpp.get(key, {}).get("per_td")
+            add(f"C++ {label}", None if v is None else v * 1e9, TARGETS["adrc_step_ns"], True, "ns per TD")
+    v = cpp.get("BM_ClosedLoopPerVehicleTruthWorld", {}).get("time_s")
+    add("C++ closed loop per vehicle per control period, truth world on", None if v is None else v * 1e6,
+        TARGETS["closed_loop_step_us"], True, "us")
+    v = r["per_vehicle_step"]["quadform_google_benchmark_per_step_s"]
+    add("C++ closed loop per vehicle per control period", None if v is None else v * 1e6,
+        TARGETS["closed_loop_step_us"], True, "us")
+    s2 = r["simulation2"]
+    if s2["duration_s"] == 50.0:
+        add("Simulation 2 (tuned) from Python", s2["run_formation_s"] * 1e3, TARGETS["sim2_python_ms"], True, "ms")
+    add("Simulation 2: NumPy reference / run_formation", s2["reference_vs_run_formation"],
+        TARGETS["sim2_vs_reference"], False, "x")
+    add("per-vehicle step: RotorPy / quadform", r["per_vehicle_step"]["rotorpy_vs_sim1_loop"],
+        TARGETS["step_vs_rotorpy"], False, "x")
+    add("per-vehicle step, motors and drag on in both: RotorPy / quadform truth world",
+        r["per_vehicle_step"]["rotorpy_vs_truth_world"], TARGETS["step_vs_rotorpy_truth"], False, "x")
+    b = r["batch"]
+    add(f"run_batch {b['runs']} runs: 2 threads / 1 thread", b.get("speedup_2_vs_1"), TARGETS["batch_speedup"], False,
+        "x")
+    ba = r["batch_arrays"]
+    add(f"run_batch {ba['runs']} runs with their arrays: 2 threads / 1 thread", ba.get("speedup_2_vs_1"),
+        TARGETS["batch_arrays_speedup"], False, "x")
+    add("10,000 Simulation-1 runs through run_batch", r["batch_10000"].get("seconds"), TARGETS["batch_10000_s"], True,
+        "s")
+    f = r["formation_100"]
+    if f["followers"] == 100:
+        add("100-follower 50 s formation from Python", f["run_formation_s"], TARGETS["formation_100_s"], True, "s")
+    sw = {(x["vehicles"], x["threads"]): x for x in r["swarm"]["rows"] if x.get("available")}
+    if (10, 1) in sw and (10000, 1) in sw:
+        add("swarm: per vehicle-step at 10,000 vehicles / at 10 (1 thread)",
+            sw[10000, 1]["per_vehicle_step_s"] / sw[10, 1]["per_vehicle_step_s"], TARGETS["swarm_cost_ratio"], True,
+            "x")
+    if (1000, 1) in sw and (1000, 2) in sw:
+        add("swarm: 1000 vehicles, 2 threads / 1", sw[1000, 1]["wall_s"] / sw[1000, 2]["wall_s"],
+            TARGETS["swarm_threads_speedup"], False, "x")
+    if (10000, 2) in sw:
+        add("swarm: 10,000 vehicles, 10 s, peak resident memory", sw[10000, 2]["peak_mb"], TARGETS["swarm_peak_mb"],
+            True, "MB")
+        add("swarm: 10,000 vehicles, 10 s of flight, 2 threads, wall", sw[10000, 2]["wall_s"],
+            TARGETS["swarm_headline_s"], True, "s")
+    return rows
+
+
+def markdown(r: dict) -> str:
+    m = r["machine"]
+    lines = [
+        f"Machine: {m['cpu']}, {m['cores']} cores ({m['cores_usable']} usable), Python {m['python']}, "
+        f"NumPy {m['numpy']}, quadform {m['quadform']}, RotorPy {m['rotorpy'] or 'not installed'}"
+        + (" -- QUICK smoke mode: shortened runs, numbers not comparable" if r["quick"] else ""),
+        "",
+        "| measurement | value | target | met |",
+        "|---|---|---|---|",
+    ]
+    targets = {t["name"]: t for t in r["targets"]}
+
+    def row(label: str, value: str, target_name: str | None = None) -> None:
+        t = targets.get(target_name) if target_name else None
+        if t is None:
+            lines.append(f"| {label} | {value} | | |")
+        else:
+            sign = "<=" if t["at_most"] else ">="
+            unit = t["unit"]
+            tgt = f"{sign} {t['target']:g}{unit if unit == 'x' else ' ' + unit}"
+            lines.append(f"| {label} | {value} | {tgt} | {_met(t['met'])} |")
+
+    for key, label, kind in _CPP_ROWS:
+        c = r["cpp"].get(key)
+        if c is None:
+            continue
+        value = _fmt_time(c["time_s"])
+        per = {"per_step": "step", "per_vehicle_step": "vehicle-step", "per_td": "TD"}
+        for counter, what in per.items():
+            if counter in c:
+                value += f" ({_fmt_time(c[counter])} per {what})"
+        name = f"C++ {label}" if kind in ("adrc", "adrc_td3") else {
+            "closed_loop": "C++ closed loop per vehicle per control period",
+            "closed_loop_truth": "C++ closed loop per vehicle per control period, truth world on"}.get(kind)
+        row(f"C++ (Google Benchmark): {label}", value, name)
+    if not r["cpp"]:
+        lines.append("| C++ (Google Benchmark) | not measured (no --cpp-json; scripts/bench.sh runs it) | | |")
+
+    s2 = r["simulation2"]
+    tag = f"Simulation 2 tuned ({s2['vehicles']} vehicles, {s2['duration_s']:g} s)"
+    row(f"{tag}: quadform.run_formation (median of {s2['repeats']})", _fmt_time(s2["run_formation_s"]),
+        "Simulation 2 (tuned) from Python")
+    row(f"{tag}: compiled loop _core.simulate_formation, no metrics", _fmt_time(s2["raw_compiled_s"]))
+    row(f"{tag}: NumPy reference (median of {s2['reference_repeats']})", _fmt_time(s2["reference_s"]))
+    row(f"{tag}: reference / run_formation", _fmt_ratio(s2["reference_vs_run_formation"]),
+        "Simulation 2: NumPy reference / run_formation")
+    row(f"{tag}: reference / compiled loop", _fmt_ratio(s2["reference_vs_raw_compiled"]))
+
+    st = r["per_vehicle_step"]
+    row("per-vehicle control period (controller + plant, 10 ms): quadform, Simulation 1 compiled loop / "
+        f"{st['sim1_steps']} steps", _fmt_time(st["quadform_sim1_loop_per_step_s"]))
+    rp = st["rotorpy"]
+    if rp.get("available"):
+        row(f"per-vehicle control period: RotorPy {rp['version']} SE3Control + Multirotor.step, 10 ms "
+            f"(mean of {rp['periods']}; {rp['note']})", _fmt_time(rp["per_step_s"]))
+        row("per-vehicle control period: RotorPy / quadform (compiled loop)", _fmt_ratio(st["rotorpy_vs_sim1_loop"]),
+            "per-vehicle step: RotorPy / quadform")
+        if st["rotorpy_vs_google_benchmark"] is not None:
+            row("per-vehicle control period: RotorPy / quadform (Google Benchmark)",
+                _fmt_ratio(st["rotorpy_vs_google_benchmark"]))
+        if st["rotorpy_vs_truth_world"] is not None:
+            row("per-vehicle control period, motors and drag on in both: RotorPy / quadform's truth world "
+                "(Google Benchmark)", _fmt_ratio(st["rotorpy_vs_truth_world"]),
+                "per-vehicle step, motors and drag on in both: RotorPy / quadform truth world")
+    else:
+        row("per-vehicle control period: RotorPy", rp["note"], "per-vehicle step: RotorPy / quadform")
+
+    b = r["batch"]
+    bname = f"run_batch {b['runs']} runs: 2 threads / 1 thread"
+    if b.get("available"):
+        row(f"run_batch, {b['runs']} Simulation-1 runs, 1 thread", f"{b['runs_per_s_1']:,.0f} runs/s "
+            f"({_fmt_time(b['threads_1_s'])})")
+        row(f"run_batch, {b['runs']} Simulation-1 runs, 2 threads", f"{b['runs_per_s_2']:,.0f} runs/s "
+            f"({_fmt_time(b['threads_2_s'])})")
+        row("run_batch speed-up, 2 threads vs 1", _fmt_ratio(b["speedup_2_vs_1"]), bname)
+        if "serial_compiled_runs_s" in b:
+            parts = ("serial_build_scenarios_s", "serial_validate_s", "serial_compiled_runs_s",
+                     "serial_metrics_results_s")
+            row(f"the same {b['runs']} runs, 1 thread: scenarios built in Python / validated / compiled runs "
+                "(no arrays) / results", " / ".join(_fmt_time(b[k]) for k in parts))
+    else:
+        row(f"run_batch, {b['runs']} Simulation-1 runs, 1 and 2 threads", b["note"], bname)
+    ba = r["batch_arrays"]
+    ba_name = f"run_batch {ba['runs']} runs with their arrays: 2 threads / 1 thread"
+    if ba.get("available"):
+        row(f"run_batch, {ba['runs']} Simulation-1 runs with their arrays (keep_arrays=True), 1 / 2 threads",
+            f"{_fmt_time(ba['threads_1_s'])} / {_fmt_time(ba['threads_2_s'])} ({_fmt_ratio(ba['speedup_2_vs_1'])})",
+            ba_name)
+    else:
+        row(f"run_batch, {ba['runs']} Simulation-1 runs with their arrays", ba["note"], ba_name)
+    bf = r["batch_formation"]
+    bf_name = f"run_batch, {bf['runs']} tuned Simulation-2 runs (keep_arrays=False), 1 / 2 threads"
+    if bf.get("available"):
+        row(bf_name, f"{_fmt_time(bf['threads_1_s'])} / {_fmt_time(bf['threads_2_s'])} "
+            f"({_fmt_ratio(bf['speedup_2_vs_1'])})")
+    else:
+        row(bf_name, bf["note"])
+    b10 = r["batch_10000"]
+    b10_name = "10,000 Simulation-1 runs through run_batch"
+    if b10.get("available"):
+        row(f"{b10_name} (all cores, keep_arrays=False)",
+            f"{_fmt_time(b10['seconds'])} ({b10['runs_per_s']:,.0f} runs/s)", b10_name)
+    else:
+        row(b10_name, b10["note"], b10_name)
+
+    f = r["formation_100"]
+    ftag = f"leader + {f['followers']} followers, {f['duration_s']:g} s"
+    row(f"{ftag}: quadform.run_formation (median of {f['repeats']}; diverged: {'yes' if f['diverged'] else 'no'}, "
+        f"min separation {f['min_separation_m']:.3g} m)", _fmt_time(f["run_formation_s"]),
+        "100-follower 50 s formation from Python")
+    row(f"{ftag}: compiled loop _core.simulate_formation, no metrics",
+        f"{_fmt_time(f['raw_compiled_s'])} ({_fmt_time(f['raw_per_vehicle_step_s'])} per vehicle-step)")
+
+    for x in r["swarm"]["rows"]:
+        if not x.get("available"):
+            row("swarm (tuned grid formation)", x["note"])
+            continue
+        row(f"swarm: {x['vehicles']:,} vehicles, {x['duration_s']:g} s, {x['threads']} thread"
+            f"{'s' if x['threads'] > 1 else ''} (run_formation, record_every 10, no arrays; best of {x['repeats']})",
+            f"{_fmt_time(x['wall_s'])} ({_fmt_time(x['per_vehicle_step_s'])} per vehicle-step, peak "
+            f"{x['peak_mb']:,.0f} MB{', DIVERGED' if x['diverged'] else ''})")
+    for t in r["targets"]:
+        if t["name"].startswith("swarm:"):
+            row(t["name"], f"{t['value']:.3g} {t['unit']}", t["name"])
+    return "\n".join(lines)
