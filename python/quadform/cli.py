@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ._format import markdown_table, number
 from ._help import plain
 from .api import FormationResult, RunError, TrackingResult, grid_formation, run_formation, run_tracking
 from .metrics import worst_case
@@ -134,20 +135,6 @@ def _cmd_animate(args: argparse.Namespace) -> int:
     return 0
 
 
-def _fmt(x, digits=4) -> str:
-    if x is None:
-        return "-"
-    if isinstance(x, bool):
-        return "yes" if x else "no"
-    return f"{x:.{digits}g}"
-
-
-def _table(head: list[str], rows: list[list]) -> str:
-    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    lines += ["| " + " | ".join(_fmt(v) if not isinstance(v, str) else v for v in row) + " |" for row in rows]
-    return "\n".join(lines) + "\n"
-
-
 def tracking_table(results: list[TrackingResult]) -> str:
     """Markdown table of Simulation-1 metrics, one row per run."""
     rows = []
@@ -155,9 +142,9 @@ def tracking_table(results: list[TrackingResult]) -> str:
         m, a = r.metrics, r.metrics["axes"]
         rows.append([r.preset, r.eso, m["diverged"], a["x"]["p2p_ss"], a["y"]["p2p_ss"], a["z"]["p2p_ss"],
                      a["psi"]["p2p_ss"], a["x"]["settling_time_2pct"], a["z"]["settling_time_2pct"],
-                     m["max_tilt_deg"], f"{_fmt(m['thrust_min'])}..{_fmt(m['thrust_max'])}"])
-    return _table(["preset", "ESO", "diverged", "x p2p [m]", "y p2p [m]", "z p2p [m]", "psi p2p [deg]",
-                   "x settle [s]", "z settle [s]", "max tilt [deg]", "thrust [N]"], rows)
+                     m["max_tilt_deg"], f"{number(m['thrust_min'])}..{number(m['thrust_max'])}"])
+    return markdown_table(["preset", "ESO", "diverged", "x p2p [m]", "y p2p [m]", "z p2p [m]", "psi p2p [deg]",
+                           "x settle [s]", "z settle [s]", "max tilt [deg]", "thrust [N]"], rows)
 
 
 def formation_table(runs: list[tuple[str, FormationResult, float]]) -> str:
@@ -168,8 +155,8 @@ def formation_table(runs: list[tuple[str, FormationResult, float]]) -> str:
         w = worst_case(r.metrics, since=since)
         rows.append([label, r.diverged, r.diverged_at, w["t_within_coarse"], w["t_within_fine"], w["rms_last5"],
                      w["overshoot"], r.metrics["min_separation"]])
-    return _table(["run", "diverged", "at [s]", "worst t to 0.1 m [s]", "worst t to 0.02 m [s]",
-                   "worst last-5-s RMS [m]", "worst overshoot [m]", "min separation [m]"], rows)
+    return markdown_table(["run", "diverged", "at [s]", "worst t to 0.1 m [s]", "worst t to 0.02 m [s]",
+                           "worst last-5-s RMS [m]", "worst overshoot [m]", "min separation [m]"], rows)
 
 
 def _cmd_paper(args: argparse.Namespace) -> int:

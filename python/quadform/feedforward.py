@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from ._format import markdown_table
 from .api import FormationResult, run_formation
 from .metrics import worst_case
 
@@ -88,13 +89,11 @@ def leader_rows() -> list[dict]:
 
 
 def markdown(rows: list[dict]) -> str:
-    from .cli import _table
-
-    return _table(["run (tuned)", "diverged", "worst t to 0.1 m [s]", "worst last-5-s RMS [m]",
-                   "worst overshoot [m]", "follower tilt RMS, t >= 5 s [deg]",
-                   "follower tilt RMS, last 5 s of each interval [deg]"],
-                  [[r["label"], r["diverged"], r["t_within_coarse"], r["rms_last5"], r["overshoot"], r["tilt_rms"],
-                    r["tilt_rms_hold"]] for r in rows])
+    return markdown_table(["run (tuned)", "diverged", "worst t to 0.1 m [s]", "worst last-5-s RMS [m]",
+                           "worst overshoot [m]", "follower tilt RMS, t >= 5 s [deg]",
+                           "follower tilt RMS, last 5 s of each interval [deg]"],
+                          [[r["label"], r["diverged"], r["t_within_coarse"], r["rms_last5"], r["overshoot"],
+                            r["tilt_rms"], r["tilt_rms_hold"]] for r in rows])
 
 
 def study() -> dict[str, list[dict]]:

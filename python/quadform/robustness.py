@@ -38,6 +38,7 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
+from ._format import LENGTH, markdown_table, number
 from .sweep import Axis, CsvTable, Grid, Progress, cell_value, run_grid
 
 SIMS = ("tracking", "formation")
@@ -228,20 +229,20 @@ def frontier_markdown(rows: list[dict]) -> str:
             continue
         key, label, unit = METRICS[sim][0] if sim == "tracking" else METRICS[sim][1]
         head = ["controller"] + [f"severity {r['severity']:g}" for r in rows]
-        lines = [f"### Simulation {1 if sim == 'tracking' else 2}: 95th percentile {label}, by severity", "",
-                 "| " + " | ".join(head) + " |", "|---" * len(head) + "|"]
+        table = []
         for name, _, _ in CONTROLLERS:
             cells = [name]
             for r in rows:
                 s = r["summary"][sim][name]
-                text = _fmt(s[key]["p95"], unit)
+                text = _metric_text(s[key]["p95"], unit)
                 if s["diverged"]:
                     text += f", {s['diverged']} diverged"
                 if sim == "formation":
                     text += f", {100 * s['share_switches_within_10s']:.0f} % switches <= 10 s"
                 cells.append(text + (" (meets)" if s["meets_target"] else ""))
-            lines.append("| " + " | ".join(cells) + " |")
-        parts.append("\n".join(lines) + "\n")
+            table.append(cells)
+        parts.append(f"### Simulation {1 if sim == 'tracking' else 2}: 95th percentile {label}, by severity\n\n"
+                     + markdown_table(head, table))
     note = ("Severity scales every range of the draws about the nominal vehicle in calm air (mass +-30 % x s, "
             "inertia +-50 % x s, thrust coefficient +-10 % x s, spread 0.1 s, motor lag 40 ms x s, turbulence and "
             "mean wind x s, sensor noise x s), on the same random numbers. \"(meets)\": the robust preset's target.")
@@ -251,12 +252,11 @@ def frontier_markdown(rows: list[dict]) -> str:
 # ------------------------------------------------------------------------------------------------- output
 
 
-def _fmt(value: float, unit: str) -> str:
-    if value is None or math.isinf(value):
-        return "not met" if value is not None else "-"
-    if unit == "m":
-        return f"{value * 1000:.1f} mm" if value < 1 else f"{value:.2f} m"
-    return f"{value:.1f} {unit}".strip() if unit else f"{value:g}"
+def _metric_text(value: float | None, unit: str) -> str:
+    """A metric as the tables write it (:func:`quadform._format.number`): a length in mm or m, another unit to
+    0.1, a count as it is; "not met" for a percentile that falls on a diverged run (inf)."""
+    style = LENGTH if unit == "m" else {"unit": unit, "decimals": 1} if unit else {"digits": 6}
+    return number(value, **style, inf="not met")
 
 
 def markdown(data: dict) -> str:
@@ -266,26 +266,24 @@ def markdown(data: dict) -> str:
         summary = data["summary"][sim]
         head = ["controller", "diverged"] + [f"{label}: median / p95 / worst" for _, label, _ in METRICS[sim]]
         head += ["switches <= 10 s", "meets target"] if sim == "formation" else ["meets target"]
-        lines = [f"### Simulation {1 if sim == 'tracking' else 2} ({data['runs_per_sim']} draws, seed "
-                 f"{data['seed']}, severity {data['severity']:g})", "", "| " + " | ".join(head) + " |", "|---" * len(head) + "|"]
+        table = []
         for name, _, _ in CONTROLLERS:
             s = summary[name]
             cells = [name, f"{s['diverged']}/{s['runs']}"]
             for key, _, unit in METRICS[sim]:
-                cells.append(" / ".join(_fmt(s[key][q], unit) for q in ("median", "p95", "worst")))
+                cells.append(" / ".join(_metric_text(s[key][q], unit) for q in ("median", "p95", "worst")))
             if sim == "formation":
                 cells.append(f"{100 * s['share_switches_within_10s']:.0f} %")
-            cells.append("yes" if s["meets_target"] else "no")
-            lines.append("| " + " | ".join(cells) + " |")
-        lines.append("")
+            table.append([*cells, s["meets_target"]])
         if sim == "tracking":
-            lines.append(f"Target (robust preset): no divergence, 95th percentile x/y p2p <= {TARGET_P2P * 1000:g} "
-                         "mm. \"not met\": the percentile falls on a diverged run.")
+            target = (f"Target (robust preset): no divergence, 95th percentile x/y p2p <= {TARGET_P2P * 1000:g} "
+                      "mm. \"not met\": the percentile falls on a diverged run.")
         else:
-            lines.append(f"Target (robust preset): no divergence or collision, every switch within 0.1 m in <= "
-                         f"{TARGET_SWITCH_S:g} s in {100 * TARGET_SWITCH_SHARE:g} % of draws, 95th percentile "
-                         f"worst last-5-s RMS <= {TARGET_RMS * 1000:g} mm.")
-        parts.append("\n".join(lines) + "\n")
+            target = (f"Target (robust preset): no divergence or collision, every switch within 0.1 m in <= "
+                      f"{TARGET_SWITCH_S:g} s in {100 * TARGET_SWITCH_SHARE:g} % of draws, 95th percentile "
+                      f"worst last-5-s RMS <= {TARGET_RMS * 1000:g} mm.")
+        parts.append(f"### Simulation {1 if sim == 'tracking' else 2} ({data['runs_per_sim']} draws, seed "
+                     f"{data['seed']}, severity {data['severity']:g})\n\n{markdown_table(head, table)}\n{target}\n")
     return "\n".join(parts)
 
 

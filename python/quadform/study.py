@@ -32,6 +32,7 @@ from pathlib import Path
 from typing import Any
 
 from . import baselines, feedforward, robustness
+from ._format import LENGTH, markdown_table, number
 from ._help import plain
 from .api import run_batch
 from .metrics import worst_case
@@ -138,7 +139,8 @@ def frontier(threads: int | None = None) -> list[dict]:
 
 
 def _length(x: float) -> str:
-    return f"{x * 1000:.1f}" if x < 1.0 else f"{x:.2f} m"
+    """A length below 1 m in mm without its unit (the tables' note names it), from 1 m on in m."""
+    return number(x, **LENGTH).removesuffix(" mm")
 
 
 def _cell(value: dict) -> str:
@@ -172,30 +174,30 @@ def _flying_range(row: dict) -> str:
 
 def effects_markdown(rows: list[dict], seeds: int) -> str:
     head = ["effect"] + [f"{p} S{s} {e}" for s in (1, 2) for p in PRESETS for e in ("ESO", "no ESO")]
-    lines = ["| " + " | ".join(head) + " |", "|---" * len(head) + "|"]
+    table = []
     for row in rows:
         cells = [row["cells"][f"{k}/{p}/{e}"] for k in ("tracking", "formation") for p in PRESETS
                  for e in ("eso", "no_eso")]
-        lines.append("| " + " | ".join([row["effect"]] + [_cell(c) for c in cells]) + " |")
+        table.append([row["effect"]] + [_cell(c) for c in cells])
     note = (f"S1: Simulation 1, the worse of x and y steady-state peak-to-peak error [mm] (t >= 15 s). S2: "
             f"Simulation 2, the worst last-5-s RMS formation error [mm] over every pair, interval and axis x, y, z. "
             f"ESO / no ESO: the vehicles' tracking ESOs (the ground station's stays on). Effects with random "
             f"numbers: the median over seeds 0..{seeds - 1} (the worst in brackets when it is 5 % worse).")
-    return "\n".join(lines) + "\n\n" + note + "\n"
+    return markdown_table(head, table) + "\n" + note + "\n"
 
 
 def frontier_markdown(rows: list[dict]) -> str:
     columns = [(k, p) for k in ("tracking", "formation") for p in PRESETS]
     head = [f"{p} S{1 if k == 'tracking' else 2}" for k, p in columns]
-    lines = ["| true / nominal | " + " | ".join(head) + " |", "|---" * (1 + len(head)) + "|"]
+    table = []
     for field, label, _ in FRONTIER:
         cells = [_flying_range(r) for k, p in columns for r in rows
                  if r["field"] == field and r["kind"] == k and r["preset"] == p]
-        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+        table.append([label, *cells])
     note = (f"The range of grid values around the nominal one that fly: the run does not diverge and Simulation 1's "
             f"x/y p2p (S1) or Simulation 2's worst last-5-s RMS (S2) is within {FLIES:g} m; ESOs on, the rest of "
             f"the world ideal; in brackets the first grid value beyond that fails.")
-    return "\n".join(lines) + "\n\n" + note + "\n"
+    return markdown_table(["true / nominal", *head], table) + "\n" + note + "\n"
 
 
 def _positive_int(text: str) -> int:

@@ -3,6 +3,9 @@
 
 from __future__ import annotations
 
+from functools import partial
+
+from .._format import cell, markdown_table, number
 from .cpp import _CPP_ROWS
 
 # The performance targets, shown beside the numbers (never asserted).
@@ -24,24 +27,13 @@ TARGETS = {
 }
 
 
-def _fmt_time(seconds: float | None) -> str:
-    if seconds is None:
-        return "-"
-    if seconds >= 1.0:
-        return f"{seconds:.3g} s"
-    if seconds >= 1e-3:
-        return f"{seconds * 1e3:.3g} ms"
-    if seconds >= 1e-6:
-        return f"{seconds * 1e6:.3g} us"
-    return f"{seconds * 1e9:.3g} ns"
-
-
-def _fmt_ratio(x: float | None) -> str:
-    return "-" if x is None else f"{x:,.0f}x" if x >= 100 else f"{x:.3g}x"
+#: a time and a ratio as the table writes them (``7.67 ms``, ``411x``, ``2,966x``)
+_seconds = partial(number, digits=3, unit="s", prefixes="mun")
+_ratio = partial(number, digits=3, unit="x", grouped=True)
 
 
 def _met(ok: bool | None) -> str:
-    return "-" if ok is None else ("yes" if ok else "**no**")
+    return "**no**" if ok is False else cell(ok)
 
 
 def _targets(r: dict) -> list[dict]:
@@ -105,67 +97,61 @@ def _targets(r: dict) -> list[dict]:
 
 def markdown(r: dict) -> str:
     m = r["machine"]
-    lines = [
-        f"Machine: {m['cpu']}, {m['cores']} cores ({m['cores_usable']} usable), Python {m['python']}, "
-        f"NumPy {m['numpy']}, quadform {m['quadform']}, RotorPy {m['rotorpy'] or 'not installed'}"
-        + (" -- QUICK smoke mode: shortened runs, numbers not comparable" if r["quick"] else ""),
-        "",
-        "| measurement | value | target | met |",
-        "|---|---|---|---|",
-    ]
+    machine = (f"Machine: {m['cpu']}, {m['cores']} cores ({m['cores_usable']} usable), Python {m['python']}, "
+               f"NumPy {m['numpy']}, quadform {m['quadform']}, RotorPy {m['rotorpy'] or 'not installed'}"
+               + (" -- QUICK smoke mode: shortened runs, numbers not comparable" if r["quick"] else ""))
+    table: list[list[str]] = []
     targets = {t["name"]: t for t in r["targets"]}
 
     def row(label: str, value: str, target_name: str | None = None) -> None:
         t = targets.get(target_name) if target_name else None
         if t is None:
-            lines.append(f"| {label} | {value} | | |")
+            table.append([label, value, "", ""])
         else:
             sign = "<=" if t["at_most"] else ">="
-            unit = t["unit"]
-            tgt = f"{sign} {t['target']:g}{unit if unit == 'x' else ' ' + unit}"
-            lines.append(f"| {label} | {value} | {tgt} | {_met(t['met'])} |")
+            table.append([label, value, f"{sign} {number(t['target'], 6, t['unit'])}", _met(t["met"])])
 
     for key, label, kind in _CPP_ROWS:
         c = r["cpp"].get(key)
         if c is None:
             continue
-        value = _fmt_time(c["time_s"])
+        value = _seconds(c["time_s"])
         per = {"per_step": "step", "per_vehicle_step": "vehicle-step", "per_td": "TD"}
         for counter, what in per.items():
             if counter in c:
-                value += f" ({_fmt_time(c[counter])} per {what})"
+                value += f" ({_seconds(c[counter])} per {what})"
         name = f"C++ {label}" if kind in ("adrc", "adrc_td3") else {
             "closed_loop": "C++ closed loop per vehicle per control period",
             "closed_loop_truth": "C++ closed loop per vehicle per control period, truth world on"}.get(kind)
         row(f"C++ (Google Benchmark): {label}", value, name)
     if not r["cpp"]:
-        lines.append("| C++ (Google Benchmark) | not measured (no --cpp-json; scripts/bench.sh runs it) | | |")
+        row("C++ (Google Benchmark)", "not measured (no --cpp-json; scripts/bench.sh runs it)")
 
     s2 = r["simulation2"]
     tag = f"Simulation 2 tuned ({s2['vehicles']} vehicles, {s2['duration_s']:g} s)"
-    row(f"{tag}: quadform.run_formation (median of {s2['repeats']})", _fmt_time(s2["run_formation_s"]),
+    row(f"{tag}: quadform.run_formation (median of {s2['repeats']})", _seconds(s2["run_formation_s"]),
         "Simulation 2 (tuned) from Python")
-    row(f"{tag}: compiled loop _core.simulate_formation, no metrics", _fmt_time(s2["raw_compiled_s"]))
-    row(f"{tag}: NumPy reference (median of {s2['reference_repeats']})", _fmt_time(s2["reference_s"]))
-    row(f"{tag}: reference / run_formation", _fmt_ratio(s2["reference_vs_run_formation"]),
+    row(f"{tag}: compiled loop _core.simulate_formation, no metrics", _seconds(s2["raw_compiled_s"]))
+    row(f"{tag}: NumPy reference (median of {s2['reference_repeats']})", _seconds(s2["reference_s"]))
+    row(f"{tag}: reference / run_formation", _ratio(s2["reference_vs_run_formation"]),
         "Simulation 2: NumPy reference / run_formation")
-    row(f"{tag}: reference / compiled loop", _fmt_ratio(s2["reference_vs_raw_compiled"]))
+    row(f"{tag}: reference / compiled loop", _ratio(s2["reference_vs_raw_compiled"]))
 
     st = r["per_vehicle_step"]
     row("per-vehicle control period (controller + plant, 10 ms): quadform, Simulation 1 compiled loop / "
-        f"{st['sim1_steps']} steps", _fmt_time(st["quadform_sim1_loop_per_step_s"]))
+        f"{st['sim1_steps']} steps", _seconds(st["quadform_sim1_loop_per_step_s"]))
     rp = st["rotorpy"]
     if rp.get("available"):
         row(f"per-vehicle control period: RotorPy {rp['version']} SE3Control + Multirotor.step, 10 ms "
-            f"(mean of {rp['periods']}; {rp['note']})", _fmt_time(rp["per_step_s"]))
-        row("per-vehicle control period: RotorPy / quadform (compiled loop)", _fmt_ratio(st["rotorpy_vs_sim1_loop"]),
+            f"(mean of {rp['periods']}; {rp['note']})", _seconds(rp["per_step_s"]))
+        row("per-vehicle control period: RotorPy / quadform (compiled loop)", _ratio(st["rotorpy_vs_sim1_loop"]),
             "per-vehicle step: RotorPy / quadform")
         if st["rotorpy_vs_google_benchmark"] is not None:
             row("per-vehicle control period: RotorPy / quadform (Google Benchmark)",
-                _fmt_ratio(st["rotorpy_vs_google_benchmark"]))
+                _ratio(st["rotorpy_vs_google_benchmark"]))
         if st["rotorpy_vs_truth_world"] is not None:
             row("per-vehicle control period, motors and drag on in both: RotorPy / quadform's truth world "
-                "(Google Benchmark)", _fmt_ratio(st["rotorpy_vs_truth_world"]),
+                "(Google Benchmark)", _ratio(st["rotorpy_vs_truth_world"]),
                 "per-vehicle step, motors and drag on in both: RotorPy / quadform truth world")
     else:
         row("per-vehicle control period: RotorPy", rp["note"], "per-vehicle step: RotorPy / quadform")
@@ -174,47 +160,47 @@ def markdown(r: dict) -> str:
     bname = f"run_batch {b['runs']} runs: 2 threads / 1 thread"
     if b.get("available"):
         row(f"run_batch, {b['runs']} Simulation-1 runs, 1 thread", f"{b['runs_per_s_1']:,.0f} runs/s "
-            f"({_fmt_time(b['threads_1_s'])})")
+            f"({_seconds(b['threads_1_s'])})")
         row(f"run_batch, {b['runs']} Simulation-1 runs, 2 threads", f"{b['runs_per_s_2']:,.0f} runs/s "
-            f"({_fmt_time(b['threads_2_s'])})")
-        row("run_batch speed-up, 2 threads vs 1", _fmt_ratio(b["speedup_2_vs_1"]), bname)
+            f"({_seconds(b['threads_2_s'])})")
+        row("run_batch speed-up, 2 threads vs 1", _ratio(b["speedup_2_vs_1"]), bname)
         if "serial_compiled_runs_s" in b:
             parts = ("serial_build_scenarios_s", "serial_validate_s", "serial_compiled_runs_s",
                      "serial_metrics_results_s")
             row(f"the same {b['runs']} runs, 1 thread: scenarios built in Python / validated / compiled runs "
-                "(no arrays) / results", " / ".join(_fmt_time(b[k]) for k in parts))
+                "(no arrays) / results", " / ".join(_seconds(b[k]) for k in parts))
     else:
         row(f"run_batch, {b['runs']} Simulation-1 runs, 1 and 2 threads", b["note"], bname)
     ba = r["batch_arrays"]
     ba_name = f"run_batch {ba['runs']} runs with their arrays: 2 threads / 1 thread"
     if ba.get("available"):
         row(f"run_batch, {ba['runs']} Simulation-1 runs with their arrays (keep_arrays=True), 1 / 2 threads",
-            f"{_fmt_time(ba['threads_1_s'])} / {_fmt_time(ba['threads_2_s'])} ({_fmt_ratio(ba['speedup_2_vs_1'])})",
+            f"{_seconds(ba['threads_1_s'])} / {_seconds(ba['threads_2_s'])} ({_ratio(ba['speedup_2_vs_1'])})",
             ba_name)
     else:
         row(f"run_batch, {ba['runs']} Simulation-1 runs with their arrays", ba["note"], ba_name)
     bf = r["batch_formation"]
     bf_name = f"run_batch, {bf['runs']} tuned Simulation-2 runs (keep_arrays=False), 1 / 2 threads"
     if bf.get("available"):
-        row(bf_name, f"{_fmt_time(bf['threads_1_s'])} / {_fmt_time(bf['threads_2_s'])} "
-            f"({_fmt_ratio(bf['speedup_2_vs_1'])})")
+        row(bf_name, f"{_seconds(bf['threads_1_s'])} / {_seconds(bf['threads_2_s'])} "
+            f"({_ratio(bf['speedup_2_vs_1'])})")
     else:
         row(bf_name, bf["note"])
     b10 = r["batch_10000"]
     b10_name = "10,000 Simulation-1 runs through run_batch"
     if b10.get("available"):
         row(f"{b10_name} (all cores, keep_arrays=False)",
-            f"{_fmt_time(b10['seconds'])} ({b10['runs_per_s']:,.0f} runs/s)", b10_name)
+            f"{_seconds(b10['seconds'])} ({b10['runs_per_s']:,.0f} runs/s)", b10_name)
     else:
         row(b10_name, b10["note"], b10_name)
 
     f = r["formation_100"]
     ftag = f"leader + {f['followers']} followers, {f['duration_s']:g} s"
     row(f"{ftag}: quadform.run_formation (median of {f['repeats']}; diverged: {'yes' if f['diverged'] else 'no'}, "
-        f"min separation {f['min_separation_m']:.3g} m)", _fmt_time(f["run_formation_s"]),
+        f"min separation {f['min_separation_m']:.3g} m)", _seconds(f["run_formation_s"]),
         "100-follower 50 s formation from Python")
     row(f"{ftag}: compiled loop _core.simulate_formation, no metrics",
-        f"{_fmt_time(f['raw_compiled_s'])} ({_fmt_time(f['raw_per_vehicle_step_s'])} per vehicle-step)")
+        f"{_seconds(f['raw_compiled_s'])} ({_seconds(f['raw_per_vehicle_step_s'])} per vehicle-step)")
 
     for x in r["swarm"]["rows"]:
         if not x.get("available"):
@@ -222,9 +208,9 @@ def markdown(r: dict) -> str:
             continue
         row(f"swarm: {x['vehicles']:,} vehicles, {x['duration_s']:g} s, {x['threads']} thread"
             f"{'s' if x['threads'] > 1 else ''} (run_formation, record_every 10, no arrays; best of {x['repeats']})",
-            f"{_fmt_time(x['wall_s'])} ({_fmt_time(x['per_vehicle_step_s'])} per vehicle-step, peak "
+            f"{_seconds(x['wall_s'])} ({_seconds(x['per_vehicle_step_s'])} per vehicle-step, peak "
             f"{x['peak_mb']:,.0f} MB{', DIVERGED' if x['diverged'] else ''})")
     for t in r["targets"]:
         if t["name"].startswith("swarm:"):
             row(t["name"], f"{t['value']:.3g} {t['unit']}", t["name"])
-    return "\n".join(lines)
+    return f"{machine}\n\n" + markdown_table(["measurement", "value", "target", "met"], table).rstrip("\n")

@@ -5,8 +5,8 @@ from __future__ import annotations
 
 from typing import Any, Iterable, Mapping, Sequence
 
+from .._format import cell
 from .cells import _text
-from .output import _fmt
 
 #: the first sweep shipped: tuned Simulation 2, link delays x0.5 .. x4, each delay compensation
 DELAY_MARGIN_TAU_SCALES = (0.5, 1, 1.5, 2, 2.5, 3, 3.33, 4)  #: 3.33: 0.5 s on vehicle 2
@@ -62,6 +62,6 @@ def delay_margin_text(summary: dict, delays: Sequence[float]) -> str:
         if s["first_failure"] is not None:
             extra.append(f"first failure at tau_scale {s['first_failure']:g}")
         if m is not None and s["stable_up_to"] != m:
-            extra.append(f"every run settles only up to tau_scale {_fmt(s['stable_up_to'])}")
+            extra.append(f"every run settles only up to tau_scale {cell(s['stable_up_to'])}")
         lines.append(f"  {name}: {text}" + (f"; {'; '.join(extra)}" if extra else ""))
     return "\n".join(lines)

@@ -7,8 +7,8 @@ import csv
 import json
 import sys
 from pathlib import Path
-from typing import Any
 
+from .. import _format
 from .cells import _text
 
 
@@ -72,20 +72,8 @@ def write_table(rows: list[dict], path: str | Path) -> list[Path]:
     return [write_csv(rows, csv_path(path)), *_parquet_if_named(rows, Path(path))]
 
 
-def _fmt(v: Any) -> str:
-    if v is None:
-        return "-"
-    if isinstance(v, bool):
-        return "yes" if v else "no"
-    if isinstance(v, float):
-        return f"{v:.4g}"
-    if isinstance(v, (list, tuple)):
-        return json.dumps(list(v))
-    return str(v)
-
-
 def markdown_table(rows: list[dict]) -> str:
+    """The rows as a markdown table, a column per key (:func:`columns`), each cell as
+    :func:`quadform._format.cell` writes it."""
     cols = columns(rows)
-    lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
-    lines += ["| " + " | ".join(_fmt(r.get(c)) for c in cols) + " |" for r in rows]
-    return "\n".join(lines) + "\n"
+    return _format.markdown_table(cols, ([r.get(c) for c in cols] for r in rows))
