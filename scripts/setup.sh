@@ -25,8 +25,8 @@ if [ ! -x .venv/bin/python ]; then
   "$python" -m venv .venv
 fi
 .venv/bin/python -m pip install -q --disable-pip-version-check \
-  "scikit-build-core>=0.10" "pybind11>=2.12" cmake ninja "numpy>=1.22" "matplotlib>=3.5" "pytest>=7" "pytest-xdist>=3" \
-  "hypothesis>=6" \
+  "scikit-build-core>=0.10" "pybind11>=2.12" cmake ninja "numpy>=1.22" "matplotlib>=3.5" "tqdm>=4.60" "pytest>=7" \
+  "pytest-xdist>=3" "hypothesis>=6" \
   "dask[distributed]>=2023"
 echo "setup: building and installing quadform into .venv"
 .venv/bin/python -m pip install -q --disable-pip-version-check --no-build-isolation --no-deps .
