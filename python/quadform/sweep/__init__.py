@@ -41,6 +41,11 @@ Commands (``quadform sweep ...``)::
 ``delay-margin`` is the tuned Simulation 2 over tau_scale in 0.5..4 with each delay compensation
 (``formation.predictor`` = smith, paper, none); its summary (the largest tau_scale at which the run does not
 diverge and every switch settles within 0.1 m, per compensation) is printed and written beside the table as ``<table stem>_summary.json``.
+
+The modules: :mod:`.grid` (the axes and the grid), :mod:`.runner` (running it in chunks, locally or on dask),
+:mod:`.checkpoint` (the table written as the runs finish, resumed), :mod:`.cells` (a value as CSV text and back),
+:mod:`.progress` (the progress bar), :mod:`.output` (CSV, Parquet, markdown), :mod:`.figure` (the plot),
+:mod:`.margin` (the delay-margin verdict) and :mod:`.command` (``quadform sweep``).
 """
 
 from .cells import cell_value
