@@ -123,6 +123,11 @@ void bind_formation(py::module_& m) {
       .def_readwrite("leader_feedforward", &F::leader_feedforward,
                      "none | measured | reference: the leader's velocity and yaw rate (eq 7's f) fed forward")
       .def_readwrite("reference_leash", &F::reference_leash, "[m] anti-windup of the integrated reference; inf: off")
+      .def_readwrite("leader_yaw_rate_max_deg", &F::leader_yaw_rate_max_deg,
+                     "[deg/s] the fastest the leader's yaw reference (the formation's frame) may turn; inf: off")
+      .def_readwrite("period", &F::period,
+                     "[s] the ground station's own period: a whole multiple or divisor of the control period; 0: it")
+      .def("station_period", &F::station_period, py::arg("h"), "The ground station's period with control period h.")
       .def("internal_loop_multiplier", &F::internal_loop_multiplier, py::arg("channel"), py::arg("h"),
            "1 - h beta_1 - h k delta^(alpha-1): the ESO closed with law (9); |.| >= 1 grows without bound.")
       .def("validate", [](const F& p, double h) { return validation_to_python(p.validate(h)); }, py::arg("h"));

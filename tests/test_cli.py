@@ -58,3 +58,5 @@ def test_paper_main_job_writes_the_summary(tmp_path):
     with Image.open(tmp_path / cli.PAPER_ANIMATION) as gif:  # the tuned Simulation 2, one frame per 0.2 s
         assert gif.n_frames == 251 and gif.info["duration"] == 100
     assert f"Animation of the tuned run: {cli.PAPER_ANIMATION} (251 frames" in summary
+    assert "## The ground station at its own rate" in summary and "| paper, station 5 ms | yes | 40.82 |" in summary
+    assert (tmp_path / "station_rate.json").exists()

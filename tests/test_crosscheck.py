@@ -269,3 +269,200 @@ def test_simulation2_with_the_smith_predictor_and_a_circling_leader_agrees():
     fast = quadform.run_formation("tuned", overrides=overrides)
     slow = ref.simulate_formation(fast.scenario, predictor=fast.predictor)
     _compare_formation(fast, slow, TOL_SIM2_SMITH_CIRCLE)
+
+
+# ---------------------------------------------------------------- formation.period (section 5, "The ground station's
+# own period"): the station at P = m h (slower) or h / m (faster), the vehicles, links and record at h = 0.01 s
+
+#: Measured (max abs difference, each case; pytest -s prints them): P = 0.05 s, 50 s: state 3.8e-13, reference 5.5e-14,
+#: control 5.5e-13, lam 2.5e-14; P = 0.005 s, 20 s: state 5.8e-14, reference 9.4e-15, control 2.1e-13, lam 5.3e-15;
+#: P = 0.05 s with the leader failing at 20.02 s, 25 s: state 3.8e-13, reference 4.8e-14, control 2.9e-13, lam
+#: 2.5e-14; P = 0.005 s with vehicle 3's link out 5-7 s, 9 s (the leash acts at both sub-steps): state 5.8e-14,
+#: reference 7.3e-15, control 6.8e-14, lam 4.4e-15; P = 0.01 / 3 s with 1 cm of station noise, 10 s: state 4.2e-14,
+#: reference 4.9e-15, control 4.6e-14, lam 6.2e-15 (with the three sub-steps' draws taken vehicle-major instead the
+#: state differs by 0.21 within 3 s); P = 0.02 s, predictor "paper", acceleration_feedforward "derivative", 12 s:
+#: state 1.6e-13, reference 2.5e-14, control 8.0e-14, lam 1.2e-14; P = h with station noise (the generator's check),
+#: 3 s: state 2.0e-14, reference 6.5e-15, control 1.4e-14, lam 1.8e-15.
+TOL_SIM2_PERIOD = {"state": 5e-12, "reference": 1e-12, "control": 1e-11, "lam": 5e-13}
+
+
+class _EngineStationNoise:
+    """The engine's generator of the ground station's ``[noise]``, for the reference's ``station_noise``: NOT part of
+    the contract (docs/algorithm.md section 6: the station's noise "keeps its own generator", and the reference's is
+    numpy's), reproduced here from the compiled engine (``formation/ground_station.hpp``, ``sim/formation_sim.hpp``)
+    only so that a run with station noise can be compared bit for bit and the order of the draws be checked:
+    ``std::mt19937_64`` seeded with ``derive_seed(sim.seed, 0)`` (section 6's function), normals from libstdc++'s
+    ``std::normal_distribution`` (Marsaglia's polar method on ``generate_canonical<double, 53>``, the second normal
+    of each pair kept for the next draw).  Another standard library's normal_distribution draws other numbers."""
+
+    _MASK = (1 << 64) - 1
+
+    def __init__(self, sim_seed, key=None):
+        """The station's generator of a run with ``sim.seed = sim_seed`` (``key``: seed the mt19937_64 with it)."""
+        from quadform.reference.rng import derive_seed
+
+        mt = [(derive_seed(int(sim_seed), 0) if key is None else int(key)) & self._MASK]
+        for i in range(1, 312):
+            mt.append((6364136223846793005 * (mt[-1] ^ (mt[-1] >> 62)) + i) & self._MASK)
+        self._mt, self._index, self._saved = mt, 312, None
+
+    def _next(self):
+        mt = self._mt
+        if self._index >= 312:  # the twist
+            for i in range(312):
+                x = (mt[i] & 0xFFFFFFFF80000000) | (mt[(i + 1) % 312] & 0x7FFFFFFF)
+                mt[i] = mt[(i + 156) % 312] ^ (x >> 1) ^ (0xB5026F5AA96619E9 if x & 1 else 0)
+            self._index = 0
+        y = mt[self._index]
+        self._index += 1
+        y ^= (y >> 29) & 0x5555555555555555
+        y ^= (y << 17) & 0x71D67FFFEDA60000
+        y ^= (y << 37) & 0xFFF7EEE000000000
+        return (y ^ (y >> 43)) & self._MASK
+
+    def _uniform(self):
+        import math
+
+        u = float(self._next()) / 18446744073709551616.0
+        return u if u < 1.0 else math.nextafter(1.0, 0.0)
+
+    def _normal(self):
+        import math
+
+        if self._saved is not None:
+            out, self._saved = self._saved, None
+            return out
+        while True:
+            x, y = 2.0 * self._uniform() - 1.0, 2.0 * self._uniform() - 1.0
+            r2 = x * x + y * y
+            if not (r2 > 1.0 or r2 == 0.0):
+                break
+        mult = math.sqrt(-2.0 * math.log(r2) / r2)
+        self._saved = x * mult
+        return y * mult
+
+    def standard_normal(self, shape):
+        return np.array([self._normal() for _ in range(int(np.prod(shape)))]).reshape(shape)
+
+
+def test_the_engines_station_noise_generator_is_reproduced():
+    """The replica above: std::mt19937_64's 10000th output of the default seed (the standard's check value), and a
+    P = h run with 1 cm of station noise bit for bit (to round-off), so that the sub-step case below tests the order
+    of the draws and not the generator."""
+    g = _EngineStationNoise(0, key=5489)
+    for _ in range(9999):
+        g._next()
+    assert g._next() == 9981545732273789042
+    overrides = {"noise.position_std": 0.01, "sim.duration": 3.0}
+    fast = quadform.run_formation("tuned", overrides=overrides)
+    slow = ref.simulate_formation(fast.scenario, station_noise=_EngineStationNoise(0))
+    _compare_formation(fast, slow, TOL_SIM2_PERIOD)
+
+
+@pytest.mark.parametrize(
+    "overrides, failure",
+    [
+        ({"formation.period": 0.05}, None),
+        ({"formation.period": 0.005, "sim.duration": 20.0}, None),
+        ({"formation.period": 0.05, "sim.duration": 25.0}, 20.02),
+        ({"formation.period": 0.005, "sim.duration": 9.0, "events.link_outages": [[3, 5.0, 7.0]]}, None),
+        ({"formation.period": 0.01 / 3, "noise.position_std": 0.01, "sim.duration": 10.0}, None),
+        ({"formation.period": 0.02, "formation.predictor": "paper", "formation.acceleration_feedforward": "derivative",
+          "sim.duration": 12.0}, None),
+    ],
+    ids=["slower-x5", "faster-x2", "slower-x5-leader-failure", "faster-x2-outage-leash", "faster-x3-noise",
+         "slower-x2-paper-derivative"],
+)
+def test_simulation2_with_the_ground_stations_own_period_agrees(overrides, failure):
+    fast = quadform.run_formation("tuned", leader_failure_at=failure, overrides=overrides)
+    assert fast.scenario["formation"]["period"] == overrides["formation.period"]
+    noise = _EngineStationNoise(fast.scenario["sim"]["seed"]) if "noise.position_std" in overrides else None
+    slow = ref.simulate_formation(fast.scenario, leader_failure_at=failure, station_noise=noise)
+    assert slow["station_period"] == overrides["formation.period"]
+    _compare_formation(fast, slow, TOL_SIM2_PERIOD)
+    if "events.link_outages" in overrides:
+        np.testing.assert_array_equal(fast.failsafe, slow["failsafe"])
+    if failure is not None:
+        # the leader holds from the first vehicle step at or after 20.02 s; the station (every 0.05 s) hands over
+        # at its first step at or after it, 20.05 s: the leader rows switch there
+        assert slow["failure_step"] == 2002 and slow["handover_step"] == 2005
+        assert fast.metrics["failed_at"] == pytest.approx(slow["failure_step"] * 0.01, abs=1e-12)
+        assert fast.failed_leader == 1 and fast.new_leader == 2
+        np.testing.assert_array_equal(np.flatnonzero(np.diff(fast.leader)), [2004])
+
+
+# ---------------------------------------------------------------- the leader in a turning frame (section 5): eq 13 and
+# g_then at the leader's yaw when the command acts (psi_L + tau_i r_L, "smith" with leader_feedforward "reference"),
+# and formation.leader_yaw_rate_max_deg (the leader's packet yaw turning at most r_max P per station step)
+
+#: Measured (max abs difference, each case; pytest -s prints them): the circle along its path, 20 s: state 2.9e-13,
+#: reference 2.9e-14, control 1.7e-13, lam 3.1e-14; with the limit 30 deg/s (the leader, from 10 deg, meets its path's
+#: heading at 11.3 s), 20 s: state 1.3e-13, reference 1.8e-14, control 2.1e-13, lam 1.5e-14; starting along its path
+#: (90 deg) with the limit 45 deg/s (never reached: the path turns at 23 deg/s), 20 s: state 2.6e-13, reference
+#: 3.0e-14, control 1.4e-13, lam 2.4e-14; the limit 30 deg/s with P = 0.02 s, 12 s: state 8.9e-14, reference 1.5e-14,
+#: control 9.6e-14, lam 8.9e-15; the limit 30 deg/s and the leader failing at 8 s, 14 s: state 1.3e-13, reference
+#: 2.0e-14, control 1.0e-13, lam 1.6e-14; the leader's link delayed 0.1 s (tau_i - tau_L: 0.05 s for vehicle 2, 0 for
+#: vehicle 3, converted at psi_L), 12 s: state 3.0e-14, reference 2.9e-14, control 9.6e-14, lam 2.8e-14.  A reference
+#: converting at psi_L (the paper's eq 13) differs by 6.2 in state, one with g_then at the measured yaw by 2.4, one
+#: limiting the new leader against its integrated reference (not its last packet yaw) by 0.10, one with the limit
+#: r_max h instead of r_max P by 13.5, one with g_then's yaw ahead by tau_i - tau_L (not tau_i) by 0.80.
+TOL_SIM2_LEADER_YAW = {"state": 5e-12, "reference": 5e-13, "control": 5e-12, "lam": 5e-13}
+
+#: The tuned preset ("smith", leader_feedforward "reference") with the leader circling along its path.
+_CIRCLE_ALONG = {"leader.trajectory": "circle", "leader.radius": 5.0, "leader.angular_rate": 0.4,
+                 "leader.center": [-5.0, 0.0, 2.0], "leader.yaw": "along_path"}
+
+
+@pytest.mark.parametrize(
+    "overrides, failure",
+    [
+        ({**_CIRCLE_ALONG, "sim.duration": 20.0}, None),
+        ({**_CIRCLE_ALONG, "formation.leader_yaw_rate_max_deg": 30.0, "sim.duration": 20.0}, None),
+        ({**_CIRCLE_ALONG, "vehicles.0.psi_deg": 90.0, "formation.leader_yaw_rate_max_deg": 45.0,
+          "sim.duration": 20.0}, None),
+        ({**_CIRCLE_ALONG, "formation.leader_yaw_rate_max_deg": 30.0, "formation.period": 0.02, "sim.duration": 12.0},
+         None),
+        ({**_CIRCLE_ALONG, "formation.leader_yaw_rate_max_deg": 30.0, "sim.duration": 14.0}, 8.0),
+        ({**_CIRCLE_ALONG, "vehicles.0.delay": 0.1, "sim.duration": 12.0}, None),
+    ],
+    ids=["circle-along-path", "circle-along-path-limit-30", "circle-along-path-from-90-limit-45",
+         "circle-along-path-limit-30-period-0.02", "circle-along-path-limit-30-leader-failure-8s",
+         "circle-along-path-leader-delay-0.1"],
+)
+def test_simulation2_with_the_leader_turning_agrees(overrides, failure):
+    """The tuned preset ("smith", leader_feedforward "reference") with the leader circling along its path: eq 13 and
+    g_then at psi_L + tau_i r_L when tau_i - tau_L > 0, and the leader's packet yaw limited to r_max P per station
+    step (formation.leader_yaw_rate_max_deg; after the failure the new leader's, against its last packet yaw)."""
+    fast = quadform.run_formation("tuned", leader_failure_at=failure, overrides=overrides)
+    assert fast.predictor == "smith" and fast.scenario["formation"]["leader_feedforward"] == "reference"
+    slow = ref.simulate_formation(fast.scenario, leader_failure_at=failure)
+    _compare_formation(fast, slow, TOL_SIM2_LEADER_YAW)
+    if failure is not None:
+        assert slow["failure_step"] == 800 and np.any(fast.leader != 0)
+
+
+@pytest.mark.parametrize(
+    "field, value, accepted",
+    [
+        ("formation.leader_yaw_rate_max_deg", 0.0, False),
+        ("formation.leader_yaw_rate_max_deg", -30.0, False),
+        ("formation.leader_yaw_rate_max_deg", 30.0, True),
+        ("formation.period", 0.01 / 100, True),   # h / m up to m = 100
+        ("formation.period", 0.01 / 101, False),
+        ("formation.period", 0.01 * 5, True),     # m h
+    ],
+)
+def test_the_engine_and_the_reference_refuse_the_same_new_fields(field, value, accepted):
+    """The engine's validation and the reference's, on the two fields' new ranges (refusals name the field)."""
+    overrides = {field: value, "sim.duration": 0.02}
+    if accepted:
+        fast = quadform.run_formation("tuned", overrides=overrides)
+        ref.formation_params(fast.scenario)
+        return
+    with pytest.raises(Exception, match=field.replace(".", r"\.")):
+        quadform.run_formation("tuned", overrides=overrides)
+    scenario = quadform.run_formation("tuned", overrides={"sim.duration": 0.02}).scenario
+    section, key = field.split(".")
+    scenario[section][key] = value
+    with pytest.raises(ValueError, match=field.replace(".", r"\.")):
+        ref.formation_params(scenario)

@@ -6,6 +6,7 @@ import json
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 import quadform
@@ -58,6 +59,23 @@ def test_circle_at_2_m_s_needs_the_leader_feedforward():
     assert w["rms_last5"] <= TARGET_RMS_LEADER  # measured 0.057 m
     _, without = _run({**feedforward.CIRCLE, "formation.leader_feedforward": "none"})
     assert without["rms_last5"] > 10 * TARGET_RMS_LEADER  # measured 1.75 m: the ESO's estimate of f lags
+
+
+def test_circle_along_the_path_meets_the_target_when_the_frame_turns_at_a_bounded_rate():
+    """The leader starts at 10 deg and the circle's path heads at 90 deg: its yaw reference steps by 80 deg and
+    swings both followers around it at once (measured 2.1 m). Limited to 90 deg/s at the ground station it meets
+    the target (0.071 m); a leader that starts along its path meets it without the limit (0.031 m; before eq 13
+    and g_then were taken in the leader's frame when the command acts, a steady 0.10 m on vehicle 2)."""
+    along = {**feedforward.CIRCLE, "leader.yaw": "along_path"}
+    _, stepped = _run(along)
+    assert stepped["rms_last5"] > 10 * TARGET_RMS_LEADER
+    _, limited = _run({**along, "formation.leader_yaw_rate_max_deg": feedforward.LEADER_YAW_RATE_MAX})
+    assert limited["rms_last5"] <= TARGET_RMS_LEADER
+    r, aligned = _run({**along, "vehicles.0.psi_deg": 90.0})
+    assert aligned["rms_last5"] <= 0.5 * TARGET_RMS_LEADER
+    # The steady offset grew with tau_i: vehicle 2 (0.15 s) no longer sits 0.1 m off its slot in y.
+    late = r.t >= 45.0
+    assert abs(np.mean(r.lam[late, 1, 1] - r.lam_ref[late, 1, 1])) < 0.02
 
 
 def test_along_path_turns_the_leader_and_its_frame():

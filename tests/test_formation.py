@@ -1,12 +1,14 @@
 """Simulation 2: the formation API, its scenario validation, the paper's claims, N followers, leader failure."""
 
 import json
+import subprocess
+import sys
 
 import numpy as np
 import pytest
 
 import quadform
-from quadform import cli
+from quadform import cli, station_rate
 from quadform.metrics import worst_case
 from quadform.reference.metrics import interval_axes
 
@@ -126,6 +128,52 @@ def test_paper_preset_reports_its_divergence():
     assert all(abs(m) < 1.0 for m in tuned_m["formation_internal_multiplier"])
 
 
+def test_the_paper_preset_fails_for_two_reasons_named_by_the_station_rate():
+    """docs/algorithm.md section 5, "The ground station's own period": at 5 ms Table 2's pair loop is inside the
+    unit circle, yet the paper preset still diverges: Table 1's tracking gains fail on their own. With the tuned
+    tracking controller the paper's ground station forms at 5 ms and not at 10 ms."""
+    tuned_control = {"control": station_rate._control("tuned")}
+    at_5ms = quadform.run_formation("paper", overrides={"formation.period": 0.005})
+    assert all(abs(m) < 0.01 for m in at_5ms.metrics["formation_internal_multiplier"])
+    assert at_5ms.diverged and at_5ms.diverged_at > 27.2
+    fixed = quadform.run_formation("paper", overrides={"formation.period": 0.005, **tuned_control})
+    assert not fixed.diverged and worst_case(fixed.metrics)["rms_last5"] < 0.2
+    at_10ms = quadform.run_formation("paper", overrides=tuned_control)
+    assert worst_case(at_10ms.metrics)["rms_last5"] > 100.0
+    paper_tracking = {"control": station_rate._control("paper")}
+    for period in (0.005, 0.01):
+        r = quadform.run_formation("tuned", overrides={"formation.period": period, **paper_tracking})
+        assert worst_case(r.metrics)["rms_last5"] > 1.0, period
+
+
+def test_the_station_period_sets_the_packets_and_the_multiplier():
+    slow = quadform.run_formation("tuned", overrides={"formation.period": 0.05})
+    assert not slow.diverged and worst_case(slow.metrics)["rms_last5"] < 0.01
+    # A packet every fifth step: vehicle 2's reference velocity changes only there (its delay is 15 steps).
+    changes = np.flatnonzero(np.any(np.diff(slow.reference[:, 1, 3:6], axis=0) != 0.0, axis=1)) + 1
+    assert changes.size > 100 and np.all(changes % 5 == 0)
+    # The reported multiplier is the pair loop's at the station's period.
+    fp = slow.core.formation
+    assert slow.metrics["formation_internal_multiplier"][0] == fp.internal_loop_multiplier(0, 0.05)
+    assert fp.internal_loop_multiplier(0, 0.05) < 0.0 < fp.internal_loop_multiplier(0, 0.01)
+
+
+def test_station_rate_study_rows():
+    cases = station_rate.cases()
+    assert [c[0] for c in cases][:2] == ["paper, station 10 ms", "paper ground station + tuned tracking, station 10 ms"]
+    row = station_rate.row(*cases[0])
+    assert row["diverged"] and row["h_beta_1"] == pytest.approx(2.0) and row["multiplier_x"] < -1.0
+    assert "| paper, station 10 ms | yes | 27.2 |" in station_rate.markdown([row])
+
+
+def test_station_rate_study_from_the_command_line(tmp_path):
+    p = subprocess.run([sys.executable, "-m", "quadform.cli", "study", "station-rate", "--out", str(tmp_path)],
+                       capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    rows = json.loads((tmp_path / "station_rate.json").read_text())
+    assert len(rows) == len(station_rate.cases()) and "| tuned, station 50 ms | no |" in p.stdout
+
+
 def test_leader_failure_picks_a_new_leader_and_reforms():
     r = quadform.run_formation("tuned", leader_failure_at=20.0)
     m = r.metrics
@@ -203,6 +251,13 @@ def test_other_leader_trajectories():
         ({"events.link_outages": [[2.0, 3.0, 2.0]]}, r"events\.link_outages row 0: needs 0 <= start <= end"),
         ({"formation.reference_leash": 0.0}, r"formation\.reference_leash = 0 is out of range: allowed \(0, inf\]"),
         ({"control.yaw_rate_max_deg": -1.0}, r"control\.yaw_rate_max_deg = -1 is out of range"),
+        ({"formation.period": 0.015}, r"formation\.period = 0\.015 is out of range: allowed 0 .* whole multiple "
+                                      r"or divisor of the control period h = 0\.01 s"),
+        ({"formation.period": -0.01}, r"formation\.period = -0\.01 is out of range"),
+        ({"formation.period": 0.05, "link.failsafe_timeout": 0.05},
+         r"formation\.period = 0\.05 .*shorter than link\.failsafe_timeout = 0\.05 s"),
+        ({"formation.period": 0.1}, r"formation\.td_h0 = 0\.05 is out of range: allowed \[h, inf\) with the ground "
+                                    r"station's period h = 0\.1 s"),
     ],
 )
 def test_bad_formation_input_is_refused_by_path(overrides, message):

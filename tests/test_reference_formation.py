@@ -8,7 +8,8 @@ model, jitter, outages with dead reckoning and the failsafe, the reference leash
 outage and one 50 s run with loss and jitter, both on the tuned preset), and the three choices not in
 the paper (``formation.acceleration_feedforward``, ``formation.leader_feedforward`` with the turning frame's
 term of eq 13, ``leader.yaw``), and ``formation.predictor`` as a string ("paper" | "none" | "smith", the Smith
-predictor's store, prediction, ESO feed and ``g_then``).
+predictor's store, prediction, ESO feed and ``g_then``), and the ground station's own period
+(``formation.period``: slower and faster than the vehicles).
 """
 
 import copy
@@ -44,6 +45,7 @@ from quadform.reference import (
     pair_step,
     predictor_kind,
     smith_prediction,
+    station_period,
     relative_rate,
     relative_state,
     remap_offsets,
@@ -1290,8 +1292,9 @@ def test_g_then_enters_only_the_smith_law(stable_pp):
                                                     ("paper", "reference")])
 def test_ground_station_gives_g_then_from_the_trajectory_ahead(tuned, predictor, feedforward):
     """The station passes g_then = f(lambda_ref, leader then), the leader's trajectory velocity and yaw rate at
-    t_k + tau_i - tau_L (the yaw measured), only with "smith", "reference" and tau_i - tau_L > 0; else None
-    (g).  Delays (0.1, 0.15, 0.1): vehicle 2 looks 0.05 s ahead, vehicle 3 (as late as the leader) not."""
+    t_k + tau_i - tau_L and the yaw psi_L + tau_i r_L (psi_L measured, r_L that of g), only with "smith",
+    "reference" and tau_i - tau_L > 0; else None (g).  Delays (0.1, 0.15, 0.1): vehicle 2 looks 0.05 s ahead,
+    vehicle 3 (as late as the leader) not.  Eq 13 converts at the same yaw (psi_L for vehicle 3)."""
     import quadform.reference.ground_station as gs
 
     sc = copy.deepcopy(tuned)
@@ -1314,20 +1317,32 @@ def test_ground_station_gives_g_then_from_the_trajectory_ahead(tuned, predictor,
     meas[0] = _leader_state()
     try:
         gs.pair_step = spy
-        station.step(k, t_k, meas)
+        sent = station.step(k, t_k, meas)
     finally:
         gs.pair_step = real
     lam_ref2, g2, g_then2 = seen[0.15]
     assert g2 is not None
     _, g3, g_then3 = seen[0.1]
     assert g_then3 is None
+    psi_l = meas[0, 8]
+    np.testing.assert_allclose(sent["packets"][2][4:7], to_earth_frame(sent["u"][2], psi_l)[0:3], rtol=0, atol=1e-15)
     if predictor != "smith" or feedforward != "reference":
         assert g_then2 is None
+        np.testing.assert_allclose(sent["packets"][1][4:7], to_earth_frame(sent["u"][1], psi_l)[0:3], rtol=0,
+                                   atol=1e-15)
         return
+    r_l = leader_reference(fp["leader"], t_k)[10]  # the leader packet's yaw rate, that of g (0.4 rad/s)
+    assert r_l == pytest.approx(0.4)
     then = meas[0].copy()
     ahead = leader_reference(fp["leader"], t_k + 0.05)
     then[3:6], then[11] = ahead[3:6], ahead[10]
+    then[8] = psi_l + 0.15 * r_l
     np.testing.assert_allclose(g_then2, formation_f(lam_ref2, then), rtol=0, atol=1e-15)
+    np.testing.assert_allclose(sent["packets"][1][4:7], to_earth_frame(sent["u"][1], then[8])[0:3], rtol=0,
+                               atol=1e-15)
+    measured_yaw = then.copy()
+    measured_yaw[8] = psi_l  # the yaw of now is another leader frame
+    assert not np.allclose(g_then2, formation_f(lam_ref2, measured_yaw), rtol=0, atol=1e-3)
     now = leader_reference(fp["leader"], t_k)
     assert np.linalg.norm(ahead[3:5] - now[3:5]) > 0.03  # the circle's velocity turned meanwhile (0.04 m/s)
     assert not np.allclose(g_then2, g2, rtol=0, atol=1e-3)
@@ -1360,3 +1375,235 @@ def test_the_smith_store_is_refilled_with_the_command_after_a_leader_failure(tun
     assert mem["store"].shape == (n, 4) and n > 1
     np.testing.assert_allclose(mem["store"][:-1], np.tile(cmd, (n - 1, 1)), rtol=0, atol=1e-15)
     assert np.abs(cmd).max() > 1e-3
+
+
+# ----------------------------------------------- formation.period (section 5, "The ground station's own period")
+
+
+def test_station_period_is_a_whole_multiple_or_fraction_of_h():
+    assert station_period(0.0, 0.01) == (0.01, 1, 1)
+    assert station_period(None, 0.01) == (0.01, 1, 1)
+    assert station_period(0.01, 0.01) == (0.01, 1, 1)
+    assert station_period(0.05, 0.01) == (0.05, 5, 1)
+    assert station_period(0.01 / 3, 0.01) == (0.01 / 3, 1, 3)
+    assert station_period(0.01 * (1 + 5e-10), 0.01)[1:] == (1, 1)  # within 1e-9, relative
+    for bad in (0.015, -0.01, 0.01 * (1 + 2e-9), 0.01 / 2.5, 1e-9, True, math.inf, math.nan):
+        with pytest.raises(ValueError, match="formation.period"):
+            station_period(bad, 0.01)
+    assert station_period(0.4, 0.01, failsafe_timeout=0.5) == (0.4, 40, 1)
+    with pytest.raises(ValueError, match="failsafe_timeout"):
+        station_period(0.5, 0.01, failsafe_timeout=0.5)
+    # a faster station h / m for m up to 100, a slower one m h up to 1e6
+    assert station_period(0.01 / 100, 0.01) == (0.01 / 100, 1, 100)
+    assert station_period(0.01 * 1e6, 0.01, failsafe_timeout=math.inf) == (0.01 * 1e6, 1_000_000, 1)
+    for bad in (0.01 / 101, 0.01 / 1000, 0.01 * (1e6 + 1)):
+        with pytest.raises(ValueError, match="formation.period"):
+            station_period(bad, 0.01, failsafe_timeout=math.inf)
+
+
+def test_the_station_runs_its_controllers_and_smith_store_at_its_period(tuned):
+    sc = copy.deepcopy(tuned)
+    sc["formation"]["period"] = 0.05
+    fp = formation_params(sc)
+    assert fp["pair"]["h"] == 0.05 and fp["station_every"] == 5 and fp["station_substeps"] == 1
+    np.testing.assert_array_equal(fp["delay_steps"], [0, 15, 10])        # the links, at h
+    np.testing.assert_array_equal(fp["station_delay_steps"], [0, 3, 2])  # n = ceil(tau / P - 1e-9)
+    station = GroundStation(fp)
+    assert [m["store"].shape for m in station.pair_mem[1:]] == [(3, 4), (2, 4)]
+    assert station.substeps(10) == [(0, 0.1)] and station.substeps(11) == []
+    sc["formation"]["period"] = 0.01 / 3
+    fp = formation_params(sc)
+    np.testing.assert_array_equal(fp["station_delay_steps"], [0, 45, 30])
+    station = GroundStation(fp)
+    assert [i for i, _ in station.substeps(7)] == [0, 1, 2]
+    np.testing.assert_allclose([t for _, t in station.substeps(7)], [0.07, 0.07 + 0.01 / 3, 0.07 + 0.02 / 3],
+                               rtol=0, atol=1e-15)
+    # the configuration checks at P: the ESOs' discrete stability (h beta_1 = 3 at 0.1 s) and td_h0 >= P
+    sc["formation"]["period"] = 0.1
+    with pytest.raises(ValueError, match="unstable at h=0.1"):
+        simulate_formation(sc)
+    sc["formation"]["period"] = 0.02
+    sc["formation"]["td_h0"] = 0.015
+    with pytest.raises(ValueError, match="td_h0"):
+        simulate_formation(sc)
+
+
+@pytest.mark.parametrize("noise", [0.0, 0.01])
+def test_period_zero_is_the_control_period(tuned, noise):
+    """``formation.period = 0`` (and the field missing) and ``= sim.control_period`` are the same run, bit for bit."""
+    sc = copy.deepcopy(tuned)
+    sc["sim"]["duration"] = 2.0
+    sc["noise"]["position_std"] = noise
+    runs = []
+    for period in (None, 0.0, sc["sim"]["control_period"]):
+        if period is None:
+            sc["formation"].pop("period", None)
+        else:
+            sc["formation"]["period"] = period
+        runs.append(simulate_formation(sc, leader_failure_at=1.0))
+    for other in runs[1:]:
+        for key in ("t", "state", "measured", "reference", "control", "rotor_speed", "lam", "lam_ref", "leader",
+                    "u_formation", "ground_reference", "failsafe"):
+            np.testing.assert_array_equal(other[key], runs[0][key], err_msg=key)
+        assert other["failure_step"] == runs[0]["failure_step"] == other["handover_step"] == 100
+
+
+def test_a_slower_stations_packets_change_only_at_its_steps(tuned):
+    """P = 5 h: packets are sent only at k = 0, 5, 10, ...; each follower's reference velocity (what it flies, its
+    packet's) changes only when one of them arrives, at k = 5 j + n_i, and its position is flown on at that velocity
+    in between (the receiver's rule); the integration is p_ref(j+1) = p_ref(j) + P v_ref(j)."""
+    sc = copy.deepcopy(tuned)
+    sc["sim"]["duration"] = 4.0
+    sc["formation"]["period"] = 0.05
+    res = simulate_formation(sc)
+    assert res["diverged_at"] is None
+    _check_conventions(res, 3)
+    h, m = 0.01, 5
+    k = np.arange(len(res["t"]))
+    sent = ~np.isnan(res["u_formation"][:, 1, 0])
+    np.testing.assert_array_equal(sent, k % m == 0)
+    for j, n_j in [(1, 15), (2, 10)]:
+        v = res["reference"][:, j, 3:6]
+        changed = np.flatnonzero(np.any(np.diff(v, axis=0) != 0.0, axis=1)) + 1
+        assert len(changed) > 40
+        assert np.all((changed - n_j) % m == 0), changed
+        # between arrivals the vehicle flies on at the packet's velocity
+        p = res["reference"][:, j, 0:3]
+        steady = np.setdiff1d(np.arange(n_j, len(k) - 1), changed - 1)
+        np.testing.assert_allclose(p[steady + 1] - p[steady], h * v[steady], rtol=0, atol=1e-12)
+        # what arrives at 5 j + n_j is what the station integrated at 5 j: P v_ref per station step
+        rows = k[sent][k[sent] + n_j < len(k)]  # station steps whose packet has arrived by the end
+        g = res["ground_reference"][rows, j, 0:3]
+        np.testing.assert_array_equal(p[rows + n_j], g)
+        np.testing.assert_allclose(np.diff(g, axis=0), 0.05 * v[rows[:-1] + n_j], rtol=0, atol=1e-12)
+    # the leader's packet (its ramp) is dead-reckoned exactly in between
+    np.testing.assert_allclose(res["reference"][:, 0, 0:3], res["t"][:, None] * np.array([0.3, 0.4, 0.2]),
+                               rtol=0, atol=1e-12)
+
+
+def test_a_slower_station_hands_over_at_its_first_step_after_the_failure(tuned):
+    """P = 5 h, leader_failure_at = 1.02 s: the leader holds from row 102 (failed_at), the station still has it as
+    the leader until its step at row 105, where it picks the new one."""
+    sc = copy.deepcopy(tuned)
+    sc["sim"]["duration"] = 1.5
+    sc["formation"]["period"] = 0.05
+    res = simulate_formation(sc, leader_failure_at=1.02)
+    assert res["failure_step"] == 102 and res["handover_step"] == 105
+    np.testing.assert_array_equal(res["leader"][:105], 0)
+    np.testing.assert_array_equal(res["leader"][105:], 1)
+    ref0 = res["reference"][102:, 0]
+    np.testing.assert_array_equal(ref0[:, 0:3], np.tile(res["measured"][102, 0, 0:3], (len(ref0), 1)))
+    np.testing.assert_array_equal(ref0[:, 3:6], 0.0)
+    assert np.any(res["reference"][101, 0, 3:6] != 0.0)
+
+
+# ----------------------------------- formation.leader_yaw_rate_max_deg (section 5, "What crosses the radio")
+
+
+def test_leader_yaw_rate_max_is_off_by_default_and_refuses_zero_or_negative(tuned):
+    sc = copy.deepcopy(tuned)
+    sc["formation"].pop("leader_yaw_rate_max_deg", None)
+    assert formation_params(sc)["leader_yaw_rate_max"] == math.inf
+    sc["formation"]["leader_yaw_rate_max_deg"] = math.inf
+    assert formation_params(sc)["leader_yaw_rate_max"] == math.inf
+    sc["formation"]["leader_yaw_rate_max_deg"] = 30.0
+    assert formation_params(sc)["leader_yaw_rate_max"] == pytest.approx(math.radians(30.0), rel=1e-15)
+    for bad in (0.0, -30.0, -math.inf, math.nan, True, "30"):
+        sc["formation"]["leader_yaw_rate_max_deg"] = bad
+        with pytest.raises(ValueError, match="formation.leader_yaw_rate_max_deg"):
+            formation_params(sc)
+
+
+def _leader_packets(sc, duration, leader_failure_at=math.inf, meas=None):
+    """The leader's packets (and the current leader) of each station step of ``duration`` [s], the station driven
+    on fixed reports (the initial states: the leader's packet does not depend on them, apart from the leash)."""
+    fp = formation_params(sc)
+    station = GroundStation(fp, leader_failure_at=leader_failure_at)
+    meas = fp["state0"].copy() if meas is None else meas
+    out, leaders = [], []
+    for k in range(int(round(duration / fp["h"])) + 1):
+        t_k = k * fp["h"]
+        for i, t_s in station.substeps(k):
+            if i == 0:
+                station.handle_failure(k, t_k, meas)
+            sent = station.step(k, t_s, meas)
+            out.append(np.concatenate([[t_s], sent["packets"][station.leader][1:]]))
+            leaders.append(station.leader)
+    return np.array(out), np.array(leaders), fp
+
+
+@pytest.mark.parametrize("period, rate_deg", [(0.0, 30.0), (0.02, 30.0), (0.005, 45.0), (0.0, -30.0)])
+def test_the_leaders_packet_yaw_turns_at_most_r_max_p_per_station_step(tuned, period, rate_deg):
+    """The leader starts at 10 deg, its circle's path heads at 90 deg + w t (w = 0.4 rad/s = 22.9 deg/s): limited
+    to r_max (30 or 45 deg/s), its packet's yaw moves r_max P per station step, with the yaw rate r_max and no yaw
+    acceleration, until it meets the path's yaw (after about 80 / (30 - 22.9) = 11.3 s, or 3.6 s), and from then on
+    is the path's (with its rate w).  rate_deg < 0: a clockwise circle (w = -0.4, the path heading at -90 deg + w t,
+    100 deg the other way: met after about 14.1 s), the limit |rate_deg| turning it clockwise."""
+    sc = copy.deepcopy(tuned)
+    w = 0.4 if rate_deg > 0 else -0.4
+    r_max_deg = abs(rate_deg)
+    sc["leader"].update(trajectory="circle", radius=5.0, angular_rate=w, center=[-5.0, 0.0, 2.0], yaw="along_path")
+    sc["formation"].update(period=period, leader_yaw_rate_max_deg=r_max_deg)
+    packets, _, fp = _leader_packets(sc, 16.0)
+    P, r_max = fp["period"], math.radians(r_max_deg)
+    t, psi, r, r_dot = packets[:, 0], packets[:, 10], packets[:, 11], packets[:, 12]
+    path = np.array([leader_reference(fp["leader"], ts)[9] for ts in t])
+    steps = np.diff(np.concatenate([[fp["state0"][0, 8]], psi]))  # from the initial yaw
+    assert np.all(np.abs(steps) <= r_max * P * (1 + 1e-12))
+    limited = psi != path
+    met = int(np.argmin(limited))  # the first station step on the path's yaw
+    assert met > 0 and not limited[met:].any()
+    # met at the first t_j with |path(t_j) - psi(t_j - P)| <= r_max P, psi(t_j - P) = psi_0 + r_max t_j
+    expected_met = (abs(path[0] - fp["state0"][0, 8]) - r_max * P) / (r_max - abs(w))
+    assert t[met] - P < expected_met <= t[met] + 1e-9
+    sign = math.copysign(1.0, w)
+    np.testing.assert_allclose(steps[:met], sign * r_max * P, rtol=1e-12, atol=0)
+    np.testing.assert_array_equal(r[:met], sign * r_max)
+    np.testing.assert_array_equal(r_dot[:met], 0.0)
+    np.testing.assert_array_equal(r[met:], w)
+    # without the limit the packet is the path's from the first step (a 80 deg step)
+    sc["formation"]["leader_yaw_rate_max_deg"] = math.inf
+    free, _, _ = _leader_packets(sc, 1.0)
+    np.testing.assert_array_equal(free[:, 10], path[: len(free)])
+
+
+def test_a_new_leaders_yaw_is_limited_against_its_last_packet_yaw(tuned, monkeypatch):
+    """At a leader failure (2 s) the new leader's packet yaw continues from the shifted path (its trajectory shifted
+    onto its integrated reference: no jump) and is limited against its last packet yaw, the one it had as a
+    follower: it moves at most r_max h per step across the handover, and it is the shifted path's once it turns
+    slower than r_max (w = 23 < 30 deg/s).  The station's packets are read off GroundStation.step."""
+    sc = copy.deepcopy(tuned)
+    sc["sim"]["duration"] = 4.0
+    sc["leader"].update(trajectory="circle", radius=5.0, angular_rate=0.4, center=[-5.0, 0.0, 2.0], yaw="along_path")
+    sc["formation"]["leader_yaw_rate_max_deg"] = 30.0
+    sent, shifts = [], []
+    real = GroundStation.step
+
+    def spy(self, k, t_k, meas):
+        out = real(self, k, t_k, meas)
+        sent.append((t_k, self.leader, {v: p.copy() for v, p in out["packets"].items()}))
+        shifts.append(self.shift[3])
+        return out
+
+    monkeypatch.setattr(GroundStation, "step", spy)
+    res = simulate_formation(sc, leader_failure_at=2.0)
+    assert res["diverged_at"] is None and res["handover_step"] == 200
+    r_max, h = math.radians(30.0), 0.01
+    leader_psi = np.array([packets[leader][10] for _, leader, packets in sent])
+    assert [leader for _, leader, _ in sent[199:201]] == [0, 1]
+    # the old leader, from 10 deg towards the path's 90 deg + w t: limited all along (it would meet it at 11.3 s)
+    np.testing.assert_allclose(np.diff(np.concatenate([[math.radians(10.0)], leader_psi[:200]])), r_max * h,
+                               rtol=1e-12, atol=0)
+    # the new leader: from its last packet yaw as a follower, at most r_max h, then on the shifted path (here the
+    # follower's last yaw-rate command was above r_max: the shifted path, its integrated reference, is 0.55 h
+    # ahead of its last packet yaw, and the first packet as the leader is limited)
+    last_as_follower = sent[199][2][1][10]
+    path = np.array([leader_reference(sc["leader"], t)[9] + shift for (t, _, _), shift in zip(sent, shifts)])
+    turn = path[200] - last_as_follower
+    assert turn > r_max * h
+    assert leader_psi[200] == pytest.approx(last_as_follower + r_max * h, rel=0, abs=1e-15)
+    assert sent[200][2][1][11] == r_max and sent[200][2][1][12] == 0.0
+    assert np.all(np.abs(np.diff(leader_psi[200:])) <= r_max * h * (1 + 1e-12))
+    np.testing.assert_allclose(leader_psi[201:], path[201:], rtol=0, atol=1e-12)
+    np.testing.assert_array_equal([packets[1][11] for _, _, packets in sent[201:]], 0.4)
+    assert abs(shifts[200]) > 1.0 and shifts[199] == 0.0  # the shift: the follower was 70 deg off the path's yaw

@@ -114,6 +114,54 @@ TEST(PairController, TableTwoInternalLoopIsUnstable) {
   EXPECT_LT(std::abs(tuned.internal_loop_multiplier(0, 0.01)), 1.0);
 }
 
+// formation.period (not in the paper, whose Table 2 has no sample period): a whole multiple or divisor of the
+// control period; the observers are judged at the station's period, not the vehicles'.
+TEST(FormationParams, PeriodIsAWholeMultipleOrDivisorOfTheControlPeriod) {
+  qf::FormationParams<double> p;
+  p.beta_1.setConstant(30.0);
+  for (double period : {0.0, 0.01, 0.02, 0.05, 0.005, 0.0025, 0.01 / 3.0, 0.0001}) {
+    p.period = period;
+    EXPECT_FALSE(p.validate(0.01)) << period;
+  }
+  for (double period : {0.015, 0.0075, 0.013, -0.01, std::nan(""), HUGE_VAL, 1e-12, 0.01 / 200.0}) {
+    p.period = period;
+    const auto err = p.validate(0.01);
+    ASSERT_TRUE(err) << period;
+    EXPECT_EQ(err->field, "period") << period;
+    EXPECT_NE(err->message.find("h = 0.01"), std::string::npos) << err->message;
+  }
+  p.period = 0.05;
+  EXPECT_EQ(p.rate(0.01).vehicle_steps, 5);
+  EXPECT_EQ(p.rate(0.01).station_steps, 1);
+  EXPECT_DOUBLE_EQ(p.station_period(0.01), 0.05);
+  p.period = 0.01 / 3.0;
+  EXPECT_EQ(p.rate(0.01).vehicle_steps, 1);
+  EXPECT_EQ(p.rate(0.01).station_steps, 3);
+  p.period = 0.0;
+  EXPECT_DOUBLE_EQ(p.station_period(0.01), 0.01);
+  EXPECT_EQ(p.rate(0.01).vehicle_steps, 1);
+  EXPECT_EQ(p.rate(0.01).station_steps, 1);
+}
+
+TEST(FormationParams, ObserversAreCheckedAtTheStationsPeriod) {
+  qf::FormationParams<double> paper;  // Table 2: beta_1 = 200, td_h0 = 0.05
+  paper.period = 0.005;               // h beta_1 = 1: the closed internal loop is inside the unit circle
+  EXPECT_FALSE(paper.validate(0.01));
+  EXPECT_LT(std::abs(paper.internal_loop_multiplier(0, paper.station_period(0.01))), 1.0);
+  paper.period = 0.02;  // h beta_1 = 4: the observer alone is unstable at the station's period
+  auto err = paper.validate(0.01);
+  ASSERT_TRUE(err);
+  EXPECT_EQ(err->field, "beta_1");
+  EXPECT_NE(err->message.find("0.02"), std::string::npos) << err->message;
+  qf::FormationParams<double> slow;
+  slow.beta_1.setConstant(30.0);
+  slow.period = 0.1;  // td_h0 = 0.05 < the station's period
+  err = slow.validate(0.01);
+  ASSERT_TRUE(err);
+  EXPECT_EQ(err->field, "td_h0");
+  EXPECT_NE(err->message.find("0.1"), std::string::npos) << err->message;
+}
+
 TEST(PairController, PredictorAddsTauTimesTheRate) {
   qf::FormationParams<double> p;
   p.beta_1.setConstant(30.0);
@@ -432,6 +480,112 @@ TEST(Simulation2, LeaderFailureHandsOverToTheNearestFollower) {
   for (int c = 0; c < 3; ++c) EXPECT_NEAR(rec.lambda(k, 8 + c), rec.lambda_ref(k, 8 + c), 0.1) << c;
   // The failed leader holds its position.
   EXPECT_NEAR(rec.state(4000, 0) - rec.state(2001, 0), 0.0, 0.05);
+}
+
+// formation.period = 5 h: the station steps and sends every fifth control period, so a follower's reference
+// velocity (held between packets) changes only at steps k = 5 j + n_i (n_i = 15 and 10 samples of delay).
+TEST(Simulation2, ASlowerGroundStationSendsEveryMthStep) {
+  auto sc = tuned_scenario();
+  sc.formation.period = 0.05;
+  ASSERT_FALSE(sc.validate());
+  const auto rec = qf::simulate_formation(sc);
+  ASSERT_FALSE(rec.diverged);
+  for (int i = 1; i < 3; ++i) {
+    long changes = 0;
+    for (long k = 1; k < rec.rows; ++k) {
+      const bool changed = rec.reference(k, 12 * i + qf::kU) != rec.reference(k - 1, 12 * i + qf::kU);
+      changes += changed ? 1 : 0;
+      if (changed) {
+        EXPECT_EQ(k % 5, 0) << "vehicle " << i + 1 << " step " << k;
+      }
+    }
+    EXPECT_GT(changes, 100) << i;
+  }
+  for (double t_check : {29.9, 50.0}) {  // and it still forms (the formation errors at the switch ends)
+    const long k = std::lround(t_check / 0.01);
+    for (int i = 1; i < 3; ++i) {
+      for (int c = 0; c < 3; ++c) {
+        EXPECT_NEAR(rec.lambda(k, 4 * i + c), rec.lambda_ref(k, 4 * i + c), 0.05) << t_check << " " << i << " " << c;
+      }
+    }
+  }
+}
+
+// formation.period = h / 2: two station steps per control period (the second on the same reports, with its
+// own noise draws); not the same run as at h, and it forms.
+TEST(Simulation2, AFasterGroundStationStepsTwicePerControlPeriod) {
+  auto sc = tuned_scenario();
+  const auto at_h = qf::simulate_formation(sc);
+  sc.formation.period = 0.005;
+  ASSERT_FALSE(sc.validate());
+  const auto rec = qf::simulate_formation(sc);
+  ASSERT_FALSE(rec.diverged);
+  EXPECT_GT((rec.reference - at_h.reference).cwiseAbs().maxCoeff(), 1e-6);
+  const long k = rec.rows - 1;
+  for (int i = 1; i < 3; ++i) {
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(rec.lambda(k, 4 * i + c), rec.lambda_ref(k, 4 * i + c), 0.02) << i << c;
+  }
+}
+
+// With a slower station the leader fails (holds) at its step, and the station hands over at its next step.
+TEST(Simulation2, ASlowerGroundStationLearnsOfTheFailureAtItsNextStep) {
+  auto sc = tuned_scenario();
+  sc.formation.period = 0.05;
+  sc.events.leader_failure_at = 20.02;
+  const auto rec = qf::simulate_formation(sc);
+  ASSERT_FALSE(rec.diverged);
+  EXPECT_DOUBLE_EQ(rec.failed_at, 20.02);
+  EXPECT_EQ(rec.new_leader, 1);
+  EXPECT_EQ(rec.leader(2004), 0);
+  EXPECT_EQ(rec.leader(2005), 1);
+  // The failed leader holds from 20.02 s: its reference stops moving there.
+  EXPECT_EQ(rec.reference(2003, 0), rec.reference(2100, 0));
+  EXPECT_NE(rec.reference(2001, 0), rec.reference(2002, 0));
+}
+
+// formation.leader_yaw_rate_max_deg: a leader starting at 10 deg on a circle whose path heads at 90 deg turns its
+// yaw reference at the limit (60 deg/s) until it meets the path's, then follows the path's (0.4 rad/s, under the limit).
+TEST(Simulation2, TheLeadersYawReferenceTurnsNoFasterThanTheLimit) {
+  auto sc = tuned_scenario();
+  sc.leader.trajectory = "circle";
+  sc.leader.radius = 5.0;
+  sc.leader.angular_rate = 0.4;
+  sc.leader.center = qf::Vector3<double>(-5.0, 0.0, 2.0);
+  sc.leader.yaw = "along_path";
+  sc.sim.duration = 8.0;
+  const auto free_turn = qf::simulate_formation(sc);
+  EXPECT_NEAR(free_turn.reference(0, qf::kPsi), M_PI / 2, 1e-12);  // off: the path's heading from the start
+  sc.formation.leader_yaw_rate_max_deg = 60.0;
+  ASSERT_FALSE(sc.validate());
+  const auto rec = qf::simulate_formation(sc);
+  ASSERT_FALSE(rec.diverged);
+  const double step = qf::deg_to_rad(60.0) * 0.01;
+  EXPECT_NEAR(rec.reference(0, qf::kPsi), qf::deg_to_rad(10.0) + step, 1e-12);
+  for (long k = 1; k < rec.rows; ++k) {
+    ASSERT_LE(std::abs(rec.reference(k, qf::kPsi) - rec.reference(k - 1, qf::kPsi)), step + 1e-12) << k;
+  }
+  // 80 deg at 60 deg/s, the path turning at 0.4 rad/s (22.9 deg/s) meanwhile: met after about 2.2 s, then the
+  // path's.
+  const long late = rec.rows - 1;
+  EXPECT_NEAR(rec.reference(late, qf::kPsi), 0.4 * rec.t(late) + M_PI / 2, 1e-9);
+  EXPECT_NEAR(rec.reference(late, qf::kR), 0.4, 1e-12);
+  EXPECT_NEAR(rec.reference(100, qf::kR), qf::deg_to_rad(60.0), 1e-12);
+  sc.formation.leader_yaw_rate_max_deg = 0.0;
+  const auto err = sc.validate();
+  ASSERT_TRUE(err);
+  EXPECT_EQ(err->field, "formation.leader_yaw_rate_max_deg");
+}
+
+TEST(Simulation2, AGroundStationSlowerThanTheFailsafeIsRefused) {
+  auto sc = tuned_scenario();
+  sc.formation.period = 0.05;
+  sc.link.failsafe_timeout = 0.05;
+  const auto err = sc.validate();
+  ASSERT_TRUE(err);
+  EXPECT_EQ(err->field, "formation.period");
+  EXPECT_NE(err->message.find("failsafe_timeout = 0.05"), std::string::npos) << err->message;
+  sc.link.failsafe_timeout = 0.06;
+  EXPECT_FALSE(sc.validate());
 }
 
 TEST(FormationMetrics, DefinitionsOnAKnownRecord) {

@@ -351,7 +351,7 @@ def _tracking_result(sc: _core.TrackingScenario, name: str, raw: dict) -> Tracki
 
 def _formation_result(sc: _core.FormationScenario, name: str, raw: dict) -> FormationResult:
     fp = sc.formation
-    h = sc.sim.control_period
+    h = fp.station_period(sc.sim.control_period)  # the pair controllers' period
     failed = raw["failed_leader"] + 1 if raw["failed_leader"] >= 0 else None
     new = raw["new_leader"] + 1 if raw["new_leader"] >= 0 else None
     metrics = {

@@ -205,6 +205,13 @@ def _cmd_paper(args: argparse.Namespace) -> int:
     feedforward.write(ff, out)
     parts.append(feedforward.text(ff))
 
+    from . import station_rate
+
+    parts.append("\n## The ground station at its own rate (quadform study station-rate)\n")
+    rates = station_rate.study()
+    station_rate.write(rates, out)
+    parts.append(station_rate.text(rates))
+
     # A short version of `quadform study robustness` (200 draws per simulation in the README).
     from . import robustness
 

@@ -42,11 +42,16 @@ CIRCLE = {"leader.trajectory": "circle", "leader.radius": 5.0, "leader.angular_r
 WAYPOINTS = {"leader.trajectory": "waypoints",
              "leader.waypoints": [[0.0, 0.0, 0.0, 2.0], [15.0, 30.0, 0.0, 2.0], [30.0, 30.0, 30.0, 2.0],
                                   [50.0, -10.0, 30.0, 2.0]]}
+#: [deg/s] formation.leader_yaw_rate_max_deg of the leaders table's limited row (the circle's own 23 deg/s is
+#: well under it; the 80 deg between the leader's initial yaw and the path's heading take about 1.2 s)
+LEADER_YAW_RATE_MAX = 90.0
 #: (label, overrides) of the leaders table
 LEADERS: list[tuple[str, dict]] = [
     ("ramp (the paper's, 0.54 m/s)", {}),
     ("circle 2 m/s, yaw constant", CIRCLE),
     ("circle 2 m/s, yaw along the path", {**CIRCLE, "leader.yaw": "along_path"}),
+    (f"circle 2 m/s, yaw along the path, leader_yaw_rate_max_deg = {LEADER_YAW_RATE_MAX:g}",
+     {**CIRCLE, "leader.yaw": "along_path", "formation.leader_yaw_rate_max_deg": LEADER_YAW_RATE_MAX}),
     ("waypoints 2 m/s, yaw constant", WAYPOINTS),
     ("waypoints 2 m/s, yaw along the path", {**WAYPOINTS, "leader.yaw": "along_path"}),
 ]

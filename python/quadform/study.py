@@ -3,7 +3,8 @@ controller's model does to both simulations, and where the presets break; and th
 paper's ADRC against linear ADRC and PID (``quadform study robustness``, :mod:`quadform.robustness`) and the
 tuning procedure of those baselines (``quadform study baselines``, :mod:`quadform.baselines`); and the ground
 station's feed-forward against station noise and turning leaders (``quadform study feedforward``,
-:mod:`quadform.feedforward`).
+:mod:`quadform.feedforward`); and the ground station at its own rate (``quadform study station-rate``,
+:mod:`quadform.station_rate`).
 
 ``quadform study effects [--out DIR] [--threads N] [--seeds S]``
 
@@ -31,7 +32,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from . import baselines, feedforward, robustness
+from . import baselines, feedforward, robustness, station_rate
 from ._format import LENGTH, markdown_table, number
 from ._help import plain
 from .api import run_batch
@@ -248,6 +249,10 @@ def main(argv: list[str] | None = None) -> int:
                        "feed-forward", description=plain(feedforward.__doc__),
                        formatter_class=argparse.RawDescriptionHelpFormatter)
     f.add_argument("--out", help="write feedforward.md and feedforward.json into this folder")
+    s = sub.add_parser("station-rate", help="the ground station at its own period (formation.period) and the "
+                       "paper preset's two causes of failure", description=plain(station_rate.__doc__),
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
+    s.add_argument("--out", help="write station_rate.md and station_rate.json into this folder")
     b = sub.add_parser("baselines", help="rerun the tuning procedure of the linear ADRC and PID baselines",
                        description=plain(baselines.__doc__), formatter_class=argparse.RawDescriptionHelpFormatter)
     b.add_argument("--kind", choices=("ladrc", "pid", "both"), default="both", help="which baseline (default both)")
@@ -269,12 +274,14 @@ def main(argv: list[str] | None = None) -> int:
             return 2
     if args.study == "robustness":
         return robustness.run_cli(args)
-    if args.study == "feedforward":
-        result = feedforward.study()
-        print(feedforward.text(result))
+    tables = {"feedforward": (feedforward, "feedforward"), "station-rate": (station_rate, "station_rate")}
+    if args.study in tables:  # a study of one table: study(), text(), write() and its two files
+        module, stem = tables[args.study]
+        result = module.study()
+        print(module.text(result))
         if out is not None:
-            feedforward.write(result, out)
-            print(f"written to {out}/feedforward.md and feedforward.json")
+            module.write(result, out)
+            print(f"written to {out}/{stem}.md and {stem}.json")
         return 0
     if args.study == "baselines":
         kinds = ("ladrc", "pid") if args.kind == "both" else (args.kind,)

@@ -65,6 +65,7 @@ from .formation import (
     schedule_table,
     select_new_leader,
     simulate_formation,
+    station_period,
     to_earth_frame,
     to_leader_frame,
 )
@@ -222,6 +223,7 @@ __all__ = [
     "remap_offsets",
     "formation_params",
     "simulate_formation",
+    "station_period",
     "link_down",
     "clamped_squared_speeds",
     # blocks of Simulation 2

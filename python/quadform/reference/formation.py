@@ -23,7 +23,10 @@ Written from the paper and docs/algorithm.md section 5 only (independent of the 
   :class:`~.vehicle.Vehicle`'s sensors -> the :class:`~.ground_station.GroundStation` (pair controllers,
   eq 13, reference integration and leash, leader failure) -> the :class:`Link` s (with
   :func:`link_down` for the outages) -> each vehicle's :class:`~.receiver.Receiver` (newest packet, dead
-  reckoning, failsafe) -> each vehicle's onboard controller and true plant (section 6).
+  reckoning, failsafe) -> each vehicle's onboard controller and true plant (section 6); the station at its own
+  period ``formation.period`` (:func:`station_period`: ``P = m h``, m up to 1e6, or ``h / m``, m up to 100); the
+  leader's packet yaw rate limited by ``formation.leader_yaw_rate_max_deg`` (:func:`formation_params` checks it,
+  the station applies it).
 
 Channels are ordered ``x, y, z, psi``; every per-channel quantity is a NumPy array of shape (4,).
 Vehicles are 0-based here (the paper numbers them from 1); vehicle 0 is the initial leader and the
@@ -31,7 +34,8 @@ schedule's entries are, in order, the followers 1..N-1.
 
 Measurement noise (optional, off in the paper and in the presets): when ``noise.position_std`` or
 ``noise.yaw_std_deg`` is nonzero, the generator is ``numpy.random.default_rng(sim.seed)`` and each
-control period draws one ``standard_normal((N, 4))`` array (x, y, z, psi per vehicle, in vehicle
+station period (``formation.period``, by default the control period; a faster station's every sub-step) draws one
+``standard_normal((N, 4))`` array (x, y, z, psi per vehicle, in vehicle
 order), scaled by ``position_std`` [m] for x, y, z and by ``yaw_std_deg`` (converted to rad) for psi,
 added to the ground station's measurement only (the station measures the vehicles' onboard measurements,
 section 6; it is drawn after a leader failure due at that step has been handled).  The C++ uses another
@@ -94,6 +98,7 @@ __all__ = [
     "select_new_leader",
     "remap_offsets",
     "formation_params",
+    "station_period",
     "link_down",
     "simulate_formation",
 ]
@@ -815,6 +820,48 @@ def remap_offsets(offsets, new_leader: int, failed=()) -> np.ndarray:
 # --------------------------------------------------------------------------------------------
 
 
+#: The largest ratio ``m`` of a slower station, ``formation.period = m h`` (docs/algorithm.md section 5).
+STATION_RATIO_MAX_SLOW = 1_000_000
+#: The largest ratio ``m`` of a faster station, ``formation.period = h / m`` (docs/algorithm.md section 5).
+STATION_RATIO_MAX_FAST = 100
+
+#: Relative tolerance of ``formation.period`` against ``m h`` or ``h / m``.
+_PERIOD_RTOL = 1e-9
+
+
+def station_period(period, h: float, failsafe_timeout: float = math.inf) -> tuple[float, int, int]:
+    """The ground station's own period (``formation.period``, docs/algorithm.md section 5, not in the paper):
+    ``(P, m_slow, m_fast)``.
+
+    ``period = 0`` (or None, the field missing): the station steps with the vehicles, ``P = h``, ``(h, 1, 1)``.
+    Otherwise ``P = period`` must be within 1e-9 (relative) of ``m h`` (a slower station: ``m_slow = m``,
+    ``m_fast = 1``; a whole ``1 <= m <= 1e6``) or of ``h / m`` (a faster one: ``m_slow = 1``, ``m_fast = m``; a
+    whole ``1 <= m <= 100``), and shorter than ``link.failsafe_timeout``.  ``P`` is returned as given (the
+    station's lines use it, not ``m h``)."""
+    h = float(h)
+    if period is None or (not isinstance(period, bool) and isinstance(period, (int, float)) and period == 0):
+        return h, 1, 1
+    if isinstance(period, bool):
+        raise ValueError(f"formation.period must be a number [s], got {period!r}")
+    P = float(period)
+    if not (math.isfinite(P) and P > 0.0):
+        raise ValueError(f"formation.period must be 0 (the control period) or > 0 [s], got {period!r}")
+    if P >= h:
+        m = int(round(P / h))
+        near, m_max = m * h, STATION_RATIO_MAX_SLOW
+    else:
+        m = int(round(h / P))
+        near, m_max = h / m, STATION_RATIO_MAX_FAST  # m >= 1: P < h
+    if not (1 <= m <= m_max) or abs(P - near) > _PERIOD_RTOL * near:
+        raise ValueError(f"formation.period = {P} must be m h for a whole m in 1..{STATION_RATIO_MAX_SLOW} or h / m "
+                         f"for a whole m in 1..{STATION_RATIO_MAX_FAST} (h = {h}, to 1e-9 relative)")
+    if not (P < float(failsafe_timeout)):
+        raise ValueError(f"formation.period = {P} must be shorter than link.failsafe_timeout = {failsafe_timeout}")
+    if m == 1:
+        return P, 1, 1
+    return (P, m, 1) if P > h else (P, 1, m)
+
+
 def formation_params(scenario) -> dict:
     """Everything Simulation 2 needs from a scenario shaped like ``presets/formation_paper.toml``."""
     sc = load_scenario(scenario)
@@ -839,6 +886,10 @@ def formation_params(scenario) -> dict:
     leash = float(sc["formation"].get("reference_leash", math.inf))
     if not (leash > 0.0):
         raise ValueError(f"formation.reference_leash must be > 0 (inf: off), got {leash}")
+    # formation.leader_yaw_rate_max_deg (section 5, "What crosses the radio"): (0, inf], inf (the default): off.
+    yaw_rate_max = sc["formation"].get("leader_yaw_rate_max_deg", math.inf)
+    if isinstance(yaw_rate_max, bool) or not isinstance(yaw_rate_max, (int, float)) or not (yaw_rate_max > 0.0):
+        raise ValueError(f"formation.leader_yaw_rate_max_deg must be > 0 [deg/s] (inf: off), got {yaw_rate_max!r}")
     timeout = float(link.get("failsafe_timeout", 0.5))
     if not (timeout > 0.0):
         raise ValueError(f"link.failsafe_timeout must be > 0, got {timeout}")
@@ -846,6 +897,8 @@ def formation_params(scenario) -> dict:
     collision_distance = float(sim.get("collision_distance", 0.48))
     if not (collision_distance >= 0.0):
         raise ValueError(f"sim.collision_distance must be >= 0, got {collision_distance}")
+    # formation.period (section 5): the station's own period P, a whole multiple or fraction of h.
+    period, m_slow, m_fast = station_period(sc["formation"].get("period", 0.0), h, timeout)
     outages = []
     for row in events.get("link_outages", []) or []:
         if len(row) != 3:
@@ -861,17 +914,23 @@ def formation_params(scenario) -> dict:
         "h": h,
         "duration": float(sim.get("duration", 50.0)),
         "seed": int(sim.get("seed", 0)),
-        "pair": pair_params(sc["formation"], h),
+        "period": period,      # P, the ground station's period (h unless formation.period says otherwise)
+        "station_every": m_slow,   # P = m h: the station steps at the vehicle steps k = 0, m, 2m, ...
+        "station_substeps": m_fast,  # h = m P: m station steps per vehicle step
+        "pair": pair_params(sc["formation"], period),  # the pair controllers run at P
         "leader": dict(sc.get("leader", {})),
         "state0": state0,
         "delay": delay,
-        "delay_steps": np.array([link_delay_steps(tau, h) for tau in delay], dtype=int),
+        "delay_steps": np.array([link_delay_steps(tau, h) for tau in delay], dtype=int),  # the links, at h
+        # the Smith predictor's store, at the station's period: n = ceil(tau / P - 1e-9)
+        "station_delay_steps": np.array([link_delay_steps(tau, period) for tau in delay], dtype=int),
         "t0s": t0s,
         "offsets": offsets,
         "position_std": float(noise.get("position_std", 0.0)),
         "yaw_std": math.radians(float(noise.get("yaw_std_deg", 0.0))),
         "leader_failure_at": float(events.get("leader_failure_at", math.inf)),
         "reference_leash": leash,
+        "leader_yaw_rate_max": math.radians(float(yaw_rate_max)),  # rad/s; inf: off
         "loss_probability": float(link.get("loss_probability", 0.0)),
         "loss_burst_length": float(link.get("loss_burst_length", 1.0)),
         "jitter_max": float(link.get("jitter_max", 0.0)),
@@ -887,13 +946,35 @@ def link_down(outages, vehicle: int, t: float) -> bool:
     return any(v == vehicle and t >= start - _T_EPS and not (t >= end - _T_EPS) for v, start, end in outages)
 
 
-def simulate_formation(scenario, predictor: bool | str | None = None, leader_failure_at: float | None = None) -> dict:
+def check_station_td(pp: dict) -> None:
+    """The configuration check of the pair controllers' TDs at the station's period: ``td_h0 >= P``
+    (section 5, "The ground station's own period"; ``pp["h"]`` is P)."""
+    h0 = np.asarray(pp["td_h0"], dtype=float)
+    for c, name in enumerate("x y z psi".split()):
+        if not (h0[c] >= pp["h"]):
+            raise ValueError(f"formation.td_h0 ({name} channel) = {h0[c]} must be >= the station's period "
+                             f"{pp['h']}")
+
+
+def simulate_formation(scenario, predictor: bool | str | None = None, leader_failure_at: float | None = None,
+                       station_noise=None) -> dict:
     """Simulation 2 of the paper (Section V) on the NumPy reference (docs/algorithm.md sections 5 and 6).
 
     ``scenario``: nested dict (as parsed from ``presets/formation_paper.toml``), dict with dotted keys,
     or a TOML path.  ``predictor`` ("paper" | "none" | "smith", or a bool: True "paper", False "none")
     overrides ``formation.predictor`` when not None (None: the scenario's); ``leader_failure_at`` [s] overrides
-    ``events.leader_failure_at`` when not None (inf: never).
+    ``events.leader_failure_at`` when not None (inf: never).  ``station_noise`` (None: the station's own
+    ``numpy.random.default_rng(sim.seed)``) replaces the generator of the station's ``[noise]``: any object with
+    a ``standard_normal((N, 4))`` method, called once per station step.
+
+    The ground station runs at its own period ``P`` (``formation.period``, 0 or missing: ``h``; section 5, "The
+    ground station's own period"): its pair controllers, the Smith store (``n = ceil(tau / P - 1e-9)``) and the
+    integration at ``P``.  A slower station (``P = m h``) runs steps 2-3 below only at ``k = 0, m, 2m, ...`` (no
+    packet sent between: the receivers fly on their last packet); the failed leader holds from ``failed_at``
+    (the first vehicle step at or after ``leader_failure_at``) and the station hands over at its first step at
+    or after it.  A faster one (``h = m P``) steps m times per vehicle step, at ``t_k + i P``, each on the
+    reports of step k with its own noise draw; only sub-step 0's packets are sent (and recorded in
+    ``u_formation``, ``ground_reference``), a failure is handled at sub-step 0.
 
     The loop wires the blocks together, in the order of section 6 ("One step, both simulations"), at each
     row ``k = 0..K``, ``K = round(duration / h)``, ``t_k = k h``:
@@ -919,8 +1000,10 @@ def simulate_formation(scenario, predictor: bool | str | None = None, leader_fai
     (n,) int (0-based), ``diverged_at`` (float or None), ``separation`` (n,: the smallest distance between
     two vehicles, true positions), ``ground_violation_at`` (float or None) and ``collisions`` (int; see
     :mod:`.metrics`), and extras: ``u_formation`` (n, N, 4: eq 12's u sent to each follower, NaN
-    otherwise), ``delay_steps`` (N,), ``failure_step`` (int or None), ``failsafe`` (n, N) bool (True while
-    a vehicle's link failsafe holds it), ``ground_reference`` (n, N, 4: the ground station's integrated
+    otherwise; only at the vehicle steps where the station sends), ``delay_steps`` (N,), ``failure_step`` (int or
+    None: the vehicle step ``failed_at``), ``handover_step`` (int or None: that of the station's step which picked
+    the new leader; ``failure_step`` unless the station is slower), ``station_period`` (P), ``failsafe`` (n, N)
+    bool (True while a vehicle's link failsafe holds it), ``ground_reference`` (n, N, 4: the ground station's integrated
     ``p_ref, psi_ref`` of each follower as sent at row k, after the leash; NaN for the leader and failed
     vehicles), ``gate_rejections`` and ``gate_reinits`` (ints: the measurement gate's steps with a rejection
     and its re-initialisations, section 3 step 0, summed over the vehicles).
@@ -939,7 +1022,8 @@ def simulate_formation(scenario, predictor: bool | str | None = None, leader_fai
     eso = tp["eso"]
     if eso:
         check_observer_stability(tp)
-    check_formation_stability(pp)
+    check_formation_stability(pp)  # at the station's period P (pp["h"])
+    check_station_td(pp)
 
     h = fp["h"]
     n_steps = int(round(fp["duration"] / h))
@@ -956,7 +1040,7 @@ def simulate_formation(scenario, predictor: bool | str | None = None, leader_fai
         Vehicle(i, tp, fp["state0"][i], eso=eso, receiver=Receiver(links[i], h, fp["failsafe_timeout"]))
         for i in range(n_veh)
     ]
-    station = GroundStation(fp, t_fail)
+    station = GroundStation(fp, t_fail, normal=station_noise)
 
     rows = n_steps + 1
     t_rec = np.empty(rows)
@@ -983,18 +1067,26 @@ def simulate_formation(scenario, predictor: bool | str | None = None, leader_fai
             # 1. Each vehicle's sensors measure its true state.
             measured = np.array([v.measure() for v in vehicles])
             try:
-                # 2. A leader failure due at this step, from those measurements.
-                failed_now = station.handle_failure(k, t_k, measured)
+                # 2. A leader failure due at this step: the leader holds what it measures from failed_at on.
+                failed_now = station.leader_stops(k)
                 if failed_now is not None:
                     vehicles[failed_now].receiver.stop_following(measured[failed_now])
-                # 3. The ground station (with its own noise), the links, the receivers.
-                sent = station.step(k, t_k, station.measure(measured))
-                for i, packet in sent["packets"].items():
-                    if not link_down(fp["link_outages"], i, t_k):
-                        links[i].send(k, packet)
-                for j in sent["u"]:
-                    u_rec[k, j] = sent["u"][j]
-                    ground_rec[k, j] = sent["ground_reference"][j]
+                # 3. The ground station's steps at this vehicle step (none, one, or m sub-steps at t_k + i P, on
+                #    the reports of step k): the handover at its first step at or after failed_at, its own noise,
+                #    the pair controllers; the packets of its first (sub-)step are sent.
+                for i, t_s in station.substeps(k):
+                    if i == 0:
+                        station.handle_failure(k, t_k, measured)
+                    sent = station.step(k, t_s, station.measure(measured))
+                    if i != 0:
+                        continue
+                    for v, packet in sent["packets"].items():
+                        if not link_down(fp["link_outages"], v, t_k):
+                            links[v].send(k, packet)
+                    for j in sent["u"]:
+                        u_rec[k, j] = sent["u"][j]
+                        ground_rec[k, j] = sent["ground_reference"][j]
+                # the links deliver, the receivers
                 # 4. Every vehicle's tracking controller on its measurement, feed-forward mode.
                 for i, veh in enumerate(vehicles):
                     ff = veh.setpoint(k, t_k)
@@ -1052,7 +1144,9 @@ def simulate_formation(scenario, predictor: bool | str | None = None, leader_fai
         "collisions": collision_count(separation, fp["collision_distance"]),
         "u_formation": u_rec[keep],
         "delay_steps": fp["delay_steps"].copy(),
-        "failure_step": station.failure_step,
+        "failure_step": station.failure_step,    # the vehicle step at which the leader failed (failed_at / h)
+        "handover_step": station.handover_step,  # the vehicle step of the station's step that picked the new leader
+        "station_period": fp["period"],
         "failsafe": failsafe_rec[keep],
         "ground_reference": ground_rec[keep],
         "gate_rejections": sum(v.gate_rejections for v in vehicles),

@@ -36,8 +36,9 @@ struct NoiseParams {
 template <typename Scalar>
 class GroundStation {
  public:
-  /// Set-up (allocates): `delays[i]` is vehicle i's link delay (the pair's tau); `seed` seeds Delta(t).
-  /// Requires the parameters and the schedule to be valid.
+  /// Set-up (allocates): `delays[i]` is vehicle i's link delay (the pair's tau); `seed` seeds Delta(t); `h` is
+  /// the vehicles' control period (the station steps at formation.period, `period()`). Requires the parameters
+  /// and the schedule to be valid.
   void configure(const FormationParams<Scalar>& formation, const LeaderTrajectory<Scalar>& leader,
                  const std::vector<FormationInterval<Scalar>>& schedule, const NoiseParams<Scalar>& noise,
                  const std::vector<Scalar>& delays, Scalar h, std::uint64_t seed) {
@@ -45,11 +46,11 @@ class GroundStation {
     leader_trajectory_ = leader;
     schedule_ = schedule;
     noise_ = noise;
-    h_ = h;
+    h_ = formation.station_period(h);
     seed_ = seed;
     nv_ = delays.size();
     pair_.assign(nv_, PairController<Scalar>{});
-    for (std::size_t i = 0; i < nv_; ++i) pair_[i].configure(formation, h, delays[i]);
+    for (std::size_t i = 0; i < nv_; ++i) pair_[i].configure(formation, h_, delays[i]);
     commanded_.assign(nv_, ReferencePacket<Scalar>{});
     measured_.assign(nv_, State12<Scalar>::Zero());
     failed_.assign(nv_, false);
@@ -96,7 +97,7 @@ class GroundStation {
     return static_cast<int>(leader_);
   }
 
-  /// Step k at t in interval iv: measure (the reports plus Delta(t)), the leader's mission reference, each
+  /// Station step k (counted at the station's own period; k = 0 the first) at t in interval iv: measure (the reports plus Delta(t)), the leader's mission reference, each
   /// follower's pair controller, eq 13 and the integration. The packets are then `packet(i)`.
   void step(long k, std::size_t iv, Scalar t, const std::vector<State12<Scalar>>& reported) noexcept {
     begin_step(t, reported);
@@ -110,17 +111,26 @@ class GroundStation {
     measure(reported);
     if (failed_[leader_]) return;
     ReferencePacket<Scalar>& p = commanded_[leader_];
+    const Scalar last_yaw = p.yaw;  // its yaw reference of the last station step (at a reset: where it starts)
     p = leader_trajectory_.sample(t);
     p.position += trajectory_shift_;
     p.yaw += yaw_shift_;
+    // formation.leader_yaw_rate_max_deg: the leader's yaw reference turns no faster than that.
+    const Scalar turn = wrap_angle(p.yaw - last_yaw), most = deg_to_rad(formation_.leader_yaw_rate_max_deg) * h_;
+    if (std::abs(turn) > most) {
+      p.yaw = last_yaw + std::copysign(most, turn);
+      p.yaw_rate = std::copysign(deg_to_rad(formation_.leader_yaw_rate_max_deg), turn);
+      p.yaw_acceleration = Scalar(0);
+    }
     // The leash holds the leader too (a leader back from a link outage rejoins its trajectory at a bounded
     // pace instead of stepping onto where it has gone; docs/algorithm.md section 5).
     leash(p.position, measured_[leader_]);
   }
 
-  /// The followers among vehicles [begin, end): pair controller (eq 8-12), eq 13 and the integration.
+  /// The followers among vehicles [begin, end) at station step k: pair controller (eq 8-12), eq 13 and the
+  /// integration over the station's period.
   void step_followers(long k, std::size_t iv, Scalar t, std::size_t begin, std::size_t end) noexcept {
-    const Scalar psi_l = measured_[leader_](kPsi);
+    const Scalar psi_now = measured_[leader_](kPsi);
     // formation.leader_feedforward: the leader's velocity and yaw rate (measured, or of its reference).
     const bool feedforward = formation_.leader_feedforward != "none";
     State12<Scalar> leader = measured_[leader_];
@@ -140,13 +150,18 @@ class GroundStation {
       // r1 |lambda|, beyond what it can fly; the ESO takes the difference).
       const Vector4<Scalar> known = feedforward ? formation_f(ref, leader) : Vector4<Scalar>::Zero();
       Vector4<Scalar> known_then = known;
-      // "smith" on the leader's reference: its velocity and yaw rate when this command acts, tau_i - tau_L on.
+      // "smith" on the leader's reference: its velocity and yaw rate when this command acts, tau_i - tau_L on
+      // its reference, in its frame then (its yaw turned on by its yaw rate over tau_i). Eq 13 then converts
+      // in that frame too (the paper converts at psi_L of now).
       const Scalar lead = pair_[i].tau() - pair_[leader_].tau();
-      if (look_ahead && lead > Scalar(0)) {
+      const bool ahead = look_ahead && lead > Scalar(0);
+      const Scalar psi_l = ahead ? psi_now + pair_[i].tau() * leader(kR) : psi_now;
+      if (ahead) {
         const ReferencePacket<Scalar> then = leader_trajectory_.sample(t + lead);
         State12<Scalar> later = leader;
         later.template segment<3>(kU) = then.velocity;
         later(kR) = then.yaw_rate;
+        later(kPsi) = psi_l;
         known_then = formation_f(ref, later);
       }
       const PairCommand<Scalar> cmd = pair_[i].step(lam, ref, known, known_then);
@@ -178,6 +193,8 @@ class GroundStation {
   const ReferencePacket<Scalar>& packet(std::size_t i) const noexcept { return commanded_[i]; }
   bool failed(std::size_t i) const noexcept { return failed_[i]; }
   std::size_t leader() const noexcept { return leader_; }
+  /// [s] the station's period (formation.period, or the vehicles' control period).
+  Scalar period() const noexcept { return h_; }
 
  private:
   /// Follower slot of vehicle i in the schedule lists (vehicle 0, the first leader, has none).
@@ -206,7 +223,7 @@ class GroundStation {
   LeaderTrajectory<Scalar> leader_trajectory_{};
   std::vector<FormationInterval<Scalar>> schedule_{};
   NoiseParams<Scalar> noise_{};
-  Scalar h_{Scalar(0.01)};
+  Scalar h_{Scalar(0.01)};  // the station's period
   std::uint64_t seed_{0};
   std::size_t nv_{0};
   std::vector<PairController<Scalar>> pair_;

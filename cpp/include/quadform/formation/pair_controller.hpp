@@ -16,6 +16,10 @@
 
 namespace quadform {
 
+/// The most ground-station steps per control period (formation.period = h / m): each is a step of every pair
+/// controller, whose Smith store holds tau / period commands.
+inline constexpr long kMaxStationSteps = 100;
+
 /// Table 2; channels ordered (x, y, z, psi). The psi betas, k, td_r and td_h0 are not in the paper.
 template <typename Scalar>
 struct FormationParams {
@@ -44,6 +48,28 @@ struct FormationParams {
   std::string leader_feedforward{"none"};
   Scalar reference_leash{std::numeric_limits<Scalar>::infinity()};  ///< [m] not in the paper: how far the
       ///< integrated position reference may run ahead of the measured follower, (0, inf]; inf: off
+  /// [deg/s] not in the paper: how fast the ground station lets the leader's yaw reference (the formation's
+  /// frame) turn, (0, inf]; inf: off. A mission yaw that steps (a leader starting off its path's heading)
+  /// would swing every follower around the leader at once.
+  Scalar leader_yaw_rate_max_deg{std::numeric_limits<Scalar>::infinity()};
+  /// [s] not in the paper (Table 2 gives no sample period): the ground station's own period, a whole multiple
+  /// of the vehicles' control period h or a whole divisor of it; 0: h. [0, inf)
+  Scalar period{0};
+
+  /// The ground station's period with the vehicles' control period h (`period`, or h when it is 0).
+  Scalar station_period(Scalar h) const noexcept { return period > Scalar(0) ? period : h; }
+
+  /// How the ground station's period relates to h (`period` valid): `vehicle_steps` control periods per
+  /// station step (>= 1), `station_steps` station steps per control period (>= 1); one of them is 1.
+  struct Rate {
+    long vehicle_steps{1};
+    long station_steps{1};
+  };
+  Rate rate(Scalar h) const noexcept {
+    const double r = double(station_period(h)) / double(h);
+    if (r >= 1.0) return Rate{std::lround(r), 1};
+    return Rate{1, std::lround(1.0 / r)};
+  }
 
   Eso2Params<Scalar> eso(int c, Scalar h) const {
     return Eso2Params<Scalar>{beta_1(c), beta_2(c), alpha_ob, delta_ob, h};
@@ -60,6 +86,9 @@ struct FormationParams {
   /// (the paper preset must be able to run and show what it does).
   Validation validate(Scalar h) const {
     detail::Checker c;
+    validate_period(c, h);
+    if (!c.ok()) return c.result();
+    const Scalar hs = station_period(h);  // the pair controllers' sample period
     c.in_range("alpha_ob", alpha_ob, 0.0, 1.0, true, false).positive("delta_ob", delta_ob);
     static const char* names[4] = {"x", "y", "z", "psi"};
     for (int i = 0; i < 4; ++i) {
@@ -77,6 +106,7 @@ struct FormationParams {
     }
     c.positive("td_r", td_r).positive("td_h0", td_h0);
     c.positive_or_off("reference_leash", reference_leash);
+    c.positive_or_off("leader_yaw_rate_max_deg", leader_yaw_rate_max_deg);
     c.require(predictor == "paper" || predictor == "none" || predictor == "smith", "predictor",
               "= '" + predictor + "' is not one of: paper, none, smith (true: paper, false: none)");
     c.require(acceleration_feedforward == "derivative" || acceleration_feedforward == "rate" ||
@@ -84,16 +114,34 @@ struct FormationParams {
               "acceleration_feedforward", "= '" + acceleration_feedforward + "' is not one of: derivative, rate, none");
     c.require(leader_feedforward == "none" || leader_feedforward == "measured" || leader_feedforward == "reference",
               "leader_feedforward", "= '" + leader_feedforward + "' is not one of: none, measured, reference");
-    c.require(td_h0 >= h, "td_h0",
-              "= " + detail::num(double(td_h0)) + " is out of range: allowed [h, inf) with the control period h = " +
-                  detail::num(double(h)) + " s");
+    c.require(td_h0 >= hs, "td_h0",
+              "= " + detail::num(double(td_h0)) + " is out of range: allowed [h, inf) with the ground station's period h = " +
+                  detail::num(double(hs)) + " s");
     for (int i = 0; i < 4 && c.ok(); ++i) {
       const std::string b2 = std::string("beta_2[") + std::to_string(i) + "]";
-      if (auto err = eso(i, h).validate({"beta_1", b2.c_str(), "alpha_ob", "delta_ob"})) {
+      if (auto err = eso(i, hs).validate({"beta_1", b2.c_str(), "alpha_ob", "delta_ob"})) {
         c.require(false, "beta_1", std::string("[") + std::to_string(i) + "] (" + names[i] + ") " + err->message);
       }
     }
     return c.result();
+  }
+
+ private:
+  /// `period`: 0, or within 1e-9 (relative) of m h (m up to 1e6) or h / m (m up to kMaxStationSteps).
+  void validate_period(detail::Checker& c, Scalar h) const {
+    const std::string allowed = " is out of range: allowed 0 (the control period) or a whole multiple or divisor of "
+                                "the control period h = " + detail::num(double(h)) + " s (h / m for m up to " +
+                                std::to_string(kMaxStationSteps) + ")";
+    if (!(std::isfinite(double(period)) && period >= Scalar(0))) {
+      c.require(false, "period", "= " + detail::num(double(period)) + allowed);
+      return;
+    }
+    if (period == Scalar(0)) return;
+    const double r = double(period) / double(h);
+    const double m = r >= 1.0 ? r : 1.0 / r;
+    const double most = r >= 1.0 ? 1e6 : double(kMaxStationSteps);
+    c.require(std::isfinite(m) && m <= most && std::abs(m - std::round(m)) <= 1e-9 * m, "period",
+              "= " + detail::num(double(period)) + allowed);
   }
 };
 

@@ -133,6 +133,10 @@ struct FormationScenario {
     c.adopt(TrackingController<Scalar>::validate(plant, control, h));
     c.nested("disturbance", disturbance.validate()).nested("formation", formation.validate(h));
     c.nested("leader", leader.validate()).nested("noise", noise.validate()).nested("link", link.validate());
+    // Between the packets of a slower ground station the vehicles must not take the silence for a lost link.
+    c.require(!c.ok() || formation.station_period(h) < link.failsafe_timeout, "formation.period",
+              "= " + detail::num(double(formation.period)) + " is out of range: the ground station's period must be " +
+                  "shorter than link.failsafe_timeout = " + detail::num(double(link.failsafe_timeout)) + " s");
     c.nested("events", events.validate(vehicles.size()));
     c.adopt(world().validate(h));
     // The link buffer holds the delay plus the jitter: jitter_max is judged on its own first (room with no
@@ -147,10 +151,16 @@ struct FormationScenario {
                   " (a leader and at least one follower)");
     if (c.ok()) {
       const long nv = static_cast<long>(vehicles.size());
-      const double state_mb = double(nv) * double(formation_bytes_per_vehicle<Scalar>()) / 1e6;
+      // A Smith predictor's store: the commands of the longest delay at the station's period.
+      Scalar longest = 0;
+      for (const auto& v : vehicles) longest = std::max(longest, v.delay);
+      const double store = formation.predictor == "smith"
+                               ? std::ceil(double(longest) / double(formation.station_period(h))) * sizeof(Vector4<Scalar>)
+                               : 0.0;
+      const double state_mb = double(nv) * (double(formation_bytes_per_vehicle<Scalar>()) + store) / 1e6;
       c.require(!(state_mb > double(sim.record_budget_mb)), "vehicles",
                 "has " + std::to_string(nv) + " entries: their run state needs " + detail::num(state_mb) + " MB (" +
-                    std::to_string(formation_bytes_per_vehicle<Scalar>()) +
+                    detail::num(double(formation_bytes_per_vehicle<Scalar>()) + store) +
                     " bytes each), above the budget sim.record_budget_mb = " +
                     detail::num(double(sim.record_budget_mb)) + ": fewer vehicles or a larger budget");
       if (c.ok())
@@ -278,32 +288,49 @@ class FormationSimulation {
     if (rec.t.size() < rows_needed() || rec.vehicles != vehicles()) rec.resize(rows_needed(), vehicles());
   }
 
-  /// One step at t_k: a failure due is handled; the ground station measures the vehicles' reports and steps;
-  /// each vehicle hears its link and its controller steps; the row is recorded (every sim.record_every-th
-  /// step, the last and a diverged one); every true plant flies on and senses for the next step. `stop`: as
-  /// TrackingSimulation::run.
+  /// One step at t_k: a failure due is handled; the ground station measures the vehicles' reports and steps
+  /// (at its own period, formation.period: every m-th step, or m times, at t_k + j period, of which the first
+  /// is sent); each vehicle hears its link and its controller steps; the row is recorded (every
+  /// sim.record_every-th step, the last and a diverged one); every true plant flies on and senses for the next
+  /// step. `stop`: as TrackingSimulation::run.
   void run(FormationRecord<Scalar>& rec, const std::atomic<bool>* stop = nullptr) noexcept {
     reset();
     const long n_steps = sc_.sim.steps();
     rec.diverged = false;
     rec.cancelled = false;
     rec.failed_leader = rec.new_leader = -1;
+    rec.failed_at = std::numeric_limits<Scalar>::quiet_NaN();
     rec.gate_rejections = rec.gate_reinits = 0;
     long r = 0;  // the record's row
     Scalar t = 0;
     long k = 0;
     std::size_t iv = 0;
     bool recording = false;
+    // formation.period: the station steps every `every`-th vehicle step, `sub` times each (one is 1).
+    const auto rate = sc_.formation.rate(sc_.sim.control_period);
+    const long every = rate.vehicle_steps, sub = rate.station_steps;
+    const Scalar hs = station_.period();
+    long ks = 0;                // the station's step
+    bool station_due = false;   // the station steps at this vehicle step
+    bool frozen = false;        // the leader has failed (the station learns it at its next step)
+    Scalar ts = 0;              // a station sub-step's time
+    std::size_t ivs = 0;        // and its interval
     // The vehicles' part of a step, on the team: pair controllers, links, controllers, the row's vehicle part.
     auto control = [&](unsigned c, std::size_t b, std::size_t e) noexcept {
       Tally& tally = tally_[c];
       tally = Tally{};
       for (std::size_t i = b; i < e; ++i) {
-        station_.step_followers(k, iv, t, i, i + 1);
-        if (!station_.failed(i) && !sc_.events.in_outage(i, t)) link_[i].send(station_.packet(i), k);
+        if (station_due) {
+          station_.step_followers(ks, iv, t, i, i + 1);
+          if (!station_.failed(i) && !sc_.events.in_outage(i, t)) link_[i].send(station_.packet(i), k);
+        }
         tally.diverged = control_vehicle(tally, i, k, t) || tally.diverged;
         if (recording) record_vehicle(rec, r, iv, i);
       }
+    };
+    // A faster station's further sub-steps of this vehicle step (on the reports of t_k; nothing is sent).
+    auto station_only = [&](unsigned, std::size_t b, std::size_t e) noexcept {
+      station_.step_followers(ks, ivs, ts, b, e);
     };
     auto record_all = [&](unsigned, std::size_t b, std::size_t e) noexcept {
       for (std::size_t i = b; i < e; ++i) record_vehicle(rec, r, iv, i);
@@ -325,12 +352,23 @@ class FormationSimulation {
       }
       t = Scalar(k) * sc_.sim.control_period;
       iv = interval_at(sc_.schedule, t);
-      if (rec.failed_leader < 0 && t + kEventTimeTolerance<Scalar> >= sc_.events.leader_failure_at) {
-        fail_leader(rec, iv, t);
+      station_due = k % every == 0;
+      const bool failure_due = t + kEventTimeTolerance<Scalar> >= sc_.events.leader_failure_at;
+      if (failure_due && !frozen) {
+        freeze_leader(rec, t);
+        frozen = true;
       }
-      station_.begin_step(t, reported_);
+      if (failure_due && station_due && rec.failed_leader < 0) fail_leader(rec, iv, t);
+      if (station_due) station_.begin_step(t, reported_);
       recording = sc_.sim.records(k);
       team_.run(nv_, control);
+      if (station_due) ++ks;
+      for (long j = 1; j < sub; ++j, ++ks) {
+        ts = t + Scalar(j) * hs;
+        ivs = interval_at(sc_.schedule, ts);
+        station_.begin_step(ts, reported_);
+        team_.run(nv_, station_only);
+      }
       bool diverged = false;
       for (const Tally& c : tally_) {
         rec.gate_rejections += c.rejections;
@@ -365,12 +403,16 @@ class FormationSimulation {
     closest_.reset();
   }
 
-  /// The leader holds where it measures itself; the ground station picks the new leader and remaps.
-  void fail_leader(FormationRecord<Scalar>& rec, std::size_t iv, Scalar t) noexcept {
+  /// The leader fails: it holds where it measures itself.
+  void freeze_leader(FormationRecord<Scalar>& rec, Scalar t) noexcept {
     const std::size_t failed = station_.leader();
     vehicle_[failed].receiver().freeze(t, reported_[failed]);
-    rec.failed_leader = static_cast<int>(failed);
     rec.failed_at = t;
+  }
+
+  /// The ground station, at its first step since the failure, picks the new leader and remaps.
+  void fail_leader(FormationRecord<Scalar>& rec, std::size_t iv, Scalar t) noexcept {
+    rec.failed_leader = static_cast<int>(station_.leader());
     const int chosen = station_.fail_leader(iv, t, reported_);
     if (chosen >= 0) rec.new_leader = chosen;
   }
