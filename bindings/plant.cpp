@@ -1,5 +1,8 @@
 // Bindings of the plant/ layer: parameters, eq 6 mixing, eq 5 dynamics and its integrator, gusts.
+#include <optional>
+
 #include <pybind11/eigen.h>
+#include <pybind11/stl.h>
 
 #include "common.hpp"
 #include "quadform/plant/gust.hpp"
@@ -118,18 +121,18 @@ void bind_plant(py::module_& m) {
       .def(
           "integrate",
           [](const Quadrotor<double>& q, State12<double> s, const RotorSpeeds<double>& w, double t, double period,
-             int substeps, const GustParams<double>& gust) {
+             int substeps, const std::optional<GustParams<double>>& gust) {
             if (!(period > 0.0 && std::isfinite(period))) {
               throw py::value_error("period = " + detail::num(period) + " is out of range: allowed (0, inf)");
             }
             if (!std::isfinite(t)) throw py::value_error("t = " + detail::num(t) + " must be a finite number");
             if (substeps < 1) throw py::value_error("substeps = " + std::to_string(substeps) + " must be >= 1");
-            q.integrate(s, w, t, period, substeps, gust);
+            q.integrate(s, w, t, period, substeps, gust.value_or(GustParams<double>{0.0, 0.0, 0.0, 0.0}));
             return s;
           },
           py::arg("state"), py::arg("rotor_speed"), py::arg("t"), py::arg("period"), py::arg("substeps") = 1,
-          py::arg("gust") = GustParams<double>{0.0, 0.0, 0.0, 0.0},
-          "RK4 over one period with the rotor speeds held; returns the new state.");
+          py::arg("gust") = py::none(),
+          "RK4 over one period with the rotor speeds held; returns the new state. gust: None, no gust.");
 }
 
 }  // namespace bindings

@@ -145,14 +145,16 @@ def test_fuzzed_tracking_runs_are_finite_or_refused_by_name(o):
     # The verdict is the rule of docs/algorithm.md section 4 applied to the recorded rows: the first row that is
     # not finite, tilts beyond 80 deg or is 1000 m from its setpoint is the diverged one, and the last.
     s = r.state
-    with np.errstate(invalid="ignore"):
+    with np.errstate(invalid="ignore", over="ignore"):  # (a 1e300 state overflows the norm: not finite, as it should)
         tilt_cos = np.cos(s[:, 6]) * np.cos(s[:, 7])
         error = np.linalg.norm(s[:, 0:3] - r.reference[:, 0:3], axis=1)
         bad = ~np.all(np.isfinite(s), axis=1) | (tilt_cos < math.cos(math.radians(80))) | ~(error <= 1000.0)
     if r.diverged:
         assert bad[-1] and not bad[:-1].any() and r.diverged_at == pytest.approx(r.t[-1])
     else:
-        assert not bad.any() and r.t[-1] == pytest.approx(0.5)
+        # To the nearest whole control period (sim.steps() rounds duration / h).
+        h = r.core.sim.control_period
+        assert not bad.any() and r.t[-1] == pytest.approx(round(0.5 / h) * h)
 
 
 state_values = st.floats(-1e4, 1e4, allow_nan=False) | odd_values
