@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Every test: the C++ GoogleTest suite (with the install-and-consume check) through ctest, the same suite
-# under ASan + UBSan, then pytest.
+# under ASan + UBSan, then ruff and pytest.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 phase() { echo "test.sh: $1 done at ${SECONDS} s" >&2; }
@@ -21,6 +21,10 @@ cmake --build build/cpp-sanitize
 (cd build/cpp-sanitize && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
   ctest --output-on-failure -j2 -E install_and_consume)
 phase "C++ tests (ASan + UBSan)"
+
+# ruff on the package and the tests (the rules in pyproject.toml, [tool.ruff]).
+ruff check python/quadform tests
+phase "ruff"
 
 # pytest on both cores (pytest-xdist; a file's tests stay on one worker, so module fixtures are built once).
 python -m pytest -q -n 2 --dist loadfile --durations=15

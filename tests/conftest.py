@@ -3,9 +3,8 @@
 import os
 
 import pytest
-from hypothesis import settings
-
 import quadform
+from hypothesis import settings
 
 # The property tests draw the same examples on every run (CI must not pass or fail by luck); set
 # QUADFORM_HYPOTHESIS=explore to draw new ones, as a hostile tester would.

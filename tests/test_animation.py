@@ -13,12 +13,20 @@ import sys
 
 import numpy as np
 import pytest
-from PIL import Image
-
 import quadform
+from PIL import Image
 from quadform import animation, cli
-from quadform.animation import (ROTOR_BODY, check_options, frame_roles, frame_rows, frame_times, load_series,
-                                role_colours, rotor_positions, rotation)
+from quadform.animation import (
+    ROTOR_BODY,
+    check_options,
+    frame_roles,
+    frame_rows,
+    frame_times,
+    load_series,
+    role_colours,
+    rotation,
+    rotor_positions,
+)
 from quadform.reference.plant import mixing_matrix, plant_derivative, plant_params
 
 

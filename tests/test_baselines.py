@@ -8,7 +8,6 @@ import json
 import tomllib
 
 import pytest
-
 from quadform import baselines, cli, robustness, run_batch, run_formation, run_tracking
 from quadform.scenarios import PRESETS_DIR
 

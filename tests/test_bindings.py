@@ -4,7 +4,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 import quadform
 from quadform import _core
 from quadform import reference as ref

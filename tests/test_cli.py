@@ -6,7 +6,6 @@ import sys
 
 import pytest
 from PIL import Image
-
 from quadform import cli
 
 

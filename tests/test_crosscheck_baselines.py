@@ -9,7 +9,6 @@ implementations were written from the contract separately; the reference never r
 
 import numpy as np
 import pytest
-
 import quadform
 from quadform import reference as ref
 

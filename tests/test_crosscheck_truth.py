@@ -11,7 +11,6 @@ import math
 
 import numpy as np
 import pytest
-
 import quadform
 from quadform import reference as ref
 from quadform.reference.metrics import formation_metrics, ground_violation_at

@@ -8,7 +8,6 @@ import sys
 
 import numpy as np
 import pytest
-
 import quadform
 from quadform import feedforward
 from quadform.metrics import worst_case

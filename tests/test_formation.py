@@ -6,7 +6,6 @@ import sys
 
 import numpy as np
 import pytest
-
 import quadform
 from quadform import cli, station_rate
 from quadform.metrics import worst_case

@@ -4,11 +4,9 @@ flown. Every test here failed (an abort, a traceback, a wrong field blamed) befo
 import os
 import subprocess
 import sys
-import textwrap
 
 import numpy as np
 import pytest
-
 import quadform
 from quadform import _core
 

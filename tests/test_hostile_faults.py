@@ -12,7 +12,6 @@ import time
 
 import numpy as np
 import pytest
-
 import quadform
 from quadform import _core
 

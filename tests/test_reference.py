@@ -12,7 +12,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from quadform.reference import (
     controller_reset,
     eso2_step,
@@ -246,7 +245,7 @@ def test_hover_rotor_speed(params):
 def test_thrust_row_is_kT_not_l_kT(params):
     """Erratum 1: F = kT sum(w^2); printed l kT would give a torque, 0.24 of the weight."""
     w = np.array([200.0, 210.0, 220.0, 230.0])
-    kT, kd, l = params["kT"], params["kd"], params["l"]
+    kT, kd, l = params["kT"], params["kd"], params["l"]  # noqa: E741 (the paper's arm length)
     F, tau_phi, tau_theta, tau_psi = mix(w, params)
     s = w**2
     assert F == pytest.approx(kT * s.sum(), rel=1e-12)
@@ -372,7 +371,9 @@ def test_divergence_stops_the_run(scenario):
     assert res["t"][-1] == pytest.approx(res["diverged_at"])
     assert res["state"].shape == (n, 12) and res["control"].shape == (n, 4)
     last, before = res["state"][-1], res["state"][-2]
-    tilt = lambda s: math.degrees(math.acos(math.cos(s[6]) * math.cos(s[7])))
+    def tilt(s):
+        return math.degrees(math.acos(math.cos(s[6]) * math.cos(s[7])))
+
     assert tilt(last) > 80.0 and tilt(before) <= 80.0
     tilted = copy.deepcopy(scenario)
     tilted["initial"]["attitude_deg"] = [85.0, 0.0, 0.0]

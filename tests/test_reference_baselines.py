@@ -15,7 +15,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 import quadform.reference.ladrc as ladrc_module
 from quadform.reference import (
     CONTROLLER_KINDS,

@@ -19,7 +19,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from quadform.reference import (
     GroundStation,
     Link,
@@ -44,8 +43,6 @@ from quadform.reference import (
     pair_reset,
     pair_step,
     predictor_kind,
-    smith_prediction,
-    station_period,
     relative_rate,
     relative_state,
     remap_offsets,
@@ -53,6 +50,8 @@ from quadform.reference import (
     schedule_table,
     select_new_leader,
     simulate_formation,
+    smith_prediction,
+    station_period,
     to_earth_frame,
     to_leader_frame,
     tracking_params,
@@ -1266,7 +1265,7 @@ def test_smith_settles_without_overshoot_where_the_paper_predictor_overshoots(sm
 def test_g_then_enters_only_the_smith_law(stable_pp):
     """g_then replaces g in the law only, and only with "smith": U shifts by -(g_then - g), the ESO (fed
     u(k-n) + g) and the prediction (s2 + g) do not see it; "paper" and "none" ignore it."""
-    pp, h, tau = stable_pp, stable_pp["h"], 0.05
+    pp, tau = stable_pp, 0.05
     rng = np.random.default_rng(11)
     mem = pair_reset(rng.normal(size=4), rng.normal(size=4) * 0.3, n_store=5)
     mem["store"] = rng.normal(size=(5, 4)) * 0.3

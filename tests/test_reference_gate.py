@@ -13,11 +13,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from quadform import reference as ref
-from quadform.reference import gate as gate_module
 from quadform.reference import vehicle as vehicle_module
-from quadform.reference.control_steps import known_input_terms, reference_memory
+from quadform.reference.control_steps import known_input_terms
 from quadform.reference.formation import formation_params
 from quadform.reference.ground_station import GroundStation
 from quadform.reference.sensors import Sensors

@@ -5,12 +5,10 @@ import math
 
 import numpy as np
 import pytest
+import quadform
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-
-import quadform
 from quadform import _core
-from quadform.metrics import worst_case
 
 FAULTY = {"link.loss_probability": 0.3, "link.jitter_max": 0.3}
 

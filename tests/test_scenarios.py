@@ -4,7 +4,6 @@ import tomllib
 from pathlib import Path
 
 import pytest
-
 import quadform
 from quadform import scenarios
 

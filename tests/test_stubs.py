@@ -9,7 +9,6 @@ import sys
 from pathlib import Path
 
 import pytest
-
 import quadform
 
 CHECKED_IN = Path(__file__).resolve().parents[1] / "python" / "quadform" / "_core.pyi"

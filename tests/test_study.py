@@ -6,7 +6,6 @@ import sys
 from pathlib import Path
 
 import pytest
-
 from quadform import study
 
 IDEAL = json.loads((Path(__file__).parent / "data" / "ideal_world_metrics.json").read_text())

@@ -7,7 +7,6 @@ import tomllib
 from pathlib import Path
 
 import pytest
-
 import quadform
 from quadform import cli
 from quadform._help import plain

@@ -9,7 +9,6 @@ import sys
 
 import numpy as np
 import pytest
-
 import quadform
 from quadform import reference
 from quadform.scenarios import ScenarioError

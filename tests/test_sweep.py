@@ -7,7 +7,6 @@ import subprocess
 import sys
 
 import pytest
-
 from quadform import api, cli, run_formation, sweep
 from quadform.metrics import worst_case
 

@@ -12,7 +12,6 @@ import sys
 import time
 
 import pytest
-
 from quadform import ScenarioError, api, cli, robustness, sweep
 
 #: 8 short formation runs in 4 chunks of 2

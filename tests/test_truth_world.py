@@ -14,7 +14,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 import quadform
 from quadform.metrics import worst_case
 from quadform.scenarios import ScenarioError

@@ -15,8 +15,6 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from . import _core
-
 PRESETS_DIR = Path(__file__).parent / "presets"
 PRESET_NAMES = ("paper", "tuned", "robust")
 

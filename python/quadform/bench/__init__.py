@@ -29,8 +29,14 @@ modules: :mod:`.timing` (the median of a call, the machine), :mod:`.engine` ((a)
 """
 
 from .command import main
-from .engine import (bench_batch, bench_batch_10000, bench_formation_100, bench_simulation2, bench_swarm,
-                     big_formation_overrides)
+from .engine import (
+    bench_batch,
+    bench_batch_10000,
+    bench_formation_100,
+    bench_simulation2,
+    bench_swarm,
+    big_formation_overrides,
+)
 from .report import TARGETS, markdown
 from .versus_rotorpy import bench_rotorpy, bench_step
 

@@ -36,7 +36,6 @@ from .adrc import (
 )
 from .formation import (
     LINK_CAPACITY,
-    link_down,
     Link,
     LossModel,
     check_formation_stability,
@@ -44,20 +43,18 @@ from .formation import (
     formation_f,
     formation_f_as_printed,
     formation_params,
+    gilbert_elliott_probabilities,
     leader_feedforward_state,
     leader_feedforward_term,
     leader_reference,
-    turning_frame_acceleration,
-    waypoint_headings,
-    gilbert_elliott_probabilities,
     link_delay_steps,
+    link_down,
     link_rng,
     loss_pattern,
     pair_params,
     pair_reset,
     pair_step,
     predictor_kind,
-    smith_prediction,
     relative_rate,
     relative_state,
     remap_offsets,
@@ -65,9 +62,12 @@ from .formation import (
     schedule_table,
     select_new_leader,
     simulate_formation,
+    smith_prediction,
     station_period,
     to_earth_frame,
     to_leader_frame,
+    turning_frame_acceleration,
+    waypoint_headings,
 )
 from .gate import (
     GATE_DEFAULTS,
@@ -109,7 +109,18 @@ from .rigid_body import (
     state12_to_13,
     state13_to_12,
 )
-from .rng import GUST, SENSORS, TRUTH, WIND, Stream, derive_seed, mix64, splitmix64_outputs, vehicle_stream, vehicle_stream_key
+from .rng import (
+    GUST,
+    SENSORS,
+    TRUTH,
+    WIND,
+    Stream,
+    derive_seed,
+    mix64,
+    splitmix64_outputs,
+    vehicle_stream,
+    vehicle_stream_key,
+)
 from .sensors import Sensors, sensor_params, sensor_std
 from .tracking import (
     CONTROLLER_KINDS,
@@ -128,8 +139,8 @@ from .tracking import (
 from .truth import (
     Motors,
     TruePlant,
-    draw_truth,
     drag_acceleration,
+    draw_truth,
     gust_phase,
     is_default_truth,
     motor_speed,

@@ -16,7 +16,6 @@ import math
 
 import numpy as np
 
-
 #: [m] a vehicle has taken off once its true z has been above this (section 6).
 TAKEOFF_HEIGHT = 0.05
 #: [m] default ``sim.collision_distance``: two arm lengths of Table 1's vehicle.

@@ -40,7 +40,6 @@ import numpy as np
 
 from . import ladrc, pid
 from .adrc import eso2_step, eso3_step, eso_spectral_radius_2, eso_spectral_radius_3, wrap_angle
-from .gate import gate_params, gate_reset, gate_step, gate_thresholds, reinitialise, safe_output
 from .control_steps import (
     FEEDFORWARD_SIZE,
     TILT_DIVERGED,
@@ -54,6 +53,7 @@ from .control_steps import (
     thrust_and_mixing,
     tilt_limit_eq25,
 )
+from .gate import gate_params, gate_reset, gate_step, gate_thresholds, reinitialise, safe_output
 from .plant import plant_params
 from .truth import world_params
 

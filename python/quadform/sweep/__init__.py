@@ -52,13 +52,30 @@ from .cells import cell_value
 from .checkpoint import CsvTable, SweepInterrupted
 from .command import DEFAULT_METRIC, build_parser, check_writable, main
 from .figure import plot
-from .grid import (SPECIAL_AXES, Axis, Grid, _as_axes, build_grid, grid_points, parse_axis, point_overrides,
-                   preset_delays)
+from .grid import (
+    SPECIAL_AXES,
+    Axis,
+    Grid,
+    _as_axes,  # noqa: F401 (the tests use it)
+    build_grid,
+    grid_points,
+    parse_axis,
+    point_overrides,
+    preset_delays,
+)
 from .margin import DELAY_MARGIN_PREDICTOR, DELAY_MARGIN_TAU_SCALES, delay_margin, delay_margin_text, settles
 from .output import columns, csv_path, markdown_table, write_csv, write_parquet, write_table
 from .progress import Progress
-from .runner import (DEFAULT_CHUNK, FORMATION_METRICS, TRACKING_METRICS, result_row, run_chunk, run_grid, run_sweep,
-                     table_columns)
+from .runner import (
+    DEFAULT_CHUNK,
+    FORMATION_METRICS,
+    TRACKING_METRICS,
+    result_row,
+    run_chunk,
+    run_grid,
+    run_sweep,
+    table_columns,
+)
 
 __all__ = [
     "SPECIAL_AXES", "FORMATION_METRICS", "TRACKING_METRICS", "DEFAULT_METRIC", "DEFAULT_CHUNK",
