@@ -544,7 +544,8 @@ TEST(Simulation2, ASlowerGroundStationLearnsOfTheFailureAtItsNextStep) {
 }
 
 // formation.leader_yaw_rate_max_deg: a leader starting at 10 deg on a circle whose path heads at 90 deg turns its
-// yaw reference at the limit (60 deg/s) until it meets the path's, then follows the path's (0.4 rad/s, under the limit).
+// yaw reference at the limit (60 deg/s) until it meets the path's, then follows the path's (0.4 rad/s, under
+// the limit).
 TEST(Simulation2, TheLeadersYawReferenceTurnsNoFasterThanTheLimit) {
   auto sc = tuned_scenario();
   sc.leader.trajectory = "circle";

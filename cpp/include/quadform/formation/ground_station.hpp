@@ -97,8 +97,9 @@ class GroundStation {
     return static_cast<int>(leader_);
   }
 
-  /// Station step k (counted at the station's own period; k = 0 the first) at t in interval iv: measure (the reports plus Delta(t)), the leader's mission reference, each
-  /// follower's pair controller, eq 13 and the integration. The packets are then `packet(i)`.
+  /// Station step k (counted at the station's own period; k = 0 the first) at t in interval iv: measure (the
+  /// reports plus Delta(t)), the leader's mission reference, each follower's pair controller, eq 13 and the
+  /// integration. The packets are then `packet(i)`.
   void step(long k, std::size_t iv, Scalar t, const std::vector<State12<Scalar>>& reported) noexcept {
     begin_step(t, reported);
     step_followers(k, iv, t, 0, nv_);
@@ -116,10 +117,10 @@ class GroundStation {
     p.position += trajectory_shift_;
     p.yaw += yaw_shift_;
     // formation.leader_yaw_rate_max_deg: the leader's yaw reference turns no faster than that.
-    const Scalar turn = wrap_angle(p.yaw - last_yaw), most = deg_to_rad(formation_.leader_yaw_rate_max_deg) * h_;
-    if (std::abs(turn) > most) {
-      p.yaw = last_yaw + std::copysign(most, turn);
-      p.yaw_rate = std::copysign(deg_to_rad(formation_.leader_yaw_rate_max_deg), turn);
+    const Scalar turn = wrap_angle(p.yaw - last_yaw), rate_max = deg_to_rad(formation_.leader_yaw_rate_max_deg);
+    if (std::abs(turn) > rate_max * h_) {
+      p.yaw = last_yaw + std::copysign(rate_max * h_, turn);
+      p.yaw_rate = std::copysign(rate_max, turn);
       p.yaw_acceleration = Scalar(0);
     }
     // The leash holds the leader too (a leader back from a link outage rejoins its trajectory at a bounded

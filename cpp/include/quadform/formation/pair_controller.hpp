@@ -115,7 +115,8 @@ struct FormationParams {
     c.require(leader_feedforward == "none" || leader_feedforward == "measured" || leader_feedforward == "reference",
               "leader_feedforward", "= '" + leader_feedforward + "' is not one of: none, measured, reference");
     c.require(td_h0 >= hs, "td_h0",
-              "= " + detail::num(double(td_h0)) + " is out of range: allowed [h, inf) with the ground station's period h = " +
+              "= " + detail::num(double(td_h0)) +
+                  " is out of range: allowed [h, inf) with the ground station's period h = " +
                   detail::num(double(hs)) + " s");
     for (int i = 0; i < 4 && c.ok(); ++i) {
       const std::string b2 = std::string("beta_2[") + std::to_string(i) + "]";

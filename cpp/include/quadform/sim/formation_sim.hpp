@@ -154,9 +154,8 @@ struct FormationScenario {
       // A Smith predictor's store: the commands of the longest delay at the station's period.
       Scalar longest = 0;
       for (const auto& v : vehicles) longest = std::max(longest, v.delay);
-      const double store = formation.predictor == "smith"
-                               ? std::ceil(double(longest) / double(formation.station_period(h))) * sizeof(Vector4<Scalar>)
-                               : 0.0;
+      const double commands = std::ceil(double(longest) / double(formation.station_period(h)));
+      const double store = formation.predictor == "smith" ? commands * double(sizeof(Vector4<Scalar>)) : 0.0;
       const double state_mb = double(nv) * (double(formation_bytes_per_vehicle<Scalar>()) + store) / 1e6;
       c.require(!(state_mb > double(sim.record_budget_mb)), "vehicles",
                 "has " + std::to_string(nv) + " entries: their run state needs " + detail::num(state_mb) + " MB (" +
