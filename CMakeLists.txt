@@ -18,15 +18,24 @@ option(QUADFORM_BUILD_BENCHMARKS "Build the Google Benchmark suite in cpp/bench"
 
 include(GNUInstallDirs)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
-find_package(Threads REQUIRED)  # sim/batch.hpp runs batches on std::thread
+find_package(Threads REQUIRED)  # for quadform::sim only
 
+# quadform::quadform, what every consumer needs: the headers, C++17 and Eigen (the blocks of adrc/, control/,
+# plant/, comm/, formation/ use nothing else, so embedded code links only this).
 add_library(quadform INTERFACE)
 add_library(quadform::quadform ALIAS quadform)
 target_include_directories(quadform INTERFACE
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_features(quadform INTERFACE cxx_std_17)
-target_link_libraries(quadform INTERFACE Eigen3::Eigen Threads::Threads)
+target_link_libraries(quadform INTERFACE Eigen3::Eigen)
+
+# quadform::sim adds the threads of the closed-loop simulations (sim/: batches and a formation's vehicles
+# step on std::thread); the umbrella header quadform/quadform.hpp includes them.
+add_library(quadform_sim INTERFACE)
+add_library(quadform::sim ALIAS quadform_sim)
+set_target_properties(quadform_sim PROPERTIES EXPORT_NAME sim)
+target_link_libraries(quadform_sim INTERFACE quadform Threads::Threads)
 
 # Flags for the project's own compiled code (tests, examples, bindings).
 add_library(quadform_warnings INTERFACE)
@@ -41,7 +50,7 @@ endif()
 
 if(NOT SKBUILD)
   include(CMakePackageConfigHelpers)
-  install(TARGETS quadform EXPORT quadformTargets)
+  install(TARGETS quadform quadform_sim EXPORT quadformTargets)
   install(DIRECTORY cpp/include/quadform DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
   install(EXPORT quadformTargets NAMESPACE quadform:: DESTINATION ${CMAKE_INSTALL_DATADIR}/cmake/quadform)
   configure_package_config_file(cmake/quadformConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/quadformConfig.cmake

@@ -9,6 +9,6 @@ python_add_library(_core MODULE
   sim.cpp
   formation.cpp
   WITH_SOABI)
-target_link_libraries(_core PRIVATE quadform::quadform quadform_warnings pybind11::headers)
+target_link_libraries(_core PRIVATE quadform::sim quadform_warnings pybind11::headers)
 target_compile_definitions(_core PRIVATE QUADFORM_VERSION="${PROJECT_VERSION}")
 install(TARGETS _core DESTINATION quadform)

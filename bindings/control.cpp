@@ -122,7 +122,15 @@ void bind_control(py::module_& m) {
       .def(py::init([](const Vector3<double>& pos, double yaw) { return TrackingSetpoint<double>{pos, yaw}; }),
            py::arg("position"), py::arg("yaw") = 0.0)
       .def_readwrite("position", &TrackingSetpoint<double>::position, "[m]")
-      .def_readwrite("yaw", &TrackingSetpoint<double>::yaw, "[rad]");
+      .def_readwrite("yaw", &TrackingSetpoint<double>::yaw, "[rad]")
+      .def_readwrite("feedforward", &TrackingSetpoint<double>::feedforward,
+                     "False (the default): position and yaw are setpoints the TDs arrange. True: position, velocity, "
+                     "acceleration, yaw, yaw_rate and yaw_acceleration are a trajectory used as is (e.g. a formation "
+                     "reference); the position and yaw TDs are bypassed.")
+      .def_readwrite("velocity", &TrackingSetpoint<double>::velocity, "[m/s] fed forward only")
+      .def_readwrite("acceleration", &TrackingSetpoint<double>::acceleration, "[m/s^2] fed forward only")
+      .def_readwrite("yaw_rate", &TrackingSetpoint<double>::yaw_rate, "[rad/s] fed forward only")
+      .def_readwrite("yaw_acceleration", &TrackingSetpoint<double>::yaw_acceleration, "[rad/s^2] fed forward only");
 
   using Out = TrackingOutput<double>;
   py::class_<Out>(m, "TrackingOutput")

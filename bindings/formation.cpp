@@ -13,6 +13,7 @@
 #include "quadform/sim/batch.hpp"
 #include "quadform/sim/formation_metrics.hpp"
 #include "quadform/sim/formation_sim.hpp"
+#include "quadform/sim/presets.hpp"
 #include "quadform/sim/swarm.hpp"
 
 namespace quadform {
@@ -95,21 +96,21 @@ void bind_formation(py::module_& m) {
   m.def("follower_input", &follower_input<double>, py::arg("leader"), py::arg("follower"), "Eq 7's u.");
   m.def("to_earth_frame", &to_earth_frame<double>, py::arg("m"), py::arg("psi_leader"), "Eq 13.");
 
-  using F = FormationParams<double>;
-  py::class_<F>(m, "FormationParams", "Table 2: the pair controller (section `formation`); channels x, y, z, psi.")
+  using PP = PairControllerParams<double>;
+  py::class_<PP>(m, "PairControllerParams", "Table 2: one pair controller (eq 8-12); channels x, y, z, psi.")
       .def(py::init<>())
-      .def_readwrite("alpha_ob", &F::alpha_ob)
-      .def_readwrite("delta_ob", &F::delta_ob)
-      .def_readwrite("beta_1", &F::beta_1)
-      .def_readwrite("beta_2", &F::beta_2)
-      .def_readwrite("alpha", &F::alpha)
-      .def_readwrite("delta", &F::delta)
-      .def_readwrite("k", &F::k)
-      .def_readwrite("td_r", &F::td_r)
-      .def_readwrite("td_h0", &F::td_h0)
+      .def_readwrite("alpha_ob", &PP::alpha_ob)
+      .def_readwrite("delta_ob", &PP::delta_ob)
+      .def_readwrite("beta_1", &PP::beta_1)
+      .def_readwrite("beta_2", &PP::beta_2)
+      .def_readwrite("alpha", &PP::alpha)
+      .def_readwrite("delta", &PP::delta)
+      .def_readwrite("k", &PP::k)
+      .def_readwrite("td_r", &PP::td_r)
+      .def_readwrite("td_h0", &PP::td_h0)
       .def_property(
-          "predictor", [](const F& p) { return p.predictor; },
-          [](F& p, const py::object& v) {  // true / false: the paper's switch of eq 10-12
+          "predictor", [](const PP& p) { return p.predictor; },
+          [](PP& p, const py::object& v) {  // true / false: the paper's switch of eq 10-12
             if (py::isinstance<py::bool_>(v)) {
               p.predictor = v.cast<bool>() ? "paper" : "none";
             } else if (py::isinstance<py::str>(v)) {
@@ -119,7 +120,18 @@ void bind_formation(py::module_& m) {
             }
           },
           "paper (eq 10-12; true) | none (false) | smith")
-      .def_readwrite("acceleration_feedforward", &F::acceleration_feedforward, "derivative | rate | none")
+      .def_readwrite("acceleration_feedforward", &PP::acceleration_feedforward, "derivative | rate | none")
+      .def("internal_loop_multiplier", &PP::internal_loop_multiplier, py::arg("channel"), py::arg("h"),
+           "1 - h beta_1 - h k delta^(alpha-1): the ESO closed with law (9); a magnitude >= 1 grows without bound.")
+      .def(
+          "validate", [](const PP& p, double h) { return validation_to_python(p.validate(h)); }, py::arg("h"),
+          "None if valid at the pair's sample period h, else (field, message).");
+
+  using F = FormationParams<double>;
+  py::class_<F, PP>(m, "FormationParams",
+                    "Section `formation`: the ground station's pair controllers (PairControllerParams, Table 2) and "
+                    "what the station does around them.")
+      .def(py::init<>())
       .def_readwrite("leader_feedforward", &F::leader_feedforward,
                      "none | measured | reference: the leader's velocity and yaw rate (eq 7's f) fed forward")
       .def_readwrite("reference_leash", &F::reference_leash, "[m] anti-windup of the integrated reference; inf: off")
@@ -128,16 +140,15 @@ void bind_formation(py::module_& m) {
       .def_readwrite("period", &F::period,
                      "[s] the ground station's own period: a whole multiple or divisor of the control period; 0: it")
       .def("station_period", &F::station_period, py::arg("h"), "The ground station's period with control period h.")
-      .def("internal_loop_multiplier", &F::internal_loop_multiplier, py::arg("channel"), py::arg("h"),
-           "1 - h beta_1 - h k delta^(alpha-1): the ESO closed with law (9); |.| >= 1 grows without bound.")
-      .def("validate", [](const F& p, double h) { return validation_to_python(p.validate(h)); }, py::arg("h"));
+      .def(
+          "validate", [](const F& p, double h) { return validation_to_python(p.validate(h)); }, py::arg("h"),
+          "None if valid with the vehicles' control period h, else (field, message).");
 
   py::class_<PairController<double>>(m, "PairController", "The ground station's controller of one pair (eq 8-12).")
-      .def(py::init([](const F& p, double h, double tau) {
-             raise_if_invalid(p.validate(h), "formation.");
+      .def(py::init([](const PP& p, double h, double tau) {
              raise_if_invalid(Link<double>::validate_delay(tau, h), "tau: ");
              PairController<double> c;
-             c.configure(p, h, tau);
+             raise_if_invalid(c.configure(p, h, tau), "formation.");
              return c;
            }),
            py::arg("params"), py::arg("h"), py::arg("tau"))
@@ -236,6 +247,19 @@ void bind_formation(py::module_& m) {
       .def_readwrite("vehicles", &S::vehicles)
       .def_readwrite("schedule", &S::schedule)
       .def("validate", [](const S& sc) { return validation_to_python(sc.validate()); });
+
+  m.def(
+      "formation_preset",
+      [](const std::string& name) {
+        auto sc = presets::formation<double>(name);
+        if (!sc) throw py::value_error("preset '" + name + "': not one of paper, tuned, robust");
+        return *sc;
+      },
+      py::arg("name"), R"doc(The C++ copy of a shipped preset (quadform/sim/presets.hpp), for C++ users and tests.
+
+The TOML files in quadform/presets are the source of truth; tests/test_presets.py pins this copy equal to
+them field by field.
+)doc");
 
   m.def(
       "simulate_formation",

@@ -6,6 +6,7 @@
 
 #include "common.hpp"
 #include "quadform/sim/batch.hpp"
+#include "quadform/sim/presets.hpp"
 #include "quadform/sim/tracking_metrics.hpp"
 #include "quadform/sim/tracking_sim.hpp"
 
@@ -109,6 +110,19 @@ void bind_sim(py::module_& m) {
       .def_readwrite("sensors", &T::sensors)
       .def("validate", [](const T& sc) { return validation_to_python(sc.validate()); },
            "None if valid, else (dotted path, message).");
+
+  m.def(
+      "tracking_preset",
+      [](const std::string& name) {
+        auto sc = presets::tracking<double>(name);
+        if (!sc) throw py::value_error("preset '" + name + "': not one of paper, tuned, robust");
+        return *sc;
+      },
+      py::arg("name"), R"doc(The C++ copy of a shipped preset (quadform/sim/presets.hpp), for C++ users and tests.
+
+The TOML files in quadform/presets are the source of truth; tests/test_presets.py pins this copy equal to
+them field by field.
+)doc");
 
   m.def(
       "simulate_tracking",

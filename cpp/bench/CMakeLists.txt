@@ -4,7 +4,7 @@
 find_package(benchmark REQUIRED)
 
 add_executable(quadform_bench bench_main.cpp)
-target_link_libraries(quadform_bench PRIVATE quadform::quadform benchmark::benchmark_main)
+target_link_libraries(quadform_bench PRIVATE quadform::sim benchmark::benchmark_main)
 target_compile_definitions(quadform_bench PRIVATE NDEBUG)
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
   target_compile_options(quadform_bench PRIVATE -O3 -Wall -Wextra)

@@ -30,24 +30,8 @@ constexpr double omega(int cycles) { return 2.0 * kPi * cycles / (double(kTable)
 // ---------------------------------------------------------------------------------------------------------
 // Scenarios
 
-/// Simulation 2 with the tuned gains (python/quadform/presets/formation_tuned.toml, departures from the C++
-/// defaults, which are the paper's). r_xy does not act (every vehicle is fed forward) but is set as the file says.
-qf::FormationScenario<double> tuned_formation() {
-  qf::FormationScenario<double> sc;
-  auto& c = sc.control;
-  c.td.r_xy = 0.5;
-  c.td.r_xi = 10;
-  c.td.r_omega = 20;
-  c.outer.k_x1 = c.outer.k_y1 = 5;
-  c.outer.k_x2 = c.outer.k_y2 = 6;
-  c.outer.beta_01 = 180;
-  c.outer.beta_02 = 6000;
-  c.inner.k_phi1 = c.inner.k_phi2 = 10;
-  c.tilt_max_deg = 20;
-  sc.formation.beta_1.setConstant(30.0);
-  sc.formation.k.setConstant(0.7);
-  return sc;
-}
+/// Simulation 2 with the tuned preset (formation_tuned.toml; quadform/sim/presets.hpp, pinned equal to it).
+qf::FormationScenario<double> tuned_formation() { return qf::presets::formation_tuned(); }
 
 /// The tuned Simulation 2 with `followers` followers on the library's grid (quadform::grid_formation, 10 per
 /// row, 4 m apart; the formation is held while the leader accelerates to 0.54 m/s; minimum separation ~4 m).

@@ -16,12 +16,12 @@ add_executable(quadform_tests
 if(NOT QUADFORM_SANITIZE)
   target_sources(quadform_tests PRIVATE test_instantiation.cpp)
 endif()
-target_link_libraries(quadform_tests PRIVATE quadform::quadform quadform_warnings GTest::gtest_main)
+target_link_libraries(quadform_tests PRIVATE quadform::sim quadform_warnings GTest::gtest_main)
 gtest_discover_tests(quadform_tests DISCOVERY_TIMEOUT 60)
 
 # Its own executable: it replaces the global operator new and builds Eigen with EIGEN_RUNTIME_NO_MALLOC.
 add_executable(quadform_no_allocation_tests test_no_allocation.cpp)
-target_link_libraries(quadform_no_allocation_tests PRIVATE quadform::quadform quadform_warnings GTest::gtest_main)
+target_link_libraries(quadform_no_allocation_tests PRIVATE quadform::sim quadform_warnings GTest::gtest_main)
 gtest_discover_tests(quadform_no_allocation_tests DISCOVERY_TIMEOUT 60)
 
 # An outside project must be able to find_package(quadform) from an installed copy and build against it.

@@ -16,6 +16,7 @@
 #include "quadform/sim/batch.hpp"
 #include "quadform/sim/formation_metrics.hpp"
 #include "quadform/sim/formation_sim.hpp"
+#include "quadform/sim/presets.hpp"
 #include "testing.hpp"
 
 namespace qf = quadform;
@@ -438,7 +439,6 @@ TEST(Trajectory, YawAlongThePath) {
   EXPECT_EQ(tr.sample(5.0).yaw_rate, 0.0);
 }
 
-using quadform_testing::tuned_scenario;
 
 TEST(Simulation2, PaperPresetDivergesAsItsInternalLoopPredicts) {
   const qf::FormationScenario<double> sc;
@@ -449,7 +449,7 @@ TEST(Simulation2, PaperPresetDivergesAsItsInternalLoopPredicts) {
 }
 
 TEST(Simulation2, TunedFormsEveryFormation) {
-  const auto sc = tuned_scenario();
+  const auto sc = qf::presets::formation_tuned();
   ASSERT_FALSE(sc.validate());
   const auto rec = qf::simulate_formation(sc);
   ASSERT_FALSE(rec.diverged);
@@ -465,7 +465,7 @@ TEST(Simulation2, TunedFormsEveryFormation) {
 }
 
 TEST(Simulation2, LeaderFailureHandsOverToTheNearestFollower) {
-  auto sc = tuned_scenario();
+  auto sc = qf::presets::formation_tuned();
   sc.events.leader_failure_at = 20.0;
   const auto rec = qf::simulate_formation(sc);
   ASSERT_FALSE(rec.diverged);
@@ -485,7 +485,7 @@ TEST(Simulation2, LeaderFailureHandsOverToTheNearestFollower) {
 // formation.period = 5 h: the station steps and sends every fifth control period, so a follower's reference
 // velocity (held between packets) changes only at steps k = 5 j + n_i (n_i = 15 and 10 samples of delay).
 TEST(Simulation2, ASlowerGroundStationSendsEveryMthStep) {
-  auto sc = tuned_scenario();
+  auto sc = qf::presets::formation_tuned();
   sc.formation.period = 0.05;
   ASSERT_FALSE(sc.validate());
   const auto rec = qf::simulate_formation(sc);
@@ -514,7 +514,7 @@ TEST(Simulation2, ASlowerGroundStationSendsEveryMthStep) {
 // formation.period = h / 2: two station steps per control period (the second on the same reports, with its
 // own noise draws); not the same run as at h, and it forms.
 TEST(Simulation2, AFasterGroundStationStepsTwicePerControlPeriod) {
-  auto sc = tuned_scenario();
+  auto sc = qf::presets::formation_tuned();
   const auto at_h = qf::simulate_formation(sc);
   sc.formation.period = 0.005;
   ASSERT_FALSE(sc.validate());
@@ -529,7 +529,7 @@ TEST(Simulation2, AFasterGroundStationStepsTwicePerControlPeriod) {
 
 // With a slower station the leader fails (holds) at its step, and the station hands over at its next step.
 TEST(Simulation2, ASlowerGroundStationLearnsOfTheFailureAtItsNextStep) {
-  auto sc = tuned_scenario();
+  auto sc = qf::presets::formation_tuned();
   sc.formation.period = 0.05;
   sc.events.leader_failure_at = 20.02;
   const auto rec = qf::simulate_formation(sc);
@@ -547,7 +547,7 @@ TEST(Simulation2, ASlowerGroundStationLearnsOfTheFailureAtItsNextStep) {
 // yaw reference at the limit (60 deg/s) until it meets the path's, then follows the path's (0.4 rad/s, under
 // the limit).
 TEST(Simulation2, TheLeadersYawReferenceTurnsNoFasterThanTheLimit) {
-  auto sc = tuned_scenario();
+  auto sc = qf::presets::formation_tuned();
   sc.leader.trajectory = "circle";
   sc.leader.radius = 5.0;
   sc.leader.angular_rate = 0.4;
@@ -578,7 +578,7 @@ TEST(Simulation2, TheLeadersYawReferenceTurnsNoFasterThanTheLimit) {
 }
 
 TEST(Simulation2, AGroundStationSlowerThanTheFailsafeIsRefused) {
-  auto sc = tuned_scenario();
+  auto sc = qf::presets::formation_tuned();
   sc.formation.period = 0.05;
   sc.link.failsafe_timeout = 0.05;
   const auto err = sc.validate();
@@ -647,7 +647,7 @@ TEST(FormationMetrics, DefinitionsOnAKnownRecord) {
 TEST(FormationMetrics, BatchSummariesFromReusedBuffersEqualThoseOfSeparateRuns) {
   // Runs of different lengths (a thread's buffer grows, then holds more rows than a run fills), a leader
   // failure, and the paper's diverging preset. Each summary must equal that of its own run.
-  std::vector<qf::FormationScenario<double>> scs(4, tuned_scenario());
+  std::vector<qf::FormationScenario<double>> scs(4, qf::presets::formation_tuned());
   scs[0].sim.duration = 8.0;
   scs[1].sim.duration = 30.0;
   scs[1].events.leader_failure_at = 20.0;

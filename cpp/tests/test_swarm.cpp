@@ -31,7 +31,7 @@ TEST(ClosestPair, EqualsTheQuadraticSearchOnHostileLayouts) {
   std::mt19937_64 rng(7);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   qf::ClosestPair<double> cp;
-  cp.configure(3000);
+  cp.reserve(3000);
   const double nan = std::numeric_limits<double>::quiet_NaN(), inf = std::numeric_limits<double>::infinity();
   for (int trial = 0; trial < 60; ++trial) {
     const std::size_t n = 33 + std::size_t(trial) * 47 % 2900;
@@ -66,7 +66,7 @@ TEST(ClosestPair, EqualsTheQuadraticSearchOnHostileLayouts) {
 
 TEST(ClosestPair, FewerThanTwoFinitePointsIsInfinite) {
   qf::ClosestPair<double> cp;
-  cp.configure(100);
+  cp.reserve(100);
   Points p(40, qf::Vector3<double>::Constant(std::numeric_limits<double>::quiet_NaN()));
   EXPECT_TRUE(std::isinf(grid_answer(cp, p)));
   p[3] = qf::Vector3<double>(1.0, 2.0, 3.0);

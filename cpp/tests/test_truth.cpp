@@ -16,6 +16,7 @@
 #include "quadform/plant/wind.hpp"
 #include "quadform/sim/batch.hpp"
 #include "quadform/sim/formation_metrics.hpp"
+#include "quadform/sim/presets.hpp"
 #include "quadform/sim/tracking_metrics.hpp"
 #include "testing.hpp"
 
@@ -414,7 +415,7 @@ TEST(TruthWorld, TheControllerStillAssumesTheNominalVehicle) {
 
 TEST(TruthWorld, IndependentGustsNoLongerCancelInTheFormation) {
   auto worst_rms = [](bool independent, double scale) {
-    qf::FormationScenario<double> sc = quadform_testing::tuned_scenario();
+    qf::FormationScenario<double> sc = qf::presets::formation_tuned();
     sc.disturbance.independent = independent;
     sc.disturbance.gust_x *= scale;
     sc.disturbance.gust_y *= scale;
@@ -434,7 +435,7 @@ TEST(TruthWorld, IndependentGustsNoLongerCancelInTheFormation) {
 }
 
 TEST(TruthWorld, SensorsFeedTheControllerAndTheTruthIsRecorded) {
-  qf::FormationScenario<double> sc = quadform_testing::tuned_scenario();
+  qf::FormationScenario<double> sc = qf::presets::formation_tuned();
   sc.sensors.position_std = 0.01;
   sc.sim.duration = 2.0;
   sc.sim.seed = 4;
@@ -462,7 +463,7 @@ TEST(TruthWorld, GroundViolationAndCollisionsAreReported) {
   for (long k = 0; k < rec.rows; ++k) rec.state(k, qf::kZ) = k < 300 ? -0.001 * double(k) / 6.0 : -0.06;
   EXPECT_DOUBLE_EQ(qf::tracking_metrics(rec, 0.0, 350.0).ground_violation_at, 3.0);
 
-  qf::FormationScenario<double> fsc = quadform_testing::tuned_scenario();
+  qf::FormationScenario<double> fsc = qf::presets::formation_tuned();
   fsc.sim.duration = 5.0;
   auto frec = qf::simulate(fsc);
   EXPECT_EQ(qf::formation_metrics(frec, fsc).collisions, 0);
@@ -473,7 +474,7 @@ TEST(TruthWorld, GroundViolationAndCollisionsAreReported) {
 }
 
 TEST(TruthWorld, EveryEffectAtOnceStaysFiniteAndDeterministicOnAnyThreadCount) {
-  std::vector<qf::FormationScenario<double>> runs(4, quadform_testing::tuned_scenario());
+  std::vector<qf::FormationScenario<double>> runs(4, qf::presets::formation_tuned());
   for (std::size_t i = 0; i < runs.size(); ++i) {
     auto& sc = runs[i];
     sc.truth.mass_scale = 1.1;

@@ -39,24 +39,4 @@ auto BatchSummariesAgainstSeparateRuns(const std::vector<Scenario>& scenarios, c
   return summaries;
 }
 
-/// Simulation 2 with the tuned preset's gains (python/quadform/presets/formation_tuned.toml).
-inline quadform::FormationScenario<double> tuned_scenario() {
-  quadform::FormationScenario<double> sc;
-  auto& c = sc.control;
-  c.td.r_xi = 10;
-  c.td.r_omega = 20;
-  c.outer.k_x1 = c.outer.k_y1 = 5;
-  c.outer.k_x2 = c.outer.k_y2 = 6;
-  c.inner.k_phi1 = c.inner.k_phi2 = 10;
-  c.outer.beta_01 = 180;
-  c.outer.beta_02 = 6000;
-  c.tilt_max_deg = 20;
-  sc.formation.beta_1.setConstant(30.0);
-  sc.formation.k.setConstant(0.8);
-  sc.formation.predictor = "smith";
-  sc.formation.acceleration_feedforward = "rate";
-  sc.formation.leader_feedforward = "reference";
-  return sc;
-}
-
 }  // namespace quadform_testing

@@ -1,7 +1,9 @@
-// Hover for one second with the installed library; exit 0 if the vehicle stays within 1 cm.
+// Hover for one second with the installed library's blocks (quadform::quadform: headers and Eigen only);
+// exit 0 if the vehicle stays within 1 cm.
 #include <cstdio>
 
-#include <quadform/quadform.hpp>
+#include <quadform/control/tracking_controller.hpp>
+#include <quadform/plant/quadrotor.hpp>
 
 int main() {
   quadform::QuadrotorParamsd plant;

@@ -7,9 +7,9 @@
 #include <Eigen/Core>
 
 #include "quadform/adrc/fal.hpp"
-#include "quadform/detail/math.hpp"
 #include "quadform/detail/stability.hpp"
 #include "quadform/detail/validate.hpp"
+#include "quadform/math.hpp"
 
 namespace quadform {
 

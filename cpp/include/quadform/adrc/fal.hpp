@@ -3,7 +3,7 @@
 
 #include <cmath>
 
-#include "quadform/detail/math.hpp"
+#include "quadform/math.hpp"
 
 namespace quadform {
 

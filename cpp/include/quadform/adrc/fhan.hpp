@@ -4,7 +4,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "quadform/detail/math.hpp"
+#include "quadform/math.hpp"
 
 namespace quadform {
 

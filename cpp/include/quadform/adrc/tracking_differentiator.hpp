@@ -4,8 +4,8 @@
 #include <cmath>
 
 #include "quadform/adrc/fhan.hpp"
-#include "quadform/detail/math.hpp"
 #include "quadform/detail/validate.hpp"
+#include "quadform/math.hpp"
 
 namespace quadform {
 

@@ -50,6 +50,16 @@ struct LinkParams {
   }
 };
 
+/// How many control periods h a delay takes: ceil(delay / h - kDelayStepTolerance), at least 0 (a delay within
+/// 1e-9 of a whole number of steps, as a rounded k h is, takes that number). The link and the Smith predictor's
+/// store both count with it.
+inline constexpr double kDelayStepTolerance = 1e-9;
+template <typename Scalar>
+long delay_steps(Scalar delay, Scalar h) noexcept {
+  const long n = static_cast<long>(std::ceil(double(delay) / double(h) - kDelayStepTolerance));
+  return n < 0 ? 0 : n;
+}
+
 /// A one-way link with delay `tau`: a packet sent at step k is delivered at step `k + ceil(tau/h - 1e-9)`
 /// (the first sample at or after `t_k + tau`), or with jitter `j ~ U[0, jitter_max]` at
 /// `k + ceil((tau + j)/h - 1e-9)`; the loss model may drop it. The receiver takes the newest packet by stamp
@@ -68,9 +78,14 @@ class Link {
     return c.result();
   }
 
-  /// Requires validate_delay(tau, h, faults.jitter_max) and faults.validate() to pass. `seed` seeds the faults.
-  void configure(Scalar tau, Scalar h, const LinkParams<Scalar>& faults = LinkParams<Scalar>{},
-                 std::uint64_t seed = 0) noexcept {
+  /// Keeps the previous configuration and returns the error if h, `faults` or the delay (validate_delay) is
+  /// invalid. `seed` seeds the faults.
+  Validation configure(Scalar tau, Scalar h, const LinkParams<Scalar>& faults = LinkParams<Scalar>{},
+                       std::uint64_t seed = 0) {
+    detail::Checker check;
+    check.positive("h", h).adopt(faults.validate());
+    if (check.ok()) check.adopt(validate_delay(tau, h, faults.jitter_max));
+    if (!check.ok()) return check.result();
     h_ = h;
     tau_ = tau;
     delay_steps_ = steps_for(tau);
@@ -80,6 +95,7 @@ class Link {
     enter_bad_ = double(faults.loss_probability) * q / (1.0 - double(faults.loss_probability));
     seed_ = seed;
     reset();
+    return std::nullopt;
   }
   void reset() noexcept {
     head_ = 0;
@@ -132,10 +148,7 @@ class Link {
   }
 
  private:
-  long steps_for(Scalar delay) const noexcept {
-    const long n = static_cast<long>(std::ceil(double(delay) / double(h_) - 1e-9));
-    return n < 0 ? 0 : n;
-  }
+  long steps_for(Scalar delay) const noexcept { return quadform::delay_steps(delay, h_); }
   /// The loss model: independent (burst length 1) or Gilbert-Elliott with mean burst length B.
   bool lost() noexcept {
     if (faults_.loss_burst_length <= Scalar(1)) return uniform_(rng_) < double(faults_.loss_probability);

@@ -4,7 +4,8 @@
 
 #include "quadform/comm/link.hpp"
 #include "quadform/control/tracking_controller.hpp"
-#include "quadform/detail/math.hpp"
+#include "quadform/detail/validate.hpp"
+#include "quadform/math.hpp"
 #include "quadform/plant/types.hpp"
 
 namespace quadform {
@@ -12,7 +13,14 @@ namespace quadform {
 template <typename Scalar>
 class Receiver {
  public:
-  void configure(Scalar failsafe_timeout) noexcept { failsafe_timeout_ = failsafe_timeout; }
+  /// Keeps the previous configuration and returns the error if `failsafe_timeout` [s] is not in (0, inf].
+  Validation configure(Scalar failsafe_timeout) {
+    detail::Checker check;
+    check.positive_or_off("failsafe_timeout", failsafe_timeout);
+    if (!check.ok()) return check.result();
+    failsafe_timeout_ = failsafe_timeout;
+    return std::nullopt;
+  }
 
   /// Before the first packet the vehicle holds where it starts (zero velocity and acceleration).
   void reset(const Vector3<Scalar>& position, Scalar yaw) noexcept {

@@ -10,7 +10,8 @@
 #include "quadform/adrc/eso3.hpp"
 #include "quadform/control/tracking_params.hpp"
 #include "quadform/detail/attitude_trig.hpp"
-#include "quadform/detail/math.hpp"
+#include "quadform/detail/validate.hpp"
+#include "quadform/math.hpp"
 #include "quadform/plant/quadrotor_params.hpp"
 #include "quadform/plant/types.hpp"
 
@@ -27,14 +28,19 @@ class InnerLoop {
  public:
   enum Channel : int { kChZ = 0, kChPhi, kChTheta, kChPsi };
 
-  /// Requires `p.validate(h)` and `plant.validate()` to pass.
+  /// Keeps the previous configuration and returns the error if `p` (at control period h), `plant` or
+  /// `yaw_rate_max` is invalid.
   /// `yaw_rate_max` [rad/s] limits the yaw-rate reference r_d of the back-stepping law (documented saturation).
-  void configure(const InnerLoopParams<Scalar>& p, const QuadrotorParams<Scalar>& plant, Scalar h,
+  Validation configure(const InnerLoopParams<Scalar>& p, const QuadrotorParams<Scalar>& plant, Scalar h,
                  Scalar yaw_rate_max = std::numeric_limits<Scalar>::infinity()) {
+    detail::Checker check;
+    check.adopt(p.validate(h)).nested("plant", plant.validate()).positive_or_off("yaw_rate_max", yaw_rate_max);
+    if (!check.ok()) return check.result();
     p_ = p;
     plant_ = plant;
     yaw_rate_max_ = yaw_rate_max;
     for (auto& e : eso_) e = Eso3<Scalar>(p.eso(h));
+    return std::nullopt;
   }
 
   void reset(const State12<Scalar>& s) noexcept {

@@ -13,7 +13,8 @@
 #include "quadform/control/outer_loop.hpp"
 #include "quadform/control/tracking_params.hpp"
 #include "quadform/detail/attitude_trig.hpp"
-#include "quadform/detail/math.hpp"
+#include "quadform/detail/validate.hpp"
+#include "quadform/math.hpp"
 #include "quadform/plant/quadrotor_params.hpp"
 #include "quadform/plant/types.hpp"
 
@@ -26,8 +27,11 @@ class LinearAdrc {
   using Vector2 = Eigen::Matrix<Scalar, 2, 1>;
   enum Channel : int { kChX = 0, kChY, kChZ, kChPhi, kChTheta, kChPsi, kChannels };
 
-  /// Requires `p.validate(h)` and `plant.validate()` to pass.
-  void configure(const LadrcParams<Scalar>& p, const QuadrotorParams<Scalar>& plant, Scalar h) {
+  /// Keeps the previous configuration and returns the error if `p` (at control period h) or `plant` is invalid.
+  Validation configure(const LadrcParams<Scalar>& p, const QuadrotorParams<Scalar>& plant, Scalar h) {
+    detail::Checker check;
+    check.adopt(p.validate(h)).nested("plant", plant.validate());
+    if (!check.ok()) return check.result();
     plant_ = plant;
     const Scalar wc[kChannels] = {p.omega_c_xy, p.omega_c_xy, p.omega_c_z, p.omega_c_att, p.omega_c_att,
                                   p.omega_c_psi};
@@ -38,6 +42,7 @@ class LinearAdrc {
       kd_[ch] = Scalar(2) * wc[ch];
       eso_[ch] = Eso3<Scalar>(LadrcParams<Scalar>::eso(wo[ch], h));
     }
+    return std::nullopt;
   }
 
   /// Each ESO at its measured output and rate, zero disturbance.

@@ -12,7 +12,8 @@
 #include "quadform/control/outer_loop.hpp"
 #include "quadform/control/tracking_params.hpp"
 #include "quadform/detail/attitude_trig.hpp"
-#include "quadform/detail/math.hpp"
+#include "quadform/detail/validate.hpp"
+#include "quadform/math.hpp"
 #include "quadform/plant/quadrotor_params.hpp"
 #include "quadform/plant/types.hpp"
 
@@ -29,8 +30,11 @@ struct GatedMeasurement {
 template <typename Scalar>
 class MeasurementGate {
  public:
-  /// Requires `p.validate()` and `plant.validate()` to pass, h > 0.
-  void configure(const GateParams<Scalar>& p, const QuadrotorParams<Scalar>& plant, Scalar h) noexcept {
+  /// Keeps the previous configuration and returns the error if `p`, `plant` or h is invalid.
+  Validation configure(const GateParams<Scalar>& p, const QuadrotorParams<Scalar>& plant, Scalar h) {
+    detail::Checker check;
+    check.adopt(p.validate()).nested("plant", plant.validate()).positive("h", h);
+    if (!check.ok()) return check.result();
     plant_ = plant;
     h_ = h;
     reinit_after_ = p.reinit_after;
@@ -40,6 +44,7 @@ class MeasurementGate {
       gate_(kPhi + a) = deg_to_rad(p.angle_deg);
       gate_(kP + a) = h * deg_to_rad(p.angular_acceleration_deg);
     }
+    return std::nullopt;
   }
 
   /// Starts at the initial state with the hover wrench applied and every count at 0.

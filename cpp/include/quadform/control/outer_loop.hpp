@@ -8,6 +8,7 @@
 #include "quadform/adrc/eso2.hpp"
 #include "quadform/control/tracking_params.hpp"
 #include "quadform/detail/attitude_trig.hpp"
+#include "quadform/detail/validate.hpp"
 #include "quadform/plant/types.hpp"
 
 namespace quadform {
@@ -23,11 +24,13 @@ class OuterLoop {
  public:
   using Vector2 = Eigen::Matrix<Scalar, 2, 1>;
 
-  /// Requires `p.validate(h)` to pass.
-  void configure(const OuterLoopParams<Scalar>& p, Scalar h) {
+  /// Keeps the previous configuration and returns the error if `p` is invalid at control period h.
+  Validation configure(const OuterLoopParams<Scalar>& p, Scalar h) {
+    if (auto err = p.validate(h)) return err;
     p_ = p;
     eso_x_ = Eso2<Scalar>(p.eso(h));
     eso_y_ = Eso2<Scalar>(p.eso(h));
+    return std::nullopt;
   }
 
   void reset(const State12<Scalar>& s) noexcept {

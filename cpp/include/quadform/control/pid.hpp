@@ -11,7 +11,8 @@
 #include "quadform/control/inner_loop.hpp"
 #include "quadform/control/outer_loop.hpp"
 #include "quadform/control/tracking_params.hpp"
-#include "quadform/detail/math.hpp"
+#include "quadform/detail/validate.hpp"
+#include "quadform/math.hpp"
 #include "quadform/plant/quadrotor_params.hpp"
 #include "quadform/plant/types.hpp"
 
@@ -23,8 +24,14 @@ class PidCascade {
  public:
   using Vector2 = Eigen::Matrix<Scalar, 2, 1>;
 
-  /// Requires `p.validate()` and `plant.validate()` to pass; `yaw_rate_max` [rad/s] limits r_sp.
-  void configure(const PidParams<Scalar>& p, const QuadrotorParams<Scalar>& plant, Scalar h, Scalar yaw_rate_max) {
+  /// Keeps the previous configuration and returns the error if `p`, `plant`, h or `yaw_rate_max` is invalid;
+  /// `yaw_rate_max` [rad/s] limits r_sp.
+  Validation configure(const PidParams<Scalar>& p, const QuadrotorParams<Scalar>& plant, Scalar h,
+                       Scalar yaw_rate_max) {
+    detail::Checker check;
+    check.adopt(p.validate()).nested("plant", plant.validate()).positive("h", h);
+    check.positive_or_off("yaw_rate_max", yaw_rate_max);
+    if (!check.ok()) return check.result();
     h_ = h;
     kp_pos_ << p.kp_pos_xy, p.kp_pos_xy, p.kp_pos_z;
     kp_vel_ << p.kp_vel_xy, p.kp_vel_xy, p.kp_vel_z;
@@ -42,6 +49,7 @@ class PidCascade {
     yaw_rate_max_ = yaw_rate_max;
     const Scalar pi = Scalar(3.14159265358979323846);
     filter_ = h / (h + Scalar(1) / (Scalar(2) * pi * p.d_cutoff_hz));
+    return std::nullopt;
   }
 
   /// Integrators and filtered derivatives zero; the previous rates are those of `s`.

@@ -5,6 +5,7 @@
 #include "quadform/control/inner_loop.hpp"
 #include "quadform/control/outer_loop.hpp"
 #include "quadform/control/tracking_params.hpp"
+#include "quadform/detail/validate.hpp"
 #include "quadform/plant/types.hpp"
 
 namespace quadform {
@@ -14,10 +15,15 @@ namespace quadform {
 template <typename Scalar>
 class PositionArranger {
  public:
-  void configure(const TdSetParams<Scalar>& p, Scalar h) {
+  /// Keeps the previous configuration and returns the error if `p` is invalid or h is not positive.
+  Validation configure(const TdSetParams<Scalar>& p, Scalar h) {
+    detail::Checker check;
+    check.adopt(p.validate()).positive("h", h);
+    if (!check.ok()) return check.result();
     td_[0] = TrackingDifferentiator<Scalar>(p.td(p.r_xy, h));
     td_[1] = TrackingDifferentiator<Scalar>(p.td(p.r_xy, h));
     td_[2] = TrackingDifferentiator<Scalar>(p.td(p.r_z, h));
+    return std::nullopt;
   }
   void reset(const State12<Scalar>& s) noexcept {
     for (int i = 0; i < 3; ++i) td_[i].reset(s(kX + i));
@@ -51,11 +57,16 @@ class PositionArranger {
 template <typename Scalar>
 class AttitudeArranger {
  public:
-  void configure(const TdSetParams<Scalar>& p, Scalar h) {
+  /// Keeps the previous configuration and returns the error if `p` is invalid or h is not positive.
+  Validation configure(const TdSetParams<Scalar>& p, Scalar h) {
+    detail::Checker check;
+    check.adopt(p.validate()).positive("h", h);
+    if (!check.ok()) return check.result();
     for (int i = 0; i < 3; ++i) {
       angle_[i] = TrackingDifferentiator<Scalar>(p.td(p.r_xi, h), /*wrap_error=*/i == 2);
       rate_[i] = TrackingDifferentiator<Scalar>(p.td(p.r_omega, h));
     }
+    return std::nullopt;
   }
   void reset(const State12<Scalar>& s) noexcept {
     for (int i = 0; i < 3; ++i) {

@@ -16,13 +16,17 @@
 #include "quadform/control/pid.hpp"
 #include "quadform/control/reference_arranger.hpp"
 #include "quadform/control/tracking_params.hpp"
-#include "quadform/detail/math.hpp"
 #include "quadform/detail/validate.hpp"
+#include "quadform/math.hpp"
 #include "quadform/plant/mixer.hpp"
 #include "quadform/plant/quadrotor_params.hpp"
 #include "quadform/plant/types.hpp"
 
 namespace quadform {
+
+/// The thrust's input gain cos(theta) cos(phi) is taken no smaller than cos(80 deg): beyond that tilt the
+/// collective thrust asked for would grow without bound (the run is judged diverged there anyway).
+inline constexpr double kThrustTiltCosFloor = 0.17364817766693033;
 
 /// What the controller tracks. Arranged (the default): position and yaw are setpoints that the TDs of Table 1
 /// arrange. Fed forward (`feedforward = true`, e.g. a formation reference): position, velocity, acceleration,
@@ -169,8 +173,7 @@ class TrackingController {
       for (int i = 0; i < 3; ++i) out.rate_ref(i) = attitudes_.channel(i).rate;
     }
     // 7. Thrust, eq 31 first row, with the input gain cos(theta) cos(phi) / m (erratum 3).
-    const Scalar cos_floor = Scalar(0.17364817766693033);  // cos(80 deg)
-    const Scalar tilt_cos = std::max(trig.tilt_cos(), cos_floor);
+    const Scalar tilt_cos = std::max(trig.tilt_cos(), Scalar(kThrustTiltCosFloor));
     Wrench<Scalar> cmd;
     cmd << plant_.mass * a_z / tilt_cos, tau;
     // 8. Mixing with saturation; the applied wrench is what the clamped rotor speeds give. A wrench that is

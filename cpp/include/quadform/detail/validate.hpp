@@ -1,23 +1,14 @@
-// Configuration-time validation: every Params struct has `validate()` returning the first bad field, with
-// the allowed range spelled out. Used at configuration only, never in a step, so it may allocate.
+// The checks behind every Params struct's `validate()` (the result types are public, quadform/validation.hpp).
+// Used at configuration only, never in a step, so it may allocate.
 #pragma once
 
 #include <cmath>
-#include <optional>
 #include <sstream>
 #include <string>
 
+#include "quadform/validation.hpp"
+
 namespace quadform {
-
-/// What is wrong with a configuration: the dotted path of the field and a message that names the allowed range.
-struct ParamError {
-  std::string field;    ///< dotted path, e.g. "outer.beta_01" (callers prefix their own section)
-  std::string message;  ///< e.g. "= -1 is out of range: allowed (0, inf)"
-
-  std::string what() const { return field + " " + message; }
-};
-
-using Validation = std::optional<ParamError>;
 
 namespace detail {
 

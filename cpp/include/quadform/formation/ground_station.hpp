@@ -10,12 +10,12 @@
 #include <vector>
 
 #include "quadform/comm/link.hpp"
-#include "quadform/detail/math.hpp"
 #include "quadform/detail/validate.hpp"
 #include "quadform/formation/pair_controller.hpp"
 #include "quadform/formation/relative_motion.hpp"
 #include "quadform/formation/schedule.hpp"
 #include "quadform/formation/trajectory.hpp"
+#include "quadform/math.hpp"
 #include "quadform/plant/types.hpp"
 
 namespace quadform {
@@ -37,13 +37,28 @@ template <typename Scalar>
 class GroundStation {
  public:
   /// Set-up (allocates): `delays[i]` is vehicle i's link delay (the pair's tau); `seed` seeds Delta(t); `h` is
-  /// the vehicles' control period (the station steps at formation.period, `period()`). Requires the parameters
-  /// and the schedule to be valid.
-  void configure(const FormationParams<Scalar>& formation, const LeaderTrajectory<Scalar>& leader,
-                 const std::vector<FormationInterval<Scalar>>& schedule, const NoiseParams<Scalar>& noise,
-                 const std::vector<Scalar>& delays, Scalar h, std::uint64_t seed) {
+  /// the vehicles' control period (the station steps at formation.period, `period()`). Keeps the previous
+  /// configuration and returns the error if `formation` (at h), `leader`, `noise`, the schedule (for
+  /// delays.size() - 1 followers) or a delay is invalid.
+  Validation configure(const FormationParams<Scalar>& formation, const LeaderTrajectory<Scalar>& leader,
+                       const std::vector<FormationInterval<Scalar>>& schedule, const NoiseParams<Scalar>& noise,
+                       const std::vector<Scalar>& delays, Scalar h, std::uint64_t seed) {
+    detail::Checker check;
+    check.positive("h", h);
+    if (check.ok()) check.nested("formation", formation.validate(h));
+    check.nested("leader", leader.validate()).nested("noise", noise.validate());
+    check.require(delays.size() >= 2, "vehicles", "needs at least 2 entries (a leader and at least one follower)");
+    for (std::size_t i = 0; i < delays.size(); ++i) check.non_negative("delay", delays[i]);
+    if (check.ok()) check.adopt(validate_schedule(schedule, delays.size() - 1));
+    if (!check.ok()) return check.result();
     formation_ = formation;
     leader_trajectory_ = leader;
+    leader_path_ = leader.path();
+    leader_heading_ = leader.heading();
+    leader_feedforward_ = formation.leader_feedforward == "reference" ? LeaderFeedforward::kReference
+                          : formation.leader_feedforward == "measured" ? LeaderFeedforward::kMeasured
+                                                                         : LeaderFeedforward::kNone;
+    smith_ = formation.predictor == "smith";
     schedule_ = schedule;
     noise_ = noise;
     h_ = formation.station_period(h);
@@ -55,6 +70,7 @@ class GroundStation {
     measured_.assign(nv_, State12<Scalar>::Zero());
     failed_.assign(nv_, false);
     alive_.assign(nv_ - 1, false);
+    return std::nullopt;
   }
 
   /// The vehicles at their initial states: each reference starts where its vehicle is, vehicle 0 leads.
@@ -84,7 +100,7 @@ class GroundStation {
     if (chosen < 0) return -1;
     leader_ = static_cast<std::size_t>(chosen) + 1;
     remap_base_ = chosen;
-    const ReferencePacket<Scalar> traj = leader_trajectory_.sample(t);
+    const ReferencePacket<Scalar> traj = leader_trajectory_.sample(t, leader_path_, leader_heading_);
     // p_ref of the new leader at this step (its command of the last step, integrated once more).
     trajectory_shift_ = commanded_[leader_].position + h_ * commanded_[leader_].velocity - traj.position;
     yaw_shift_ = commanded_[leader_].yaw + h_ * commanded_[leader_].yaw_rate - traj.yaw;
@@ -113,7 +129,7 @@ class GroundStation {
     if (failed_[leader_]) return;
     ReferencePacket<Scalar>& p = commanded_[leader_];
     const Scalar last_yaw = p.yaw;  // its yaw reference of the last station step (at a reset: where it starts)
-    p = leader_trajectory_.sample(t);
+    p = leader_trajectory_.sample(t, leader_path_, leader_heading_);
     p.position += trajectory_shift_;
     p.yaw += yaw_shift_;
     // formation.leader_yaw_rate_max_deg: the leader's yaw reference turns no faster than that.
@@ -133,10 +149,10 @@ class GroundStation {
   void step_followers(long k, std::size_t iv, Scalar t, std::size_t begin, std::size_t end) noexcept {
     const Scalar psi_now = measured_[leader_](kPsi);
     // formation.leader_feedforward: the leader's velocity and yaw rate (measured, or of its reference).
-    const bool feedforward = formation_.leader_feedforward != "none";
+    const bool feedforward = leader_feedforward_ != LeaderFeedforward::kNone;
     State12<Scalar> leader = measured_[leader_];
-    const bool reference = formation_.leader_feedforward == "reference";
-    const bool look_ahead = reference && formation_.predictor == "smith";
+    const bool reference = leader_feedforward_ == LeaderFeedforward::kReference;
+    const bool look_ahead = reference && smith_;
     if (reference) {
       leader.template segment<3>(kU) = commanded_[leader_].velocity;
       leader(kR) = commanded_[leader_].yaw_rate;
@@ -158,7 +174,7 @@ class GroundStation {
       const bool ahead = look_ahead && lead > Scalar(0);
       const Scalar psi_l = ahead ? psi_now + pair_[i].tau() * leader(kR) : psi_now;
       if (ahead) {
-        const ReferencePacket<Scalar> then = leader_trajectory_.sample(t + lead);
+        const ReferencePacket<Scalar> then = leader_trajectory_.sample(t + lead, leader_path_, leader_heading_);
         State12<Scalar> later = leader;
         later.template segment<3>(kU) = then.velocity;
         later(kR) = then.yaw_rate;
@@ -222,6 +238,11 @@ class GroundStation {
 
   FormationParams<Scalar> formation_{};
   LeaderTrajectory<Scalar> leader_trajectory_{};
+  LeaderPath leader_path_{LeaderPath::kRamp};  // leader_trajectory_'s kinds, parsed at configure
+  LeaderHeading leader_heading_{LeaderHeading::kConstant};
+  enum class LeaderFeedforward : std::uint8_t { kNone, kMeasured, kReference };
+  LeaderFeedforward leader_feedforward_{LeaderFeedforward::kNone};  // formation.leader_feedforward, parsed
+  bool smith_{false};                                               // formation.predictor == "smith"
   std::vector<FormationInterval<Scalar>> schedule_{};
   NoiseParams<Scalar> noise_{};
   Scalar h_{Scalar(0.01)};  // the station's period

@@ -10,9 +10,9 @@
 #include "quadform/adrc/eso2.hpp"
 #include "quadform/adrc/fal.hpp"
 #include "quadform/adrc/tracking_differentiator.hpp"
-#include "quadform/detail/math.hpp"
 #include "quadform/detail/validate.hpp"
 #include "quadform/formation/relative_motion.hpp"
+#include "quadform/math.hpp"
 
 namespace quadform {
 
@@ -20,9 +20,10 @@ namespace quadform {
 /// controller, whose Smith store holds tau / period commands.
 inline constexpr long kMaxStationSteps = 100;
 
-/// Table 2; channels ordered (x, y, z, psi). The psi betas, k, td_r and td_h0 are not in the paper.
+/// Table 2: one pair controller (eq 8-12); channels ordered (x, y, z, psi). The psi betas, k, td_r and td_h0
+/// are not in the paper.
 template <typename Scalar>
-struct FormationParams {
+struct PairControllerParams {
   Scalar alpha_ob{Scalar(0.65)};    ///< ESO fal exponent, (0, 1]
   Scalar delta_ob{Scalar(0.005)};   ///< ESO fal linear zone, (0, inf)
   Vector4<Scalar> beta_1{Vector4<Scalar>::Constant(Scalar(200))};  ///< ESO gains, (0, inf)
@@ -41,6 +42,63 @@ struct FormationParams {
   /// "derivative": d/dt of eq 12's u, x2 + tau a (the TD's second derivative, bang-bang under noise);
   /// "rate": x2, the TD's rate of U (the predictor's part left out); "none": zero.
   std::string acceleration_feedforward{"derivative"};
+
+  Eso2Params<Scalar> eso(int c, Scalar h) const {
+    return Eso2Params<Scalar>{beta_1(c), beta_2(c), alpha_ob, delta_ob, h};
+  }
+
+  /// The ESO's s1 closed with law (9): s1 <- s1 - h beta_1 (s1 - lambda) + h k fal(lambda_ref - s1), since s2
+  /// cancels. Linearised, its multiplier is `1 - h beta_1 - h k delta^(alpha - 1)`; a magnitude >= 1 means the
+  /// pair loop oscillates with growing amplitude (DESIGN.md item 8: Table 2's beta_1 = 200 at h = 0.01 s).
+  Scalar internal_loop_multiplier(int c, Scalar h) const {
+    return Scalar(1) - h * beta_1(c) - h * k(c) * std::pow(delta(c), alpha(c) - Scalar(1));
+  }
+
+  /// The observers are refused if unstable on their own at the pair's sample period h; the closed internal loop
+  /// is reported, not refused (the paper preset must be able to run and show what it does).
+  Validation validate(Scalar h) const {
+    detail::Checker c;
+    c.positive("h", h);
+    if (!c.ok()) return c.result();
+    c.in_range("alpha_ob", alpha_ob, 0.0, 1.0, true, false).positive("delta_ob", delta_ob);
+    static const char* names[4] = {"x", "y", "z", "psi"};
+    for (int i = 0; i < 4; ++i) {
+      const std::string idx = std::string("[") + std::to_string(i) + "] (" + names[i] + ")";
+      c.require(std::isfinite(double(beta_1(i))) && beta_1(i) > 0, "beta_1",
+                idx + " = " + detail::num(double(beta_1(i))) + " is out of range: allowed (0, inf)");
+      c.require(std::isfinite(double(beta_2(i))) && beta_2(i) > 0, "beta_2",
+                idx + " = " + detail::num(double(beta_2(i))) + " is out of range: allowed (0, inf)");
+      c.require(std::isfinite(double(alpha(i))) && alpha(i) > 0 && alpha(i) <= 1, "alpha",
+                idx + " = " + detail::num(double(alpha(i))) + " is out of range: allowed (0, 1]");
+      c.require(std::isfinite(double(delta(i))) && delta(i) > 0, "delta",
+                idx + " = " + detail::num(double(delta(i))) + " is out of range: allowed (0, inf)");
+      c.require(std::isfinite(double(k(i))) && k(i) > 0, "k",
+                idx + " = " + detail::num(double(k(i))) + " is out of range: allowed (0, inf)");
+    }
+    c.positive("td_r", td_r).positive("td_h0", td_h0);
+    c.require(predictor == "paper" || predictor == "none" || predictor == "smith", "predictor",
+              "= '" + predictor + "' is not one of: paper, none, smith (true: paper, false: none)");
+    c.require(acceleration_feedforward == "derivative" || acceleration_feedforward == "rate" ||
+                  acceleration_feedforward == "none",
+              "acceleration_feedforward", "= '" + acceleration_feedforward + "' is not one of: derivative, rate, none");
+    c.require(td_h0 >= h, "td_h0",
+              "= " + detail::num(double(td_h0)) +
+                  " is out of range: allowed [h, inf) with the ground station's period h = " + detail::num(double(h)) +
+                  " s");
+    for (int i = 0; i < 4 && c.ok(); ++i) {
+      const std::string b2 = std::string("beta_2[") + std::to_string(i) + "]";
+      if (auto err = eso(i, h).validate({"beta_1", b2.c_str(), "alpha_ob", "delta_ob"})) {
+        c.require(false, "beta_1", std::string("[") + std::to_string(i) + "] (" + names[i] + ") " + err->message);
+      }
+    }
+    return c.result();
+  }
+};
+
+/// Section `formation`: the ground station's pair controllers (PairControllerParams, Table 2) and what the
+/// station itself does around them (not in the paper).
+template <typename Scalar>
+struct FormationParams : PairControllerParams<Scalar> {
   /// Not in the paper: the part of eq 7's f known from the leader's velocity and yaw rate is cancelled in the
   /// law and enters the ESO as a known input, so the ESO estimates only the rest (docs/algorithm.md section 5).
   /// "none": eq 8-9 as printed; "measured": the leader's measured velocity and yaw rate; "reference": those
@@ -71,59 +129,17 @@ struct FormationParams {
     return Rate{1, std::lround(1.0 / r)};
   }
 
-  Eso2Params<Scalar> eso(int c, Scalar h) const {
-    return Eso2Params<Scalar>{beta_1(c), beta_2(c), alpha_ob, delta_ob, h};
-  }
-
-  /// The ESO's s1 closed with law (9): s1 <- s1 - h beta_1 (s1 - lambda) + h k fal(lambda_ref - s1), since s2
-  /// cancels. Linearised, its multiplier is `1 - h beta_1 - h k delta^(alpha - 1)`; a magnitude >= 1 means the
-  /// pair loop oscillates with growing amplitude (DESIGN.md item 8: Table 2's beta_1 = 200 at h = 0.01 s).
-  Scalar internal_loop_multiplier(int c, Scalar h) const {
-    return Scalar(1) - h * beta_1(c) - h * k(c) * std::pow(delta(c), alpha(c) - Scalar(1));
-  }
-
-  /// The observers are refused if unstable on their own; the closed internal loop is reported, not refused
-  /// (the paper preset must be able to run and show what it does).
+  /// The pair controllers judged at the station's period (their observers' stability, td_h0), then the
+  /// station's own fields.
   Validation validate(Scalar h) const {
     detail::Checker c;
     validate_period(c, h);
     if (!c.ok()) return c.result();
-    const Scalar hs = station_period(h);  // the pair controllers' sample period
-    c.in_range("alpha_ob", alpha_ob, 0.0, 1.0, true, false).positive("delta_ob", delta_ob);
-    static const char* names[4] = {"x", "y", "z", "psi"};
-    for (int i = 0; i < 4; ++i) {
-      const std::string idx = std::string("[") + std::to_string(i) + "] (" + names[i] + ")";
-      c.require(std::isfinite(double(beta_1(i))) && beta_1(i) > 0, "beta_1",
-                idx + " = " + detail::num(double(beta_1(i))) + " is out of range: allowed (0, inf)");
-      c.require(std::isfinite(double(beta_2(i))) && beta_2(i) > 0, "beta_2",
-                idx + " = " + detail::num(double(beta_2(i))) + " is out of range: allowed (0, inf)");
-      c.require(std::isfinite(double(alpha(i))) && alpha(i) > 0 && alpha(i) <= 1, "alpha",
-                idx + " = " + detail::num(double(alpha(i))) + " is out of range: allowed (0, 1]");
-      c.require(std::isfinite(double(delta(i))) && delta(i) > 0, "delta",
-                idx + " = " + detail::num(double(delta(i))) + " is out of range: allowed (0, inf)");
-      c.require(std::isfinite(double(k(i))) && k(i) > 0, "k",
-                idx + " = " + detail::num(double(k(i))) + " is out of range: allowed (0, inf)");
-    }
-    c.positive("td_r", td_r).positive("td_h0", td_h0);
+    c.adopt(PairControllerParams<Scalar>::validate(station_period(h)));
     c.positive_or_off("reference_leash", reference_leash);
     c.positive_or_off("leader_yaw_rate_max_deg", leader_yaw_rate_max_deg);
-    c.require(predictor == "paper" || predictor == "none" || predictor == "smith", "predictor",
-              "= '" + predictor + "' is not one of: paper, none, smith (true: paper, false: none)");
-    c.require(acceleration_feedforward == "derivative" || acceleration_feedforward == "rate" ||
-                  acceleration_feedforward == "none",
-              "acceleration_feedforward", "= '" + acceleration_feedforward + "' is not one of: derivative, rate, none");
     c.require(leader_feedforward == "none" || leader_feedforward == "measured" || leader_feedforward == "reference",
               "leader_feedforward", "= '" + leader_feedforward + "' is not one of: none, measured, reference");
-    c.require(td_h0 >= hs, "td_h0",
-              "= " + detail::num(double(td_h0)) +
-                  " is out of range: allowed [h, inf) with the ground station's period h = " +
-                  detail::num(double(hs)) + " s");
-    for (int i = 0; i < 4 && c.ok(); ++i) {
-      const std::string b2 = std::string("beta_2[") + std::to_string(i) + "]";
-      if (auto err = eso(i, hs).validate({"beta_1", b2.c_str(), "alpha_ob", "delta_ob"})) {
-        c.require(false, "beta_1", std::string("[") + std::to_string(i) + "] (" + names[i] + ") " + err->message);
-      }
-    }
     return c.result();
   }
 
@@ -158,13 +174,17 @@ struct PairCommand {
 template <typename Scalar>
 class PairController {
  public:
-  /// Requires `p.validate(h)` to pass and 0 <= tau.
-  void configure(const FormationParams<Scalar>& p, Scalar h, Scalar tau) {
+  /// Keeps the previous configuration and returns the error if `p` is invalid at the sample period h or tau is
+  /// not a delay (finite, >= 0).
+  Validation configure(const PairControllerParams<Scalar>& p, Scalar h, Scalar tau) {
+    detail::Checker check;
+    check.adopt(p.validate(h)).non_negative("tau", tau);
+    if (!check.ok()) return check.result();
     p_ = p;
     tau_ = tau;
     smith_ = p.predictor == "smith";
     lead_ = p.predictor == "paper" ? tau : Scalar(0);
-    const long n = static_cast<long>(std::ceil(double(tau) / double(h) - 1e-9));  // the link's rounding
+    const long n = delay_steps(tau, h);  // the link's rounding
     in_flight_.assign(static_cast<std::size_t>(smith_ && n > 0 ? n : 0), Vector4<Scalar>::Zero());
     h_ = h;
     acceleration_ = p.acceleration_feedforward == "rate"   ? Feedforward::kRate
@@ -175,6 +195,7 @@ class PairController {
       td_[c] = TrackingDifferentiator<Scalar>(TdParams<Scalar>{p.td_r, p.td_h0, h});
       law_[c] = Fal<Scalar>(p.alpha(c), p.delta(c));
     }
+    return std::nullopt;
   }
 
   /// ESO at the measured lambda with no disturbance estimate; TD at `command` (the follower's current
@@ -259,7 +280,7 @@ class PairController {
 
   enum class Feedforward { kDerivative, kRate, kNone };
 
-  FormationParams<Scalar> p_{};
+  PairControllerParams<Scalar> p_{};
   Scalar tau_{0};
   Feedforward acceleration_{Feedforward::kDerivative};
   bool smith_{false};

@@ -5,7 +5,7 @@
 
 #include <Eigen/Core>
 
-#include "quadform/detail/math.hpp"
+#include "quadform/math.hpp"
 #include "quadform/plant/types.hpp"
 
 namespace quadform {

@@ -5,9 +5,9 @@
 #include <string>
 #include <vector>
 
-#include "quadform/detail/math.hpp"
 #include "quadform/detail/validate.hpp"
 #include "quadform/formation/relative_motion.hpp"
+#include "quadform/math.hpp"
 
 namespace quadform {
 

@@ -3,12 +3,13 @@
 
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <string>
 #include <vector>
 
 #include "quadform/comm/link.hpp"
-#include "quadform/detail/math.hpp"
 #include "quadform/detail/validate.hpp"
+#include "quadform/math.hpp"
 #include "quadform/plant/types.hpp"
 
 namespace quadform {
@@ -17,6 +18,10 @@ namespace quadform {
 /// beyond them the references (and their derivatives) only saturate the vehicle or overflow.
 inline constexpr double kMaxLeaderSpeed = 50.0;         // [m/s]
 inline constexpr double kMaxLeaderAcceleration = 50.0;  // [m/s^2]
+
+/// `LeaderTrajectory::trajectory` and `::yaw` as the step branches on them (parsed once: `path()`, `heading()`).
+enum class LeaderPath : std::uint8_t { kRamp, kCircle, kWaypoints };
+enum class LeaderHeading : std::uint8_t { kConstant, kAlongPath };
 
 template <typename Scalar>
 struct LeaderTrajectory {
@@ -32,6 +37,17 @@ struct LeaderTrajectory {
   /// direction of the horizontal velocity plus psi_deg, unwrapped (circle: yaw rate = angular_rate; waypoints:
   /// each leg's heading, turned the short way at each waypoint, held while not moving horizontally).
   std::string yaw{"constant"};
+
+  /// The kind of `trajectory` (a name validate() refuses reads as the ramp).
+  LeaderPath path() const noexcept {
+    return trajectory == "circle" ? LeaderPath::kCircle
+           : trajectory == "waypoints" ? LeaderPath::kWaypoints
+                                       : LeaderPath::kRamp;
+  }
+  /// The kind of `yaw` (a name validate() refuses reads as constant).
+  LeaderHeading heading() const noexcept {
+    return yaw == "along_path" ? LeaderHeading::kAlongPath : LeaderHeading::kConstant;
+  }
 
   Validation validate() const {
     detail::Checker c;
@@ -50,13 +66,13 @@ struct LeaderTrajectory {
                 "gives a leader acceleration of " + detail::num(acceleration) + " m/s^2: allowed up to " +
                     detail::num(kMaxLeaderAcceleration) + " m/s^2");
     };
-    if (trajectory == "ramp" && c.ok()) flyable("velocity", double(velocity.norm()), 0.0);
-    if (trajectory == "circle") {
+    if (path() == LeaderPath::kRamp && c.ok()) flyable("velocity", double(velocity.norm()), 0.0);
+    if (path() == LeaderPath::kCircle) {
       c.positive("radius", radius).finite("angular_rate", angular_rate);
       const double r = double(radius), w = std::abs(double(angular_rate));
       if (c.ok()) flyable("angular_rate", r * w, r * w * w);
     }
-    if (trajectory == "waypoints") {
+    if (path() == LeaderPath::kWaypoints) {
       c.require(!waypoints.empty(), "waypoints", "needs at least one [t, x, y, z] row");
       for (std::size_t i = 0; i < waypoints.size() && c.ok(); ++i) {
         bool finite = true;
@@ -79,13 +95,17 @@ struct LeaderTrajectory {
   }
 
   /// The reference at time t (acceleration and yaw rate where the trajectory has them, else zero).
-  ReferencePacket<Scalar> sample(Scalar t) const noexcept {
+  ReferencePacket<Scalar> sample(Scalar t) const noexcept { return sample(t, path(), heading()); }
+
+  /// The same with the kinds parsed beforehand (`path()`, `heading()`): what a real-time loop calls, with no
+  /// string compared in its step.
+  ReferencePacket<Scalar> sample(Scalar t, LeaderPath kind, LeaderHeading yaw_kind) const noexcept {
     ReferencePacket<Scalar> r;
     r.stamp = t;
     const Scalar psi0 = deg_to_rad(psi_deg);
-    const bool along = yaw == "along_path";
+    const bool along = yaw_kind == LeaderHeading::kAlongPath;
     r.yaw = psi0;
-    if (trajectory == "circle") {
+    if (kind == LeaderPath::kCircle) {
       const Scalar wt = angular_rate * t, c = std::cos(wt), s = std::sin(wt);
       r.position = center + radius * Vector3<Scalar>(c, s, Scalar(0));
       r.velocity = radius * angular_rate * Vector3<Scalar>(-s, c, Scalar(0));
@@ -95,7 +115,7 @@ struct LeaderTrajectory {
         r.yaw = psi0 + wt + (angular_rate < Scalar(0) ? -half_pi : half_pi);
         r.yaw_rate = angular_rate;
       }
-    } else if (trajectory == "waypoints") {
+    } else if (kind == LeaderPath::kWaypoints) {
       const auto at = [&](std::size_t i) {
         return Vector3<Scalar>(waypoints[i][1], waypoints[i][2], waypoints[i][3]);
       };

@@ -3,8 +3,8 @@
 
 #include <cmath>
 
-#include "quadform/detail/math.hpp"
 #include "quadform/detail/validate.hpp"
+#include "quadform/math.hpp"
 #include "quadform/plant/types.hpp"
 
 namespace quadform {

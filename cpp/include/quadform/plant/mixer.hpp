@@ -7,6 +7,7 @@
 #include <Eigen/Core>
 #include <Eigen/LU>
 
+#include "quadform/detail/validate.hpp"
 #include "quadform/plant/quadrotor_params.hpp"
 #include "quadform/plant/types.hpp"
 
@@ -25,8 +26,9 @@ class Mixer {
   Mixer() { configure(QuadrotorParams<Scalar>{}); }
   explicit Mixer(const QuadrotorParams<Scalar>& p) { configure(p); }
 
-  /// Requires valid parameters (QuadrotorParams::validate()).
-  void configure(const QuadrotorParams<Scalar>& p) {
+  /// Keeps the previous configuration and returns the error if `p` is invalid.
+  Validation configure(const QuadrotorParams<Scalar>& p) {
+    if (auto err = p.validate()) return err;
     const Scalar kt = p.thrust_coefficient;
     const Scalar lkt = p.arm_length * kt;
     const Scalar kd = p.drag_torque_coefficient;
@@ -38,6 +40,7 @@ class Mixer {
     m_inv_ = m_.inverse();
     w2_min_ = p.rotor_speed_min * p.rotor_speed_min;
     w2_max_ = p.rotor_speed_max * p.rotor_speed_max;
+    return std::nullopt;
   }
 
   /// Eq 6: wrench from rotor speeds.

@@ -9,7 +9,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>  // cross()
 
-#include "quadform/detail/math.hpp"
+#include "quadform/math.hpp"
 #include "quadform/plant/quadrotor_params.hpp"
 #include "quadform/plant/types.hpp"
 

@@ -2,9 +2,9 @@
 // 12 states the controller reads.
 #pragma once
 
-#include "quadform/detail/math.hpp"
 #include "quadform/detail/random.hpp"
 #include "quadform/detail/validate.hpp"
+#include "quadform/math.hpp"
 #include "quadform/plant/types.hpp"
 
 namespace quadform {
@@ -35,7 +35,10 @@ struct SensorParams {
 template <typename Scalar>
 class Sensors {
  public:
-  void configure(const SensorParams<Scalar>& p, detail::Stream stream) noexcept {
+  /// Keeps the previous configuration and returns the error if `p` is invalid; `stream` is the vehicle's sensor
+  /// stream.
+  Validation configure(const SensorParams<Scalar>& p, detail::Stream stream) {
+    if (auto err = p.validate()) return err;
     active_ = p.active();
     for (int a = 0; a < 3; ++a) {
       std_(kX + a) = p.position_std;
@@ -44,6 +47,7 @@ class Sensors {
       std_(kP + a) = deg_to_rad(p.rate_std_deg);
     }
     stream_ = stream;
+    return std::nullopt;
   }
   void reset() noexcept { stream_.reset(); }
 

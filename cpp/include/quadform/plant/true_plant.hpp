@@ -7,6 +7,7 @@
 
 #include "quadform/detail/attitude_trig.hpp"
 #include "quadform/detail/rk4.hpp"
+#include "quadform/detail/validate.hpp"
 #include "quadform/plant/drag.hpp"
 #include "quadform/plant/gust.hpp"
 #include "quadform/plant/quadrotor.hpp"
@@ -19,14 +20,23 @@ namespace quadform {
 template <typename Scalar>
 class TruePlant {
  public:
-  /// Requires valid parameters. `gust_phase` [rad] shifts this vehicle's square wave (0: the common gust).
-  void configure(const VehicleTruth<Scalar>& truth, const GustParams<Scalar>& gust, Scalar gust_phase) {
+  /// Keeps the previous configuration and returns the error if `truth` or `gust` is invalid. `gust_phase`
+  /// [rad] shifts this vehicle's square wave (0: the common gust).
+  Validation configure(const VehicleTruth<Scalar>& truth, const GustParams<Scalar>& gust, Scalar gust_phase) {
+    detail::Checker check;
+    check.nested("params", truth.params.validate()).nested("gust", gust.validate());
+    check.in_range("motor_time_constant", truth.motor_time_constant, 0.0, 1.0, false, false);
+    check.require(truth.drag.allFinite() && (truth.drag.array() >= Scalar(0)).all(), "drag",
+                  "must be 3 finite numbers >= 0");
+    check.finite("gust_phase", gust_phase);
+    if (!check.ok()) return check.result();
     truth_ = truth;
     quad_ = Quadrotor<Scalar>(truth.params);
     gust_ = gust;
     gust_phase_ = gust_phase;
     has_drag_ = (truth.drag.array() != Scalar(0)).any();
     has_lag_ = truth.motor_time_constant > Scalar(0);
+    return std::nullopt;
   }
 
   void reset(const State12<Scalar>& s) noexcept {

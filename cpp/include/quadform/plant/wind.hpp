@@ -46,8 +46,12 @@ struct WindParams {
 template <typename Scalar>
 class Wind {
  public:
-  /// Requires params.validate(); `stream` is the vehicle's wind stream; `h` the control period.
-  void configure(const WindParams<Scalar>& p, detail::Stream stream, Scalar h) noexcept {
+  /// Keeps the previous configuration and returns the error if `p` or h is invalid; `stream` is the vehicle's
+  /// wind stream; `h` the control period.
+  Validation configure(const WindParams<Scalar>& p, detail::Stream stream, Scalar h) {
+    detail::Checker check;
+    check.adopt(p.validate()).positive("h", h);
+    if (!check.ok()) return check.result();
     kind_ = p.kind();
     mean_ = p.mean;
     stream_ = stream;
@@ -71,6 +75,7 @@ class Wind {
     channel(w_, sigma_w * std::sqrt(l_w / (detail::kPi * v)), l_w / v, hd);
     noise_scale_ = std::sqrt(detail::kPi / hd);
     reset();
+    return std::nullopt;
   }
 
   /// The stationary initial state (5 normals: u; v; w).

@@ -19,7 +19,7 @@
 #include <utility>
 #include <vector>
 
-#include "quadform/detail/math.hpp"
+#include "quadform/math.hpp"
 #include "quadform/sim/formation_sim.hpp"
 #include "quadform/sim/tracking_metrics.hpp"
 

@@ -19,7 +19,6 @@
 #include "quadform/comm/receiver.hpp"
 #include "quadform/control/tracking_controller.hpp"
 #include "quadform/detail/fork_join.hpp"
-#include "quadform/detail/math.hpp"
 #include "quadform/detail/seed.hpp"
 #include "quadform/detail/stop.hpp"
 #include "quadform/detail/validate.hpp"
@@ -28,6 +27,7 @@
 #include "quadform/formation/relative_motion.hpp"
 #include "quadform/formation/schedule.hpp"
 #include "quadform/formation/trajectory.hpp"
+#include "quadform/math.hpp"
 #include "quadform/plant/gust.hpp"
 #include "quadform/plant/sensors.hpp"
 #include "quadform/plant/truth.hpp"
@@ -263,7 +263,7 @@ class FormationSimulation {
     const VehicleWorld<Scalar> world = sc.world();
     std::vector<Scalar> delays(nv_);
     for (std::size_t i = 0; i < nv_; ++i) {
-      vehicle_[i].configure(sc.plant, sc.control, h, world, sc.sim.seed, i);
+      vehicle_[i].configure(sc.plant, sc.control, h, world, sc.sim.seed, i, sc.link.failsafe_timeout);
       link_[i].configure(sc.vehicles[i].delay, h, sc.link, detail::derive_seed(seed, i + 1));
       delays[i] = sc.vehicles[i].delay;
       const VehicleConfig<Scalar>& v = sc.vehicles[i];
@@ -272,7 +272,7 @@ class FormationSimulation {
       initial_[i](kPsi) = deg_to_rad(v.psi_deg);
     }
     station_.configure(sc.formation, sc.leader, sc.schedule, sc.noise, delays, h, detail::derive_seed(seed, 0));
-    closest_.configure(nv_);
+    closest_.reserve(nv_);
   }
 
   using Record = FormationRecord<Scalar>;
@@ -395,7 +395,7 @@ class FormationSimulation {
 
   void reset() noexcept {
     for (std::size_t i = 0; i < nv_; ++i) {
-      vehicle_[i].reset(initial_[i], sc_.link.failsafe_timeout);
+      vehicle_[i].reset(initial_[i]);
       link_[i].reset();
     }
     station_.reset(initial_);

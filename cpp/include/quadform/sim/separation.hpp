@@ -20,7 +20,7 @@ class ClosestPair {
   static constexpr std::size_t kBruteForce = 32;
 
   /// Room for up to `n` points (allocates; `min_distance` then does not).
-  void configure(std::size_t n) {
+  void reserve(std::size_t n) {
     std::size_t cap = 16;
     while (cap < 2 * n) cap *= 2;
     table_.assign(cap, Cell{});

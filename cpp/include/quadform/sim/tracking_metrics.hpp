@@ -11,7 +11,7 @@
 #include <limits>
 #include <vector>
 
-#include "quadform/detail/math.hpp"
+#include "quadform/math.hpp"
 #include "quadform/sim/tracking_sim.hpp"
 
 namespace quadform {

@@ -8,9 +8,9 @@
 #include <Eigen/Core>
 
 #include "quadform/control/tracking_controller.hpp"
-#include "quadform/detail/math.hpp"
 #include "quadform/detail/stop.hpp"
 #include "quadform/detail/validate.hpp"
+#include "quadform/math.hpp"
 #include "quadform/plant/gust.hpp"
 #include "quadform/plant/sensors.hpp"
 #include "quadform/plant/truth.hpp"
@@ -18,6 +18,12 @@
 #include "quadform/sim/vehicle.hpp"
 
 namespace quadform {
+
+/// The divergence verdict's limits (docs/algorithm.md section 4): a tilt beyond 80 deg (its cosine), a tracking
+/// error beyond 1000 m.
+inline constexpr double kDivergedTiltDeg = 80.0;
+inline constexpr double kDivergedTiltCos = 0.17364817766693033;  // cos(80 deg)
+inline constexpr double kDivergedDistance = 1000.0;              // [m]
 
 template <typename Scalar>
 struct TrackingRecord;
@@ -80,8 +86,8 @@ struct InitialState {
     c.require(position.allFinite(), "position", "must be 3 finite numbers");
     c.require(velocity.allFinite(), "velocity", "must be 3 finite numbers");
     c.require(attitude_deg.allFinite(), "attitude_deg", "must be 3 finite numbers");
-    c.require(attitude_deg.head(2).cwiseAbs().maxCoeff() < Scalar(80), "attitude_deg",
-              "is out of range: roll and pitch allowed (-80, 80) deg");
+    c.require(attitude_deg.head(2).cwiseAbs().maxCoeff() < Scalar(kDivergedTiltDeg), "attitude_deg",
+              "is out of range: roll and pitch allowed (-80, 80) deg (a start at the divergence verdict's tilt)");
     c.require(rates.allFinite(), "rates", "must be 3 finite numbers");
     c.require(!(std::abs(attitude_deg(2)) > Scalar(360)), "attitude_deg", "is out of range: yaw allowed [-360, 360] deg");
     return c.result();
@@ -152,12 +158,13 @@ struct TrackingScenario {
 };
 
 /// Why a run was stopped early (docs/algorithm.md section 4): a state that is not finite, a tilt beyond
-/// 80 deg, or a tracking error `|position - reference|` beyond 1000 m (distance from the origin is no verdict).
+/// kDivergedTiltDeg, or a tracking error `|position - reference|` beyond kDivergedDistance (distance from the
+/// origin is no verdict).
 template <typename Scalar>
 inline bool is_diverged(const State12<Scalar>& s, const Vector3<Scalar>& reference) noexcept {
   if (!s.allFinite()) return true;
-  if (std::cos(s(kPhi)) * std::cos(s(kTheta)) < Scalar(0.17364817766693033)) return true;  // tilt > 80 deg
-  return !((s.template head<3>() - reference).norm() <= Scalar(1000));
+  if (std::cos(s(kPhi)) * std::cos(s(kTheta)) < Scalar(kDivergedTiltCos)) return true;
+  return !((s.template head<3>() - reference).norm() <= Scalar(kDivergedDistance));
 }
 
 /// The time series of one run: rows k = 0 .. rows-1 at t_k = k h.

@@ -8,9 +8,9 @@
 #include <string>
 
 #include "quadform/comm/receiver.hpp"
-#include "quadform/detail/validate.hpp"
 #include "quadform/control/tracking_controller.hpp"
 #include "quadform/detail/random.hpp"
+#include "quadform/detail/validate.hpp"
 #include "quadform/plant/gust.hpp"
 #include "quadform/plant/sensors.hpp"
 #include "quadform/plant/true_plant.hpp"
@@ -52,10 +52,18 @@ template <typename Scalar>
 class Vehicle {
  public:
   /// Set-up: vehicle `index` (0-based) of a run seeded by `seed`; the controller is configured for the nominal
-  /// `plant` (requires TrackingController::validate to pass), the true plant drawn from `world.truth`.
-  void configure(const QuadrotorParams<Scalar>& plant, const TrackingControllerParams<Scalar>& control, Scalar h,
-                 const VehicleWorld<Scalar>& world, long long seed, std::size_t index) {
+  /// `plant`, the true plant drawn from `world.truth`; after `failsafe_timeout` [s] of silence the receiver
+  /// holds. Keeps the previous configuration and returns the error if the controller's parameters,
+  /// `world` (at h) or `failsafe_timeout` are invalid.
+  Validation configure(const QuadrotorParams<Scalar>& plant, const TrackingControllerParams<Scalar>& control, Scalar h,
+                       const VehicleWorld<Scalar>& world, long long seed, std::size_t index,
+                       Scalar failsafe_timeout = Scalar(0.5)) {
     using detail::VehiclePurpose;
+    detail::Checker check;
+    check.adopt(TrackingController<Scalar>::validate(plant, control, h));
+    if (check.ok()) check.adopt(world.validate(h));
+    check.positive_or_off("failsafe_timeout", failsafe_timeout);
+    if (!check.ok()) return check.result();
     ctrl_.configure(plant, control, h);
     const Scalar phase = world.gust.independent
                              ? Scalar(6.283185307179586 *
@@ -64,15 +72,16 @@ class Vehicle {
     plant_.configure(draw_vehicle_truth(plant, world.truth, seed, index), world.gust, phase);
     wind_.configure(world.wind, detail::vehicle_stream(seed, index, VehiclePurpose::kWind), h);
     sensors_.configure(world.sensors, detail::vehicle_stream(seed, index, VehiclePurpose::kSensors));
+    receiver_.configure(failsafe_timeout);
+    return std::nullopt;
   }
 
   /// Put down at `s0` (true state); the controller starts from it; the receiver holds it until a packet comes.
-  void reset(const State12<Scalar>& s0, Scalar failsafe_timeout = Scalar(0.5)) noexcept {
+  void reset(const State12<Scalar>& s0) noexcept {
     plant_.reset(s0);
     ctrl_.reset(s0);
     wind_.reset();
     sensors_.reset();
-    receiver_.configure(failsafe_timeout);
     receiver_.reset(s0.template head<3>(), s0(kPsi));
     measured_ = s0;
   }

@@ -1,4 +1,4 @@
-// Small scalar helpers shared by every layer.
+// Small scalar helpers shared by every layer, public (users of the blocks need wrap_angle and deg_to_rad too).
 #pragma once
 
 #include <cmath>
