@@ -5,11 +5,10 @@ from __future__ import annotations
 
 import csv
 import json
-import tomllib
 
 import pytest
 from quadform import baselines, cli, robustness, run_batch, run_formation, run_tracking
-from quadform.scenarios import PRESETS_DIR
+from quadform.scenarios import PRESETS_DIR, load_document
 
 
 @pytest.mark.parametrize("kind", ["ladrc", "pid"])
@@ -55,7 +54,7 @@ def test_the_default_kind_is_the_papers_controller_bit_for_bit():
 
 
 def _preset_section(preset, kind):
-    return tomllib.loads((PRESETS_DIR / f"{preset}.toml").read_text())["control"][kind]
+    return load_document(PRESETS_DIR / f"{preset}.toml")["control"][kind]  # composed with its bases
 
 
 @pytest.mark.parametrize("kind", ["ladrc", "pid"])
@@ -161,7 +160,7 @@ def test_the_cli_writes_the_study(tmp_path, capsys):
 def test_the_compiled_defaults_are_the_tuned_presets_baselines():
     from quadform import _core
 
-    doc = tomllib.loads((PRESETS_DIR / "tracking_tuned.toml").read_text())
+    doc = load_document(PRESETS_DIR / "tracking_tuned.toml")
     for kind, struct in (("ladrc", _core.LadrcParams()), ("pid", _core.PidParams())):
         assert {k: getattr(struct, k) for k in doc["control"][kind]} == doc["control"][kind], kind
 

@@ -7,7 +7,6 @@ Simulation 1 with the paper preset (sections 3 and 4).
 
 import copy
 import math
-import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -33,14 +32,14 @@ from quadform.reference import (
     unmix_clamped,
     wrap_angle,
 )
+from quadform.scenarios import load_document
 
 PRESET = Path(__file__).resolve().parents[1] / "python" / "quadform" / "presets" / "tracking_paper.toml"
 
 
 @pytest.fixture(scope="module")
 def scenario():
-    with open(PRESET, "rb") as handle:
-        return tomllib.load(handle)
+    return load_document(PRESET)  # with its base files composed under it
 
 
 @pytest.fixture(scope="module")

@@ -14,7 +14,6 @@ predictor's store, prediction, ESO feed and ``g_then``), and the ground station'
 
 import copy
 import math
-import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -59,13 +58,13 @@ from quadform.reference import (
     waypoint_headings,
     wrap_angle,
 )
+from quadform.scenarios import load_document
 
 PRESETS = Path(__file__).resolve().parents[1] / "python" / "quadform" / "presets"
 
 
 def _load(name):
-    with open(PRESETS / name, "rb") as handle:
-        return tomllib.load(handle)
+    return load_document(PRESETS / name)  # with its base files composed under it
 
 
 @pytest.fixture(scope="module")

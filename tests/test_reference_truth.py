@@ -12,7 +12,6 @@ defaults of section 6 reproduces sections 2-5 bit for bit.
 
 import copy
 import math
-import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -61,14 +60,14 @@ from quadform.reference import (
     wind_params,
     world_params,
 )
+from quadform.scenarios import load_document
 
 PRESETS = Path(__file__).resolve().parents[1] / "python" / "quadform" / "presets"
 MASK = (1 << 64) - 1
 
 
 def _load(name):
-    with open(PRESETS / name, "rb") as handle:
-        return tomllib.load(handle)
+    return load_document(PRESETS / name)  # with its base files composed under it
 
 
 @pytest.fixture(scope="module")

@@ -12,7 +12,17 @@ from typing import Any, Iterable, Mapping
 import numpy as np
 
 from . import _core
-from .scenarios import ScenarioError, apply_overrides, as_overrides, build, fill, load_document, preset_path, to_plain
+from .scenarios import (
+    ScenarioError,
+    apply_overrides,
+    as_overrides,
+    build,
+    fill,
+    load_document,
+    preset_path,
+    source_files,
+    to_plain,
+)
 
 KINDS = {"tracking": _core.TrackingScenario, "formation": _core.FormationScenario}
 BATCH_CHUNK = 64  #: runs handed to the compiled pool at once (bounds the memory of a large batch)
@@ -109,11 +119,11 @@ class FormationResult(_RunResult):
 
 
 @functools.lru_cache(maxsize=32)
-def _base(kind: str, path: str, data: bytes) -> Any:
-    """The validated compiled scenario of a file whose content is `data`, parsed once per content (an edit that
-    keeps the modification time is still seen)."""
-    file = Path(path)
-    return build(KINDS[kind], load_document(file, data), file.name)
+def _base(kind: str, sources: tuple[tuple[str, bytes], ...]) -> Any:
+    """The validated compiled scenario of a file, parsed once per content of it and of its bases (`sources`,
+    from `scenarios.source_files`: an edit that keeps the modification time is still seen)."""
+    file = Path(sources[0][0])
+    return build(KINDS[kind], load_document(file, sources[0][1]), file.name)
 
 
 def scenario(kind: str, preset: str | Path, overrides: Mapping[str, Any] | None = None,
@@ -128,7 +138,7 @@ def scenario(kind: str, preset: str | Path, overrides: Mapping[str, Any] | None 
         data = path.read_bytes()
     except OSError as exc:
         raise ScenarioError(f"{path.name}: cannot be read: {exc.strerror or exc}") from None
-    obj = KINDS[kind](_base(kind, str(path), data))
+    obj = KINDS[kind](_base(kind, source_files(path, data)))
     if overrides:
         fill(obj, apply_overrides({}, overrides), f"{path.name} overrides")
     if tau_scale != 1.0:

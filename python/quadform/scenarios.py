@@ -2,7 +2,8 @@
 
 A scenario is a TOML file whose sections mirror the compiled parameter structs one to one
 (``plant.mass`` is ``TrackingScenario().plant.mass``). Unknown keys, wrong types and values out of range are
-errors that name the file, the dotted path and the problem.
+errors that name the file, the dotted path and the problem. A file may be written on others (its top-level
+``base``, see `compose`): the shipped presets are, each listing only what it changes.
 """
 
 from __future__ import annotations
@@ -36,7 +37,13 @@ def preset_path(kind: str, preset: str | Path) -> Path:
 
 
 def load_document(path: Path, data: bytes | None = None) -> dict:
-    """Parse a TOML scenario file (or its bytes `data`, already read); any error names the file."""
+    """Parse a TOML scenario file (or its bytes `data`, already read) with the files it names as its ``base``
+    composed under it (see `compose`); any error names the file."""
+    return compose(parse_document(path, data), path)
+
+
+def parse_document(path: Path, data: bytes | None = None) -> dict:
+    """Parse one TOML scenario file as it is written (its ``base`` not applied); any error names the file."""
     try:
         return tomllib.loads((path.read_bytes() if data is None else data).decode("utf-8"))
     except tomllib.TOMLDecodeError as exc:
@@ -47,6 +54,109 @@ def load_document(path: Path, data: bytes | None = None) -> dict:
         raise ScenarioError(f"{path.name}: nested too deep to be a scenario file") from None
     except OSError as exc:
         raise ScenarioError(f"{path.name}: cannot be read: {exc.strerror or exc}") from None
+
+
+#: How deep bases may nest (a preset on a preset on ...); deeper is refused as a likely cycle of copies.
+MAX_BASE_DEPTH = 8
+
+
+def compose(doc: dict, path: Path, _chain: tuple[Path, ...] = ()) -> dict:
+    """`doc` (the file `path` as parsed) on top of the files its top-level ``base`` names.
+
+    ``base = "tracking_paper.toml"`` starts from every section of that file; a list starts from each entry in
+    turn, an entry being a file name or ``{ file = "...", sections = ["plant", "control"] }`` (only those
+    sections). Names are relative to the file's folder; a base may have a base of its own. Tables merge key by
+    key, later over earlier and the file itself last; a value or an array (of tables too, ``[[vehicles]]``)
+    replaces the one below it whole.
+    """
+    if "base" not in doc:
+        return doc
+    own = {k: v for k, v in doc.items() if k != "base"}
+    here = path.resolve()
+    chain = _chain + (here,)
+    if len(chain) > MAX_BASE_DEPTH:
+        raise ScenarioError(f"{path.name}: base: nested more than {MAX_BASE_DEPTH} files deep")
+    out: dict = {}
+    for name, sections in _base_entries(doc["base"], path.name):
+        file = here.parent / name
+        if file.resolve() in chain:
+            raise ScenarioError(f"{path.name}: base: {name!r} is this file or one it is based on (a cycle)")
+        if not file.is_file():
+            raise ScenarioError(f"{path.name}: base: {name!r} is not a file next to it")
+        below = compose(parse_document(file), file, chain)
+        if sections is not None:
+            missing = [s for s in sections if s not in below]
+            if missing:
+                raise ScenarioError(f"{path.name}: base: {name!r} has no section {missing[0]!r}; it has: "
+                                    f"{', '.join(below)}")
+            below = {s: below[s] for s in sections}
+        out = _merged(out, below)
+    return _merged(out, own)
+
+
+def _base_entries(value: Any, source: str) -> list[tuple[str, list[str] | None]]:
+    """``base`` as (file name, sections or None for all) pairs; a malformed one is a ScenarioError."""
+    usage = ('base must be a file name, or a list of file names and { file = "...", sections = [...] } tables, '
+             f"got {_kind(value)} {value!r}")
+    entries = value if isinstance(value, list) else [value]
+    if not entries:
+        raise ScenarioError(f"{source}: {usage}")
+    out: list[tuple[str, list[str] | None]] = []
+    for entry in entries:
+        if isinstance(entry, str) and entry:
+            out.append((entry, None))
+            continue
+        if not isinstance(entry, Mapping) or set(entry) - {"file", "sections"} or not isinstance(entry.get("file"), str):
+            raise ScenarioError(f"{source}: {usage}")
+        sections = entry.get("sections")
+        if sections is not None and (not isinstance(sections, list) or not sections
+                                     or not all(isinstance(s, str) for s in sections)):
+            raise ScenarioError(f"{source}: base: sections of {entry['file']!r} must be a list of section names")
+        out.append((entry["file"], sections))
+    return out
+
+
+def _merged(below: Mapping[str, Any], above: Mapping[str, Any]) -> dict:
+    """`above` over `below`: tables key by key, anything else replaced."""
+    out = _deep_copy(below)
+    for key, value in above.items():
+        if isinstance(value, Mapping) and isinstance(out.get(key), Mapping):
+            out[key] = _merged(out[key], value)
+        else:
+            out[key] = _deep_copy(value)
+    return out
+
+
+def source_files(path: Path, data: bytes) -> tuple[tuple[str, bytes], ...]:
+    """The file `path` (its bytes `data`) and every base it names, transitively, with their bytes: what a cache
+    of the composed scenario must be keyed on. Unreadable or malformed bases are left for `load_document`."""
+    seen: list[tuple[str, bytes]] = []
+
+    def visit(file: Path, content: bytes | None, depth: int) -> None:
+        key = str(file.resolve())
+        if any(k == key for k, _ in seen) or depth > MAX_BASE_DEPTH:
+            return
+        if content is None:
+            try:
+                content = file.read_bytes()
+            except OSError:
+                return
+        seen.append((key, content))
+        for name in _named_bases(key, content):
+            visit(file.parent / name, None, depth + 1)
+
+    visit(path, data, 0)
+    return tuple(seen)
+
+
+@functools.lru_cache(maxsize=64)
+def _named_bases(path: str, data: bytes) -> tuple[str, ...]:
+    """The file names in ``base`` of the file `path` whose content is `data` (parsed once per content)."""
+    try:
+        entries = _base_entries(tomllib.loads(data.decode("utf-8"))["base"], Path(path).name)
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError, KeyError, ScenarioError, RecursionError):
+        return ()
+    return tuple(name for name, _ in entries)
 
 
 def apply_overrides(doc: dict, overrides: Mapping[str, Any] | None, source: str = "overrides") -> dict:

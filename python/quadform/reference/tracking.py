@@ -34,10 +34,11 @@ from __future__ import annotations
 
 import math
 import os
-import tomllib
+from pathlib import Path
 
 import numpy as np
 
+from ..scenarios import load_document
 from . import ladrc, pid
 from .adrc import eso2_step, eso3_step, eso_spectral_radius_2, eso_spectral_radius_3, wrap_angle
 from .control_steps import (
@@ -118,10 +119,10 @@ def _nest(flat: dict) -> dict:
 
 
 def load_scenario(scenario) -> dict:
-    """A scenario as nested dicts: from a TOML path, a nested dict, or a dict with dotted keys."""
+    """A scenario as nested dicts: from a TOML path (with its ``base`` files composed under it, the package's
+    file format: quadform.scenarios.load_document), a nested dict, or a dict with dotted keys."""
     if isinstance(scenario, (str, os.PathLike)):
-        with open(scenario, "rb") as handle:
-            return tomllib.load(handle)
+        return load_document(Path(scenario))
     return _nest(dict(scenario))
 
 
