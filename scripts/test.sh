@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Every test: the C++ GoogleTest suite (with the install-and-consume check) through ctest, the same suite
-# under ASan + UBSan, then ruff and pytest.
+# under ASan + UBSan, then ruff, mypy and pytest.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 phase() { echo "test.sh: $1 done at ${SECONDS} s" >&2; }
@@ -25,6 +25,10 @@ phase "C++ tests (ASan + UBSan)"
 # ruff on the package and the tests (the rules in pyproject.toml, [tool.ruff]).
 ruff check python/quadform tests
 phase "ruff"
+
+# mypy --strict on the package (the settings in pyproject.toml, [tool.mypy]).
+mypy
+phase "mypy"
 
 # pytest on both cores (pytest-xdist; a file's tests stay on one worker, so module fixtures are built once).
 python -m pytest -q -n 2 --dist loadfile --durations=15
