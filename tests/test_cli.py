@@ -49,6 +49,15 @@ def test_bad_input_is_one_line_and_exit_2(args, message):
     assert "Traceback" not in p.stderr and len(p.stderr.strip().splitlines()) == 1
 
 
+@pytest.mark.parametrize("command", ["tracking", "sweep", "study", "bench"])
+def test_help_without_docstrings(command):
+    """Under python -OO (docstrings stripped) every command still prints its help: sweep and bench build theirs
+    from the package's docstring, which is then None."""
+    p = subprocess.run([sys.executable, "-OO", "-m", "quadform.cli", command, "--help"], capture_output=True,
+                       text=True, timeout=120)
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.startswith("usage: ") and "Traceback" not in p.stderr
+
 def test_paper_main_job_writes_the_summary(tmp_path):
     assert cli.main(["paper", "--out", str(tmp_path)]) == 0
     summary = (tmp_path / "summary.md").read_text()

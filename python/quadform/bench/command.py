@@ -19,7 +19,8 @@ from .versus_rotorpy import bench_step
 
 
 def main(argv: list[str] | None = None) -> int:
-    summary = sys.modules[__package__].__doc__.split("\n\n")[0]  # the package's docstring
+    doc = sys.modules[__package__].__doc__  # the package's docstring (None under python -OO)
+    summary = None if doc is None else doc.split("\n\n")[0]
     parser = argparse.ArgumentParser(prog="python -m quadform.bench", description=plain(summary))
     parser.add_argument("--json", metavar="FILE", help="write every number as JSON to FILE")
     parser.add_argument("--cpp-json", metavar="FILE", default=None,

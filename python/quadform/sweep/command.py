@@ -37,7 +37,8 @@ def _add_run_options(p: argparse.ArgumentParser, default_table: str) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    summary = sys.modules[__package__].__doc__.split("\n\n")[0]  # the package's docstring
+    doc = sys.modules[__package__].__doc__  # the package's docstring (None under python -OO)
+    summary = None if doc is None else doc.split("\n\n")[0]
     p = argparse.ArgumentParser(prog="quadform sweep", description=plain(summary))
     sub = p.add_subparsers(dest="sweep", required=True)
     d = sub.add_parser("delay-margin", help="tuned Simulation 2 over tau_scale 0.5..4, each delay compensation")
