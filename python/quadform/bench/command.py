@@ -32,7 +32,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.threads_batch < 1:
         parser.error("--threads-batch must be at least 1")
 
-    cpp_json: dict = {}
+    cpp_json: dict[str, Any] = {}
     if args.cpp_json:
         try:
             cpp_json = json.loads(Path(args.cpp_json).read_text(encoding="utf-8"))

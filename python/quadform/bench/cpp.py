@@ -6,7 +6,7 @@ from __future__ import annotations
 from typing import Any
 
 # Google Benchmark names (cpp/bench) shown in the table, with the ADRC-step target where it applies.
-_CPP_ROWS = [
+_CPP_ROWS: list[tuple[str, str, str | None]] = [
     ("BM_Fal/alpha_x100:50/outer:1", "fal, alpha 0.5, abs(e) > delta", "adrc"),
     ("BM_Fal/alpha_x100:50/outer:0", "fal, alpha 0.5, abs(e) <= delta", "adrc"),
     ("BM_Fal/alpha_x100:65/outer:1", "fal, alpha 0.65, abs(e) > delta", "adrc"),
@@ -34,7 +34,7 @@ _CPP_ROWS = [
 ]
 
 
-def _google_benchmark(cpp: dict, name: str) -> float | None:
+def _google_benchmark(cpp: dict[str, Any], name: str) -> float | None:
     """Real time of one iteration of benchmark `name` in seconds, or None."""
     for b in cpp.get("benchmarks", []):
         if b.get("name") == name and b.get("run_type", "iteration") == "iteration" and "error_occurred" not in b:
@@ -43,7 +43,7 @@ def _google_benchmark(cpp: dict, name: str) -> float | None:
     return None
 
 
-def _cpp_rows(cpp_json: dict) -> dict:
+def _cpp_rows(cpp_json: dict[str, Any]) -> dict[str, Any]:
     out = {}
     for key, label, _ in _CPP_ROWS:
         t = _google_benchmark(cpp_json, key)

@@ -7,6 +7,7 @@ import json
 import statistics
 import sys
 import time
+from typing import Any
 
 from .timing import _median
 
@@ -14,7 +15,7 @@ from .timing import _median
 # (a) Simulation 2
 
 
-def bench_simulation2(quick: bool) -> dict:
+def bench_simulation2(quick: bool) -> dict[str, Any]:
     import quadform
     from quadform import _core, api, reference
 
@@ -46,7 +47,7 @@ def bench_simulation2(quick: bool) -> dict:
 # (c), (d) run_batch
 
 
-def _batch_overrides(n: int, kind: str = "tracking") -> list[dict]:
+def _batch_overrides(n: int, kind: str = "tracking") -> list[dict[str, Any]]:
     """N different runs: Simulation 1 over a mass of 0.95 .. 1.05 kg, Simulation 2 over vehicle 2's delay of
     0.10 .. 0.20 s."""
     if kind == "tracking":
@@ -67,7 +68,7 @@ def _run_batch(n: int, threads: int | None, kind: str = "tracking", keep_arrays:
     return elapsed
 
 
-def bench_batch(n: int, quick: bool, kind: str = "tracking", keep_arrays: bool = False) -> dict:
+def bench_batch(n: int, quick: bool, kind: str = "tracking", keep_arrays: bool = False) -> dict[str, Any]:
     import quadform
 
     if not hasattr(quadform, "run_batch"):
@@ -79,7 +80,7 @@ def bench_batch(n: int, quick: bool, kind: str = "tracking", keep_arrays: bool =
         t2 = statistics.median(_run_batch(n, 2, kind, keep_arrays) for _ in range(repeats))
     except Exception as exc:  # the row says what failed; the benchmark goes on
         return {"available": False, "runs": n, "note": f"run_batch failed: {type(exc).__name__}: {exc}"}
-    out = {
+    out: dict[str, Any] = {
         "available": True, "runs": n, "repeats": repeats, "keep_arrays": keep_arrays, "threads_1_s": t1,
         "threads_2_s": t2, "runs_per_s_1": n / t1, "runs_per_s_2": n / t2, "speedup_2_vs_1": t1 / t2,
     }
@@ -92,7 +93,7 @@ def bench_batch(n: int, quick: bool, kind: str = "tracking", keep_arrays: bool =
     return out
 
 
-def _batch_breakdown(n: int) -> dict:
+def _batch_breakdown(n: int) -> dict[str, Any]:
     """Where a 1-thread batch's time goes, from the pieces run_batch is made of: building the N scenarios in
     Python (serial), validating them, the N compiled runs without arrays (what the thread pool divides), the
     results (serial)."""
@@ -117,7 +118,7 @@ def _batch_breakdown(n: int) -> dict:
             "serial_compiled_runs_s": t_sim, "serial_metrics_results_s": t_results}
 
 
-def bench_batch_10000(quick: bool) -> dict:
+def bench_batch_10000(quick: bool) -> dict[str, Any]:
     import quadform
 
     n = 10_000
@@ -136,7 +137,7 @@ def bench_batch_10000(quick: bool) -> dict:
 # (e) 100 followers
 
 
-def big_formation_overrides(followers: int, duration: float) -> dict:
+def big_formation_overrides(followers: int, duration: float) -> dict[str, Any]:
     """Overrides on the tuned formation preset: the library's grid formation, 10 followers per row, 4 m apart
     (the same scenario as cpp/bench's BM_Formation100Followers)."""
     from ..api import grid_formation
@@ -144,7 +145,7 @@ def big_formation_overrides(followers: int, duration: float) -> dict:
     return {**grid_formation(followers, 4.0, 10), "sim.duration": float(duration)}
 
 
-def bench_formation_100(quick: bool) -> dict:
+def bench_formation_100(quick: bool) -> dict[str, Any]:
     import quadform
     from quadform import _core, api
 
@@ -191,7 +192,7 @@ print(json.dumps({"wall_s": best, "diverged": bool(r.diverged), "pairs": len(r.m
 """
 
 
-def _swarm_run(vehicles: int, duration: float, threads: int, repeats: int) -> dict:
+def _swarm_run(vehicles: int, duration: float, threads: int, repeats: int) -> dict[str, Any]:
     """One count in a fresh interpreter (so that its peak resident memory is its own): the tuned grid
     formation (quadform.grid_formation, square, 4 m), recording every 10th row, no arrays kept, best of
     `repeats` wall times of run_formation (scenario built, run, metrics)."""
@@ -201,14 +202,14 @@ def _swarm_run(vehicles: int, duration: float, threads: int, repeats: int) -> di
                            str(repeats)], capture_output=True, text=True, timeout=3600)
     if done.returncode != 0:
         return {"available": False, "note": (done.stderr.strip().splitlines() or ["failed"])[-1]}
-    out = json.loads(done.stdout.strip().splitlines()[-1])
+    out: dict[str, Any] = json.loads(done.stdout.strip().splitlines()[-1])
     steps = int(round(duration / 0.01)) + 1
     out.update(available=True, vehicles=vehicles, duration_s=duration, threads=threads, repeats=repeats,
                per_vehicle_step_s=out["wall_s"] / (steps * vehicles))
     return out
 
 
-def bench_swarm(quick: bool) -> dict:
+def bench_swarm(quick: bool) -> dict[str, Any]:
     """Swarm scale: 10 .. 10,000 vehicles on 1 and 2 threads (10 s of flight; best of 3, 1 at 10,000)."""
     counts = (10, 100) if quick else (10, 100, 1000, 10000)
     duration = 1.0 if quick else 10.0

@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 from functools import partial
+from typing import Any
 
 from .._format import cell, markdown_table, number
 from .cpp import _CPP_ROWS
@@ -36,7 +37,7 @@ def _met(ok: bool | None) -> str:
     return "**no**" if ok is False else cell(ok)
 
 
-def _targets(r: dict) -> list[dict]:
+def _targets(r: dict[str, Any]) -> list[dict[str, Any]]:
     """Each target of :data:`TARGETS` with the measured value (None when not measured) and whether it is met (None
     when not measured, and always in the quick mode, whose shortened runs are not what the targets are about)."""
     rows = []
@@ -95,7 +96,7 @@ def _targets(r: dict) -> list[dict]:
     return rows
 
 
-def markdown(r: dict) -> str:
+def markdown(r: dict[str, Any]) -> str:
     m = r["machine"]
     machine = (f"Machine: {m['cpu']}, {m['cores']} cores ({m['cores_usable']} usable), Python {m['python']}, "
                f"NumPy {m['numpy']}, quadform {m['quadform']}, RotorPy {m['rotorpy'] or 'not installed'}"
@@ -120,7 +121,7 @@ def markdown(r: dict) -> str:
         for counter, what in per.items():
             if counter in c:
                 value += f" ({_seconds(c[counter])} per {what})"
-        name = f"C++ {label}" if kind in ("adrc", "adrc_td3") else {
+        name = f"C++ {label}" if kind in ("adrc", "adrc_td3") else None if kind is None else {
             "closed_loop": "C++ closed loop per vehicle per control period",
             "closed_loop_truth": "C++ closed loop per vehicle per control period, truth world on"}.get(kind)
         row(f"C++ (Google Benchmark): {label}", value, name)

@@ -27,7 +27,7 @@ def _median(fn: Callable[[], Any], repeats: int, warmup: int = 1) -> float:
     return statistics.median(_times(fn, repeats, warmup))
 
 
-def _machine() -> dict:
+def _machine() -> dict[str, Any]:
     cpu = platform.processor() or platform.machine()
     try:
         with open("/proc/cpuinfo", encoding="utf-8") as f:

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import time
 import warnings
+from typing import Any
 
 import numpy as np
 
@@ -12,7 +13,7 @@ from .cpp import _google_benchmark
 from .timing import _median, _rotorpy_version
 
 
-def bench_rotorpy(periods: int) -> dict:
+def bench_rotorpy(periods: int) -> dict[str, Any]:
     """RotorPy's SE3Control + Multirotor (crazyflie parameters, its defaults: aerodynamics on, RK45 through
     scipy's solve_ivp), stepped as rotorpy.simulate does: per 10 ms period the wind (none) is set, one
     vehicle.step(state, control, t_step) and one controller.update(t, state, flat). From rest at the origin
@@ -56,7 +57,7 @@ def bench_rotorpy(periods: int) -> dict:
     }
 
 
-def bench_step(quick: bool, cpp: dict) -> dict:
+def bench_step(quick: bool, cpp: dict[str, Any]) -> dict[str, Any]:
     from quadform import _core, api
 
     scenario, _ = api.tracking_scenario("paper")

@@ -10,6 +10,7 @@ import os
 import signal
 import threading
 from pathlib import Path
+from types import TracebackType
 from typing import Any, Callable, Iterable, Iterator, Sequence
 
 from ..scenarios import ScenarioError
@@ -19,7 +20,7 @@ class SweepInterrupted(KeyboardInterrupt):
     """A Ctrl-C during runs written to a table: `done` of the `total` runs are in `path` (whole rows), and
     ``--resume`` (``resume=True``) runs the rest."""
 
-    def __init__(self, done: int, total: int, path: Path):
+    def __init__(self, done: int, total: int, path: Path) -> None:
         super().__init__(f"interrupted after {done} of {total} runs; table: {path} (resume with --resume)")
         self.done, self.total, self.path = done, total, path
 
@@ -57,10 +58,10 @@ class CsvTable:
 
     def __init__(self, path: str | Path, header: Sequence[str], key: Sequence[str], keys: Sequence[Sequence[str]],
                  resume: bool = False, parse: Callable[[int, dict[str, str]], Any] | None = None,
-                 lineterminator: str = "\n"):
+                 lineterminator: str = "\n") -> None:
         self.path, self.header, self.total = Path(path), list(header), len(keys)
         self.lineterminator = lineterminator
-        self.done: list = []
+        self.done: list[Any] = []  # as parse returns them
         appending = resume and self.path.exists() and self._read(list(key), keys, parse)
         try:
             self.path.parent.mkdir(parents=True, exist_ok=True)
@@ -129,7 +130,8 @@ class CsvTable:
     def __enter__(self) -> "CsvTable":
         return self
 
-    def __exit__(self, exc_type, exc, tb) -> None:
+    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
+                 tb: TracebackType | None) -> None:
         self.close()
         if isinstance(exc, KeyboardInterrupt) and not isinstance(exc, SweepInterrupted):
             raise SweepInterrupted(self.rows, self.total, self.path) from None

@@ -8,6 +8,7 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import Any
 
 from .._help import plain
 from ..scenarios import ScenarioError, parse_set
@@ -63,7 +64,8 @@ def check_writable(folder: Path, option: str = "--out") -> None:
         raise ScenarioError(f"{option} {str(folder)!r}: cannot be written: {exc.strerror or exc}") from None
 
 
-def _run_and_write(args, kind: str, axes: list[Axis]) -> tuple[list[dict], list[Path], Path, float]:
+def _run_and_write(args: argparse.Namespace, kind: str,
+                   axes: list[Axis]) -> tuple[list[dict[str, Any]], list[Path], Path, float]:
     base = parse_set(args.set)
     out = Path(args.out)
     check_writable(out)
@@ -83,7 +85,7 @@ def _check_metric(kind: str, metric: str | None) -> None:
         raise ScenarioError(f"--metric {metric!r}: not a column of this sweep; one of: {', '.join(allowed)}")
 
 
-def _cmd_grid(args) -> int:
+def _cmd_grid(args: argparse.Namespace) -> int:
     axes = [parse_axis(a) for a in args.axis]
     _check_metric(args.kind, args.metric)
     rows, files, png, elapsed = _run_and_write(args, args.kind, axes)
@@ -92,7 +94,7 @@ def _cmd_grid(args) -> int:
     return 0
 
 
-def _cmd_delay_margin(args) -> int:
+def _cmd_delay_margin(args: argparse.Namespace) -> int:
     axes = [Axis("tau_scale", DELAY_MARGIN_TAU_SCALES), Axis("formation.predictor", DELAY_MARGIN_PREDICTOR)]
     for axis in axes:
         if axis.name in parse_set(args.set):

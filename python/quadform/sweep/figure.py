@@ -21,7 +21,7 @@ def _number(v: Any) -> float:
     return float(v) if isinstance(v, (int, float)) else math.nan
 
 
-def plot(rows: list[dict], axes: list[Axis], metric: str, path: str | Path, title: str | None = None) -> Path:
+def plot(rows: list[dict[str, Any]], axes: list[Axis], metric: str, path: str | Path, title: str | None = None) -> Path:
     """PNG of `metric` against the first axis, one line per combination of the other axes; a diverged run
     is marked with a red cross, a missing value (e.g. a time never reached) leaves a gap."""
     from ..plotting import agg_figure

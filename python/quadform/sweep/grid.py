@@ -9,7 +9,7 @@ import math
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Iterable, Mapping, Sequence
+from typing import Any, Iterable, Mapping, Sequence, TypeAlias
 
 from ..scenarios import ScenarioError, toml_value
 from .cells import _text
@@ -22,7 +22,12 @@ class Axis:
     """One axis of a grid: a dotted override path (or ``tau_scale`` / ``seed``) and its values."""
 
     name: str
-    values: tuple
+    values: tuple[Any, ...]
+
+
+#: The axes :func:`build_grid` takes: each an :class:`Axis`, a text as ``--axis`` gives it (:func:`parse_axis`) or a
+#: ``(name, values)`` pair; or a mapping of name to values.
+AxesLike: TypeAlias = Iterable[Axis | str | tuple[str, Sequence[Any]]] | Mapping[str, Sequence[Any]]
 
 
 def parse_axis(text: str) -> Axis:
@@ -42,7 +47,7 @@ def parse_axis(text: str) -> Axis:
     return Axis(path, tuple(values))
 
 
-def _as_axes(axes: Iterable[Axis | str | tuple[str, Sequence]] | Mapping[str, Sequence]) -> list[Axis]:
+def _as_axes(axes: AxesLike) -> list[Axis]:
     if isinstance(axes, Mapping):
         axes = list(axes.items())
     out = []
@@ -153,7 +158,7 @@ class Grid:
     overrides: list[dict[str, Any]]
 
 
-def build_grid(kind: str, preset: str | Path, axes, base: Mapping[str, Any] | None = None) -> Grid:
+def build_grid(kind: str, preset: str | Path, axes: AxesLike, base: Mapping[str, Any] | None = None) -> Grid:
     """Expand and check a grid: every run's scenario is built (cheaply, without running it), so that a bad
     path, type or value is a ValueError naming the axis before anything runs."""
     from ..api import KINDS, scenario

@@ -20,7 +20,7 @@ def settles(row: Mapping[str, Any]) -> bool:
 
 
 def delay_margin(rows: Iterable[Mapping[str, Any]], axis: str = "tau_scale",
-                 by: str = "formation.predictor") -> dict:
+                 by: str = "formation.predictor") -> dict[str, Any]:
     """Per value of `by` (the delay compensation), from the sweep's rows:
 
     * ``delay_margin``: the largest `axis` value whose run passes :func:`settles` (None: none does);
@@ -49,7 +49,7 @@ def delay_margin(rows: Iterable[Mapping[str, Any]], axis: str = "tau_scale",
     return out
 
 
-def delay_margin_text(summary: dict, delays: Sequence[float]) -> str:
+def delay_margin_text(summary: dict[str, Any], delays: Sequence[float]) -> str:
     longest = max(delays) if delays else 0.0
     lines = [f"delay margin (tuned Simulation 2; link delays {', '.join(f'{d:g}' for d in delays)} s scaled by "
              f"tau_scale; criterion: no divergence and every switch within 0.1 m):"]

@@ -7,19 +7,20 @@ import csv
 import json
 import sys
 from pathlib import Path
+from typing import Any
 
 from .. import _format
 from .cells import _text
 
 
-def columns(rows: list[dict]) -> list[str]:
+def columns(rows: list[dict[str, Any]]) -> list[str]:
     cols: list[str] = []
     for r in rows:
         cols += [k for k in r if k not in cols]
     return cols
 
 
-def write_csv(rows: list[dict], path: Path) -> Path:
+def write_csv(rows: list[dict[str, Any]], path: Path) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     cols = columns(rows)
     with open(path, "w", newline="", encoding="utf-8") as f:
@@ -30,7 +31,7 @@ def write_csv(rows: list[dict], path: Path) -> Path:
     return path
 
 
-def write_parquet(rows: list[dict], path: Path) -> Path | None:
+def write_parquet(rows: list[dict[str, Any]], path: Path) -> Path | None:
     """Parquet through pyarrow when it is importable (lists written as JSON text); None otherwise."""
     try:
         import pyarrow as pa
@@ -56,7 +57,7 @@ def csv_path(path: str | Path) -> Path:
     return path.with_suffix(".csv") if path.suffix == ".parquet" else path
 
 
-def _parquet_if_named(rows: list[dict], path: Path) -> list[Path]:
+def _parquet_if_named(rows: list[dict[str, Any]], path: Path) -> list[Path]:
     """The Parquet table when `path` ends ``.parquet`` and pyarrow is importable: ``[path]``; else nothing."""
     if path.suffix != ".parquet":
         return []
@@ -66,13 +67,13 @@ def _parquet_if_named(rows: list[dict], path: Path) -> list[Path]:
     return [path]
 
 
-def write_table(rows: list[dict], path: str | Path) -> list[Path]:
+def write_table(rows: list[dict[str, Any]], path: str | Path) -> list[Path]:
     """The table as CSV (always: :func:`csv_path`) and as Parquet when `path` ends ``.parquet`` and pyarrow is
     importable. Returns the files written, CSV first."""
     return [write_csv(rows, csv_path(path)), *_parquet_if_named(rows, Path(path))]
 
 
-def markdown_table(rows: list[dict]) -> str:
+def markdown_table(rows: list[dict[str, Any]]) -> str:
     """The rows as a markdown table, a column per key (:func:`columns`), each cell as
     :func:`quadform._format.cell` writes it."""
     cols = columns(rows)

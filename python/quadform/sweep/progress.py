@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import sys
+from typing import TextIO
 
 from tqdm import tqdm
 
@@ -14,7 +15,7 @@ class Progress:
     :meth:`close` ends the line.
     """
 
-    def __init__(self, total: int, quiet: bool = False, stream=None, label: str = "sweep"):
+    def __init__(self, total: int, quiet: bool = False, stream: TextIO | None = None, label: str = "sweep") -> None:
         self.stream = stream if stream is not None else sys.stderr
         self.enabled = not quiet and total > 0 and getattr(self.stream, "isatty", lambda: False)()
         # mininterval=0: every call is drawn (a call is a whole chunk of runs, not a step)

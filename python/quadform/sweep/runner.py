@@ -5,12 +5,12 @@ in the order of the grid and, with a table, written as they finish and resumed (
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any, Callable, Mapping
+from typing import TYPE_CHECKING, Any, Callable, Mapping, TypeVar
 
 from ..scenarios import ScenarioError
 from .cells import _text, cell_value
 from .checkpoint import CsvTable
-from .grid import Grid, build_grid
+from .grid import AxesLike, Grid, build_grid
 from .progress import Progress
 
 FORMATION_METRICS = ("t_within_coarse", "t_within_fine", "rms_last5", "overshoot", "min_separation", "collisions",
@@ -18,8 +18,15 @@ FORMATION_METRICS = ("t_within_coarse", "t_within_fine", "rms_last5", "overshoot
 TRACKING_METRICS = ("x_p2p_ss", "y_p2p_ss", "z_p2p_ss", "x_settling_time_2pct", "max_tilt_deg", "ground_violation_at")
 DEFAULT_CHUNK = 64
 
+if TYPE_CHECKING:  # at run time imported where used: dask.distributed is optional, quadform.api loads the engine
+    from distributed import Client, Future
 
-def result_row(result) -> dict[str, Any]:
+    from ..api import FormationResult, TrackingResult
+
+T = TypeVar("T")
+
+
+def result_row(result: TrackingResult | FormationResult) -> dict[str, Any]:
     """The metrics row of one run (plain values: bool, float, None)."""
     from ..api import FormationResult
     from ..metrics import worst_case
@@ -40,8 +47,8 @@ def result_row(result) -> dict[str, Any]:
     return row
 
 
-def run_chunk(kind: str, preset: str, overrides: list[dict], threads: int | None = None,
-              progress: Callable[[int, int], None] | None = None) -> list[dict]:
+def run_chunk(kind: str, preset: str, overrides: list[dict[str, Any]], threads: int | None = None,
+              progress: Callable[[int, int], None] | None = None) -> list[dict[str, Any]]:
     """Run one chunk of a sweep as ONE :func:`quadform.run_batch` call and return its metrics rows (plain
     dicts, in the order of `overrides`). The function the dask workers run."""
     from ..api import run_batch
@@ -49,11 +56,12 @@ def run_chunk(kind: str, preset: str, overrides: list[dict], threads: int | None
     results = run_batch(kind, preset, overrides=overrides, threads=threads, keep_arrays=False, progress=progress)
     return [result_row(r) for r in results]
 
-def _chunks(items: list, size: int) -> list[list]:
+
+def _chunks(items: list[T], size: int) -> list[list[T]]:
     return [items[i:i + size] for i in range(0, len(items), size)]
 
 
-def _dask_client(address: Any):
+def _dask_client(address: Any) -> tuple[Client, bool]:
     try:
         import distributed
     except ImportError:
@@ -70,8 +78,8 @@ def _dask_client(address: Any):
 
 def run_grid(grid: Grid, threads: int | None = None, chunk: int = DEFAULT_CHUNK, dask: Any = None,
              progress: Callable[[int, int], None] | None = None,
-             on_rows: Callable[[list[dict]], None] | None = None,
-             table: str | Path | None = None, resume: bool = False) -> list[dict]:
+             on_rows: Callable[[list[dict[str, Any]]], None] | None = None,
+             table: str | Path | None = None, resume: bool = False) -> list[dict[str, Any]]:
     """Run every point of `grid` and return one row per run: the axis values, then the metrics.
 
     `chunk` runs go to one :func:`run_batch` call (locally) or one dask task (`dask`: a scheduler address or
@@ -93,7 +101,7 @@ def run_grid(grid: Grid, threads: int | None = None, chunk: int = DEFAULT_CHUNK,
     cols = table_columns(grid)
     names = [a.name for a in grid.axes]
 
-    def parse(i: int, cells: dict[str, str]) -> dict:
+    def parse(i: int, cells: dict[str, str]) -> dict[str, Any]:
         return {**grid.points[i], **{c: cell_value(c, cells[c]) for c in cols[len(names):]}}
 
     keys = [[_text(p[n]) for n in names] for p in grid.points]
@@ -101,7 +109,7 @@ def run_grid(grid: Grid, threads: int | None = None, chunk: int = DEFAULT_CHUNK,
         rows = list(out.done)
         k, total = len(rows), len(grid.points)
 
-        def write(new: list[dict]) -> None:
+        def write(new: list[dict[str, Any]]) -> None:
             out.append([_text(r[c]) for c in cols] for r in new)
             if on_rows is not None:
                 on_rows(new)
@@ -113,16 +121,16 @@ def run_grid(grid: Grid, threads: int | None = None, chunk: int = DEFAULT_CHUNK,
 
 def _run_chunks(grid: Grid, threads: int | None, chunk: int, dask: Any,
                 progress: Callable[[int, int], None] | None,
-                on_rows: Callable[[list[dict]], None] | None) -> list[dict]:
+                on_rows: Callable[[list[dict[str, Any]]], None] | None) -> list[dict[str, Any]]:
     """:func:`run_grid` without a table. A chunk that finishes before an earlier one (dask) is held until every
     chunk before it has finished, so that `on_rows` sees the rows in the order of the grid."""
     total = len(grid.overrides)
     parts = _chunks(grid.overrides, chunk)
-    rows: list[dict] = []
-    held: dict[int, list[dict]] = {}
+    rows: list[dict[str, Any]] = []
+    held: dict[int, list[dict[str, Any]]] = {}
     next_chunk = 0
 
-    def finished(i: int, metrics: list[dict]) -> None:
+    def finished(i: int, metrics: list[dict[str, Any]]) -> None:
         nonlocal next_chunk
         points = grid.points[i * chunk:i * chunk + len(parts[i])]
         if len(metrics) != len(points):
@@ -141,7 +149,7 @@ def _run_chunks(grid: Grid, threads: int | None, chunk: int, dask: Any,
             finished(i, run_chunk(grid.kind, grid.preset, part, threads, cb))
     elif parts:
         client, own = _dask_client(dask)
-        futures: list = []
+        futures: list[Future[list[dict[str, Any]]]] = []
         try:
             from distributed import as_completed
 
@@ -168,9 +176,9 @@ def _run_chunks(grid: Grid, threads: int | None, chunk: int, dask: Any,
     return rows
 
 
-def run_sweep(kind: str, preset: str | Path, axes, base: Mapping[str, Any] | None = None, threads: int | None = None,
-              chunk: int = DEFAULT_CHUNK, dask: Any = None, quiet: bool = True,
-              table: str | Path | None = None, resume: bool = False) -> list[dict]:
+def run_sweep(kind: str, preset: str | Path, axes: AxesLike, base: Mapping[str, Any] | None = None,
+              threads: int | None = None, chunk: int = DEFAULT_CHUNK, dask: Any = None, quiet: bool = True,
+              table: str | Path | None = None, resume: bool = False) -> list[dict[str, Any]]:
     """Build, check and run a grid (see :func:`build_grid`, :func:`run_grid`, which also says what `table` and
     `resume` do); the rows, one per run."""
     grid = build_grid(kind, preset, axes, base)
