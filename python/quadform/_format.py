@@ -6,13 +6,22 @@ from __future__ import annotations
 import json
 import math
 from numbers import Integral
-from typing import Any, Iterable, Sequence
+from typing import Any, Iterable, Sequence, TypedDict
 
 #: The SI prefixes below a unit that :func:`number` may scale to: (the least value written with it, its factor).
 _PREFIXES = {"m": (1e-3, 1e3), "u": (1e-6, 1e6), "n": (1e-9, 1e9)}
 
+
+class LengthFormat(TypedDict):
+    """Keyword arguments of :func:`number` for a length (:data:`LENGTH`)."""
+
+    unit: str
+    prefixes: str
+    decimals: tuple[int, int]
+
+
 #: A length as the studies write it: below 1 m in mm to 0.1 mm, else in m to 1 cm (``32.1 mm``, ``8.26 m``).
-LENGTH = {"unit": "m", "prefixes": "m", "decimals": (2, 1)}
+LENGTH: LengthFormat = {"unit": "m", "prefixes": "m", "decimals": (2, 1)}
 
 
 def number(value: float | None, digits: int = 4, unit: str = "", *, decimals: int | Sequence[int] | None = None,

@@ -8,8 +8,8 @@ _ROLE = re.compile(r":(?:[\w-]+:)?[\w-]+:`([^`]*)`")  # :func:`x`, :mod:`.x`, :p
 _LITERAL = re.compile(r"``(.*?)``", re.DOTALL)
 
 
-def _role_text(match: re.Match) -> str:
-    text = match.group(1)
+def _role_text(match: re.Match[str]) -> str:
+    text: str = match.group(1)
     title, _, target = text.partition(" <")
     if target.endswith(">"):  # :func:`title <target>`
         return title
