@@ -11,6 +11,7 @@ import importlib
 import json
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING, Any, Callable
 
 import numpy as np
 
@@ -21,6 +22,9 @@ from .metrics import worst_case
 from .scenarios import ScenarioError, parse_set
 from .sweep import SweepInterrupted
 
+if TYPE_CHECKING:  # at run time imported where used (matplotlib)
+    from .animation import Series
+
 ROBUSTNESS_RUNS = 20  #: draws per simulation of the main job's short robustness study
 PREDICTOR_TAU_SCALES = (1.0, 2.0, 3.0, 3.33)  #: the delays of the predictor study, as multiples of the paper's
 PREDICTORS = ("smith", "paper", "none")  #: formation.predictor in the predictor study
@@ -30,18 +34,19 @@ PAPER_FRAME_PERIOD = 0.2                #: [s] between its frames: 251 for the 5
 PAPER_SPEED = 2.0                       #: played twice as fast as real time (10 fps, a 25-s loop)
 
 
-def _save_series(result, path: Path) -> None:
+def _save_series(result: TrackingResult | FormationResult, path: Path) -> None:
     """The time series of a run (``quadform animate`` reads it back, :func:`quadform.animation.load_series`):
     the arrays of the result (t, state, measured, reference, control, rotor_speed; a formation adds lam,
     lam_ref, leader, failsafe, separation) and what an animation needs besides: kind, preset, note (ESO or
     predictor), diverged_at (NaN if the run did not diverge), scenario (every field as run, JSON text)."""
     arrays = {k: getattr(result, k) for k in ("t", "state", "measured", "reference", "control", "rotor_speed")}
     formation = isinstance(result, FormationResult)
-    if formation:
+    if isinstance(result, FormationResult):
         arrays.update(lam=result.lam, lam_ref=result.lam_ref, leader=result.leader, failsafe=result.failsafe,
                       separation=result.separation)
-    note = f"predictor {result.predictor}" if formation else (
-        "with ESO" if result.eso else "without ESO")
+        note = f"predictor {result.predictor}"
+    else:
+        note = "with ESO" if result.eso else "without ESO"
     diverged_at = np.nan if result.diverged_at is None else result.diverged_at
     arrays.update(kind=np.str_("formation" if formation else "tracking"), preset=np.str_(result.preset),
                   note=np.str_(note), diverged_at=np.float64(diverged_at),
@@ -49,7 +54,7 @@ def _save_series(result, path: Path) -> None:
     np.savez_compressed(path, **arrays)
 
 
-def _write_json(path: Path, metrics: dict) -> None:
+def _write_json(path: Path, metrics: dict[str, Any]) -> None:
     path.write_text(json.dumps(metrics, indent=2) + "\n")
 
 
@@ -76,7 +81,7 @@ def _write_formation(out: Path, stem: str, result: FormationResult) -> None:
     _write_json(out / f"formation_{stem}.json", result.metrics)
 
 
-def _animation_options(args: argparse.Namespace, out: str, option: str) -> tuple:
+def _animation_options(args: argparse.Namespace, out: str, option: str) -> tuple[Path, float, float, float]:
     """The checked output and timing of an animation (before anything runs): ``(path, fps, speed, period)``."""
     from .animation import check_options
 
@@ -84,7 +89,8 @@ def _animation_options(args: argparse.Namespace, out: str, option: str) -> tuple
                          names={"out": option, "fps": "--fps", "speed": "--speed", "frame_period": "--frame-period"})
 
 
-def _animate(source, path: Path, fps: float, speed: float, frame_period: float) -> None:
+def _animate(source: TrackingResult | FormationResult | Series, path: Path, fps: float, speed: float,
+             frame_period: float) -> None:
     from .animation import animate
 
     info = animate(source, path, fps=fps, speed=speed, frame_period=frame_period)
@@ -299,8 +305,9 @@ def main(argv: list[str] | None = None) -> int:
         args.rest = rest
     elif rest:
         parser.error(f"unrecognized arguments: {' '.join(rest)}")
+    command: Callable[[argparse.Namespace], int] = args.func
     try:
-        return args.func(args)
+        return command(args)
     except (ValueError, RunError, OSError) as exc:  # bad input, a run that failed in the engine, an output
         print(f"quadform: error: {exc}", file=sys.stderr)  # that cannot be written: one line, no traceback
         return 2
