@@ -30,7 +30,7 @@ import itertools
 import math
 from typing import Any
 
-from .api import run_batch
+from .api import TrackingResult, run_batch
 from .metrics import worst_case
 from .robustness import SENSOR_LEVELS
 
@@ -80,11 +80,12 @@ def points(kind: str) -> list[dict[str, float]]:
     return [dict(zip(axes, values)) for values in itertools.product(*axes.values())]
 
 
-def _p2p(run) -> float | None:
+def _p2p(run: TrackingResult) -> float | None:
     if run.diverged:
         return None
-    v = [run.metrics["axes"][a]["p2p_ss"] for a in ("x", "y")]
-    return None if None in v else max(v)
+    v: list[float | None] = [run.metrics["axes"][a]["p2p_ss"] for a in ("x", "y")]
+    measured = [x for x in v if x is not None]
+    return None if len(measured) < len(v) else max(measured)
 
 
 def _worlds(robust: bool) -> list[dict[str, Any]]:
@@ -112,19 +113,21 @@ def tune(kind: str, threads: int | None = None, robust: bool = False,
     overrides = [{**w, "control.kind": kind, **{f"control.{kind}.{k}": v for k, v in section(kind, p).items()}}
                  for p in grid for w in worlds]
     runs = run_batch("tracking", "tuned", overrides, threads=threads, keep_arrays=False)
-    rows = []
+    rows: list[dict[str, Any]] = []
     for i, p in enumerate(grid):
         mine = runs[n * i:n * (i + 1)]
         nominal = mine[0]
         settle = None if nominal.diverged else nominal.metrics["axes"]["x"]["settling_time_2pct"]
         p2p = [_p2p(r) for r in mine]
-        ok = None not in p2p and settle is not None and settle <= settle_max
+        measured = [x for x in p2p if x is not None]  # all of p2p when the point is admissible
+        ok = len(measured) == len(p2p) and settle is not None and settle <= settle_max
+        score: float | None
         if not ok:
             score = None
         elif robust:  # the 95th percentile over the draws (the nominal run only has to be admissible)
-            score = sorted(p2p[1:])[min(len(p2p) - 2, math.ceil(0.95 * (len(p2p) - 1)) - 1)]
+            score = sorted(measured[1:])[min(len(p2p) - 2, math.ceil(0.95 * (len(p2p) - 1)) - 1)]
         else:
-            score = max(p2p)
+            score = max(measured)
         rows.append({"point": p, "section": section(kind, p), "p2p_nominal": p2p[0], "p2p_worlds": p2p[1:],
                      "settling": settle, "admissible": ok, "score": score})
     # Step 3: the best-scoring admissible points, in order, until one also flies the ideal Simulation 2.

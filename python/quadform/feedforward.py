@@ -46,7 +46,7 @@ WAYPOINTS = {"leader.trajectory": "waypoints",
 #: well under it; the 80 deg between the leader's initial yaw and the path's heading take about 1.2 s)
 LEADER_YAW_RATE_MAX = 90.0
 #: (label, overrides) of the leaders table
-LEADERS: list[tuple[str, dict]] = [
+LEADERS: list[tuple[str, dict[str, Any]]] = [
     ("ramp (the paper's, 0.54 m/s)", {}),
     ("circle 2 m/s, yaw constant", CIRCLE),
     ("circle 2 m/s, yaw along the path", {**CIRCLE, "leader.yaw": "along_path"}),
@@ -60,17 +60,20 @@ LEADERS: list[tuple[str, dict]] = [
 def follower_tilt_rms(result: FormationResult, windows: list[tuple[float, float]]) -> float:
     """[deg] RMS of the followers' true tilt (the angle of the body z axis from the vertical,
     ``arccos(cos phi cos theta)``) over the samples with t in any window ``[t0, t1)``."""
-    s = result.state
+    s, t = result.state, result.t
+    if s is None or t is None:
+        raise ValueError("follower_tilt_rms: the run's arrays were not kept (keep_arrays=False)")
     tilt = np.degrees(np.arccos(np.clip(np.cos(s[:, 1:, 6]) * np.cos(s[:, 1:, 7]), -1.0, 1.0)))
-    inside = np.zeros(result.t.shape, dtype=bool)
+    inside = np.zeros(t.shape, dtype=bool)
     for t0, t1 in windows:
-        inside |= (result.t >= t0 - 1e-9) & (result.t < t1 - 1e-9)
+        inside |= (t >= t0 - 1e-9) & (t < t1 - 1e-9)
     return float(np.sqrt(np.mean(tilt[inside] ** 2)))
 
 
-def row(label: str, overrides: dict) -> dict[str, Any]:
+def row(label: str, overrides: dict[str, Any]) -> dict[str, Any]:
     """One run of the tuned Simulation 2 with `overrides` and what the tables show of it."""
     r = run_formation(PRESET, overrides=overrides)
+    assert r.t is not None  # run_formation keeps the arrays by default
     w = worst_case(r.metrics)
     intervals = r.metrics["pairs"][0]["intervals"]
     end = float(r.t[-1]) + 1e-6
@@ -80,7 +83,7 @@ def row(label: str, overrides: dict) -> dict[str, Any]:
             "tilt_rms": follower_tilt_rms(r, [(TILT_FROM, end)]), "tilt_rms_hold": follower_tilt_rms(r, holds)}
 
 
-def noise_rows() -> list[dict]:
+def noise_rows() -> list[dict[str, Any]]:
     """Eq 12's predictor with each acceleration feed-forward, and the tuned preset's own (Smith, whose u = x1
     and u' = x2 have no tau term: the three choices coincide)."""
     return [row(f"noise {std * 1000:g} mm, predictor {pred}, acceleration_feedforward = {ff}",
@@ -88,12 +91,12 @@ def noise_rows() -> list[dict]:
             for std in NOISE_STD for pred, ff in NOISE_CASES]
 
 
-def leader_rows() -> list[dict]:
+def leader_rows() -> list[dict[str, Any]]:
     return [row(f"{label}, leader_feedforward = {ff}", {**overrides, "formation.leader_feedforward": ff})
             for label, overrides in LEADERS for ff in LEADER_FEEDFORWARD]
 
 
-def markdown(rows: list[dict]) -> str:
+def markdown(rows: list[dict[str, Any]]) -> str:
     return markdown_table(["run (tuned)", "diverged", "worst t to 0.1 m [s]", "worst last-5-s RMS [m]",
                            "worst overshoot [m]", "follower tilt RMS, t >= 5 s [deg]",
                            "follower tilt RMS, last 5 s of each interval [deg]"],
@@ -101,15 +104,15 @@ def markdown(rows: list[dict]) -> str:
                             r["tilt_rms"], r["tilt_rms_hold"]] for r in rows])
 
 
-def study() -> dict[str, list[dict]]:
+def study() -> dict[str, list[dict[str, Any]]]:
     return {"noise": noise_rows(), "leaders": leader_rows()}
 
 
-def text(result: dict[str, list[dict]]) -> str:
+def text(result: dict[str, list[dict[str, Any]]]) -> str:
     return ("### Station noise against the acceleration feed-forward\n\n" + markdown(result["noise"]) +
             "\n### Fast and turning leaders against the leader feed-forward\n\n" + markdown(result["leaders"]))
 
 
-def write(result: dict[str, list[dict]], out: Path) -> None:
+def write(result: dict[str, list[dict[str, Any]]], out: Path) -> None:
     (out / "feedforward.md").write_text(text(result))
     (out / "feedforward.json").write_text(json.dumps(result, indent=1) + "\n")

@@ -29,6 +29,7 @@ same data.
 
 from __future__ import annotations
 
+import argparse
 import contextlib
 import csv
 import json
@@ -113,7 +114,7 @@ def draws(runs: int, seed: int = 0, severity: float = 1.0) -> list[dict[str, Any
     return out
 
 
-def _run_metrics(sim: str, row: dict) -> dict[str, Any]:
+def _run_metrics(sim: str, row: dict[str, Any]) -> dict[str, Any]:
     """The study's metrics of one run from its sweep row (None: not measured, e.g. diverged)."""
     if sim == "tracking":
         p2p = [row["x_p2p_ss"], row["y_p2p_ss"]]
@@ -131,9 +132,9 @@ def _percentile(values: list[float | None], q: float) -> float:
     return float(np.percentile(v, q, method="higher")) if v.size else math.nan
 
 
-def summarise(runs: list[dict]) -> dict:
+def summarise(runs: list[dict[str, Any]]) -> dict[str, Any]:
     """Per simulation and controller: median, 95th percentile and worst of each metric, counts, targets."""
-    out: dict = {}
+    out: dict[str, Any] = {}
     for sim in SIMS:
         mine = [r for r in runs if r["sim"] == sim]
         if not mine:
@@ -162,7 +163,7 @@ def summarise(runs: list[dict]) -> dict:
 
 def study(sim: str = "both", runs: int = 200, seed: int = 0, threads: int | None = None, dask: Any = None,
           progress: Callable[[int, int], None] | None = None, severity: float = 1.0,
-          table: str | Path | None = None, resume: bool = False) -> dict:
+          table: str | Path | None = None, resume: bool = False) -> dict[str, Any]:
     """Run the study; returns ``{"sims", "runs_per_sim", "seed", "severity", "draws", "runs", "summary"}``: the
     draws, one dict per run (simulation, controller, draw index and its metrics) and :func:`summarise` of them.
 
@@ -186,7 +187,7 @@ def study(sim: str = "both", runs: int = 200, seed: int = 0, threads: int | None
     with (contextlib.nullcontext() if table is None else
           CsvTable(table, header, key, keys, resume=resume, parse=lambda _i, cells: _read_run(cells),
                    lineterminator="\r\n")) as out:
-        rows: list[dict] = [] if out is None else list(out.done)
+        rows: list[dict[str, Any]] = [] if out is None else list(out.done)
         resumed = len(rows)
         for g, (s, name, preset, extra) in enumerate(groups):
             first = min(max(resumed - g * runs, 0), runs)  # the draws of this controller already in the table
@@ -194,10 +195,10 @@ def study(sim: str = "both", runs: int = 200, seed: int = 0, threads: int | None
                 continue
             overrides = [{**d, **extra, **({"disturbance.independent": True} if s == "formation" else {})}
                          for d in base[first:]]
-            grid = Grid(s, preset, [Axis("draw", list(range(runs)))], [{"draw": i} for i in range(first, runs)],
+            grid = Grid(s, preset, [Axis("draw", tuple(range(runs)))], [{"draw": i} for i in range(first, runs)],
                         overrides)
 
-            def add(new: list[dict], s: str = s, name: str = name) -> None:
+            def add(new: list[dict[str, Any]], s: str = s, name: str = name) -> None:
                 mine = [{"sim": s, "controller": name, "draw": r["draw"], **_run_metrics(s, r)} for r in new]
                 if out is not None:
                     out.append(_csv_row(r, base[r["draw"]], header) for r in mine)
@@ -214,14 +215,14 @@ SEVERITIES = (0.25, 0.5, 0.75, 1.0)
 
 
 def frontier(sim: str = "both", runs: int = 200, seed: int = 0, threads: int | None = None, dask: Any = None,
-             severities: tuple[float, ...] = SEVERITIES) -> list[dict]:
+             severities: tuple[float, ...] = SEVERITIES) -> list[dict[str, Any]]:
     """The study at each severity (:func:`draws`): where each controller meets the robust preset's targets.
     One row per severity: ``{"severity", "summary"}``."""
     return [{"severity": s, "summary": study(sim, runs, seed, threads, dask, severity=s)["summary"]}
             for s in severities]
 
 
-def frontier_markdown(rows: list[dict]) -> str:
+def frontier_markdown(rows: list[dict[str, Any]]) -> str:
     """A table per simulation: a row per controller, per severity the headline metric and whether it meets."""
     parts = []
     for sim in SIMS:
@@ -255,11 +256,14 @@ def frontier_markdown(rows: list[dict]) -> str:
 def _metric_text(value: float | None, unit: str) -> str:
     """A metric as the tables write it (:func:`quadform._format.number`): a length in mm or m, another unit to
     0.1, a count as it is; "not met" for a percentile that falls on a diverged run (inf)."""
-    style = LENGTH if unit == "m" else {"unit": unit, "decimals": 1} if unit else {"digits": 6}
-    return number(value, **style, inf="not met")
+    if unit == "m":
+        return number(value, **LENGTH, inf="not met")
+    if unit:
+        return number(value, unit=unit, decimals=1, inf="not met")
+    return number(value, digits=6, inf="not met")
 
 
-def markdown(data: dict) -> str:
+def markdown(data: dict[str, Any]) -> str:
     """One table per simulation: a row per controller, median / 95th percentile / worst of each metric."""
     parts = []
     for sim in data["sims"]:
@@ -290,7 +294,7 @@ def markdown(data: dict) -> str:
 RUNS_CSV = "robustness_runs.csv"
 
 
-def _csv_header(sims: Sequence[str], draws: list[dict]) -> list[str]:
+def _csv_header(sims: Sequence[str], draws: list[dict[str, Any]]) -> list[str]:
     """The columns of the CSV of every run: simulation, controller, draw, the metrics, the draw's values."""
     metric_keys = ["diverged", "ground_violation_at"] + sorted({k for sim in sims for k, _, _ in METRICS[sim]})
     return ["sim", "controller", "draw", *metric_keys, *(draws[0] if draws else [])]
@@ -305,19 +309,19 @@ def _csv_cell(value: Any) -> str:
     return repr(value) if isinstance(value, float) else str(value)
 
 
-def _csv_row(run: dict, draw: dict, columns: list[str]) -> list[str]:
+def _csv_row(run: dict[str, Any], draw: dict[str, Any], columns: list[str]) -> list[str]:
     """The cells of one run (empty for the metrics of the other simulation)."""
     return [_csv_cell(run[c] if c in run else draw.get(c)) for c in columns]
 
 
-def _read_run(cells: dict[str, str]) -> dict:
+def _read_run(cells: dict[str, str]) -> dict[str, Any]:
     """One run of the study read back from its row of the CSV (the keys and values the study gives it)."""
     keys = ["diverged", *(k for k, _, _ in METRICS[cells["sim"]]), "ground_violation_at"]
     return {"sim": cells["sim"], "controller": cells["controller"], "draw": int(cells["draw"]),
             **{k: cell_value(k, cells[k]) for k in keys}}
 
 
-def write_csv(data: dict, path: Path) -> Path:
+def write_csv(data: dict[str, Any], path: Path) -> Path:
     """Every run: its simulation, controller, draw, the metrics, and the draw's truth and weather."""
     header = _csv_header(data["sims"], data["draws"])
     with path.open("w", newline="", encoding="utf-8") as f:
@@ -337,7 +341,7 @@ def _json_safe(x: Any) -> Any:
     return x
 
 
-def summary_json(data: dict) -> str:
+def summary_json(data: dict[str, Any]) -> str:
     """The summary (a percentile that falls on a diverged or unmeasured run is null)."""
     payload = {"sims": data["sims"], "runs_per_sim": data["runs_per_sim"], "seed": data["seed"],
                "severity": data["severity"],
@@ -348,7 +352,7 @@ def summary_json(data: dict) -> str:
     return json.dumps(_json_safe(payload), indent=1, allow_nan=False) + "\n"
 
 
-def plot(data: dict, sim: str, path: Path) -> Path:
+def plot(data: dict[str, Any], sim: str, path: Path) -> Path:
     """The cumulative distribution of each metric per controller (a diverged run never reaches the curve's top)."""
     from .plotting import agg_figure
 
@@ -378,7 +382,7 @@ def plot(data: dict, sim: str, path: Path) -> Path:
     return path
 
 
-def write(data: dict, out: Path, runs_csv: bool = True) -> list[Path]:
+def write(data: dict[str, Any], out: Path, runs_csv: bool = True) -> list[Path]:
     """Every file of the study into `out` (which exists and is writable); with `runs_csv` False, not the CSV of
     every run (written as the runs finished: ``study(table=out / RUNS_CSV)``), though it is listed."""
     files = [write_csv(data, out / RUNS_CSV) if runs_csv else out / RUNS_CSV]
@@ -389,7 +393,7 @@ def write(data: dict, out: Path, runs_csv: bool = True) -> list[Path]:
     return files
 
 
-def run_cli(args) -> int:
+def run_cli(args: argparse.Namespace) -> int:
     """``quadform study robustness``: the arguments parsed by :func:`quadform.study.main`."""
     bar = Progress(len(CONTROLLERS) * args.runs * (2 if args.sim == "both" else 1), quiet=args.quiet,
                    label="robustness")

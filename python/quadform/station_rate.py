@@ -30,14 +30,15 @@ PERIODS = (0.005, 0.01, 0.02, 0.05)  #: [s] formation.period of the tuned rows (
 PAPER_PERIODS = (0.01, 0.005)  #: [s] formation.period of the paper rows
 
 
-def _control(preset: str) -> dict:
+def _control(preset: str) -> dict[str, Any]:
     """The ``[control]`` section (the vehicles' tracking controller) of a formation preset."""
-    return scenarios.load_document(scenarios.preset_path("formation", preset))["control"]
+    control: dict[str, Any] = scenarios.load_document(scenarios.preset_path("formation", preset))["control"]
+    return control
 
 
-def cases() -> list[tuple[str, str, dict]]:
+def cases() -> list[tuple[str, str, dict[str, Any]]]:
     """(label, preset, overrides) of every row: the paper preset, each of its two causes alone, the tuned one."""
-    rows = []
+    rows: list[tuple[str, str, dict[str, Any]]] = []
     for period in PAPER_PERIODS:
         ms = f"station {period * 1000:g} ms"
         rows += [(f"paper, {ms}", "paper", {"formation.period": period}),
@@ -50,7 +51,7 @@ def cases() -> list[tuple[str, str, dict]]:
     return rows
 
 
-def row(label: str, preset: str, overrides: dict) -> dict[str, Any]:
+def row(label: str, preset: str, overrides: dict[str, Any]) -> dict[str, Any]:
     """One Simulation 2 run and what the table shows of it."""
     r = run_formation(preset, overrides=overrides)
     w = worst_case(r.metrics)
@@ -62,21 +63,21 @@ def row(label: str, preset: str, overrides: dict) -> dict[str, Any]:
             "multiplier_x": r.metrics["formation_internal_multiplier"][0], "h_beta_1": period * fp.beta_1[0]}
 
 
-def study() -> list[dict]:
+def study() -> list[dict[str, Any]]:
     return [row(*case) for case in cases()]
 
 
-def markdown(rows: list[dict]) -> str:
+def markdown(rows: list[dict[str, Any]]) -> str:
     return markdown_table(["run (Simulation 2)", "diverged", "at [s]", "worst t to 0.1 m [s]", "worst last-5-s RMS [m]",
                    "worst overshoot [m]", "internal multiplier (x)", "h beta_1 (x)"],
                   [[r["label"], r["diverged"], r["diverged_at"], r["t_within_coarse"], r["rms_last5"], r["overshoot"],
                     r["multiplier_x"], r["h_beta_1"]] for r in rows])
 
 
-def text(rows: list[dict]) -> str:
+def text(rows: list[dict[str, Any]]) -> str:
     return markdown(rows)
 
 
-def write(rows: list[dict], out: Path) -> None:
+def write(rows: list[dict[str, Any]], out: Path) -> None:
     (out / "station_rate.md").write_text(text(rows))
     (out / "station_rate.json").write_text(json.dumps(rows, indent=1) + "\n")

@@ -35,7 +35,7 @@ from typing import Any
 from . import baselines, feedforward, robustness, station_rate
 from ._format import LENGTH, markdown_table, number
 from ._help import plain
-from .api import run_batch
+from .api import FormationResult, TrackingResult, run_batch
 from .metrics import worst_case
 
 #: Moderate turbulence of MIL-HDBK-1797 (W_20 = 30 kt: sigma_w = 1.54 m/s) on a 3 m/s mean wind, through drag.
@@ -45,7 +45,7 @@ SENSOR_NOISE = {"sensors.position_std": 0.01, "sensors.velocity_std": 0.02, "sen
 MODERATE_WIND = {"wind.model": "dryden", "wind.mean": [3.0, 0.0, 0.0], "wind.turbulence": 1.54, "truth.drag": DRAG}
 
 #: (label, overrides, draws random numbers)
-EFFECTS: list[tuple[str, dict, bool]] = [
+EFFECTS: list[tuple[str, dict[str, Any], bool]] = [
     ("ideal world (the paper's)", {}, False),
     ("mass x0.7", {"truth.mass_scale": 0.7}, False),
     ("mass x1.3", {"truth.mass_scale": 1.3}, False),
@@ -78,20 +78,28 @@ FLIES = 0.1  #: [m] the frontier's bound on Simulation 1's p2p and Simulation 2'
 PRESETS = ("paper", "tuned")
 
 
-def tracking_error(run) -> float | None:
+def tracking_error(run: TrackingResult) -> float | None:
     """The worse of x and y steady-state peak-to-peak [m]; None for a diverged run or no window."""
     if run.diverged:
         return None
-    values = [run.metrics["axes"][a]["p2p_ss"] for a in ("x", "y")]
-    return None if any(v is None for v in values) else max(values)
+    values: list[float | None] = [run.metrics["axes"][a]["p2p_ss"] for a in ("x", "y")]
+    measured = [v for v in values if v is not None]
+    return None if len(measured) < len(values) else max(measured)
 
 
-def formation_error(run) -> float | None:
+def formation_error(run: FormationResult) -> float | None:
     """The worst last-5-s RMS over every pair, interval and axis x, y, z [m]; None for a diverged run."""
-    return None if run.diverged else worst_case(run.metrics)["rms_last5"]
+    if run.diverged:
+        return None
+    rms: float | None = worst_case(run.metrics)["rms_last5"]
+    return rms
 
 
-def _value(runs: list) -> dict:
+#: One run of a cell: its error (:func:`tracking_error` or :func:`formation_error`) and when it diverged (or None).
+_Run = tuple[float | None, float | None]
+
+
+def _value(runs: list[_Run]) -> dict[str, Any]:
     """Over the seeds of one cell: the median and the worst error, how many diverged and the first time."""
     errors = sorted(r[0] for r in runs if r[0] is not None)
     diverged = [r[1] for r in runs if r[1] is not None]
@@ -102,19 +110,19 @@ def _value(runs: list) -> dict:
             "diverged_at": min(diverged) if diverged else None}
 
 
-def _batch(kind: str, preset: str, overrides: list[dict], threads: int | None) -> list:
-    measure = tracking_error if kind == "tracking" else formation_error
+def _batch(kind: str, preset: str, overrides: list[dict[str, Any]], threads: int | None) -> list[_Run]:
     runs = run_batch(kind, preset, overrides, threads=threads, keep_arrays=False)
-    return [(measure(r), r.diverged_at if r.diverged else None) for r in runs]
+    return [(tracking_error(r) if isinstance(r, TrackingResult) else formation_error(r),
+             r.diverged_at if r.diverged else None) for r in runs]
 
 
-def effects(seeds: int = 5, threads: int | None = None) -> list[dict]:
+def effects(seeds: int = 5, threads: int | None = None) -> list[dict[str, Any]]:
     """One dict per effect: ``{"effect", "overrides", ("tracking"|"formation", preset, eso): value}``."""
     cases = []  # (effect index, seed)
     for i, (_, _, random) in enumerate(EFFECTS):
         for seed in range(seeds if random else 1):
             cases.append((i, seed))
-    rows: list[dict] = [{"effect": label, "overrides": over, "cells": {}} for label, over, _ in EFFECTS]
+    rows: list[dict[str, Any]] = [{"effect": label, "overrides": over, "cells": {}} for label, over, _ in EFFECTS]
     for kind in ("tracking", "formation"):
         for preset in PRESETS:
             for eso in (True, False):
@@ -126,7 +134,7 @@ def effects(seeds: int = 5, threads: int | None = None) -> list[dict]:
     return rows
 
 
-def frontier(threads: int | None = None) -> list[dict]:
+def frontier(threads: int | None = None) -> list[dict[str, Any]]:
     """Per field, preset and simulation (ESOs on): whether each grid value flies (module docstring)."""
     out = []
     for field, label, grid in FRONTIER:
@@ -144,7 +152,7 @@ def _length(x: float) -> str:
     return number(x, **LENGTH).removesuffix(" mm")
 
 
-def _cell(value: dict) -> str:
+def _cell(value: dict[str, Any]) -> str:
     parts = []
     if value["median"] is not None:
         parts.append(_length(value["median"]))
@@ -156,7 +164,7 @@ def _cell(value: dict) -> str:
     return " ".join(parts) if parts else "-"
 
 
-def _flying_range(row: dict) -> str:
+def _flying_range(row: dict[str, Any]) -> str:
     """The contiguous range of grid values around 1 (the nominal) that fly, and its neighbours that do not."""
     grid, flies = row["grid"], row["flies"]
     nominal = min(range(len(grid)), key=lambda i: abs(grid[i] - (0.0 if row["field"] == "truth.motor_time_constant"
@@ -173,7 +181,7 @@ def _flying_range(row: dict) -> str:
     return f"{low} .. {high}"
 
 
-def effects_markdown(rows: list[dict], seeds: int) -> str:
+def effects_markdown(rows: list[dict[str, Any]], seeds: int) -> str:
     head = ["effect"] + [f"{p} S{s} {e}" for s in (1, 2) for p in PRESETS for e in ("ESO", "no ESO")]
     table = []
     for row in rows:
@@ -187,7 +195,7 @@ def effects_markdown(rows: list[dict], seeds: int) -> str:
     return markdown_table(head, table) + "\n" + note + "\n"
 
 
-def frontier_markdown(rows: list[dict]) -> str:
+def frontier_markdown(rows: list[dict[str, Any]]) -> str:
     columns = [(k, p) for k in ("tracking", "formation") for p in PRESETS]
     head = [f"{p} S{1 if k == 'tracking' else 2}" for k, p in columns]
     table = []
@@ -286,15 +294,16 @@ def main(argv: list[str] | None = None) -> int:
     if args.study == "baselines":
         kinds = ("ladrc", "pid") if args.kind == "both" else (args.kind,)
         results = [baselines.tune(k, args.threads, robust=args.robust) for k in kinds]
-        for r in results:
-            n_ok = sum(row["admissible"] for row in r["rows"])
-            best = r["best"]
-            print(f"{r['kind']}: {len(r['rows'])} grid points, {n_ok} admissible (x settles within "
-                  f"{r['settling_max']:.2f} s = {baselines.SETTLING_FACTOR:g} x the tuned ADRC's {r['adrc_settling']:.2f} s)")
+        for result in results:
+            n_ok = sum(row["admissible"] for row in result["rows"])
+            best = result["best"]
+            print(f"{result['kind']}: {len(result['rows'])} grid points, {n_ok} admissible (x settles within "
+                  f"{result['settling_max']:.2f} s = {baselines.SETTLING_FACTOR:g} x the tuned ADRC's "
+                  f"{result['adrc_settling']:.2f} s)")
             if best is not None:
                 print(f"  chosen {best['point']}: x/y p2p {best['p2p_nominal'] * 1000:.1f} mm nominal, score "
                       f"{best['score'] * 1000:.1f} mm; x settles in {best['settling']:.2f} s")
-            print(baselines.toml_section(r))
+            print(baselines.toml_section(result))
         if out is not None:
             (out / "baselines.json").write_text(json.dumps(results, indent=1, allow_nan=False) + "\n")
             print(f"written to {out}/baselines.json")
