@@ -106,7 +106,10 @@ def tune(kind: str, threads: int | None = None, robust: bool = False,
     if kind not in GRIDS:
         raise ValueError(f"kind {kind!r}: allowed {', '.join(GRIDS)}")
     adrc = run_batch("tracking", "tuned", [{}], threads=threads, keep_arrays=False)[0]
-    settle_max = SETTLING_FACTOR * adrc.metrics["axes"]["x"]["settling_time_2pct"]
+    adrc_settling = adrc.metrics["axes"]["x"]["settling_time_2pct"]
+    if adrc_settling is None:  # the tuned preset's x always settles; the procedure has no bound without it
+        raise RuntimeError("the tuned ADRC's x never settles into its 2 % band: no settling bound")
+    settle_max = SETTLING_FACTOR * adrc_settling
     grid = points(kind) if grid is None else grid
     worlds = _worlds(robust)
     n = len(worlds)
@@ -146,7 +149,7 @@ def tune(kind: str, threads: int | None = None, robust: bool = False,
         best = next((r for r in batch if r["formation_ok"]), None)
         if best is not None:
             break
-    return {"kind": kind, "robust": robust, "adrc_settling": adrc.metrics["axes"]["x"]["settling_time_2pct"],
+    return {"kind": kind, "robust": robust, "adrc_settling": adrc_settling,
             "settling_max": settle_max, "rows": rows, "best": best}
 
 

@@ -11,7 +11,7 @@ import importlib
 import json
 import sys
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Callable
+from typing import TYPE_CHECKING, Callable, Mapping
 
 import numpy as np
 
@@ -54,7 +54,7 @@ def _save_series(result: TrackingResult | FormationResult, path: Path) -> None:
     np.savez_compressed(path, **arrays)
 
 
-def _write_json(path: Path, metrics: dict[str, Any]) -> None:
+def _write_json(path: Path, metrics: Mapping[str, object]) -> None:
     path.write_text(json.dumps(metrics, indent=2) + "\n")
 
 

@@ -158,13 +158,14 @@ def bench_formation_100(quick: bool) -> dict[str, Any]:
     t_raw = _median(lambda: _core.simulate_formation(scenario), repeats, warmup=0)
     steps = int(round(duration / result.scenario["sim"]["control_period"]))
     vehicles = followers + 1
+    separation = result.metrics["min_separation"]
     return {
         "followers": followers,
         "duration_s": duration,
         "steps": steps,
         "repeats": repeats,
         "diverged": bool(result.diverged),
-        "min_separation_m": float(result.metrics["min_separation"]),
+        "min_separation_m": None if separation is None else float(separation),
         "run_formation_s": t_py,
         "raw_compiled_s": t_raw,
         "raw_per_vehicle_step_s": t_raw / (steps * vehicles),

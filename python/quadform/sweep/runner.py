@@ -34,7 +34,7 @@ def result_row(result: TrackingResult | FormationResult) -> dict[str, Any]:
     row: dict[str, Any] = {"diverged": bool(result.diverged),
                            "diverged_at": None if result.diverged_at is None else float(result.diverged_at)}
     if isinstance(result, FormationResult):
-        w = worst_case(result.metrics)
+        w: Mapping[str, object] = worst_case(result.metrics)  # read by the names of FORMATION_METRICS
         for key in FORMATION_METRICS[:4]:
             row[key] = w[key]
         row["min_separation"] = result.metrics["min_separation"]
