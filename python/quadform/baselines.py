@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from typing import Any
+from typing import Any, NotRequired, TypedDict
 
 from .api import TrackingResult, run_batch
 from .metrics import worst_case
@@ -49,6 +49,31 @@ GRIDS: dict[str, dict[str, list[float]]] = {
             "ki_vel_xy": [0.4, 1.5, 4.0], "kp_att": [6.5, 10.0, 15.0, 22.0, 33.0],
             "kp_rate_rp": [25.0, 40.0, 60.0, 90.0]},
 }
+
+
+class TuningRow(TypedDict):
+    """One grid point of the procedure (:func:`tune`); the formation keys only on the points step 3 flew."""
+
+    point: dict[str, float]
+    section: dict[str, float]
+    p2p_nominal: float | None
+    p2p_worlds: list[float | None]
+    settling: float | None
+    admissible: bool
+    score: float | None
+    formation_t_within_coarse: NotRequired[float | None]
+    formation_ok: NotRequired[bool]
+
+
+class Tuning(TypedDict):
+    """What :func:`tune` returns."""
+
+    kind: str
+    robust: bool
+    adrc_settling: float
+    settling_max: float
+    rows: list[TuningRow]
+    best: TuningRow | None
 
 
 def section(kind: str, point: dict[str, float]) -> dict[str, float]:
@@ -99,7 +124,7 @@ def _worlds(robust: bool) -> list[dict[str, Any]]:
 
 
 def tune(kind: str, threads: int | None = None, robust: bool = False,
-         grid: list[dict[str, float]] | None = None) -> dict[str, Any]:
+         grid: list[dict[str, float]] | None = None) -> Tuning:
     """Run the procedure (module docstring) for `kind` over `grid` (default: the kind's whole grid); returns the
     reference ADRC run's settling time, one row per grid point (point, section, the nominal p2p, the score, the
     settling time, admissible) and the chosen row. `robust`: the robust presets' procedure."""
@@ -116,7 +141,7 @@ def tune(kind: str, threads: int | None = None, robust: bool = False,
     overrides = [{**w, "control.kind": kind, **{f"control.{kind}.{k}": v for k, v in section(kind, p).items()}}
                  for p in grid for w in worlds]
     runs = run_batch("tracking", "tuned", overrides, threads=threads, keep_arrays=False)
-    rows: list[dict[str, Any]] = []
+    rows: list[TuningRow] = []
     for i, p in enumerate(grid):
         mine = runs[n * i:n * (i + 1)]
         nominal = mine[0]
@@ -133,8 +158,10 @@ def tune(kind: str, threads: int | None = None, robust: bool = False,
             score = max(measured)
         rows.append({"point": p, "section": section(kind, p), "p2p_nominal": p2p[0], "p2p_worlds": p2p[1:],
                      "settling": settle, "admissible": ok, "score": score})
-    # Step 3: the best-scoring admissible points, in order, until one also flies the ideal Simulation 2.
-    admissible = sorted((r for r in rows if r["admissible"]), key=lambda r: r["score"])  # stable: grid order
+    # Step 3: the best-scoring admissible points (the rows with a score), in order, until one also flies the ideal
+    # Simulation 2.
+    scored = [(value, r) for r in rows if (value := r["score"]) is not None]
+    admissible = [r for _, r in sorted(scored, key=lambda pair: pair[0])]  # stable: grid order
     best = None
     for start in range(0, len(admissible), FORMATION_BATCH):
         batch = admissible[start:start + FORMATION_BATCH]
@@ -165,7 +192,7 @@ def neighbourhood(kind: str, point: dict[str, float]) -> list[dict[str, float]]:
     return out
 
 
-def toml_section(result: dict[str, Any]) -> str:
+def toml_section(result: Tuning) -> str:
     """The chosen gains as the preset's TOML section."""
     best = result["best"]
     if best is None:

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Any
+from typing import Any, TypedDict
 
 import numpy as np
 
@@ -57,6 +57,27 @@ LEADERS: list[tuple[str, dict[str, Any]]] = [
 ]
 
 
+class Row(TypedDict):
+    """One run of a table (:func:`row`): the worst over both pairs, every interval and the axes x, y, z, and the
+    followers' tilt RMS [deg] over t >= 5 s and over the last 5 s of each interval."""
+
+    label: str
+    overrides: dict[str, Any]
+    diverged: bool
+    t_within_coarse: float | None
+    rms_last5: float | None
+    overshoot: float | None
+    tilt_rms: float
+    tilt_rms_hold: float
+
+
+class Study(TypedDict):
+    """Both tables (:func:`study`)."""
+
+    noise: list[Row]
+    leaders: list[Row]
+
+
 def follower_tilt_rms(result: FormationResult, windows: list[tuple[float, float]]) -> float:
     """[deg] RMS of the followers' true tilt (the angle of the body z axis from the vertical,
     ``arccos(cos phi cos theta)``) over the samples with t in any window ``[t0, t1)``."""
@@ -70,7 +91,7 @@ def follower_tilt_rms(result: FormationResult, windows: list[tuple[float, float]
     return float(np.sqrt(np.mean(tilt[inside] ** 2)))
 
 
-def row(label: str, overrides: dict[str, Any]) -> dict[str, Any]:
+def row(label: str, overrides: dict[str, Any]) -> Row:
     """One run of the tuned Simulation 2 with `overrides` and what the tables show of it."""
     r = run_formation(PRESET, overrides=overrides)
     assert r.t is not None  # run_formation keeps the arrays by default
@@ -83,7 +104,7 @@ def row(label: str, overrides: dict[str, Any]) -> dict[str, Any]:
             "tilt_rms": follower_tilt_rms(r, [(TILT_FROM, end)]), "tilt_rms_hold": follower_tilt_rms(r, holds)}
 
 
-def noise_rows() -> list[dict[str, Any]]:
+def noise_rows() -> list[Row]:
     """Eq 12's predictor with each acceleration feed-forward, and the tuned preset's own (Smith, whose u = x1
     and u' = x2 have no tau term: the three choices coincide)."""
     return [row(f"noise {std * 1000:g} mm, predictor {pred}, acceleration_feedforward = {ff}",
@@ -91,12 +112,12 @@ def noise_rows() -> list[dict[str, Any]]:
             for std in NOISE_STD for pred, ff in NOISE_CASES]
 
 
-def leader_rows() -> list[dict[str, Any]]:
+def leader_rows() -> list[Row]:
     return [row(f"{label}, leader_feedforward = {ff}", {**overrides, "formation.leader_feedforward": ff})
             for label, overrides in LEADERS for ff in LEADER_FEEDFORWARD]
 
 
-def markdown(rows: list[dict[str, Any]]) -> str:
+def markdown(rows: list[Row]) -> str:
     return markdown_table(["run (tuned)", "diverged", "worst t to 0.1 m [s]", "worst last-5-s RMS [m]",
                            "worst overshoot [m]", "follower tilt RMS, t >= 5 s [deg]",
                            "follower tilt RMS, last 5 s of each interval [deg]"],
@@ -104,15 +125,15 @@ def markdown(rows: list[dict[str, Any]]) -> str:
                             r["tilt_rms"], r["tilt_rms_hold"]] for r in rows])
 
 
-def study() -> dict[str, list[dict[str, Any]]]:
+def study() -> Study:
     return {"noise": noise_rows(), "leaders": leader_rows()}
 
 
-def text(result: dict[str, list[dict[str, Any]]]) -> str:
+def text(result: Study) -> str:
     return ("### Station noise against the acceleration feed-forward\n\n" + markdown(result["noise"]) +
             "\n### Fast and turning leaders against the leader feed-forward\n\n" + markdown(result["leaders"]))
 
 
-def write(result: dict[str, list[dict[str, Any]]], out: Path) -> None:
+def write(result: Study, out: Path) -> None:
     (out / "feedforward.md").write_text(text(result))
     (out / "feedforward.json").write_text(json.dumps(result, indent=1) + "\n")

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Any
+from typing import Any, TypedDict
 
 from . import scenarios
 from ._format import markdown_table
@@ -28,6 +28,23 @@ from .metrics import worst_case
 
 PERIODS = (0.005, 0.01, 0.02, 0.05)  #: [s] formation.period of the tuned rows (the vehicles at 0.01 s)
 PAPER_PERIODS = (0.01, 0.005)  #: [s] formation.period of the paper rows
+
+
+class Row(TypedDict):
+    """One run of the table (:func:`row`): the worst over both pairs, every interval and the axes x, y, z (None
+    for a diverged run), the x channel's multiplier and h beta_1 at the station's period [s]."""
+
+    label: str
+    preset: str
+    overrides: dict[str, Any]
+    period: float
+    diverged: bool
+    diverged_at: float | None
+    t_within_coarse: float | None
+    rms_last5: float | None
+    overshoot: float | None
+    multiplier_x: float
+    h_beta_1: float
 
 
 def _control(preset: str) -> dict[str, Any]:
@@ -51,7 +68,7 @@ def cases() -> list[tuple[str, str, dict[str, Any]]]:
     return rows
 
 
-def row(label: str, preset: str, overrides: dict[str, Any]) -> dict[str, Any]:
+def row(label: str, preset: str, overrides: dict[str, Any]) -> Row:
     """One Simulation 2 run and what the table shows of it."""
     r = run_formation(preset, overrides=overrides)
     w = worst_case(r.metrics)
@@ -63,21 +80,21 @@ def row(label: str, preset: str, overrides: dict[str, Any]) -> dict[str, Any]:
             "multiplier_x": r.metrics["formation_internal_multiplier"][0], "h_beta_1": period * fp.beta_1[0]}
 
 
-def study() -> list[dict[str, Any]]:
+def study() -> list[Row]:
     return [row(*case) for case in cases()]
 
 
-def markdown(rows: list[dict[str, Any]]) -> str:
+def markdown(rows: list[Row]) -> str:
     return markdown_table(["run (Simulation 2)", "diverged", "at [s]", "worst t to 0.1 m [s]", "worst last-5-s RMS [m]",
                    "worst overshoot [m]", "internal multiplier (x)", "h beta_1 (x)"],
                   [[r["label"], r["diverged"], r["diverged_at"], r["t_within_coarse"], r["rms_last5"], r["overshoot"],
                     r["multiplier_x"], r["h_beta_1"]] for r in rows])
 
 
-def text(rows: list[dict[str, Any]]) -> str:
+def text(rows: list[Row]) -> str:
     return markdown(rows)
 
 
-def write(rows: list[dict[str, Any]], out: Path) -> None:
+def write(rows: list[Row], out: Path) -> None:
     (out / "station_rate.md").write_text(text(rows))
     (out / "station_rate.json").write_text(json.dumps(rows, indent=1) + "\n")

@@ -30,7 +30,7 @@ import json
 import math
 import sys
 from pathlib import Path
-from typing import Any
+from typing import Any, TypedDict
 
 from . import baselines, feedforward, robustness, station_rate
 from ._format import LENGTH, markdown_table, number
@@ -99,7 +99,39 @@ def formation_error(run: FormationResult) -> float | None:
 _Run = tuple[float | None, float | None]
 
 
-def _value(runs: list[_Run]) -> dict[str, Any]:
+class Cell(TypedDict):
+    """One cell of the effects table, over the seeds it ran (:func:`_value`)."""
+
+    runs: int
+    median: float | None  #: [m] of the errors measured; None: none was
+    worst: float | None
+    diverged: int
+    not_measured: int  #: runs that did not diverge but have no error (no window)
+    diverged_at: float | None  #: [s] the earliest divergence
+
+
+class EffectRow(TypedDict):
+    """One row of the effects table (:func:`effects`): its cells by ``"<kind>/<preset>/<eso|no_eso>"``."""
+
+    effect: str
+    overrides: dict[str, Any]
+    cells: dict[str, Cell]
+
+
+class FrontierRow(TypedDict):
+    """One field, simulation and preset of the frontier (:func:`frontier`): each grid value's error and whether
+    it flies."""
+
+    field: str
+    label: str
+    kind: str
+    preset: str
+    grid: list[float]
+    error: list[float | None]
+    flies: list[bool]
+
+
+def _value(runs: list[_Run]) -> Cell:
     """Over the seeds of one cell: the median and the worst error, how many diverged and the first time."""
     errors = sorted(r[0] for r in runs if r[0] is not None)
     diverged = [r[1] for r in runs if r[1] is not None]
@@ -116,13 +148,13 @@ def _batch(kind: str, preset: str, overrides: list[dict[str, Any]], threads: int
              r.diverged_at if r.diverged else None) for r in runs]
 
 
-def effects(seeds: int = 5, threads: int | None = None) -> list[dict[str, Any]]:
+def effects(seeds: int = 5, threads: int | None = None) -> list[EffectRow]:
     """One dict per effect: ``{"effect", "overrides", ("tracking"|"formation", preset, eso): value}``."""
     cases = []  # (effect index, seed)
     for i, (_, _, random) in enumerate(EFFECTS):
         for seed in range(seeds if random else 1):
             cases.append((i, seed))
-    rows: list[dict[str, Any]] = [{"effect": label, "overrides": over, "cells": {}} for label, over, _ in EFFECTS]
+    rows: list[EffectRow] = [{"effect": label, "overrides": over, "cells": {}} for label, over, _ in EFFECTS]
     for kind in ("tracking", "formation"):
         for preset in PRESETS:
             for eso in (True, False):
@@ -134,9 +166,9 @@ def effects(seeds: int = 5, threads: int | None = None) -> list[dict[str, Any]]:
     return rows
 
 
-def frontier(threads: int | None = None) -> list[dict[str, Any]]:
+def frontier(threads: int | None = None) -> list[FrontierRow]:
     """Per field, preset and simulation (ESOs on): whether each grid value flies (module docstring)."""
-    out = []
+    out: list[FrontierRow] = []
     for field, label, grid in FRONTIER:
         values = [[v, v, v] if field == "truth.inertia_scale" else v for v in grid]
         for kind in ("tracking", "formation"):
@@ -152,19 +184,20 @@ def _length(x: float) -> str:
     return number(x, **LENGTH).removesuffix(" mm")
 
 
-def _cell(value: dict[str, Any]) -> str:
+def _cell(value: Cell) -> str:
     parts = []
-    if value["median"] is not None:
-        parts.append(_length(value["median"]))
-        if value["runs"] > 1 and value["worst"] > 1.05 * value["median"]:
-            parts.append(f"(worst {_length(value['worst'])})")
+    median, worst = value["median"], value["worst"]
+    if median is not None:  # then so is the worst
+        parts.append(_length(median))
+        if value["runs"] > 1 and worst is not None and worst > 1.05 * median:
+            parts.append(f"(worst {_length(worst)})")
     if value["diverged"]:
         some = "" if value["diverged"] == value["runs"] else f" in {value['diverged']}/{value['runs']}"
         parts.append(f"diverges{some} ({value['diverged_at']:.1f} s)")
     return " ".join(parts) if parts else "-"
 
 
-def _flying_range(row: dict[str, Any]) -> str:
+def _flying_range(row: FrontierRow) -> str:
     """The contiguous range of grid values around 1 (the nominal) that fly, and its neighbours that do not."""
     grid, flies = row["grid"], row["flies"]
     nominal = min(range(len(grid)), key=lambda i: abs(grid[i] - (0.0 if row["field"] == "truth.motor_time_constant"
@@ -181,7 +214,7 @@ def _flying_range(row: dict[str, Any]) -> str:
     return f"{low} .. {high}"
 
 
-def effects_markdown(rows: list[dict[str, Any]], seeds: int) -> str:
+def effects_markdown(rows: list[EffectRow], seeds: int) -> str:
     head = ["effect"] + [f"{p} S{s} {e}" for s in (1, 2) for p in PRESETS for e in ("ESO", "no ESO")]
     table = []
     for row in rows:
@@ -195,7 +228,7 @@ def effects_markdown(rows: list[dict[str, Any]], seeds: int) -> str:
     return markdown_table(head, table) + "\n" + note + "\n"
 
 
-def frontier_markdown(rows: list[dict[str, Any]]) -> str:
+def frontier_markdown(rows: list[FrontierRow]) -> str:
     columns = [(k, p) for k in ("tracking", "formation") for p in PRESETS]
     head = [f"{p} S{1 if k == 'tracking' else 2}" for k, p in columns]
     table = []
@@ -301,8 +334,10 @@ def main(argv: list[str] | None = None) -> int:
                   f"{result['settling_max']:.2f} s = {baselines.SETTLING_FACTOR:g} x the tuned ADRC's "
                   f"{result['adrc_settling']:.2f} s)")
             if best is not None:
-                print(f"  chosen {best['point']}: x/y p2p {best['p2p_nominal'] * 1000:.1f} mm nominal, score "
-                      f"{best['score'] * 1000:.1f} mm; x settles in {best['settling']:.2f} s")
+                p2p, score = best["p2p_nominal"], best["score"]
+                assert p2p is not None and score is not None  # the chosen point is admissible: both measured
+                print(f"  chosen {best['point']}: x/y p2p {p2p * 1000:.1f} mm nominal, score "
+                      f"{score * 1000:.1f} mm; x settles in {best['settling']:.2f} s")
             print(baselines.toml_section(result))
         if out is not None:
             (out / "baselines.json").write_text(json.dumps(results, indent=1, allow_nan=False) + "\n")
