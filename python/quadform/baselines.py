@@ -28,9 +28,9 @@ from __future__ import annotations
 
 import itertools
 import math
-from typing import Any
+from typing import Any, NotRequired, TypedDict
 
-from .api import run_batch
+from .api import TrackingResult, run_batch
 from .metrics import worst_case
 from .robustness import SENSOR_LEVELS
 
@@ -49,6 +49,31 @@ GRIDS: dict[str, dict[str, list[float]]] = {
             "ki_vel_xy": [0.4, 1.5, 4.0], "kp_att": [6.5, 10.0, 15.0, 22.0, 33.0],
             "kp_rate_rp": [25.0, 40.0, 60.0, 90.0]},
 }
+
+
+class TuningRow(TypedDict):
+    """One grid point of the procedure (:func:`tune`); the formation keys only on the points step 3 flew."""
+
+    point: dict[str, float]
+    section: dict[str, float]
+    p2p_nominal: float | None
+    p2p_worlds: list[float | None]
+    settling: float | None
+    admissible: bool
+    score: float | None
+    formation_t_within_coarse: NotRequired[float | None]
+    formation_ok: NotRequired[bool]
+
+
+class Tuning(TypedDict):
+    """What :func:`tune` returns."""
+
+    kind: str
+    robust: bool
+    adrc_settling: float
+    settling_max: float
+    rows: list[TuningRow]
+    best: TuningRow | None
 
 
 def section(kind: str, point: dict[str, float]) -> dict[str, float]:
@@ -80,11 +105,12 @@ def points(kind: str) -> list[dict[str, float]]:
     return [dict(zip(axes, values)) for values in itertools.product(*axes.values())]
 
 
-def _p2p(run) -> float | None:
+def _p2p(run: TrackingResult) -> float | None:
     if run.diverged:
         return None
-    v = [run.metrics["axes"][a]["p2p_ss"] for a in ("x", "y")]
-    return None if None in v else max(v)
+    v: list[float | None] = [run.metrics["axes"][a]["p2p_ss"] for a in ("x", "y")]
+    measured = [x for x in v if x is not None]
+    return None if len(measured) < len(v) else max(measured)
 
 
 def _worlds(robust: bool) -> list[dict[str, Any]]:
@@ -98,37 +124,44 @@ def _worlds(robust: bool) -> list[dict[str, Any]]:
 
 
 def tune(kind: str, threads: int | None = None, robust: bool = False,
-         grid: list[dict[str, float]] | None = None) -> dict[str, Any]:
+         grid: list[dict[str, float]] | None = None) -> Tuning:
     """Run the procedure (module docstring) for `kind` over `grid` (default: the kind's whole grid); returns the
     reference ADRC run's settling time, one row per grid point (point, section, the nominal p2p, the score, the
     settling time, admissible) and the chosen row. `robust`: the robust presets' procedure."""
     if kind not in GRIDS:
         raise ValueError(f"kind {kind!r}: allowed {', '.join(GRIDS)}")
     adrc = run_batch("tracking", "tuned", [{}], threads=threads, keep_arrays=False)[0]
-    settle_max = SETTLING_FACTOR * adrc.metrics["axes"]["x"]["settling_time_2pct"]
+    adrc_settling = adrc.metrics["axes"]["x"]["settling_time_2pct"]
+    if adrc_settling is None:  # the tuned preset's x always settles; the procedure has no bound without it
+        raise RuntimeError("the tuned ADRC's x never settles into its 2 % band: no settling bound")
+    settle_max = SETTLING_FACTOR * adrc_settling
     grid = points(kind) if grid is None else grid
     worlds = _worlds(robust)
     n = len(worlds)
     overrides = [{**w, "control.kind": kind, **{f"control.{kind}.{k}": v for k, v in section(kind, p).items()}}
                  for p in grid for w in worlds]
     runs = run_batch("tracking", "tuned", overrides, threads=threads, keep_arrays=False)
-    rows = []
+    rows: list[TuningRow] = []
     for i, p in enumerate(grid):
         mine = runs[n * i:n * (i + 1)]
         nominal = mine[0]
         settle = None if nominal.diverged else nominal.metrics["axes"]["x"]["settling_time_2pct"]
         p2p = [_p2p(r) for r in mine]
-        ok = None not in p2p and settle is not None and settle <= settle_max
+        measured = [x for x in p2p if x is not None]  # all of p2p when the point is admissible
+        ok = len(measured) == len(p2p) and settle is not None and settle <= settle_max
+        score: float | None
         if not ok:
             score = None
         elif robust:  # the 95th percentile over the draws (the nominal run only has to be admissible)
-            score = sorted(p2p[1:])[min(len(p2p) - 2, math.ceil(0.95 * (len(p2p) - 1)) - 1)]
+            score = sorted(measured[1:])[min(len(p2p) - 2, math.ceil(0.95 * (len(p2p) - 1)) - 1)]
         else:
-            score = max(p2p)
+            score = max(measured)
         rows.append({"point": p, "section": section(kind, p), "p2p_nominal": p2p[0], "p2p_worlds": p2p[1:],
                      "settling": settle, "admissible": ok, "score": score})
-    # Step 3: the best-scoring admissible points, in order, until one also flies the ideal Simulation 2.
-    admissible = sorted((r for r in rows if r["admissible"]), key=lambda r: r["score"])  # stable: grid order
+    # Step 3: the best-scoring admissible points (the rows with a score), in order, until one also flies the ideal
+    # Simulation 2.
+    scored = [(value, r) for r in rows if (value := r["score"]) is not None]
+    admissible = [r for _, r in sorted(scored, key=lambda pair: pair[0])]  # stable: grid order
     best = None
     for start in range(0, len(admissible), FORMATION_BATCH):
         batch = admissible[start:start + FORMATION_BATCH]
@@ -143,7 +176,7 @@ def tune(kind: str, threads: int | None = None, robust: bool = False,
         best = next((r for r in batch if r["formation_ok"]), None)
         if best is not None:
             break
-    return {"kind": kind, "robust": robust, "adrc_settling": adrc.metrics["axes"]["x"]["settling_time_2pct"],
+    return {"kind": kind, "robust": robust, "adrc_settling": adrc_settling,
             "settling_max": settle_max, "rows": rows, "best": best}
 
 
@@ -159,7 +192,7 @@ def neighbourhood(kind: str, point: dict[str, float]) -> list[dict[str, float]]:
     return out
 
 
-def toml_section(result: dict[str, Any]) -> str:
+def toml_section(result: Tuning) -> str:
     """The chosen gains as the preset's TOML section."""
     best = result["best"]
     if best is None:
