@@ -14,7 +14,12 @@ Everything here is a plain function on floats or NumPy arrays (element-wise, ``s
 
 from __future__ import annotations
 
+from typing import overload
+
 import numpy as np
+from numpy.typing import ArrayLike
+
+from ._typing import FloatArray
 
 __all__ = [
     "fal",
@@ -32,14 +37,18 @@ __all__ = [
 ]
 
 
-def _out(value, *inputs):
+def _out(value: FloatArray, *inputs: ArrayLike) -> float | FloatArray:
     """Return a Python float when every input was a scalar, else the array."""
     if all(np.ndim(x) == 0 for x in inputs):
         return float(value)
     return value
 
 
-def fal(e, alpha, delta):
+@overload
+def fal(e: float, alpha: float, delta: float) -> float: ...
+@overload
+def fal(e: ArrayLike, alpha: ArrayLike, delta: ArrayLike) -> float | FloatArray: ...
+def fal(e: ArrayLike, alpha: ArrayLike, delta: ArrayLike) -> float | FloatArray:
     """Han's fal function (eq 8, erratum 5).
 
     ``fal(e) = |e|^alpha sign(e)`` for ``|e| > delta`` and ``e / delta^(1 - alpha)`` otherwise.
@@ -55,7 +64,11 @@ def fal(e, alpha, delta):
     return _out(np.where(abs_e > delta_arr, outer, inner), e, alpha, delta)
 
 
-def fhan(x1, x2, r, h0):
+@overload
+def fhan(x1: float, x2: float, r: float, h0: float) -> float: ...
+@overload
+def fhan(x1: ArrayLike, x2: ArrayLike, r: ArrayLike, h0: ArrayLike) -> float | FloatArray: ...
+def fhan(x1: ArrayLike, x2: ArrayLike, r: ArrayLike, h0: ArrayLike) -> float | FloatArray:
     """Han's time-optimal synthesis function ``fhan`` (the paper's ``fst``, eq 11 / ref [11]).
 
     The form of docs/algorithm.md section 1::
@@ -79,13 +92,17 @@ def fhan(x1, x2, r, h0):
     return _out(value, x1, x2, r, h0)
 
 
-def fsg(x, d):
+def fsg(x: ArrayLike, d: ArrayLike) -> FloatArray:
     """``fsg(x, d) = (sign(x + d) - sign(x - d)) / 2``: 1 inside (-d, d), 0 outside, 1/2 on the edge."""
     x_arr = np.asarray(x, dtype=float)
     return 0.5 * (np.sign(x_arr + d) - np.sign(x_arr - d))
 
 
-def fhan_fsg(x1, x2, r, h0):
+@overload
+def fhan_fsg(x1: float, x2: float, r: float, h0: float) -> float: ...
+@overload
+def fhan_fsg(x1: ArrayLike, x2: ArrayLike, r: ArrayLike, h0: ArrayLike) -> float | FloatArray: ...
+def fhan_fsg(x1: ArrayLike, x2: ArrayLike, r: ArrayLike, h0: ArrayLike) -> float | FloatArray:
     """The other published form of ``fhan``, written with :func:`fsg` (docs/algorithm.md section 1).
 
     Han's book form, with ``d = r h0^2`` (all intermediate values are ``h0`` times those of
@@ -113,14 +130,19 @@ def fhan_fsg(x1, x2, r, h0):
     return _out(value, x1, x2, r, h0)
 
 
-def wrap_angle(angle):
+@overload
+def wrap_angle(angle: float) -> float: ...
+@overload
+def wrap_angle(angle: ArrayLike) -> float | FloatArray: ...
+def wrap_angle(angle: ArrayLike) -> float | FloatArray:
     """Wrap an angle (rad) to (-pi, pi]."""
     a = np.asarray(angle, dtype=float)
     wrapped = np.pi - np.mod(np.pi - a, 2.0 * np.pi)
     return _out(wrapped, angle)
 
 
-def td_step(x1, x2, v, r, h0, h, wrap=False):
+def td_step(x1: ArrayLike, x2: ArrayLike, v: ArrayLike, r: ArrayLike, h0: ArrayLike, h: float,
+            wrap: ArrayLike = False) -> tuple[FloatArray, FloatArray, FloatArray]:
     """One step of the tracking differentiator (eq 11, with ``fst = fhan``).
 
     ::
@@ -141,7 +163,9 @@ def td_step(x1, x2, v, r, h0, h, wrap=False):
     return x1 + h * x2, x2 + h * a, a
 
 
-def eso2_step(z1, z2, y, b, beta1, beta2, alpha, delta, h):
+def eso2_step(z1: FloatArray, z2: FloatArray, y: float | FloatArray, b: float | FloatArray,
+              beta1: float | FloatArray, beta2: float | FloatArray, alpha: ArrayLike, delta: ArrayLike,
+              h: float) -> tuple[FloatArray, FloatArray]:
     """One step of the second-order nonlinear ESO (eq 8 and eq 23 with erratum 2).
 
     Plant ``y' = b + d`` with ``b`` the known (modelled) input term and ``d`` unknown::
@@ -159,7 +183,9 @@ def eso2_step(z1, z2, y, b, beta1, beta2, alpha, delta, h):
     return z1_new, z2_new
 
 
-def eso3_step(z1, z2, z3, y, b, beta1, beta2, beta3, alpha1, alpha2, delta, h):
+def eso3_step(z1: FloatArray, z2: FloatArray, z3: FloatArray, y: float | FloatArray, b: float | FloatArray,
+              beta1: float | FloatArray, beta2: float | FloatArray, beta3: float | FloatArray, alpha1: ArrayLike,
+              alpha2: ArrayLike, delta: ArrayLike, h: float) -> tuple[FloatArray, FloatArray, FloatArray]:
     """One step of the third-order nonlinear ESO (eq 27, erratum 3 for ``b``).
 
     Plant ``y'' = b + d`` with ``b`` the known (modelled) input term and ``d`` unknown::
@@ -179,7 +205,7 @@ def eso3_step(z1, z2, z3, y, b, beta1, beta2, beta3, alpha1, alpha2, delta, h):
     return z1_new, z2_new, z3_new
 
 
-def eso_error_matrix_2(beta1, beta2, alpha, delta, h):
+def eso_error_matrix_2(beta1: float, beta2: float, alpha: float, delta: float, h: float) -> FloatArray:
     """Linearised error matrix of the 2nd-order ESO (docs/algorithm.md section 1).
 
     About ``e = 0`` the fal is ``e / delta^(1 - alpha)``, so with ``l1 = beta1``,
@@ -190,7 +216,8 @@ def eso_error_matrix_2(beta1, beta2, alpha, delta, h):
     return np.array([[1.0 - h * l1, h], [-h * l2, 1.0]])
 
 
-def eso_error_matrix_3(beta1, beta2, beta3, alpha1, alpha2, delta, h):
+def eso_error_matrix_3(beta1: float, beta2: float, beta3: float, alpha1: float, alpha2: float, delta: float,
+                       h: float) -> FloatArray:
     """Linearised error matrix of the 3rd-order ESO (docs/algorithm.md section 1).
 
     ``l1 = beta1``, ``l2 = beta2 / delta^(1 - alpha1)``, ``l3 = beta3 / delta^(1 - alpha2)``::
@@ -203,12 +230,13 @@ def eso_error_matrix_3(beta1, beta2, beta3, alpha1, alpha2, delta, h):
     return np.array([[1.0 - h * l1, h, 0.0], [-h * l2, 1.0, h], [-h * l3, 0.0, 1.0]])
 
 
-def eso_spectral_radius_2(beta1, beta2, alpha, delta, h):
+def eso_spectral_radius_2(beta1: float, beta2: float, alpha: float, delta: float, h: float) -> float:
     """Spectral radius of :func:`eso_error_matrix_2`; the observer is stable iff it is < 1."""
     return float(np.max(np.abs(np.linalg.eigvals(eso_error_matrix_2(beta1, beta2, alpha, delta, h)))))
 
 
-def eso_spectral_radius_3(beta1, beta2, beta3, alpha1, alpha2, delta, h):
+def eso_spectral_radius_3(beta1: float, beta2: float, beta3: float, alpha1: float, alpha2: float, delta: float,
+                          h: float) -> float:
     """Spectral radius of :func:`eso_error_matrix_3`; the observer is stable iff it is < 1."""
     matrix = eso_error_matrix_3(beta1, beta2, beta3, alpha1, alpha2, delta, h)
     return float(np.max(np.abs(np.linalg.eigvals(matrix))))

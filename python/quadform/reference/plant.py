@@ -10,6 +10,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike
+
+from ._typing import FloatArray, Params, Vector
 
 __all__ = [
     "plant_params",
@@ -32,11 +35,11 @@ PLANT_DEFAULTS = {
 }
 
 
-def plant_params(plant: dict, disturbance: dict | None = None) -> dict:
+def plant_params(plant: Params, disturbance: Params | None = None) -> Params:
     """Plain parameter dict from the ``[plant]`` and ``[disturbance]`` sections of a scenario."""
     plant = {**PLANT_DEFAULTS, **plant}
     disturbance = dict(disturbance or {})
-    params = {
+    params: Params = {
         "m": float(plant["mass"]),
         "l": float(plant["arm_length"]),
         "kT": float(plant["thrust_coefficient"]),
@@ -61,7 +64,7 @@ def plant_params(plant: dict, disturbance: dict | None = None) -> dict:
     return params
 
 
-def mixing_matrix(params: dict) -> np.ndarray:
+def mixing_matrix(params: Params) -> FloatArray:
     """The matrix of eq 6 with erratum 1 (thrust row ``kT``, not ``l kT``)::
 
         F         = kT (w1^2 + w2^2 + w3^2 + w4^2)
@@ -80,23 +83,28 @@ def mixing_matrix(params: dict) -> np.ndarray:
     )
 
 
-def mix(rotor_speed, params: dict) -> np.ndarray:
+def mix(rotor_speed: ArrayLike, params: Params) -> FloatArray:
     """Wrench ``(F, tau_phi, tau_theta, tau_psi)`` from the four rotor speeds (rad/s), eq 6."""
-    w = np.asarray(rotor_speed, dtype=float)
-    return params["mixing"] @ (w * w)
+    w: FloatArray = np.asarray(rotor_speed, dtype=float)
+    mixing: FloatArray = params["mixing"]
+    return mixing @ (w * w)
 
 
-def unmix(wrench, params: dict) -> np.ndarray:
+def unmix(wrench: ArrayLike, params: Params) -> FloatArray:
     """Squared rotor speeds that realise ``wrench`` exactly (inverse of eq 6), unclamped."""
-    return params["mixing_inverse"] @ np.asarray(wrench, dtype=float)
+    mixing_inverse: FloatArray = params["mixing_inverse"]
+    w: FloatArray = np.asarray(wrench, dtype=float)
+    return mixing_inverse @ w
 
 
-def clamped_squared_speeds(wrench, params: dict) -> np.ndarray:
+def clamped_squared_speeds(wrench: ArrayLike, params: Params) -> FloatArray:
     """Squared rotor speeds for a commanded wrench, each clamped to ``[w_min^2, w_max^2]`` (section 2)."""
-    return np.clip(unmix(wrench, params), params["w_min"] ** 2, params["w_max"] ** 2)
+    w_min: float = params["w_min"]
+    w_max: float = params["w_max"]
+    return np.clip(unmix(wrench, params), w_min**2, w_max**2)
 
 
-def unmix_clamped(wrench, params: dict):
+def unmix_clamped(wrench: ArrayLike, params: Params) -> tuple[FloatArray, FloatArray]:
     """Rotor speeds for a commanded wrench, with the rotor limits (docs/algorithm.md section 2).
 
     Each squared speed from the inverse of eq 6 is clamped to ``[w_min^2, w_max^2]``, the speed is
@@ -105,20 +113,24 @@ def unmix_clamped(wrench, params: dict):
     """
     squared = clamped_squared_speeds(wrench, params)
     rotor_speed = np.sqrt(squared)
-    return rotor_speed, params["mixing"] @ squared
+    mixing: FloatArray = params["mixing"]
+    return rotor_speed, mixing @ squared
 
 
-def hover_rotor_speed(params: dict) -> float:
+def hover_rotor_speed(params: Params) -> float:
     """Rotor speed at hover, ``sqrt(m g / (4 kT))`` (about 211.2 rad/s with Table 1)."""
     return math.sqrt(params["m"] * params["g"] / (4.0 * params["kT"]))
 
 
-def gust(t: float, params: dict) -> np.ndarray:
+def gust(t: float, params: Params) -> FloatArray:
     """Gust accelerations of Section V: ``(a_x, a_y, a_z) sign(sin(omega t))`` in m/s^2."""
-    return params["gust"] * np.sign(math.sin(params["gust_frequency"] * t))
+    amplitude: FloatArray = params["gust"]
+    sign: float = np.sign(math.sin(params["gust_frequency"] * t))
+    return amplitude * sign
 
 
-def plant_derivative(state, wrench, t: float, params: dict, disturbance=None) -> np.ndarray:
+def plant_derivative(state: Vector, wrench: Vector, t: float, params: Params,
+                     disturbance: Vector | None = None) -> FloatArray:
     """Right-hand side of eq 5 (as printed, ``xi' = Omega``) with the gusts as ``Delta f``.
 
     ``disturbance`` (3,), when given, replaces the gusts of Section V as ``d`` (docs/algorithm.md
@@ -151,7 +163,7 @@ def plant_derivative(state, wrench, t: float, params: dict, disturbance=None) ->
     )
 
 
-def rk4_step(state, wrench, t: float, h: float, params: dict, substeps: int = 1) -> np.ndarray:
+def rk4_step(state: ArrayLike, wrench: Vector, t: float, h: float, params: Params, substeps: int = 1) -> FloatArray:
     """Integrate eq 5 from ``t`` to ``t + h`` with the wrench held (zero-order hold on the rotors).
 
     ``substeps`` classical RK4 steps of ``h/n`` each; the stage times are

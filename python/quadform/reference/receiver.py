@@ -16,7 +16,14 @@ reference ``(p_ref[3], v_ref[3], a_ref[3], psi_ref, r_ref, r_ref')``:
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
+
+from ._typing import FloatArray, Vector
+
+if TYPE_CHECKING:
+    from .formation import Link
 
 __all__ = ["hold_reference", "Receiver"]
 
@@ -24,7 +31,7 @@ __all__ = ["hold_reference", "Receiver"]
 _T_EPS = 1e-9
 
 
-def hold_reference(measured) -> np.ndarray:
+def hold_reference(measured: Vector) -> FloatArray:
     """The feed-forward reference that holds the measured position and yaw: ``(p, 0, 0, psi, 0, 0)``."""
     s = np.asarray(measured, dtype=float)
     return np.concatenate([s[0:3], np.zeros(6), [s[8], 0.0, 0.0]])
@@ -33,20 +40,20 @@ def hold_reference(measured) -> np.ndarray:
 class Receiver:
     """One vehicle's receiver on ``link`` (a :class:`~.formation.Link`), control period ``h``."""
 
-    def __init__(self, link, h: float, failsafe_timeout: float):
+    def __init__(self, link: Link, h: float, failsafe_timeout: float) -> None:
         self.link = link
         self.h = float(h)
         self.timeout = float(failsafe_timeout)
-        self.failsafe_hold: np.ndarray | None = None  # the failsafe's fixed reference, while on
-        self.fixed: np.ndarray | None = None          # a failed leader's fixed reference
+        self.failsafe_hold: FloatArray | None = None  # the failsafe's fixed reference, while on
+        self.fixed: FloatArray | None = None          # a failed leader's fixed reference
         self.failsafe = False                          # whether the last setpoint was the failsafe's
 
-    def stop_following(self, measured) -> None:
+    def stop_following(self, measured: Vector) -> None:
         """The vehicle (a failed leader) stops following the ground station: it holds what it measures now."""
         self.fixed = hold_reference(measured)
         self.failsafe_hold = None
 
-    def setpoint(self, k: int, t_k: float, measured) -> np.ndarray:
+    def setpoint(self, k: int, t_k: float, measured: Vector) -> FloatArray:
         """The reference at step ``k`` (``t_k``), given the vehicle's own measurement at that step."""
         self.failsafe = False
         if self.fixed is not None:

@@ -25,6 +25,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ._typing import FloatArray
 
 __all__ = [
     "MASK64",
@@ -65,7 +68,7 @@ def mix64(z: int) -> int:
     return z
 
 
-def mix64_array(z) -> np.ndarray:
+def mix64_array(z: ArrayLike) -> NDArray[np.uint64]:
     """:func:`mix64` element-wise on a ``numpy.uint64`` array (numpy's unsigned arithmetic wraps)."""
     z = np.asarray(z, dtype=np.uint64).copy()
     z ^= z >> np.uint64(30)
@@ -81,7 +84,7 @@ def derive_seed(seed: int, stream_id: int) -> int:
     return mix64((int(seed) + GAMMA * (int(stream_id) + 1)) & MASK64)
 
 
-def splitmix64_outputs(key: int, start: int, count: int) -> np.ndarray:
+def splitmix64_outputs(key: int, start: int, count: int) -> NDArray[np.uint64]:
     """``o_j`` for ``j = start .. start + count - 1`` of the stream with ``key``, as a uint64 array."""
     j = np.arange(int(start) + 1, int(start) + 1 + int(count), dtype=np.uint64)
     with np.errstate(over="ignore"):
@@ -97,7 +100,7 @@ class Stream:
     at once, in the same order (vectorised).
     """
 
-    def __init__(self, key: int):
+    def __init__(self, key: int) -> None:
         self.key = int(key) & MASK64
         self.count = 0  # j of the next output
 
@@ -113,13 +116,13 @@ class Stream:
         u1 = self.uniform()
         return math.sqrt(-2.0 * math.log(1.0 - u0)) * math.cos(2.0 * math.pi * u1)
 
-    def uniforms(self, n: int) -> np.ndarray:
+    def uniforms(self, n: int) -> FloatArray:
         """The next ``n`` uniforms (float64 array), as ``n`` calls of :meth:`uniform`."""
         out = splitmix64_outputs(self.key, self.count, int(n))
         self.count += int(n)
         return (out >> np.uint64(11)).astype(np.float64) * _TWO_M53
 
-    def normals(self, n: int) -> np.ndarray:
+    def normals(self, n: int) -> FloatArray:
         """The next ``n`` normals (float64 array), as ``n`` calls of :meth:`normal`.
 
         Computed with numpy's log and cos, which may differ from libm's (scalar) by an ulp; the simulations

@@ -13,6 +13,7 @@ import math
 
 import numpy as np
 
+from ._typing import FloatArray, Params, Vector
 from .rng import Stream
 
 __all__ = ["SENSOR_FIELDS", "sensor_params", "sensor_std", "Sensors"]
@@ -20,7 +21,7 @@ __all__ = ["SENSOR_FIELDS", "sensor_params", "sensor_std", "Sensors"]
 SENSOR_FIELDS = ("position_std", "velocity_std", "attitude_std_deg", "rate_std_deg")
 
 
-def sensor_params(sensors: dict | None) -> dict:
+def sensor_params(sensors: Params | None) -> dict[str, float]:
     """The ``[sensors]`` section with its defaults (all 0), range-checked ([0, 100])."""
     sensors = dict(sensors or {})
     out = {name: float(sensors.get(name, 0.0)) for name in SENSOR_FIELDS}
@@ -30,7 +31,7 @@ def sensor_params(sensors: dict | None) -> dict:
     return out
 
 
-def sensor_std(params: dict) -> np.ndarray:
+def sensor_std(params: dict[str, float]) -> FloatArray:
     """The standard deviation of each of the 12 columns, SI units and radians."""
     std = np.empty(12)
     std[0:3] = params["position_std"]
@@ -43,17 +44,18 @@ def sensor_std(params: dict) -> np.ndarray:
 class Sensors:
     """The sensors of one vehicle: :meth:`measure` once per row."""
 
-    def __init__(self, params: dict, stream: Stream | None = None):
+    def __init__(self, params: dict[str, float], stream: Stream | None = None) -> None:
         self.std = sensor_std(params)
         self.active = bool(np.any(self.std != 0.0))
         if self.active and stream is None:
             raise ValueError("sensor noise needs the vehicle's sensor stream")
         self.stream = stream
 
-    def measure(self, state) -> np.ndarray:
+    def measure(self, state: Vector) -> FloatArray:
         """The measurement of the true 12-vector ``state`` (a copy of it without noise)."""
-        s = np.asarray(state, dtype=float)
+        s: FloatArray = np.asarray(state, dtype=float)
         if not self.active:
             return s.copy()
-        noise = np.array([self.stream.normal() for _ in range(12)])
+        assert self.stream is not None  # active sensors have their stream (checked in __init__)
+        noise: FloatArray = np.array([self.stream.normal() for _ in range(12)])
         return s + self.std * noise
