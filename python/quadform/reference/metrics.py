@@ -13,8 +13,12 @@ above 0.05 m) and, for formations, :func:`collision_count` (rows whose smallest 
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
+
+from ._typing import Record
 
 #: [m] a vehicle has taken off once its true z has been above this (section 6).
 TAKEOFF_HEIGHT = 0.05
@@ -87,7 +91,7 @@ def overshoot(error: np.ndarray, fine: float) -> float:
     return float(max(0.0, np.max(-np.sign(e0) * error)))
 
 
-def interval_axes(t: np.ndarray, error: np.ndarray, t0: float, t1: float) -> dict:
+def interval_axes(t: np.ndarray, error: np.ndarray, t0: float, t1: float) -> dict[str, dict[str, float | None]]:
     """The metrics of one interval of one pair; `t` ascending, `error` is (rows, 4) in m and deg."""
     out = {}
     rel = t - t0
@@ -117,7 +121,7 @@ def formation_metrics(
     failed_at: float | None = None,
     state: np.ndarray | None = None,
     collision_distance: float | None = None,
-) -> dict:
+) -> Record:
     """The metrics dict of a formation run; vehicles are numbered from 1 as in the paper.
 
     With ``state`` (n, N, 12, true) the dict also has ``ground_violation_at``; with ``collision_distance``
@@ -127,8 +131,9 @@ def formation_metrics(
     bounds = [b for b in bounds if b < end] + [end]
     scale = np.array([1.0, 1.0, 1.0, math.degrees(1.0)])
     error = (lam - lam_ref) * scale
-    pairs: dict[tuple[int, int], dict] = {}
+    pairs: dict[tuple[int, int], dict[str, Any]] = {}
     finite = np.isfinite(lam[:, :, 0])  # (rows, vehicles): a follower's rows (NaN for the leader)
+    rows: NDArray[Any] | slice  # a follower's rows of an interval: indices, or a slice when it has them all
     for j in range(len(bounds) - 1):
         t0, t1 = bounds[j], bounds[j + 1]
         # rows t0 <= t < t1 (t <= t1 in the last interval); t is ascending

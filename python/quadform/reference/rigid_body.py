@@ -20,6 +20,7 @@ import math
 
 import numpy as np
 
+from ._typing import FloatArray, Params, Vector
 from .adrc import wrap_angle
 
 __all__ = [
@@ -37,7 +38,7 @@ __all__ = [
 ]
 
 
-def euler_rotation_matrix(phi: float, theta: float, psi: float) -> np.ndarray:
+def euler_rotation_matrix(phi: float, theta: float, psi: float) -> FloatArray:
     """``R = R_z(psi) R_y(theta) R_x(phi)``, body to earth, z up; its third column is eq 5's thrust direction."""
     s_phi, c_phi = math.sin(phi), math.cos(phi)
     s_th, c_th = math.sin(theta), math.cos(theta)
@@ -51,7 +52,7 @@ def euler_rotation_matrix(phi: float, theta: float, psi: float) -> np.ndarray:
     )
 
 
-def quaternion_rotation_matrix(q) -> np.ndarray:
+def quaternion_rotation_matrix(q: Vector) -> FloatArray:
     """The rotation (body to earth) of the unit quaternion ``q = (q0, q1, q2, q3)``, scalar first."""
     q0, q1, q2, q3 = (float(c) for c in q)
     return np.array(
@@ -63,7 +64,7 @@ def quaternion_rotation_matrix(q) -> np.ndarray:
     )
 
 
-def quaternion_multiply(a, b) -> np.ndarray:
+def quaternion_multiply(a: Vector, b: Vector) -> FloatArray:
     """The Hamilton product ``a (x) b`` (scalar first)."""
     a0, a1, a2, a3 = (float(c) for c in a)
     b0, b1, b2, b3 = (float(c) for c in b)
@@ -77,7 +78,7 @@ def quaternion_multiply(a, b) -> np.ndarray:
     )
 
 
-def euler_to_quaternion(phi: float, theta: float, psi: float) -> np.ndarray:
+def euler_to_quaternion(phi: float, theta: float, psi: float) -> FloatArray:
     """``q`` of the ZYX Euler angles, with half angles::
 
         q0 = c_phi c_th c_psi + s_phi s_th s_psi,   q1 = s_phi c_th c_psi - c_phi s_th s_psi,
@@ -96,7 +97,7 @@ def euler_to_quaternion(phi: float, theta: float, psi: float) -> np.ndarray:
     )
 
 
-def quaternion_to_euler(q, psi_prev: float | None = None) -> np.ndarray:
+def quaternion_to_euler(q: Vector, psi_prev: float | None = None) -> FloatArray:
     """ZYX Euler angles ``(phi, theta, psi)`` of ``q``::
 
         phi   = atan2(2 (q0 q1 + q2 q3), 1 - 2 (q1^2 + q2^2))
@@ -114,7 +115,7 @@ def quaternion_to_euler(q, psi_prev: float | None = None) -> np.ndarray:
     return np.array([phi, theta, psi])
 
 
-def euler_rates_to_body(angles, euler_rates) -> np.ndarray:
+def euler_rates_to_body(angles: Vector, euler_rates: Vector) -> FloatArray:
     """Body rates from Euler-angle rates: ``p_b = phi' - sin theta psi'``,
     ``q_b = cos phi theta' + sin phi cos theta psi'``, ``r_b = -sin phi theta' + cos phi cos theta psi'``."""
     phi, theta, _ = (float(c) for c in angles)
@@ -126,7 +127,7 @@ def euler_rates_to_body(angles, euler_rates) -> np.ndarray:
     )
 
 
-def body_to_euler_rates(angles, omega) -> np.ndarray:
+def body_to_euler_rates(angles: Vector, omega: Vector) -> FloatArray:
     """Euler-angle rates from body rates: ``phi' = p_b + (q_b sin phi + r_b cos phi) tan theta``,
     ``theta' = q_b cos phi - r_b sin phi``, ``psi' = (q_b sin phi + r_b cos phi) / cos theta``."""
     phi, theta, _ = (float(c) for c in angles)
@@ -136,7 +137,7 @@ def body_to_euler_rates(angles, omega) -> np.ndarray:
     return np.array([p_b + yaw_part * math.tan(theta), q_b * c_phi - r_b * s_phi, yaw_part / math.cos(theta)])
 
 
-def state12_to_13(state12) -> np.ndarray:
+def state12_to_13(state12: Vector) -> FloatArray:
     """The rigid body's 13 numbers at reset from a 12-vector (angles give ``q``, their rates the body rates)."""
     s = np.asarray(state12, dtype=float)
     out = np.empty(13)
@@ -146,7 +147,7 @@ def state12_to_13(state12) -> np.ndarray:
     return out
 
 
-def state13_to_12(state13, psi_prev: float | None = None) -> np.ndarray:
+def state13_to_12(state13: Vector, psi_prev: float | None = None) -> FloatArray:
     """The 12-vector of section 2 seen by the controller: position, velocity, ZYX Euler angles (``psi``
     unwrapped against ``psi_prev``), Euler-angle rates."""
     x = np.asarray(state13, dtype=float)
@@ -157,14 +158,14 @@ def state13_to_12(state13, psi_prev: float | None = None) -> np.ndarray:
     return out
 
 
-def normalise_quaternion(state13) -> np.ndarray:
+def normalise_quaternion(state13: Vector) -> FloatArray:
     """The 13 numbers with ``q`` scaled back to unit length (after every RK4 sub-step)."""
     x = np.asarray(state13, dtype=float).copy()
     x[6:10] = x[6:10] / math.sqrt(float(x[6:10] @ x[6:10]))
     return x
 
 
-def rigid_body_derivative(state13, wrench, params: dict, disturbance) -> np.ndarray:
+def rigid_body_derivative(state13: Vector, wrench: Vector, params: Params, disturbance: Vector) -> FloatArray:
     """Right-hand side of the rigid-body equations (section 6) with the true parameters ``params``
     (``m, g, Ix, Iy, Iz``), the wrench ``(F, tau_x, tau_y, tau_z)`` (body torques) and ``disturbance``
     (3,): the earth-frame accelerations ``d(t) + a_drag`` (the caller evaluates the drag with this state)."""

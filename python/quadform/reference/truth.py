@@ -25,7 +25,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike
 
+from ._typing import FloatArray, Params, Vector
 from .plant import gust, mixing_matrix, plant_derivative
 from .rigid_body import (
     euler_rotation_matrix,
@@ -70,7 +72,7 @@ DYNAMICS = ("paper", "rigid_body")
 _SCALES = ("mass_scale", "thrust_coefficient_scale", "drag_torque_coefficient_scale", "arm_length_scale")
 
 
-def _vec3(value, name: str) -> np.ndarray:
+def _vec3(value: ArrayLike, name: str) -> FloatArray:
     arr = np.asarray(value, dtype=float)
     if arr.ndim == 0:
         arr = np.full(3, float(arr))
@@ -79,10 +81,10 @@ def _vec3(value, name: str) -> np.ndarray:
     return arr.copy()
 
 
-def truth_params(truth: dict | None) -> dict:
+def truth_params(truth: Params | None) -> Params:
     """The ``[truth]`` section with the defaults of section 6, converted and range-checked."""
     truth = {**TRUTH_DEFAULTS, **dict(truth or {})}
-    out = {name: float(truth[name]) for name in _SCALES}
+    out: Params = {name: float(truth[name]) for name in _SCALES}
     out["inertia_scale"] = _vec3(truth["inertia_scale"], "inertia_scale")
     out["spread"] = float(truth["spread"])
     out["motor_time_constant"] = float(truth["motor_time_constant"])
@@ -104,7 +106,7 @@ def truth_params(truth: dict | None) -> dict:
     return out
 
 
-def is_default_truth(tp: dict) -> bool:
+def is_default_truth(tp: Params) -> bool:
     """True when ``tp`` (from :func:`truth_params`) is the nominal vehicle of section 2."""
     return (
         all(tp[name] == 1.0 for name in _SCALES)
@@ -116,7 +118,7 @@ def is_default_truth(tp: dict) -> bool:
     )
 
 
-def draw_truth(nominal: dict, tp: dict, stream: Stream | None = None) -> dict:
+def draw_truth(nominal: Params, tp: Params, stream: Stream | None = None) -> Params:
     """Vehicle i's true plant parameters (a dict shaped like :func:`plant.plant_params`'s).
 
     Factors ``scale (1 + spread (2 u - 1))`` for mass, J_x, J_y, J_z, k_T, k_d, l, with seven uniforms of
@@ -163,12 +165,14 @@ def gust_phase(stream: Stream) -> float:
     return 2.0 * math.pi * stream.uniform()
 
 
-def vehicle_gust(t: float, params: dict, phase: float | None = None) -> np.ndarray:
+def vehicle_gust(t: float, params: Params, phase: float | None = None) -> FloatArray:
     """Vehicle i's gust: ``(a_x, a_y, a_z) sign(sin(omega t + phi_i))``; section 2's :func:`plant.gust`
     (no phase added) when ``phase`` is None (``disturbance.independent = false``)."""
     if phase is None:
         return gust(t, params)
-    return params["gust"] * np.sign(math.sin(params["gust_frequency"] * t + phase))
+    amplitude: FloatArray = params["gust"]
+    sign: float = np.sign(math.sin(params["gust_frequency"] * t + phase))
+    return amplitude * sign
 
 
 # --------------------------------------------------------------------------------------------
@@ -176,7 +180,7 @@ def vehicle_gust(t: float, params: dict, phase: float | None = None) -> np.ndarr
 # --------------------------------------------------------------------------------------------
 
 
-def motor_speed(w_start, w_cmd, s: float, time_constant: float) -> np.ndarray:
+def motor_speed(w_start: Vector, w_cmd: Vector, s: float, time_constant: float) -> FloatArray:
     """The exact solution of the first-order lag ``T_m w' = w_cmd - w`` at ``s`` after the start::
 
         w(t_k + s) = w_cmd + (w_k - w_cmd) exp(-s / T_m)
@@ -187,7 +191,8 @@ def motor_speed(w_start, w_cmd, s: float, time_constant: float) -> np.ndarray:
     w_cmd = np.asarray(w_cmd, dtype=float)
     if time_constant <= 0.0:
         return w_cmd.copy()
-    return w_cmd + (np.asarray(w_start, dtype=float) - w_cmd) * math.exp(-s / time_constant)
+    w_k: FloatArray = np.asarray(w_start, dtype=float)
+    return w_cmd + (w_k - w_cmd) * math.exp(-s / time_constant)
 
 
 class Motors:
@@ -198,17 +203,18 @@ class Motors:
     :meth:`advance` moves to ``w_{k+1} = w(t_k + h)``.
     """
 
-    def __init__(self, time_constant: float):
+    def __init__(self, time_constant: float) -> None:
         self.time_constant = float(time_constant)
-        self.speed: np.ndarray | None = None
+        self.speed: FloatArray | None = None
 
-    def command(self, w_cmd) -> None:
+    def command(self, w_cmd: Vector) -> None:
         """The command of the period; the first one also sets ``w_0``."""
-        self.w_cmd = np.asarray(w_cmd, dtype=float).copy()
+        self.w_cmd: FloatArray = np.asarray(w_cmd, dtype=float).copy()
         if self.speed is None:
             self.speed = self.w_cmd.copy()
 
-    def at(self, s: float) -> np.ndarray:
+    def at(self, s: float) -> FloatArray:
+        assert self.speed is not None  # set by the first command()
         return motor_speed(self.speed, self.w_cmd, s, self.time_constant)
 
     def advance(self, h: float) -> None:
@@ -220,13 +226,15 @@ class Motors:
 # --------------------------------------------------------------------------------------------
 
 
-def drag_acceleration(velocity, rotation, w_air, drag, mass: float) -> np.ndarray:
+def drag_acceleration(velocity: Vector, rotation: FloatArray, w_air: Vector, drag: Vector,
+                      mass: float) -> FloatArray:
     """RotorPy's parasitic drag (section 6): ``v_b = R^T (v - w_air)``, ``a = -(1/m) R (|v_b| c . v_b)``.
 
     ``rotation`` is ``R`` (body to earth), ``drag`` the coefficients ``c`` [N s^2/m^2] of the body axes."""
     v_b = rotation.T @ (np.asarray(velocity, dtype=float) - np.asarray(w_air, dtype=float))
     speed = math.sqrt(float(v_b @ v_b))
-    return -(1.0 / mass) * (rotation @ (speed * np.asarray(drag, dtype=float) * v_b))
+    a_drag: FloatArray = -(1.0 / mass) * (rotation @ (speed * np.asarray(drag, dtype=float) * v_b))
+    return a_drag
 
 
 # --------------------------------------------------------------------------------------------
@@ -242,10 +250,10 @@ class TruePlant:
     from the 13 integrated numbers ``body``, ``psi`` unwrapped against the previous sample).
     """
 
-    def __init__(self, params: dict, state0, phase: float | None = None):
+    def __init__(self, params: Params, state0: Vector, phase: float | None = None) -> None:
         self.params = params
         self.phase = phase
-        self.state = np.asarray(state0, dtype=float).copy()
+        self.state: FloatArray = np.asarray(state0, dtype=float).copy()
         self.rigid = params["dynamics"] == "rigid_body"
         # The 13 numbers of the rigid body; at reset from the 12-vector (the recorded row 0 is state0 itself).
         self.body = state12_to_13(self.state) if self.rigid else None
@@ -254,24 +262,27 @@ class TruePlant:
 
     # -- the pieces of the right-hand side
 
-    def disturbance(self, t: float, velocity, rotation, w_air) -> np.ndarray:
-        """``d = d_i(t) + a_drag``; without drag the gust alone (no zero term added)."""
+    def disturbance(self, t: float, velocity: Vector, rotation: FloatArray | None, w_air: Vector) -> FloatArray:
+        """``d = d_i(t) + a_drag``; without drag the gust alone (no zero term added; ``rotation`` may be None)."""
         d = vehicle_gust(t, self.params, self.phase)
         if self.drag_on:
+            assert rotation is not None  # the callers compute it when the drag is on
             d = d + drag_acceleration(velocity, rotation, w_air, self.params["drag"], self.params["m"])
         return d
 
-    def _wrench_at(self, s: float, squared_cmd) -> np.ndarray:
+    def _wrench_at(self, s: float, squared_cmd: FloatArray) -> FloatArray:
         """The true mixer's wrench (eq 6 with the true k_T, k_d, l) at ``s`` into the period."""
+        mixing: FloatArray = self.params["mixing"]
         if self.motors.time_constant <= 0.0:
             # No lag: the commanded (clamped) squared speeds, as the controller's own forward mixing.
-            return self.params["mixing"] @ squared_cmd
+            return mixing @ squared_cmd
         w = self.motors.at(s)
-        return self.params["mixing"] @ (w * w)
+        return mixing @ (w * w)
 
     # -- one control period
 
-    def step(self, t: float, h: float, substeps: int, rotor_cmd, squared_cmd, w_air) -> np.ndarray:
+    def step(self, t: float, h: float, substeps: int, rotor_cmd: Vector, squared_cmd: Vector,
+             w_air: Vector | None) -> FloatArray:
         """Integrate from ``t`` to ``t + h`` with the rotor command held (through the motors), the vehicle's
         gust at each stage time and its drag with the period's wind ``w_air``.  Returns the new 12-vector.
 
@@ -288,16 +299,18 @@ class TruePlant:
         w_air = np.zeros(3) if w_air is None else np.asarray(w_air, dtype=float)
         p = self.params
 
+        # (fixed is None exactly when lag: the wrench is then computed at each stage time)
         if self.rigid:
-            def deriv(x, tt, s):
-                wrench = self._wrench_at(s, squared_cmd) if lag else fixed
+            def deriv(x: FloatArray, tt: float, s: float) -> FloatArray:
+                wrench = self._wrench_at(s, squared_cmd) if fixed is None else fixed
                 rotation = quaternion_rotation_matrix(x[6:10]) if self.drag_on else None
                 return rigid_body_derivative(x, wrench, p, self.disturbance(tt, x[3:6], rotation, w_air))
 
+            assert self.body is not None  # the rigid body's 13 numbers, set at reset
             x = self.body
         else:
-            def deriv(x, tt, s):
-                wrench = self._wrench_at(s, squared_cmd) if lag else fixed
+            def deriv(x: FloatArray, tt: float, s: float) -> FloatArray:
+                wrench = self._wrench_at(s, squared_cmd) if fixed is None else fixed
                 if self.drag_on:
                     rotation = euler_rotation_matrix(x[6], x[7], x[8])
                     d = self.disturbance(tt, x[3:6], rotation, w_air)
@@ -335,7 +348,7 @@ class TruePlant:
 # --------------------------------------------------------------------------------------------
 
 
-def world_params(scenario: dict) -> dict:
+def world_params(scenario: Params) -> Params:
     """Everything of section 6 a vehicle needs, from a nested scenario dict, with the defaults.
 
     ``seed`` (``sim.seed``, default 0), ``truth`` (:func:`truth_params`), ``wind``

@@ -17,12 +17,15 @@ period (n_u, n_v, n_w) after that period's wind has been taken (:meth:`Wind.adva
 from __future__ import annotations
 
 import math
+from typing import TypedDict
 
 import numpy as np
 
+from ._typing import FloatArray, Params, Vector
 from .rng import Stream
 
-__all__ = ["WIND_MODELS", "FEET", "wind_params", "dryden_parameters", "dryden_stationary", "Wind"]
+__all__ = ["WIND_MODELS", "FEET", "WindParams", "DrydenParameters", "wind_params", "dryden_parameters",
+           "dryden_stationary", "Wind"]
 
 WIND_MODELS = ("none", "constant", "dryden")
 #: One foot in metres.
@@ -30,10 +33,29 @@ FEET = 0.3048
 _SQRT3 = math.sqrt(3.0)
 
 
-def wind_params(wind: dict | None) -> dict:
+class WindParams(TypedDict):
+    """The checked ``[wind]`` section (:func:`wind_params`)."""
+
+    model: str
+    mean: FloatArray
+    turbulence: float
+    altitude: float
+
+
+class DrydenParameters(TypedDict):
+    """The Dryden channels' parameters (:func:`dryden_parameters`): arrays over (u, v, w), and ``V``."""
+
+    sigma: FloatArray
+    L: FloatArray
+    T: FloatArray
+    K: FloatArray
+    V: float
+
+
+def wind_params(wind: Params | None) -> WindParams:
     """The ``[wind]`` section with its defaults (model none, mean 0, turbulence 0, altitude 5 m), checked."""
     wind = dict(wind or {})
-    out = {
+    out: WindParams = {
         "model": str(wind.get("model", "none")),
         "mean": np.asarray(wind.get("mean", [0.0, 0.0, 0.0]), dtype=float).copy(),
         "turbulence": float(wind.get("turbulence", 0.0)),
@@ -50,7 +72,7 @@ def wind_params(wind: dict | None) -> dict:
     return out
 
 
-def dryden_parameters(mean, turbulence: float, altitude: float) -> dict:
+def dryden_parameters(mean: Vector, turbulence: float, altitude: float) -> DrydenParameters:
     """Scales, lengths, time constants and gains of the three Dryden channels (MIL-F-8785C, low altitude).
 
     ``h_ft = altitude / 0.3048``; ``L_w = h_ft``, ``L_u = L_v = h_ft / (0.177 + 0.000823 h_ft)^1.2`` [ft],
@@ -101,7 +123,7 @@ class Wind:
     The filter states are plain floats: ``x_u`` (u channel), ``y1[c]``, ``y2[c]`` (c = 0: v, 1: w).
     """
 
-    def __init__(self, params: dict, h: float, stream: Stream | None = None):
+    def __init__(self, params: WindParams, h: float, stream: Stream | None = None) -> None:
         self.model = params["model"]
         self.mean = np.asarray(params["mean"], dtype=float).copy()
         self.h = float(h)
@@ -153,7 +175,8 @@ class Wind:
         if self.model == "constant":
             return self.mean.copy()
         u_g, v_g, w_g = self.gusts()
-        return self.mean + u_g * self.e_u + v_g * self.e_v + w_g * self.e_z
+        w_air: FloatArray = self.mean + u_g * self.e_u + v_g * self.e_v + w_g * self.e_z
+        return w_air
 
     def advance(self) -> None:
         """One control period of the Dryden filters, 3 normals (n_u, n_v, n_w); nothing for the other models.
@@ -161,6 +184,7 @@ class Wind:
         ``x <- a x + b K_u n_u``; ``y1 <- a y1 + b K n``, ``y2 <- a y2 + b y1`` (the old ``y1``)."""
         if self.model != "dryden":
             return
+        assert self.stream is not None  # Dryden wind has its stream (checked in __init__)
         n_u = self.noise_scale * self.stream.normal()
         n_v = self.noise_scale * self.stream.normal()
         n_w = self.noise_scale * self.stream.normal()
