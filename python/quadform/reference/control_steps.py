@@ -13,9 +13,12 @@ copy of ``memory`` made by the caller).
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
+from ._typing import FloatArray, Memory, Params, Record, Vector
 from .adrc import td_step
 from .plant import clamped_squared_speeds
 
@@ -46,7 +49,8 @@ TILT_DIVERGED = math.radians(80.0)
 _COS_TILT_FLOOR = math.cos(TILT_DIVERGED)
 
 
-def split_reference(setpoint, feedforward):
+def split_reference(setpoint: ArrayLike | None,
+                    feedforward: ArrayLike | None) -> tuple[FloatArray, FloatArray | None]:
     """``(sp, ff)``: the setpoint ``(x_sp, y_sp, z_sp, psi_sp)`` and the feed-forward reference (or None).
 
     In feed-forward mode (``feedforward`` given, 12 numbers) ``setpoint`` is ignored and ``sp`` is
@@ -60,7 +64,8 @@ def split_reference(setpoint, feedforward):
     return np.array([ff[0], ff[1], ff[2], ff[9]]), ff
 
 
-def position_references(memory: dict, new: dict, sp, ff, params: dict):
+def position_references(memory: Memory, new: Memory, sp: FloatArray, ff: FloatArray | None,
+                        params: Params) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Step 1: ``(p_d, p_d', p_d'')`` (3 each) from the position TDs of eq 11, or the fed-forward reference.
 
     Table 1: ``r_xy`` for x and y, ``r_z`` for z.  In feed-forward mode the received ``p_ref, v_ref, a_ref``
@@ -77,13 +82,13 @@ def position_references(memory: dict, new: dict, sp, ff, params: dict):
     return new["pos_td_x1"], new["pos_td_x2"], pos_dd
 
 
-def g1_transpose(psi: float, a_x: float, a_y: float):
+def g1_transpose(psi: float, a_x: float, a_y: float) -> tuple[float, float]:
     """``(U1, U2) = G1(psi)^T (a_x, a_y)``, ``G1(psi) = [[sin psi, cos psi], [-cos psi, sin psi]]`` (eq 22)."""
     s_psi, c_psi = math.sin(psi), math.cos(psi)
     return s_psi * a_x - c_psi * a_y, c_psi * a_x + s_psi * a_y
 
 
-def tilt_limit_eq25(U1: float, U2: float, a_z: float, params: dict):
+def tilt_limit_eq25(U1: float, U2: float, a_z: float, params: Params) -> tuple[float, float, float, float, bool]:
     """Step 4 (erratum 7): the tilt limit and eq 25.  Returns ``(U1, U2, phi_d, theta_d, limited)``.
 
     ``a_att = max(a_z, 0.1 g)``; ``(U1, U2)`` longer than ``a_att tan(tilt_max)`` is scaled down to that
@@ -105,7 +110,8 @@ def tilt_limit_eq25(U1: float, U2: float, a_z: float, params: dict):
     return U1, U2, phi_d, theta_d, limited
 
 
-def attitude_references(memory: dict, new: dict, phi_d: float, theta_d: float, sp, ff, params: dict):
+def attitude_references(memory: Memory, new: Memory, phi_d: float, theta_d: float, sp: FloatArray,
+                        ff: FloatArray | None, params: Params) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Step 5: ``(a_d, a_d', a_d'')`` (3 each, phi theta psi) from the attitude TDs of Table 1.
 
     TD_xi (``r_xi``, the yaw error wrapped) on ``phi_d, theta_d, psi_sp``, then TD_omega (``r_omega``) on the
@@ -132,7 +138,7 @@ def attitude_references(memory: dict, new: dict, phi_d: float, theta_d: float, s
 
 
 def thrust_and_mixing(a_z: float, tau_phi: float, tau_theta: float, tau_psi: float, phi: float, theta: float,
-                      params: dict) -> dict:
+                      params: Params) -> Record:
     """Steps 7-8: the thrust of eq 31 (first row, erratum 3) and the mixing with the rotor limits.
 
     ``F = m a_z / max(cos theta cos phi, cos 80 deg)`` with the measured angles; the squared rotor speeds
@@ -153,14 +159,14 @@ def thrust_and_mixing(a_z: float, tau_phi: float, tau_theta: float, tau_psi: flo
     }
 
 
-def rotor_at_limit(squared, params: dict) -> bool:
+def rotor_at_limit(squared: Vector, params: Params) -> bool:
     """Whether some rotor is at a limit: its clamped squared speed at ``w_min^2`` or ``w_max^2`` (section 2)."""
     pp = params["plant"]
     sq = np.asarray(squared, dtype=float)
     return bool(np.any(sq <= pp["w_min"] ** 2) or np.any(sq >= pp["w_max"] ** 2))
 
 
-def known_input_terms(state, wrench, params: dict):
+def known_input_terms(state: Vector, wrench: Vector, params: Params) -> tuple[FloatArray, FloatArray]:
     """Step 9's known input terms on the applied wrench ``(F_a, tau_a)`` and the measured state.
 
     Returns ``(b_xy, b_inner)``: ``b_xy`` (2,) the x and y channels, ``sin psi U1a + cos psi U2a`` and
@@ -188,8 +194,8 @@ def known_input_terms(state, wrench, params: dict):
     return b_xy, b_inner
 
 
-def controller_output(mixed: dict, phi_d: float, theta_d: float, position_d, attitude_d, U1: float, U2: float,
-                      **extra) -> dict:
+def controller_output(mixed: Record, phi_d: float, theta_d: float, position_d: Vector, attitude_d: Vector,
+                      U1: float, U2: float, **extra: Any) -> Record:
     """The ``out`` dict every controller step returns (:func:`.tracking.controller_step`), plus ``extra``."""
     out = {
         "rotor_speed": mixed["rotor_speed"],
@@ -206,12 +212,12 @@ def controller_output(mixed: dict, phi_d: float, theta_d: float, position_d, att
     return out
 
 
-def reference_memory(state0, attitude: bool = True) -> dict:
+def reference_memory(state0: Vector, attitude: bool = True) -> Memory:
     """The TDs' initial memory (section 3, "Initialisation"): every TD at the initial value of its signal, with
     zero derivative -- the position TDs at the position and, with ``attitude``, the attitude TDs at the angles
     and the rate TDs at 0."""
     s = np.asarray(state0, dtype=float)
-    memory = {"pos_td_x1": s[0:3].copy(), "pos_td_x2": np.zeros(3)}
+    memory: Memory = {"pos_td_x1": s[0:3].copy(), "pos_td_x2": np.zeros(3)}
     if attitude:
         memory.update({
             "att_td_x1": s[6:9].copy(),
@@ -226,7 +232,7 @@ def reference_memory(state0, attitude: bool = True) -> dict:
 POSITIVE, NON_NEGATIVE, POSITIVE_OR_INF = "(0, inf)", "[0, inf)", "(0, inf]"
 
 
-def read_gain_section(control: dict, name: str, fields: dict) -> dict:
+def read_gain_section(control: Params, name: str, fields: dict[str, str]) -> dict[str, float]:
     """The fields of ``control.<name>`` as floats, each checked against its range (``fields``: name -> range).
 
     The reference keeps no default for a baseline's gains (they live in the compiled library and the presets):

@@ -25,7 +25,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numpy.typing import NDArray
 
+from ._typing import FloatArray, Memory, Params, Record, Vector
 from .adrc import wrap_angle
 from .control_steps import known_input_terms
 
@@ -44,7 +46,7 @@ __all__ = [
 ]
 
 #: ``control.gate`` and its defaults (section 3, step 0; both presets): [m], [deg], [m/s^2], [deg/s^2], [steps].
-GATE_DEFAULTS = {
+GATE_DEFAULTS: dict[str, float] = {
     "position": 1.0,
     "angle_deg": 20.0,
     "acceleration": 200.0,
@@ -56,7 +58,7 @@ GATE_DEFAULTS = {
 GATE_KEYS = ("gate_s_u", "gate_W_a", "gate_count")
 
 #: Each kind's observer memory (re-initialised by the gate; the PID cascade has none).
-OBSERVER_KEYS = {
+OBSERVER_KEYS: dict[str, tuple[str, ...]] = {
     "adrc": ("outer_z1", "outer_z2", "inner_z1", "inner_z2", "inner_z3"),
     "ladrc": ("eso_z1", "eso_z2", "eso_z3"),
     "pid": (),
@@ -66,7 +68,7 @@ OBSERVER_KEYS = {
 _PSI = 8
 
 
-def gate_params(control: dict) -> dict:
+def gate_params(control: Params) -> dict[str, float]:
     """``control.gate`` with its defaults (a missing field takes its default; an unknown one is refused).
 
     The four gates are numbers in (0, inf] (``inf`` turns that gate off), ``reinit_after`` an integer >= 1.
@@ -78,7 +80,7 @@ def gate_params(control: dict) -> dict:
     unknown = sorted(set(section) - set(GATE_DEFAULTS))
     if unknown:
         raise ValueError(f"control.gate: unknown field(s) {', '.join(unknown)} (known: {', '.join(GATE_DEFAULTS)})")
-    out = {}
+    out: dict[str, float] = {}
     for name, default in GATE_DEFAULTS.items():
         raw = section.get(name, default)
         if isinstance(raw, bool) or not isinstance(raw, (int, float)):
@@ -95,7 +97,7 @@ def gate_params(control: dict) -> dict:
     return out
 
 
-def gate_thresholds(gate: dict, h: float) -> np.ndarray:
+def gate_thresholds(gate: dict[str, float], h: float) -> FloatArray:
     """The 12 thresholds on ``|measured - predicted|``: ``position`` for x, y, z; ``h acceleration`` for u, v, w;
     ``angle_deg`` for phi, theta, psi; ``h angular_acceleration_deg`` for p, q, r (SI units, rad)."""
     return np.array(
@@ -106,13 +108,13 @@ def gate_thresholds(gate: dict, h: float) -> np.ndarray:
     )
 
 
-def hover_wrench(params: dict) -> np.ndarray:
+def hover_wrench(params: Params) -> FloatArray:
     """``(m g, 0, 0, 0)`` of the nominal plant: ``W_a`` at reset."""
     pp = params["plant"]
     return np.array([pp["m"] * pp["g"], 0.0, 0.0, 0.0])
 
 
-def gate_reset(state0, params: dict | None = None) -> dict:
+def gate_reset(state0: Vector, params: Params | None = None) -> Memory:
     """The gate at ``reset(s0)``: ``s_u = s0``, ``W_a = (m g, 0, 0, 0)``, every count 0; and whether ``s0`` is
     finite.  Without ``params`` (the nominal plant unknown) ``W_a`` is NaN, read as ``(m g, 0, 0, 0)`` by
     :func:`gate_prediction`."""
@@ -125,7 +127,7 @@ def gate_reset(state0, params: dict | None = None) -> dict:
     }
 
 
-def gate_prediction(memory: dict, params: dict) -> np.ndarray:
+def gate_prediction(memory: Memory, params: Params) -> FloatArray:
     """The one-step prediction of the 12 measured components from ``s_u`` and ``W_a``.
 
     Position ``p_u + h v_u``, velocity ``v_u + h a``, angle ``xi_u + h Omega_u``, rate ``Omega_u + h alpha``
@@ -147,7 +149,8 @@ def gate_prediction(memory: dict, params: dict) -> np.ndarray:
     ])
 
 
-def gate_step(memory: dict, measured, params: dict):
+def gate_step(memory: Memory, measured: Vector,
+              params: Params) -> tuple[FloatArray, NDArray[np.bool_], bool, NDArray[np.int64]]:
     """Step 0 on a finite measurement.  Returns ``(used, rejected, reinit, count)``.
 
     ``used`` (12,) is the gated state (the measurement, each rejected component replaced by its prediction);
@@ -168,7 +171,7 @@ def gate_step(memory: dict, measured, params: dict):
     return used, rejected, bool(np.any(forced)), new_count
 
 
-def reinitialise(memory: dict, state, params: dict, what: str = "observers") -> None:
+def reinitialise(memory: Memory, state: Vector, params: Params, what: str = "observers") -> None:
     """Re-initialise, in place, parts of a controller's memory at ``state`` as at ``reset`` (section 3).
 
     ``what="observers"`` (the gate's re-initialisation): the kind's observers only (:data:`OBSERVER_KEYS`; the
@@ -189,7 +192,7 @@ def reinitialise(memory: dict, state, params: dict, what: str = "observers") -> 
         memory[key] = fresh[key]
 
 
-def safe_output(params: dict) -> dict:
+def safe_output(params: Params) -> Record:
     """The safe command of an invalid step: every rotor at the hover speed ``sqrt(m g / (4 k_T))`` clamped into
     ``[rotor_speed_min, rotor_speed_max]``; the wrench the nominal forward mixing of those speeds; the desired
     angles 0 (a safe output carries no NaN); the other references NaN (diagnostics, not recorded)."""

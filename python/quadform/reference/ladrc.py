@@ -13,8 +13,12 @@ channels in the order x, y, z, phi, theta, psi.
 
 from __future__ import annotations
 
-import numpy as np
+from typing import overload
 
+import numpy as np
+from numpy.typing import ArrayLike
+
+from ._typing import FloatArray, Memory, Params, Record, Vector
 from .adrc import eso3_step, eso_spectral_radius_3, wrap_angle
 from .control_steps import (
     POSITIVE,
@@ -59,7 +63,7 @@ _LINEAR_DELTA = 1.0
 _GROUPS = ("xy", "xy", "z", "att", "att", "psi")
 
 
-def ladrc_params(control: dict) -> dict:
+def ladrc_params(control: Params) -> Params:
     """``control.ladrc`` (every field required, in (0, inf)) and the per-channel gains it implies.
 
     Returns the fields, plus ``beta1, beta2, beta3`` (6,: the channels x y z phi theta psi) and ``kp``, ``kd``
@@ -78,20 +82,24 @@ def ladrc_params(control: dict) -> dict:
     }
 
 
-def ladrc_betas(omega_o):
+@overload
+def ladrc_betas(omega_o: float) -> tuple[float, float, float]: ...
+@overload
+def ladrc_betas(omega_o: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]: ...
+def ladrc_betas(omega_o: ArrayLike) -> tuple[float, float, float] | tuple[FloatArray, FloatArray, FloatArray]:
     """Gao's observer gains ``(3 w_o, 3 w_o^2, w_o^3)``: the three poles of the observer at ``-w_o``."""
     w = np.asarray(omega_o, dtype=float)
     return 3.0 * w, 3.0 * w**2, w**3
 
 
-def check_ladrc_stability(params: dict) -> dict:
+def check_ladrc_stability(params: Params) -> dict[str, float]:
     """Spectral radius of each observer group's linearised error matrix (section 1); refuse >= 1.
 
     Returns ``{"xy": rho, "z": rho, "att": rho, "psi": rho}``; the ValueError names the field and ``h``.
     """
     h = params["h"]
     c = params["ladrc"]
-    radii = {}
+    radii: dict[str, float] = {}
     for group in ("xy", "z", "att", "psi"):
         w_o = c[f"omega_o_{group}"]
         b1, b2, b3 = ladrc_betas(w_o)
@@ -105,7 +113,7 @@ def check_ladrc_stability(params: dict) -> dict:
     return radii
 
 
-def ladrc_reset(state0) -> dict:
+def ladrc_reset(state0: Vector) -> Memory:
     """Initial memory (section 7): the TDs as section 3; each ESO at ``z1 = y``, ``z2 =`` the measured rate
     (``u, v, w, p, q, r``), ``z3 = 0``."""
     s = np.asarray(state0, dtype=float)
@@ -117,7 +125,8 @@ def ladrc_reset(state0) -> dict:
     }
 
 
-def ladrc_step(memory: dict, state, sp, ff, params: dict, eso: bool = True):
+def ladrc_step(memory: Memory, state: Vector, sp: FloatArray, ff: FloatArray | None, params: Params,
+               eso: bool = True) -> tuple[Memory, Record]:
     """One control period of the linear ADRC at ``t_k`` (section 7, in section 3's numbering).
 
     ``sp``, ``ff``: :func:`.control_steps.split_reference`.  The law uses the ESO estimates of ``t_{k-1}``

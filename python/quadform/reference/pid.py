@@ -15,9 +15,11 @@ TDs), the velocity and rate integrators ``iv, iw``, the previous measured veloci
 from __future__ import annotations
 
 import math
+from typing import overload
 
 import numpy as np
 
+from ._typing import FloatArray, Memory, Params, Record, Vector
 from .adrc import wrap_angle
 from .control_steps import (
     NON_NEGATIVE,
@@ -60,7 +62,7 @@ PID_FIELDS = {
 }
 
 
-def pid_params(control: dict, h: float) -> dict:
+def pid_params(control: Params, h: float) -> Params:
     """``control.pid`` (every field required, in its range) and the per-axis gains it implies at period ``h``.
 
     Returns the fields, plus per-axis arrays (x y z; p q r) ``kp_pos, kp_vel, ki_vel, kd_vel, kp_rate,
@@ -69,7 +71,7 @@ def pid_params(control: dict, h: float) -> dict:
     """
     v = read_gain_section(control, "pid", PID_FIELDS)
 
-    def per_axis(xy_or_rp: str, z_or_yaw: str):
+    def per_axis(xy_or_rp: str, z_or_yaw: str) -> FloatArray:
         return np.array([v[xy_or_rp], v[xy_or_rp], v[z_or_yaw]])
 
     return {
@@ -86,7 +88,7 @@ def pid_params(control: dict, h: float) -> dict:
     }
 
 
-def pid_reset(state0) -> dict:
+def pid_reset(state0: Vector) -> Memory:
     """Initial memory (section 7): the position TDs as section 3, integrators and filtered derivatives 0,
     ``v_prev, w_prev`` the initial velocity ``(u, v, w)`` and rates ``(p, q, r)``."""
     s = np.asarray(state0, dtype=float)
@@ -101,12 +103,17 @@ def pid_reset(state0) -> dict:
     }
 
 
-def _clamp(x, limit):
+@overload
+def _clamp(x: float, limit: float) -> float: ...
+@overload
+def _clamp(x: FloatArray, limit: float | FloatArray) -> FloatArray: ...
+def _clamp(x: float | FloatArray, limit: float | FloatArray) -> float | FloatArray:
     """``clamp(x, L) = min(L, max(-L, x))`` (element-wise)."""
     return np.minimum(limit, np.maximum(-limit, x))
 
 
-def pid_step(memory: dict, state, sp, ff, params: dict):
+def pid_step(memory: Memory, state: Vector, sp: FloatArray, ff: FloatArray | None,
+             params: Params) -> tuple[Memory, Record]:
     """One control period of the PID cascade at ``t_k`` (section 7, steps 1-9).
 
     ``sp``, ``ff``: :func:`.control_steps.split_reference`.  Returns ``(new_memory, out)`` as

@@ -35,10 +35,14 @@ from __future__ import annotations
 import math
 import os
 import tomllib
+from collections.abc import Mapping
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from . import ladrc, pid
+from ._typing import FloatArray, Memory, Params, Record, Scenario, Vector
 from .adrc import eso2_step, eso3_step, eso_spectral_radius_2, eso_spectral_radius_3, wrap_angle
 from .control_steps import (
     FEEDFORWARD_SIZE,
@@ -78,7 +82,7 @@ DIVERGED_TRACKING_ERROR = 1000.0
 CONTROLLER_KINDS = ("adrc", "ladrc", "pid")
 
 
-def controller_kind_of(params: dict | None) -> str:
+def controller_kind_of(params: Params | None) -> str:
     """The kind a params dict (:func:`tracking_params`) selects: "adrc" without params or without ``kind``."""
     kind = "adrc" if params is None else params.get("kind", "adrc")
     if kind not in CONTROLLER_KINDS:
@@ -86,7 +90,7 @@ def controller_kind_of(params: dict | None) -> str:
     return kind
 
 
-def controller_kind(control: dict) -> str:
+def controller_kind(control: Params) -> str:
     """``control.kind`` of a scenario's ``[control]`` section: "adrc" when absent (section 7's default)."""
     kind = control.get("kind", "adrc")
     if not isinstance(kind, str) or kind not in CONTROLLER_KINDS:
@@ -99,9 +103,9 @@ def controller_kind(control: dict) -> str:
 # --------------------------------------------------------------------------------------------
 
 
-def _nest(flat: dict) -> dict:
+def _nest(flat: Mapping[Any, Any]) -> Params:
     """Turn ``{"plant.mass": 1.0, ...}`` into nested dicts; nested input passes through."""
-    nested: dict = {}
+    nested: Params = {}
     # Plain keys first, so that a dotted key overrides a field of a nested section.
     for key, value in sorted(flat.items(), key=lambda item: "." in str(item[0])):
         if isinstance(value, dict):
@@ -117,7 +121,7 @@ def _nest(flat: dict) -> dict:
     return nested
 
 
-def load_scenario(scenario) -> dict:
+def load_scenario(scenario: Scenario) -> Params:
     """A scenario as nested dicts: from a TOML path, a nested dict, or a dict with dotted keys."""
     if isinstance(scenario, (str, os.PathLike)):
         with open(scenario, "rb") as handle:
@@ -125,7 +129,7 @@ def load_scenario(scenario) -> dict:
     return _nest(dict(scenario))
 
 
-def tracking_params(scenario) -> dict:
+def tracking_params(scenario: Scenario) -> Params:
     """Everything Simulation 1 needs, in SI units and radians, as one plain dict.
 
     Reads the sections ``sim``, ``plant``, ``control`` (with ``td``, ``outer``, ``inner``, and the section of
@@ -141,7 +145,7 @@ def tracking_params(scenario) -> dict:
     initial = sc.get("initial", {})
     reference = sc.get("reference", {})
 
-    params = {
+    params: Params = {
         "plant": plant_params(sc["plant"], sc.get("disturbance")),
         "duration": float(sim.get("duration", 30.0)),
         "h": float(sim.get("control_period", 0.01)),
@@ -186,7 +190,7 @@ def tracking_params(scenario) -> dict:
     return params
 
 
-def record_every(sim: dict) -> int:
+def record_every(sim: Params) -> int:
     """``sim.record_every`` (section 4): an integer in [1, 1e6], default 1."""
     raw = sim.get("record_every", 1)
     if isinstance(raw, bool) or not isinstance(raw, (int, float)) or float(raw) != int(raw) \
@@ -195,7 +199,7 @@ def record_every(sim: dict) -> int:
     return int(raw)
 
 
-def recorded_rows(n_rows: int, every: int) -> np.ndarray:
+def recorded_rows(n_rows: int, every: int) -> NDArray[np.int_]:
     """The rows a run of ``n_rows`` rows (``k = 0 .. n_rows - 1``; the last one is ``k = N`` or the diverged
     one) records: ``k`` a multiple of ``every``, and the last row (section 4)."""
     rows = np.arange(0, n_rows, every)
@@ -204,7 +208,7 @@ def recorded_rows(n_rows: int, every: int) -> np.ndarray:
     return rows
 
 
-def check_observer_stability(params: dict) -> dict:
+def check_observer_stability(params: Params) -> dict[str, float]:
     """Spectral radii of the linearised observers (docs/algorithm.md section 1); refuse >= 1.
 
     Those of the selected ``control.kind``: the ADRC's outer and inner ESOs, the linear ADRC's observers
@@ -242,7 +246,7 @@ def check_observer_stability(params: dict) -> dict:
 # --------------------------------------------------------------------------------------------
 
 
-def kind_reset(state0, kind: str) -> dict:
+def kind_reset(state0: Vector, kind: str) -> Memory:
     """The initial memory of ``kind``'s own controller (TDs, observers, integrators), without the gate."""
     if kind == "ladrc":
         return ladrc.ladrc_reset(state0)
@@ -253,7 +257,7 @@ def kind_reset(state0, kind: str) -> dict:
     return adrc_reset(state0)
 
 
-def controller_reset(state0, params: dict | None = None) -> dict:
+def controller_reset(state0: Vector, params: Params | None = None) -> Memory:
     """Initial memory of the tracking controller of ``params["kind"]`` (docs/algorithm.md sections 3 and 7).
 
     ``params`` (:func:`tracking_params`) selects the kind; without it, or without ``kind``, the ADRC of
@@ -265,7 +269,8 @@ def controller_reset(state0, params: dict | None = None) -> dict:
     return {**kind_reset(state0, controller_kind_of(params)), **gate_reset(state0, params)}
 
 
-def controller_step(memory: dict, state, setpoint, params: dict, eso: bool = True, feedforward=None):
+def controller_step(memory: Memory, state: Vector, setpoint: ArrayLike | None, params: Params, eso: bool = True,
+                    feedforward: ArrayLike | None = None) -> tuple[Memory, Record]:
     """One control period at ``t_k`` of the tracking controller of ``params["kind"]`` (sections 3 and 7).
 
     ``state`` is the measured state (12,), ``setpoint`` is ``(x_sp, y_sp, z_sp, psi_sp)``.
@@ -328,7 +333,7 @@ def controller_step(memory: dict, state, setpoint, params: dict, eso: bool = Tru
     return new, out
 
 
-def adrc_reset(state0) -> dict:
+def adrc_reset(state0: Vector) -> Memory:
     """Initial memory of the ADRC (docs/algorithm.md section 3, "Initialisation").
 
     Every TD starts at the initial value of its signal with zero derivative: the position TDs at
@@ -347,7 +352,8 @@ def adrc_reset(state0) -> dict:
     }
 
 
-def adrc_step(memory: dict, state, sp, ff, params: dict, eso: bool = True):
+def adrc_step(memory: Memory, state: Vector, sp: FloatArray, ff: FloatArray | None, params: Params,
+              eso: bool = True) -> tuple[Memory, Record]:
     """One control period of the paper's ADRC at ``t_k`` (docs/algorithm.md section 3, steps 1-9).
 
     ``sp``, ``ff``: :func:`.control_steps.split_reference` (``ff`` None in setpoint mode).  The attitude TDs
@@ -397,16 +403,18 @@ def adrc_step(memory: dict, state, sp, ff, params: dict, eso: bool = True):
     #    channel's r_d clamped to +-yaw_rate_max (not in the paper).
     yaw_rate_max = params.get("yaw_rate_max", math.inf)
 
-    def attitude_torque(angle, rate, idx, k1, k2, inertia, coriolis, sigma, wrap=False):
+    def attitude_torque(angle: float, rate: float, idx: int, k1: float, k2: float, inertia: float, coriolis: float,
+                        sigma: float, wrap: bool = False) -> float:
         e1 = angle - ang_d[idx]
         if wrap:
             e1 = float(wrap_angle(e1))
         rate_d = -k1 * e1 + ang_d1[idx]
         if idx == 2:
             rate_d = min(yaw_rate_max, max(-yaw_rate_max, rate_d))
-        return inertia * (
+        torque: float = inertia * (
             coriolis - sigma + ang_d2[idx] - e1 - k1 * (rate - ang_d1[idx]) - k2 * (rate - rate_d)
         )
+        return torque
 
     tau_phi = attitude_torque(
         phi, p, 0, inner["k_phi1"], inner["k_phi2"], Ix, (Iz - Iy) / Ix * q * r, sigma_phi
@@ -447,7 +455,7 @@ def adrc_step(memory: dict, state, sp, ff, params: dict, eso: bool = True):
 # --------------------------------------------------------------------------------------------
 
 
-def is_diverged(state, position_sp=None) -> bool:
+def is_diverged(state: Vector, position_sp: Vector | None = None) -> bool:
     """Divergence test of docs/algorithm.md section 4 (and DESIGN.md "Metrics").
 
     Not finite, or tilt ``acos(cos phi cos theta)`` above 80 deg, or the tracking error
@@ -466,7 +474,7 @@ def is_diverged(state, position_sp=None) -> bool:
     return float(np.linalg.norm(error)) > DIVERGED_TRACKING_ERROR
 
 
-def simulate_tracking(scenario, eso: bool = True) -> dict:
+def simulate_tracking(scenario: Scenario, eso: bool = True) -> Record:
     """Simulation 1 of the paper (Section V) on the NumPy reference (docs/algorithm.md sections 4 and 6).
 
     ``scenario``: a nested dict as parsed from a TOML preset (``presets/tracking_paper.toml``), a
