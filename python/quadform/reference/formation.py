@@ -51,9 +51,13 @@ another generator: only runs without loss and jitter are compared bit for bit.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable, Sequence
+from typing import TYPE_CHECKING, Literal, overload
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
+from ._typing import FloatArray, Memory, Params, Record, Scenario, Vector
 from .adrc import eso_spectral_radius_2, fal, fhan, wrap_angle
 from .tracking import (
     check_observer_stability,
@@ -62,6 +66,9 @@ from .tracking import (
     recorded_rows,
     tracking_params,
 )
+
+if TYPE_CHECKING:
+    from .ground_station import StandardNormal
 
 __all__ = [
     "relative_state",
@@ -118,7 +125,7 @@ _T_EPS = 1e-9
 # --------------------------------------------------------------------------------------------
 
 
-def relative_state(leader_state, follower_state) -> np.ndarray:
+def relative_state(leader_state: Vector, follower_state: Vector) -> FloatArray:
     """``lambda = (lambda_x, lambda_y, lambda_z, lambda_psi)`` of eq 2, in the leader's frame M (eq 1).
 
     ::
@@ -137,7 +144,7 @@ def relative_state(leader_state, follower_state) -> np.ndarray:
     )
 
 
-def relative_rate(leader_state, follower_state) -> np.ndarray:
+def relative_rate(leader_state: Vector, follower_state: Vector) -> FloatArray:
     """``lambda'`` of eq 3 (the time derivative of eq 2 along the motion of both vehicles).
 
     ::
@@ -158,7 +165,7 @@ def relative_rate(leader_state, follower_state) -> np.ndarray:
     )
 
 
-def formation_f(lambda_, leader_state) -> np.ndarray:
+def formation_f(lambda_: Vector, leader_state: Vector) -> FloatArray:
     """``f(lambda)`` of eq 7 with erratum 4 fixed (second row ``+ sin psi_L u_L``).
 
     ::
@@ -179,7 +186,7 @@ def formation_f(lambda_, leader_state) -> np.ndarray:
     )
 
 
-def formation_f_as_printed(lambda_, leader_state) -> np.ndarray:
+def formation_f_as_printed(lambda_: Vector, leader_state: Vector) -> FloatArray:
     """``f(lambda)`` of eq 7 exactly as printed: second row ``-lambda_x r_L - cos psi_L v_L + cos psi_L u_L``.
 
     Wrong (erratum 4); kept only so that a test can show it disagrees with eq 3.
@@ -193,14 +200,14 @@ def formation_f_as_printed(lambda_, leader_state) -> np.ndarray:
     )
 
 
-def to_leader_frame(velocity4, psi_leader: float) -> np.ndarray:
+def to_leader_frame(velocity4: Vector, psi_leader: float) -> FloatArray:
     """Eq 7's ``u`` from an earth-frame ``(u, v, w, r)``: ``(c u + s v, c v - s u, w, r)``, ``psi_L``."""
     v = np.asarray(velocity4, dtype=float)
     c, s = math.cos(psi_leader), math.sin(psi_leader)
     return np.array([c * v[0] + s * v[1], c * v[1] - s * v[0], v[2], v[3]])
 
 
-def to_earth_frame(u, psi_leader: float) -> np.ndarray:
+def to_earth_frame(u: Vector, psi_leader: float) -> FloatArray:
     """Eq 13: the follower's earth-frame ``(u_2, v_2, w_2, r_2)`` from ``(u_x, u_y, u_z, u_psi)``.
 
     ::
@@ -218,7 +225,7 @@ def to_earth_frame(u, psi_leader: float) -> np.ndarray:
     return np.array([uu[0] * c - uu[1] * s, uu[0] * s + uu[1] * c, uu[2], uu[3]])
 
 
-def follower_input(leader_state, follower_state) -> np.ndarray:
+def follower_input(leader_state: Vector, follower_state: Vector) -> FloatArray:
     """Eq 7's ``u = (cos psi_L u_F + sin psi_L v_F, cos psi_L v_F - sin psi_L u_F, w_F, r_F)``."""
     sl = np.asarray(leader_state, dtype=float)
     sf = np.asarray(follower_state, dtype=float)
@@ -230,7 +237,7 @@ def follower_input(leader_state, follower_state) -> np.ndarray:
 # --------------------------------------------------------------------------------------------
 
 
-def _vec4(value, name: str) -> np.ndarray:
+def _vec4(value: ArrayLike, name: str) -> FloatArray:
     arr = np.asarray(value, dtype=float)
     if arr.ndim == 0:
         return np.full(4, float(arr))
@@ -239,7 +246,7 @@ def _vec4(value, name: str) -> np.ndarray:
     return arr.copy()
 
 
-def pair_params(formation: dict, h: float) -> dict:
+def pair_params(formation: Params, h: float) -> Params:
     """The pair-controller parameters from the ``[formation]`` section (arrays over x, y, z, psi)."""
     return {
         "h": float(h),
@@ -266,7 +273,7 @@ ACCELERATION_FEEDFORWARD = ("derivative", "rate", "none")
 PREDICTOR = ("paper", "none", "smith")
 
 
-def predictor_kind(value) -> str:
+def predictor_kind(value: object) -> str:
     """``formation.predictor`` as a string: "paper" | "none" | "smith"; a bool (the switch's earlier form, still
     accepted in scenarios) maps True -> "paper", False -> "none".  Anything else is refused."""
     if isinstance(value, (bool, np.bool_)):
@@ -281,7 +288,7 @@ def predictor_kind(value) -> str:
 LEADER_FEEDFORWARD = ("none", "measured", "reference")
 
 
-def _leader_feedforward(formation: dict) -> str:
+def _leader_feedforward(formation: Params) -> str:
     """``formation.leader_feedforward``: "none" (the default), "measured" or "reference" (a string: a bool,
     the switch's earlier form, is refused, as it does not say which leader state g is on)."""
     value = formation.get("leader_feedforward", "none")
@@ -292,7 +299,7 @@ def _leader_feedforward(formation: dict) -> str:
     return kind
 
 
-def _acceleration_feedforward(formation: dict) -> str:
+def _acceleration_feedforward(formation: Params) -> str:
     kind = str(formation.get("acceleration_feedforward", "derivative"))
     if kind not in ACCELERATION_FEEDFORWARD:
         raise ValueError(f"formation.acceleration_feedforward must be one of {', '.join(ACCELERATION_FEEDFORWARD)},"
@@ -300,7 +307,7 @@ def _acceleration_feedforward(formation: dict) -> str:
     return kind
 
 
-def check_formation_stability(pp: dict) -> np.ndarray:
+def check_formation_stability(pp: Params) -> FloatArray:
     """Spectral radius of each channel's linearised formation ESO (section 1); refuse >= 1."""
     radii = np.array(
         [
@@ -318,7 +325,7 @@ def check_formation_stability(pp: dict) -> np.ndarray:
     return radii
 
 
-def pair_reset(lambda_measured, td_x1=None, n_store: int = 0) -> dict:
+def pair_reset(lambda_measured: Vector, td_x1: Vector | None = None, n_store: int = 0) -> Memory:
     """Initial pair-controller memory: ESO ``s1 = lambda`` measured, ``s2 = 0``; TD ``x1`` (0 unless
     given, e.g. the follower's last commanded velocity after a leader change), ``x2 = 0``; and the Smith
     predictor's store of the last ``n_store`` commands ``u(k-n) .. u(k-1)`` ((n_store, 4), oldest first), every
@@ -336,17 +343,18 @@ def pair_reset(lambda_measured, td_x1=None, n_store: int = 0) -> dict:
     }
 
 
-def smith_prediction(memory: dict, h: float, g=None) -> np.ndarray:
+def smith_prediction(memory: Memory, h: float, g: Vector | None = None) -> FloatArray:
     """The Smith predictor's ``lambda_hat = s1 + n h (s2 + g) + h (u(k-1) + ... + u(k-n))`` (4,), lambda ``n``
     samples ahead (``n`` the rows of ``memory["store"]``; ``n = 0``: ``s1``).  Not wrapped (the law wraps
     ``lambda_ref - lambda_hat`` on psi)."""
     store = np.asarray(memory["store"], dtype=float).reshape(-1, 4)
     n = store.shape[0]
     g = np.zeros(4) if g is None else np.asarray(g, dtype=float)
-    return memory["s1"] + n * h * (memory["s2"] + g) + h * store.sum(axis=0)
+    lambda_hat: FloatArray = memory["s1"] + n * h * (memory["s2"] + g) + h * store.sum(axis=0)
+    return lambda_hat
 
 
-def leader_feedforward_term(lambda_ref, leader_state) -> np.ndarray:
+def leader_feedforward_term(lambda_ref: Vector, leader_state: Vector) -> FloatArray:
     """``g = f(lambda_ref, leader)``: the known part of eq 7's ``f`` (erratum 4 fixed), fed to the pair
     controller when ``formation.leader_feedforward`` is not "none" (docs/algorithm.md section 5).
 
@@ -365,7 +373,14 @@ def leader_feedforward_term(lambda_ref, leader_state) -> np.ndarray:
     return formation_f(lambda_ref, leader_state)
 
 
-def leader_feedforward_state(kind: str, leader_measured, leader_packet) -> np.ndarray | None:
+@overload
+def leader_feedforward_state(kind: Literal["none"], leader_measured: Vector, leader_packet: Vector) -> None: ...
+@overload
+def leader_feedforward_state(kind: Literal["measured", "reference"], leader_measured: Vector,
+                             leader_packet: Vector) -> FloatArray: ...
+@overload
+def leader_feedforward_state(kind: str, leader_measured: Vector, leader_packet: Vector) -> FloatArray | None: ...
+def leader_feedforward_state(kind: str, leader_measured: Vector, leader_packet: Vector) -> FloatArray | None:
     """The leader state g is evaluated on, for ``formation.leader_feedforward = kind`` (section 5): None for
     "none"; the station's measurement of the leader for "measured"; for "reference" that measurement with its
     velocity and yaw rate replaced by those of the leader's packet of this step (``leader_packet``,
@@ -382,15 +397,16 @@ def leader_feedforward_state(kind: str, leader_measured, leader_packet) -> np.nd
     return state
 
 
-def turning_frame_acceleration(v_ref, r_leader: float) -> np.ndarray:
+def turning_frame_acceleration(v_ref: Vector, r_leader: float) -> FloatArray:
     """The term eq 13's derivative gains when the leader's frame turns at ``r_L``:
     ``r_L (-v_ref_y, v_ref_x, 0)``, added to ``a_ref`` with ``leader_feedforward`` (the ``r_L`` of g)."""
     v = np.asarray(v_ref, dtype=float)
     return float(r_leader) * np.array([-v[1], v[0], 0.0])
 
 
-def pair_step(memory: dict, lambda_measured, lambda_ref, pp: dict, tau: float,
-              predictor: bool | str | None = None, g=None, g_then=None):
+def pair_step(memory: Memory, lambda_measured: Vector, lambda_ref: Vector, pp: Params, tau: float,
+              predictor: bool | str | None = None, g: Vector | None = None,
+              g_then: Vector | None = None) -> tuple[Memory, dict[str, FloatArray]]:
     """One control period of the pair controller, all four channels (docs/algorithm.md section 5).
 
     ::
@@ -468,6 +484,7 @@ def pair_step(memory: dict, lambda_measured, lambda_ref, pp: dict, tau: float,
     e_o = s1 - lam
     e_o = np.where(_PSI, wrap_angle(e_o), e_o)
     if smith:  # the ESO is fed the command that acts now, u(k-n) (n = 0: this step's)
+        assert store is not None  # the Smith store, read above
         fed = store[0] if n > 0 else u
     else:      # the virtual control U(t) = u(t - tau)
         fed = U
@@ -476,6 +493,7 @@ def pair_step(memory: dict, lambda_measured, lambda_ref, pp: dict, tau: float,
 
     new = {"s1": s1_new, "s2": s2_new, "x1": x1_new, "x2": x2_new}
     if smith:
+        assert store is not None
         new["store"] = np.vstack([store[1:], u[None, :]]) if n > 0 else np.zeros((0, 4))
     elif "store" in memory:
         new["store"] = memory["store"]
@@ -524,7 +542,7 @@ class LossModel:
     packet (:meth:`lost`).
     """
 
-    def __init__(self, loss_probability: float = 0.0, burst_length: float = 1.0):
+    def __init__(self, loss_probability: float = 0.0, burst_length: float = 1.0) -> None:
         self.enter, self.leave = gilbert_elliott_probabilities(loss_probability, burst_length)
         self.probability = float(loss_probability)
         self.independent = float(burst_length) == 1.0
@@ -544,7 +562,8 @@ class LossModel:
         return self.bad
 
 
-def loss_pattern(loss_probability: float, burst_length: float, n: int, rng) -> np.ndarray:
+def loss_pattern(loss_probability: float, burst_length: float, n: int,
+                 rng: np.random.Generator | int | Sequence[int] | None) -> NDArray[np.bool_]:
     """``n`` packets through a fresh :class:`LossModel`: bool (n,), True where a packet is lost.
 
     ``rng``: a ``numpy.random.Generator`` (or a seed), one ``rng.random()`` per packet."""
@@ -577,8 +596,9 @@ class Link:
     received (0 before the first), ``fresh`` whether the last :meth:`receive` brought a newer packet.
     """
 
-    def __init__(self, n_delay: int, initial, capacity: int = LINK_CAPACITY, *, tau: float | None = None,
-                 h: float | None = None, jitter_max: float = 0.0, loss: LossModel | None = None, rng=None):
+    def __init__(self, n_delay: int, initial: Vector, capacity: int = LINK_CAPACITY, *, tau: float | None = None,
+                 h: float | None = None, jitter_max: float = 0.0, loss: LossModel | None = None,
+                 rng: np.random.Generator | None = None) -> None:
         self.n_delay = int(n_delay)
         self.capacity = int(capacity)
         self.jitter_max = float(jitter_max)
@@ -597,16 +617,16 @@ class Link:
         if (self.loss is not None or self.jitter_max > 0.0) and rng is None:
             raise ValueError("a link with loss or jitter needs a generator")
         self.rng = rng
-        self.current = np.asarray(initial, dtype=float).copy()
+        self.current: FloatArray = np.asarray(initial, dtype=float).copy()
         self.arrival_step = 0
         self.fresh = False
-        self._queue: list = []  # (arrival step, packet), in sending order
+        self._queue: list[tuple[int, FloatArray]] = []  # (arrival step, packet), in sending order
 
-    def send(self, k: int, packet) -> bool:
+    def send(self, k: int, packet: Vector) -> bool:
         """Hand the packet of step ``k`` to the link; False if it is lost."""
-        lost = self.loss.lost(self.rng.random()) if self.loss is not None else False
+        lost = self.loss.lost(self._uniform()) if self.loss is not None else False
         if self.jitter_max > 0.0:
-            n = link_delay_steps(self.tau + self.jitter_max * self.rng.random(), self.h)
+            n = link_delay_steps(self.tau + self.jitter_max * self._uniform(), self.h)
         else:
             n = self.n_delay
         if lost:
@@ -616,7 +636,12 @@ class Link:
         self._queue.append((k + n, np.asarray(packet, dtype=float).copy()))
         return True
 
-    def receive(self, k: int) -> np.ndarray:
+    def _uniform(self) -> float:
+        """One ``rng.random()`` (a link with loss or jitter has its generator, checked in ``__init__``)."""
+        assert self.rng is not None
+        return self.rng.random()
+
+    def receive(self, k: int) -> FloatArray:
         self.fresh = False
         if self._queue:
             keep = []
@@ -632,7 +657,7 @@ class Link:
         return self.current
 
 
-def _initial_packet(state0) -> np.ndarray:
+def _initial_packet(state0: Vector) -> FloatArray:
     s = np.asarray(state0, dtype=float)
     packet = np.zeros(13)
     packet[0] = -math.inf
@@ -650,7 +675,7 @@ def _initial_packet(state0) -> np.ndarray:
 LEADER_YAW = ("constant", "along_path")
 
 
-def waypoint_headings(points) -> np.ndarray:
+def waypoint_headings(points: ArrayLike) -> FloatArray:
     """The along-path heading of each leg of ``leader.waypoints`` ``[[t, x, y, z], ...]`` (n - 1 legs), rad.
 
     Leg j's heading is ``atan2(dy, dx)`` of its horizontal displacement, made continuous: each leg's is the
@@ -675,7 +700,7 @@ def waypoint_headings(points) -> np.ndarray:
     return headings
 
 
-def leader_reference(leader: dict, t: float) -> np.ndarray:
+def leader_reference(leader: Params, t: float) -> FloatArray:
     """The mission trajectory at ``t`` as a feed-forward reference ``(p, v, a, psi, r, r')`` (12,).
 
     ``leader.trajectory``:
@@ -748,13 +773,13 @@ def leader_reference(leader: dict, t: float) -> np.ndarray:
     return np.concatenate([p, v, a, [heading + psi0, rate, 0.0]])
 
 
-def schedule_index(t0s, t: float) -> int:
+def schedule_index(t0s: ArrayLike, t: float) -> int:
     """Index of the schedule interval containing ``t``: the last one with ``t0 <= t`` (to 1e-9 s)."""
     t0s = np.asarray(t0s, dtype=float)
     return max(0, int(np.searchsorted(t0s, t + _T_EPS, side="right")) - 1)
 
 
-def schedule_table(schedule: list, n_vehicles: int) -> tuple[np.ndarray, np.ndarray]:
+def schedule_table(schedule: list[Params], n_vehicles: int) -> tuple[FloatArray, FloatArray]:
     """``(t0s (n_int,), offsets (n_int, N, 4))`` from the ``[[schedule]]`` entries.
 
     Each entry lists, per follower (vehicles 1..N-1 in order), ``lambda_x, lambda_y, lambda_z`` [m] and
@@ -783,7 +808,7 @@ def schedule_table(schedule: list, n_vehicles: int) -> tuple[np.ndarray, np.ndar
     return t0s, offsets
 
 
-def select_new_leader(offsets_now, candidates) -> int:
+def select_new_leader(offsets_now: ArrayLike, candidates: Iterable[int]) -> int:
     """The new leader after a failure: among ``candidates`` (0-based vehicle indices, surviving
     followers), the one with the smallest ``|(lambda_x, lambda_y, lambda_z)|`` of its offset in the
     current interval (``offsets_now`` (N, 4)); ties go to the lowest index."""
@@ -798,7 +823,7 @@ def select_new_leader(offsets_now, candidates) -> int:
     return best
 
 
-def remap_offsets(offsets, new_leader: int, failed=()) -> np.ndarray:
+def remap_offsets(offsets: ArrayLike, new_leader: int, failed: Iterable[int] = ()) -> FloatArray:
     """Offsets re-centred on the new leader: ``lambda_ref_j - lambda_ref_new`` in every interval
     (component-wise, psi wrapped); NaN rows for the new leader and the failed vehicles.
 
@@ -812,7 +837,8 @@ def remap_offsets(offsets, new_leader: int, failed=()) -> np.ndarray:
     out[:, new_leader, :] = np.nan
     for f in failed:
         out[:, int(f), :] = np.nan
-    return out[0] if squeeze else out
+    remapped: FloatArray = out[0] if squeeze else out
+    return remapped
 
 
 # --------------------------------------------------------------------------------------------
@@ -829,7 +855,7 @@ STATION_RATIO_MAX_FAST = 100
 _PERIOD_RTOL = 1e-9
 
 
-def station_period(period, h: float, failsafe_timeout: float = math.inf) -> tuple[float, int, int]:
+def station_period(period: float | None, h: float, failsafe_timeout: float = math.inf) -> tuple[float, int, int]:
     """The ground station's own period (``formation.period``, docs/algorithm.md section 5, not in the paper):
     ``(P, m_slow, m_fast)``.
 
@@ -862,7 +888,7 @@ def station_period(period, h: float, failsafe_timeout: float = math.inf) -> tupl
     return (P, m, 1) if P > h else (P, 1, m)
 
 
-def formation_params(scenario) -> dict:
+def formation_params(scenario: Scenario) -> Params:
     """Everything Simulation 2 needs from a scenario shaped like ``presets/formation_paper.toml``."""
     sc = load_scenario(scenario)
     tp = tracking_params(sc)  # plant, h, substeps, the vehicles' tracking-controller gains
@@ -940,13 +966,13 @@ def formation_params(scenario) -> dict:
     }
 
 
-def link_down(outages, vehicle: int, t: float) -> bool:
+def link_down(outages: Iterable[tuple[int, float, float]], vehicle: int, t: float) -> bool:
     """Whether ``vehicle``'s link is in one of its ``events.link_outages`` rows at ``t``: ``start <= t < end``
     (to 1e-9 s); ``outages`` are ``(0-based vehicle, start, end)``."""
     return any(v == vehicle and t >= start - _T_EPS and not (t >= end - _T_EPS) for v, start, end in outages)
 
 
-def check_station_td(pp: dict) -> None:
+def check_station_td(pp: Params) -> None:
     """The configuration check of the pair controllers' TDs at the station's period: ``td_h0 >= P``
     (section 5, "The ground station's own period"; ``pp["h"]`` is P)."""
     h0 = np.asarray(pp["td_h0"], dtype=float)
@@ -956,8 +982,8 @@ def check_station_td(pp: dict) -> None:
                              f"{pp['h']}")
 
 
-def simulate_formation(scenario, predictor: bool | str | None = None, leader_failure_at: float | None = None,
-                       station_noise=None) -> dict:
+def simulate_formation(scenario: Scenario, predictor: bool | str | None = None,
+                       leader_failure_at: float | None = None, station_noise: StandardNormal | None = None) -> Record:
     """Simulation 2 of the paper (Section V) on the NumPy reference (docs/algorithm.md sections 5 and 6).
 
     ``scenario``: nested dict (as parsed from ``presets/formation_paper.toml``), dict with dotted keys,
@@ -1070,7 +1096,9 @@ def simulate_formation(scenario, predictor: bool | str | None = None, leader_fai
                 # 2. A leader failure due at this step: the leader holds what it measures from failed_at on.
                 failed_now = station.leader_stops(k)
                 if failed_now is not None:
-                    vehicles[failed_now].receiver.stop_following(measured[failed_now])
+                    failed_vehicle = vehicles[failed_now]
+                    assert failed_vehicle.receiver is not None  # every vehicle of a formation has its receiver
+                    failed_vehicle.receiver.stop_following(measured[failed_now])
                 # 3. The ground station's steps at this vehicle step (none, one, or m sub-steps at t_k + i P, on
                 #    the reports of step k): the handover at its first step at or after failed_at, its own noise,
                 #    the pair controllers; the packets of its first (sub-)step are sent.
@@ -1090,6 +1118,7 @@ def simulate_formation(scenario, predictor: bool | str | None = None, leader_fai
                 # 4. Every vehicle's tracking controller on its measurement, feed-forward mode.
                 for i, veh in enumerate(vehicles):
                     ff = veh.setpoint(k, t_k)
+                    assert veh.receiver is not None
                     failsafe_rec[k, i] = veh.receiver.failsafe
                     # the tracking error against the reference this vehicle tracks at this step
                     diverged = diverged or is_diverged(state[i], ff[0:3])

@@ -45,9 +45,12 @@ runs with ground noise agree only statistically (``normal`` replaces the generat
 from __future__ import annotations
 
 import math
+from typing import Protocol, TypedDict
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
+from ._typing import FloatArray, Memory, Params
 from .adrc import wrap_angle
 from .formation import (
     leader_feedforward_state,
@@ -64,10 +67,26 @@ from .formation import (
     turning_frame_acceleration,
 )
 
-__all__ = ["GroundStation"]
+__all__ = ["GroundStation", "StandardNormal", "StationStep"]
 
 #: Tolerance on times (the failure step), against rounding of ``k h``.
 _T_EPS = 1e-9
+
+
+class StandardNormal(Protocol):
+    """What draws the station's ``[noise]``: a ``numpy.random.Generator``, or any object with its
+    ``standard_normal(shape)`` method."""
+
+    def standard_normal(self, size: tuple[int, int]) -> NDArray[np.float64]: ...
+
+
+class StationStep(TypedDict):
+    """What one station period gives (:meth:`GroundStation.step`)."""
+
+    packets: dict[int, FloatArray]
+    u: dict[int, FloatArray]
+    ground_reference: dict[int, FloatArray]
+    interval: int
 
 
 class GroundStation:
@@ -80,12 +99,13 @@ class GroundStation:
     the trajectory ``shift``.
     """
 
-    def __init__(self, fp: dict, leader_failure_at: float = math.inf, normal=None):
+    def __init__(self, fp: Params, leader_failure_at: float = math.inf, normal: StandardNormal | None = None) -> None:
         self.fp = fp
         self.pp = fp["pair"]
-        self.h = fp["h"]  # the vehicles' control period
+        h: float = fp["h"]
+        self.h = h  # the vehicles' control period
         # The station's own period P (section 5, formation.period): P = every h (slower) or h / substeps (faster).
-        self.period = float(fp.get("period", self.h))
+        self.period = float(fp.get("period", h))
         self.every = int(fp.get("station_every", 1))
         self.n_sub = int(fp.get("station_substeps", 1))
         state0 = fp["state0"]
@@ -102,10 +122,11 @@ class GroundStation:
         # Each pair controller is reset on the scenario's initial states (s1 = lambda, s2 = 0, TD at 0;
         # section 5): like the vehicles' controllers, a reset sees the known initial state, no sensor
         # measurement is drawn for it (the first is drawn at row 0).
-        self.pair_mem: list[dict | None] = [None] * self.n
+        self.pair_mem: list[Memory | None] = [None] * self.n
         # The Smith predictor's store of the last n_j commands (n_j = ceil(tau_j / P - 1e-9), the link's delay in
         # station samples) starts at zero.
-        self.n_store = [int(n) for n in fp.get("station_delay_steps", fp["delay_steps"])]
+        delay_steps: NDArray[np.int_] = fp["delay_steps"]  # the links' delays, at h
+        self.n_store = [int(n) for n in fp.get("station_delay_steps", delay_steps)]
         for j in range(1, self.n):
             self.pair_mem[j] = pair_reset(relative_state(state0[self.leader], state0[j]), n_store=self.n_store[j])
         self.failed: list[int] = []
@@ -117,6 +138,7 @@ class GroundStation:
         self.handover_step: int | None = None  # the vehicle step of the station's step that picked the new leader
         self.failed_leader: int | None = None
         self.noisy = fp["position_std"] != 0.0 or fp["yaw_std"] != 0.0
+        self.rng: StandardNormal | None
         if not self.noisy:
             self.rng = None
         elif normal is not None:
@@ -150,7 +172,7 @@ class GroundStation:
         self.failed_leader = self.leader
         return self.leader
 
-    def handle_failure(self, k: int, t_k: float, measured) -> int | None:
+    def handle_failure(self, k: int, t_k: float, measured: FloatArray) -> int | None:
         """The station's side of the leader failure, at one of its steps (vehicle step ``k``, ``t_k``): the
         first at or after ``failed_at`` hands over to a new leader; returns the failed vehicle then, else None.
         ``measured`` (N, 12) are the vehicles' reports of this step (before the station's noise).  (Called at
@@ -181,16 +203,17 @@ class GroundStation:
                                           n_store=self.n_store[j])
         return old
 
-    def measure(self, measured) -> np.ndarray:
+    def measure(self, measured: ArrayLike) -> FloatArray:
         """The station's measurement: the vehicles' measurements plus its own ``[noise]`` (x, y, z, psi)."""
         meas = np.array(measured, dtype=float, copy=True)
         if self.noisy:
+            assert self.rng is not None  # a noisy station has its generator
             draw = self.rng.standard_normal((self.n, 4))
             meas[:, 0:3] += self.fp["position_std"] * draw[:, 0:3]
             meas[:, 8] += self.fp["yaw_std"] * draw[:, 3]
         return meas
 
-    def step(self, k: int, t_k: float, meas) -> dict:
+    def step(self, k: int, t_k: float, meas: FloatArray) -> StationStep:
         """One station period from the station's measurement ``meas`` (N, 12) at the station's time ``t_k``
         (a faster station's sub-step: ``t_k + i P``): the packets to send and what to record.
 
@@ -201,9 +224,9 @@ class GroundStation:
         h, leash = self.period, self.fp["reference_leash"]
         iv = schedule_index(self.fp["t0s"], t_k)
         psi_l = float(meas[self.leader, 8])
-        packets: dict[int, np.ndarray] = {}
-        u_sent: dict[int, np.ndarray] = {}
-        ground: dict[int, np.ndarray] = {}
+        packets: dict[int, FloatArray] = {}
+        u_sent: dict[int, FloatArray] = {}
+        ground: dict[int, FloatArray] = {}
         # The leader's packet of this step: the mission trajectory at t_k, shifted after a leader change, and
         # held by the same leash within `leash` of the leader as measured at k (its velocity and acceleration
         # stay the trajectory's).  Computed first: leader_feedforward = "reference" takes its velocity and yaw
@@ -250,7 +273,9 @@ class GroundStation:
                                                 leader_reference(self.fp["leader"], t_k + lead_time))
                 then[8] = psi_c
                 g_then = leader_feedforward_term(lam_ref, then)
-            self.pair_mem[j], pout = pair_step(self.pair_mem[j], lam_m, lam_ref, self.pp, tau_j, g=g, g_then=g_then)
+            memory = self.pair_mem[j]
+            assert memory is not None  # each follower of the current leader has its pair controller
+            self.pair_mem[j], pout = pair_step(memory, lam_m, lam_ref, self.pp, tau_j, g=g, g_then=g_then)
             vel = to_earth_frame(pout["u"], psi_c)    # eq 13: (v_ref, r_ref)
             acc = to_earth_frame(pout["u_dot"], psi_c)  # and their derivatives (a_ref, r_ref')
             if known is not None:                       # with the frame turning at the r_L of g

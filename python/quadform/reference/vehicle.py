@@ -19,8 +19,10 @@ vehicle's own streams (:mod:`.rng`; vehicle i's keys ``derive_seed(sim.seed, 2^3
 
 from __future__ import annotations
 
-import numpy as np
+from numpy.typing import ArrayLike
 
+from ._typing import FloatArray, Params, Record, Vector
+from .receiver import Receiver
 from .rng import GUST, SENSORS, TRUTH, WIND, vehicle_stream
 from .sensors import Sensors
 from .tracking import controller_reset, controller_step
@@ -39,7 +41,8 @@ class Vehicle:
     ``receiver``: its link receiver (formation) or None (Simulation 1).
     """
 
-    def __init__(self, index: int, tracking: dict, state0, eso: bool = True, receiver=None):
+    def __init__(self, index: int, tracking: Params, state0: Vector, eso: bool = True,
+                 receiver: Receiver | None = None) -> None:
         world = tracking["world"]
         seed = world["seed"]
         self.index = int(index)
@@ -55,29 +58,30 @@ class Vehicle:
         self.memory = controller_reset(self.plant.state, tracking)  # of control.kind (section 7)
         self.receiver = receiver
         self.measured = self.plant.state.copy()
-        self.out: dict | None = None
+        self.out: Record | None = None
         self.gate_rejections = 0  # controller steps at which the gate rejected some component (section 3, step 0)
         self.gate_reinits = 0     # the gate's re-initialisations of the observers
 
     @property
-    def state(self) -> np.ndarray:
+    def state(self) -> FloatArray:
         """The true 12-vector (section 2 columns)."""
         return self.plant.state
 
     @property
-    def true_params(self) -> dict:
+    def true_params(self) -> Params:
         return self.plant.params
 
-    def measure(self) -> np.ndarray:
+    def measure(self) -> FloatArray:
         """Step 1: the sensors' measurement of the true state at this row (drawn once per row)."""
         self.measured = self.sensors.measure(self.plant.state)
         return self.measured
 
-    def setpoint(self, k: int, t_k: float) -> np.ndarray:
+    def setpoint(self, k: int, t_k: float) -> FloatArray:
         """The receiver's feed-forward reference at step ``k`` (formation only)."""
+        assert self.receiver is not None  # formation vehicles have a receiver
         return self.receiver.setpoint(k, t_k, self.measured)
 
-    def control(self, setpoint=None, feedforward=None) -> dict:
+    def control(self, setpoint: ArrayLike | None = None, feedforward: ArrayLike | None = None) -> Record:
         """Step 4: the tracking controller of ``control.kind`` (sections 3, 7) on the measurement; its output."""
         self.memory, self.out = controller_step(
             self.memory, self.measured, setpoint, self.tracking, eso=self.eso, feedforward=feedforward
@@ -86,8 +90,9 @@ class Vehicle:
         self.gate_reinits += int(self.out["reinitialised"])
         return self.out
 
-    def advance(self, t_k: float) -> np.ndarray:
+    def advance(self, t_k: float) -> FloatArray:
         """Step 5: the period's wind, then the true plant integrated to ``t_k + h``; the new true state."""
+        assert self.out is not None  # the controller has stepped (control()) at this row
         w_air = self.wind.air_velocity()
         self.wind.advance()
         return self.plant.step(
