@@ -101,7 +101,7 @@ def clamped_squared_speeds(wrench: ArrayLike, params: Params) -> FloatArray:
     """Squared rotor speeds for a commanded wrench, each clamped to ``[w_min^2, w_max^2]`` (section 2)."""
     w_min: float = params["w_min"]
     w_max: float = params["w_max"]
-    return np.clip(unmix(wrench, params), w_min**2, w_max**2)
+    return np.clip(unmix(wrench, params), w_min ** 2, w_max ** 2)
 
 
 def unmix_clamped(wrench: ArrayLike, params: Params) -> tuple[FloatArray, FloatArray]:
