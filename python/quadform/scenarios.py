@@ -20,11 +20,33 @@ PRESET_NAMES = ("paper", "tuned", "robust")
 
 
 class ScenarioError(ValueError):
-    """A scenario file or override that cannot be flown; the message names the source and the dotted path."""
+    """A scenario file or override that cannot be flown; the message names the source and the dotted path.
+
+    A subclass of ValueError, raised by every public function that takes a scenario, an override or an option
+    (also for a bad batch, thread count or animation option).
+    """
 
 
 def preset_path(kind: str, preset: str | Path) -> Path:
-    """The file of a named preset (``paper``, ``tuned``) of `kind`, or `preset` itself if it is a path."""
+    """The file of a named preset (``paper``, ``tuned``, ``robust``) of `kind`, or `preset` itself if it is a path.
+
+    Parameters
+    ----------
+    kind : {"tracking", "formation"}
+        The simulation: the preset files are ``<kind>_<preset>.toml`` in ``quadform/presets``.
+    preset : str or Path
+        A preset name (:data:`PRESET_NAMES`) or the path of an existing file.
+
+    Returns
+    -------
+    Path
+        The scenario file.
+
+    Raises
+    ------
+    ScenarioError
+        `preset` is neither a preset name nor an existing file.
+    """
     if isinstance(preset, str) and preset in PRESET_NAMES:
         return PRESETS_DIR / f"{kind}_{preset}.toml"
     path = Path(preset)
@@ -35,8 +57,26 @@ def preset_path(kind: str, preset: str | Path) -> Path:
     return path
 
 
-def load_document(path: Path, data: bytes | None = None) -> dict:
-    """Parse a TOML scenario file (or its bytes `data`, already read); any error names the file."""
+def load_document(path: Path, data: bytes | None = None) -> dict[str, Any]:
+    """Parse a TOML scenario file (or its bytes `data`, already read); any error names the file.
+
+    Parameters
+    ----------
+    path : Path
+        The file (read unless `data` is given; its name starts the error messages).
+    data : bytes, optional
+        The file's content, already read.
+
+    Returns
+    -------
+    dict
+        The parsed document (sections as nested dicts).
+
+    Raises
+    ------
+    ScenarioError
+        Not valid TOML, not UTF-8, nested too deep, or unreadable.
+    """
     try:
         return tomllib.loads((path.read_bytes() if data is None else data).decode("utf-8"))
     except tomllib.TOMLDecodeError as exc:
@@ -49,9 +89,31 @@ def load_document(path: Path, data: bytes | None = None) -> dict:
         raise ScenarioError(f"{path.name}: cannot be read: {exc.strerror or exc}") from None
 
 
-def apply_overrides(doc: dict, overrides: Mapping[str, Any] | None, source: str = "overrides") -> dict:
-    """Return a copy of `doc` with each ``"section.field": value`` of `overrides` set (paths checked later)."""
-    out = _deep_copy(doc)
+def apply_overrides(doc: Mapping[str, Any], overrides: Mapping[str, Any] | None,
+                    source: str = "overrides") -> dict[str, Any]:
+    """Return a copy of `doc` with each ``"section.field": value`` of `overrides` set (paths checked later).
+
+    Parameters
+    ----------
+    doc : dict
+        A scenario document (nested dicts); not changed.
+    overrides : dict, optional
+        ``{"plant.mass": 1.2, ...}``: values by dotted path. An entry number such as ``vehicles.1.delay`` stays
+        a key (:func:`fill` resolves it).
+    source : str
+        What the overrides are, to start the error messages.
+
+    Returns
+    -------
+    dict
+        The new document.
+
+    Raises
+    ------
+    ScenarioError
+        `overrides` not a dict, a key that is not a dotted path, or a path through a value.
+    """
+    out: dict[str, Any] = _deep_copy(doc)
     for dotted, value in as_overrides(overrides, source).items():
         if not isinstance(dotted, str) or not dotted or any(not part for part in dotted.split(".")):
             raise ScenarioError(f"{source}: {dotted!r} is not a dotted path such as 'plant.mass'")
@@ -67,7 +129,25 @@ def apply_overrides(doc: dict, overrides: Mapping[str, Any] | None, source: str 
 
 
 def as_overrides(overrides: Any, source: str = "overrides") -> Mapping[str, Any]:
-    """`overrides` itself if it is a dict (None: an empty one); anything else is a ScenarioError."""
+    """`overrides` itself if it is a dict (None: an empty one); anything else is a ScenarioError.
+
+    Parameters
+    ----------
+    overrides : Mapping or None
+        The value to check.
+    source : str
+        What it is, to start the error message.
+
+    Returns
+    -------
+    Mapping
+        `overrides`, or an empty dict for None.
+
+    Raises
+    ------
+    ScenarioError
+        `overrides` is neither a mapping nor None.
+    """
     if overrides is None:
         return {}
     if not isinstance(overrides, Mapping):
@@ -76,12 +156,44 @@ def as_overrides(overrides: Any, source: str = "overrides") -> Mapping[str, Any]
 
 
 def toml_value(text: str) -> Any:
-    """A value as the command line gives it, read as a TOML value (number, true/false, list, quoted string)."""
+    """A value as the command line gives it, read as a TOML value (number, true/false, list, quoted string).
+
+    Parameters
+    ----------
+    text : str
+        The value's text, e.g. ``"1.2"``, ``"false"``, ``"[0.1, 0.2]"``, ``'"smith"'``.
+
+    Returns
+    -------
+    Any
+        The value.
+
+    Raises
+    ------
+    tomllib.TOMLDecodeError
+        `text` is not a TOML value.
+    """
     return tomllib.loads(f"v = {text.strip()}")["v"]
 
 
 def parse_set(items: list[str] | None) -> dict[str, Any]:
-    """``["plant.mass=1.2", "control.eso=false"]`` (the CLI's ``--set``) as overrides; values are TOML values."""
+    """``["plant.mass=1.2", "control.eso=false"]`` (the CLI's ``--set``) as overrides; values are TOML values.
+
+    Parameters
+    ----------
+    items : list of str, optional
+        ``path=value`` items.
+
+    Returns
+    -------
+    dict
+        Values by dotted path.
+
+    Raises
+    ------
+    ScenarioError
+        An item without ``=`` or a path, or a value that is not a TOML value.
+    """
     overrides: dict[str, Any] = {}
     for item in items or []:
         path, sep, text = item.partition("=")
@@ -98,10 +210,34 @@ def parse_set(items: list[str] | None) -> dict[str, Any]:
 
 
 def fill(target: Any, doc: Mapping[str, Any], source: str, path: str = "") -> Any:
-    """Set the fields of the compiled struct `target` from the nested dict `doc`, checking names and types."""
+    """Set the fields of the compiled struct `target` from the nested dict `doc`, checking names and types.
+
+    Parameters
+    ----------
+    target : compiled struct
+        E.g. a ``_core.TrackingScenario``; changed in place.
+    doc : Mapping
+        Values by field, sections as nested mappings; an array of tables as a list of tables, or as a table
+        keyed by entry numbers (``{"1": {"delay": 0.2}}``) that changes those entries.
+    source : str
+        What `doc` is, to start the error messages.
+    path : str
+        The dotted path of `target` in the scenario ("" at the top).
+
+    Returns
+    -------
+    compiled struct
+        `target`.
+
+    Raises
+    ------
+    ScenarioError
+        An unknown key, a wrong type, or a value the field cannot hold (ranges are checked by ``validate``).
+    """
+    cls: type = type(target)  # annotated: mypy takes a bare type(...) for unhashable (functools.lru_cache)
     for key, value in doc.items():
         dotted = f"{path}.{key}" if path else key
-        if key not in _class_fields(type(target)):
+        if key not in _class_fields(cls):
             raise ScenarioError(f"{source}: {dotted}: unknown key; known here: {', '.join(_fields(target))}")
         current = getattr(target, key)
         if isinstance(current, list) and current and _is_section(current[0]):  # an array of tables
@@ -129,7 +265,7 @@ def _store(target: Any, key: str, value: Any, source: str, dotted: str) -> None:
         ) from None
 
 
-def _filled_entries(current: list, value: Any, source: str, dotted: str, key: str) -> list:
+def _filled_entries(current: list[Any], value: Any, source: str, dotted: str, key: str) -> list[Any]:
     """A new list for an array of tables: a list of tables replaces it; a table keyed by entry numbers
     (``{"1": {"delay": 0.2}}``, from the override ``vehicles.1.delay``) changes those entries."""
     element = type(current[0])
@@ -148,7 +284,27 @@ def _filled_entries(current: list, value: Any, source: str, dotted: str, key: st
 
 
 def build(core_type: type, doc: Mapping[str, Any], source: str) -> Any:
-    """A validated instance of `core_type` (e.g. ``_core.TrackingScenario``) from the scenario dict."""
+    """A validated instance of `core_type` (e.g. ``_core.TrackingScenario``) from the scenario dict.
+
+    Parameters
+    ----------
+    core_type : type
+        The compiled scenario's class.
+    doc : Mapping
+        The scenario document (:func:`load_document`).
+    source : str
+        What `doc` is (a file name), to start the error messages.
+
+    Returns
+    -------
+    compiled scenario
+        A new instance, filled and validated.
+
+    Raises
+    ------
+    ScenarioError
+        As :func:`fill`, or the scenario's ``validate()`` finds a field out of range.
+    """
     obj = fill(core_type(), doc, source)
     problem = obj.validate()
     if problem is not None:
@@ -158,7 +314,18 @@ def build(core_type: type, doc: Mapping[str, Any], source: str) -> Any:
 
 
 def to_plain(obj: Any) -> Any:
-    """The compiled struct as nested dicts of plain Python values (the scenario as it was run)."""
+    """The compiled struct as nested dicts of plain Python values (the scenario as it was run).
+
+    Parameters
+    ----------
+    obj : Any
+        A compiled struct, an array, a list or tuple, or a plain value.
+
+    Returns
+    -------
+    Any
+        A struct as a dict of its fields, an array or tuple as a list, each converted; a plain value as it is.
+    """
     if _is_section(obj):
         return {name: to_plain(getattr(obj, name)) for name in _fields(obj)}
     if isinstance(obj, np.ndarray):
@@ -170,7 +337,8 @@ def to_plain(obj: Any) -> Any:
 
 def _fields(obj: Any) -> list[str]:
     """The data fields of a compiled struct: its read-write properties (methods are not fields)."""
-    return _class_fields(type(obj))
+    cls: type = type(obj)
+    return _class_fields(cls)
 
 
 @functools.lru_cache(maxsize=None)
