@@ -39,11 +39,18 @@ import shutil
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any, Callable, Mapping, Protocol, Sequence, TypedDict
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from .scenarios import ScenarioError
+
+if TYPE_CHECKING:
+    import subprocess
+
+    from matplotlib.animation import AbstractMovieWriter
+    from matplotlib.transforms import BboxBase
 
 SUFFIXES = (".gif", ".mp4")
 GIF_FPS_MAX = 50.0  #: a GIF's frame delay is in hundredths of a second, and viewers slow down shorter ones
@@ -67,58 +74,106 @@ _DISC_POINTS = 13
 
 # ----------------------------------------------------------------------------------------------------- input
 
+_Floats = NDArray[np.float64]
+
+
 @dataclass
 class Series:
     """What an animation needs of a run, from a result or a time-series file.
 
-    position, attitude, reference : (n, N, 3) x y z; phi theta psi; the position reference
-    leader : (n,) 0-based index of the leader (0 for Simulation 1)
-    failsafe : (n, N) bool, or None when the file does not have it
-    schedule : the formation intervals' start times (Simulation 2), empty if unknown
+    Made by :func:`series_of` and :func:`load_series`; each parameter is an attribute of the same name.
+
+    Parameters
+    ----------
+    kind : {"tracking", "formation"}
+        Simulation 1 or Simulation 2.
+    t : ndarray of float, shape (n,)
+        [s] time, increasing.
+    position : ndarray of float, shape (n, N, 3)
+        [m] x y z of each vehicle.
+    attitude : ndarray of float, shape (n, N, 3)
+        [rad] phi theta psi of each vehicle.
+    reference : ndarray of float, shape (n, N, 3)
+        [m] each vehicle's position reference.
+    leader : ndarray of int, shape (n,)
+        0-based index of the leader (0 for Simulation 1).
+    failsafe : ndarray of bool, shape (n, N), optional
+        True while a vehicle's link failsafe holds it; None when the file does not have it.
+    arm_length : float
+        [m] ``plant.arm_length``.
+    schedule : list of float
+        [s] the formation intervals' start times (Simulation 2), empty if unknown.
+    preset : str
+        The preset's name (or the file's stem), printed on the frames.
+    diverged_at : float, optional
+        [s] when the run diverged; None: it did not.
+    note : str
+        Printed after the preset, e.g. "with ESO", "predictor none".
     """
 
     kind: str
-    t: np.ndarray
-    position: np.ndarray
-    attitude: np.ndarray
-    reference: np.ndarray
-    leader: np.ndarray
-    failsafe: np.ndarray | None = None
+    t: _Floats
+    position: _Floats
+    attitude: _Floats
+    reference: _Floats
+    leader: NDArray[np.int_]
+    failsafe: NDArray[np.bool_] | None = None
     arm_length: float = 0.24
-    schedule: list = field(default_factory=list)
+    schedule: list[float] = field(default_factory=list)
     preset: str = ""
     diverged_at: float | None = None
     note: str = ""  #: e.g. "with ESO", "predictor none"
 
     @property
     def vehicles(self) -> int:
-        return self.position.shape[1]
+        """The number of vehicles N."""
+        return int(self.position.shape[1])
 
 
 def series_of(source: Any) -> Series:
-    """The :class:`Series` of a TrackingResult, a FormationResult, a Series, or a path to a time-series file."""
+    """The :class:`Series` of a TrackingResult, a FormationResult, a Series, or a path to a time-series file.
+
+    Parameters
+    ----------
+    source : TrackingResult, FormationResult, Series, str or Path
+        A run with its arrays, a Series (returned as it is), or the path of a ``.npz`` (:func:`load_series`).
+
+    Returns
+    -------
+    Series
+        What the animation draws.
+
+    Raises
+    ------
+    ScenarioError
+        A result without its time series (``keep_arrays=False``), a file that is not a time series, or
+        another kind of `source`.
+    """
     from .api import FormationResult, TrackingResult
 
     if isinstance(source, Series):
         return source
     if isinstance(source, (TrackingResult, FormationResult)):
-        if source.t is None:
+        t, state, reference = source.t, source.state, source.reference
+        formation = isinstance(source, FormationResult)
+        leader = source.leader if isinstance(source, FormationResult) else None
+        if t is None or state is None or reference is None or (formation and leader is None):
             raise ScenarioError("the result has no time series (a batch run with keep_arrays=False): "
                                 "nothing to animate")
-        formation = isinstance(source, FormationResult)
-        state = source.state if formation else source.state[:, None, :]
-        reference = source.reference if formation else source.reference[:, None, :]
+        if isinstance(source, FormationResult):
+            failsafe, note = source.failsafe, f"predictor {source.predictor}"
+        else:
+            state, reference = state[:, None, :], reference[:, None, :]
+            failsafe, note = None, ("with ESO" if source.eso else "without ESO")
         scenario = source.scenario
         return Series(
-            kind="formation" if formation else "tracking", t=np.asarray(source.t, float),
+            kind="formation" if formation else "tracking", t=np.asarray(t, float),
             position=state[..., 0:3], attitude=state[..., 6:9], reference=reference[..., 0:3],
-            leader=np.asarray(source.leader if formation else np.zeros(source.t.size), int),
-            failsafe=source.failsafe if formation else None,
+            leader=np.asarray(leader if leader is not None else np.zeros(t.size), int),
+            failsafe=failsafe,
             arm_length=float(scenario["plant"]["arm_length"]),
             schedule=[float(iv["t0"]) for iv in scenario.get("schedule", [])], preset=str(source.preset),
-            diverged_at=source.diverged_at,
-            note=f"predictor {source.predictor}" if formation
-            else ("with ESO" if source.eso else "without ESO"))
+            diverged_at=source.diverged_at, note=note)
     if isinstance(source, (str, Path)):
         return load_series(source, name="result =")
     raise ScenarioError(f"result = {type(source).__name__}: allowed a TrackingResult, a FormationResult or the "
@@ -129,8 +184,25 @@ def load_series(path: str | Path, name: str = "RESULT") -> Series:
     """Read a time series written by ``quadform tracking --out`` or ``quadform formation --out``.
 
     Files written before the keys ``kind``, ``scenario``, ``failsafe`` were added still load: a formation if it
-    has ``leader``, the arm length 0.24 m (Table 1), no formation intervals, no failsafe labels. ``name``
-    starts the error messages (the CLI's ``RESULT``).
+    has ``leader``, the arm length 0.24 m (Table 1), no formation intervals, no failsafe labels.
+
+    Parameters
+    ----------
+    path : str or Path
+        The ``.npz`` file (arrays ``t``, ``state``, ``reference``; optionally ``kind``, ``scenario``, ``leader``,
+        ``failsafe``, ``preset``, ``diverged_at``, ``note``).
+    name : str
+        Starts the error messages (the CLI's ``RESULT``).
+
+    Returns
+    -------
+    Series
+        The run's time series.
+
+    Raises
+    ------
+    ScenarioError
+        No such file, or not a quadform time series (not an npz, missing or inconsistent arrays).
     """
     path = Path(path)
     what = (f"{name} {path} is not a quadform time series: allowed a .npz written by quadform tracking --out or "
@@ -156,7 +228,7 @@ def load_series(path: str | Path, name: str = "RESULT") -> Series:
             or reference.shape != state.shape or not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0)):
         raise ScenarioError(what)
     kind = str(data["kind"]) if "kind" in data else ("formation" if "leader" in data else "tracking")
-    scenario = {}
+    scenario: dict[str, Any] = {}
     if "scenario" in data:
         try:
             scenario = json.loads(str(data["scenario"]))
@@ -180,7 +252,8 @@ def load_series(path: str | Path, name: str = "RESULT") -> Series:
 
 # ------------------------------------------------------------------------------------------ options, timing
 
-def _number(value, name: str) -> float | None:
+def _number(value: Any, name: str) -> float | None:
+    """`value` as a float (None stays None); anything but a finite number > 0 is a ScenarioError."""
     if value is None:
         return None
     try:
@@ -192,13 +265,37 @@ def _number(value, name: str) -> float | None:
     return x
 
 
-def check_options(out, fps=None, speed=None, frame_period=None, names: dict | None = None) -> tuple:
-    """Check an animation's output and timing before anything is run or drawn; return
-    ``(out Path, fps, speed, frame_period)`` with the missing ones filled in (module text, "Timing").
+def check_options(out: str | Path, fps: Any = None, speed: Any = None, frame_period: Any = None,
+                  names: Mapping[str, str] | None = None) -> tuple[Path, float, float, float]:
+    """Check an animation's output and timing before anything is run or drawn.
 
-    Raises ScenarioError naming the option (``names`` maps ``out``, ``fps``, ``speed``, ``frame_period`` to
-    what the caller calls them, e.g. ``--animate``) and what is allowed: an unsupported suffix, an MP4
-    without ffmpeg, a non-positive number, an fps a GIF cannot play, three timings that disagree.
+    Parameters
+    ----------
+    out : str or Path
+        The file to write, ending in ``.gif`` or ``.mp4`` (which needs ``ffmpeg`` on the PATH).
+    fps : float, optional
+        Frames per second of the file.
+    speed : float, optional
+        Its speed-up over the simulated time.
+    frame_period : float, optional
+        [s] simulated time between frames. Any two of `fps`, `speed`, `frame_period` set the third
+        (``speed = fps * frame_period``); with none, 0.1 s per frame at 10 fps (module text, "Timing").
+    names : dict, optional
+        What the caller calls ``out``, ``fps``, ``speed``, ``frame_period`` in the messages (e.g.
+        ``--animate``); default ``"out ="`` and so on.
+
+    Returns
+    -------
+    out : Path
+        `out` as a path.
+    fps, speed, frame_period : float
+        The timing, the missing ones filled in.
+
+    Raises
+    ------
+    ScenarioError
+        Naming the option and what is allowed: an unsupported suffix, an MP4 without ffmpeg, a non-positive
+        number, an fps a GIF cannot play, three timings that disagree.
     """
     names = {"out": "out =", "fps": "fps =", "speed": "speed =", "frame_period": "frame_period =", **(names or {})}
     path = Path(out)
@@ -229,51 +326,129 @@ def check_options(out, fps=None, speed=None, frame_period=None, names: dict | No
     return path, fps, speed, frame_period
 
 
-def frame_times(t: np.ndarray, frame_period: float) -> np.ndarray:
-    """The frames' simulated times: ``t[0] + j * frame_period`` for ``j = 0 .. floor((t[-1] - t[0]) /
-    frame_period)`` (1e-9 tolerance)."""
+def frame_times(t: _Floats, frame_period: float) -> NDArray[np.floating[Any]]:
+    """The frames' simulated times.
+
+    Parameters
+    ----------
+    t : ndarray of float, shape (n,)
+        [s] the recorded times.
+    frame_period : float
+        [s] between frames, > 0.
+
+    Returns
+    -------
+    ndarray of float
+        [s] ``t[0] + j * frame_period`` for ``j = 0 .. floor((t[-1] - t[0]) / frame_period)`` (1e-9
+        tolerance on the quotient).
+    """
     count = int(math.floor((float(t[-1]) - float(t[0])) / frame_period + 1e-9)) + 1
     return float(t[0]) + frame_period * np.arange(count)
 
 
-def frame_rows(t: np.ndarray, times: np.ndarray) -> np.ndarray:
-    """The row each frame shows: the last recorded row at or before its time (1e-9 s tolerance)."""
+def frame_rows(t: _Floats, times: NDArray[np.floating[Any]]) -> NDArray[np.intp]:
+    """The row each frame shows: the last recorded row at or before its time (1e-9 s tolerance).
+
+    Parameters
+    ----------
+    t : ndarray of float, shape (n,)
+        [s] the recorded times, increasing.
+    times : ndarray of float
+        [s] the frames' times (:func:`frame_times`).
+
+    Returns
+    -------
+    ndarray of int
+        One row index in ``0 .. n-1`` per frame.
+    """
     return np.clip(np.searchsorted(t, times + 1e-9, side="right") - 1, 0, t.size - 1)
 
 
 # ------------------------------------------------------------------------------------------- roles, geometry
 
-def frame_roles(leader: np.ndarray, k: int, vehicles: int) -> list[str]:
-    """Each vehicle's role at row ``k``: ``"leader"`` (the current leader), ``"failed"`` (a vehicle that led
-    at an earlier row and no longer does: a failed leader) or ``"follower"``."""
+def frame_roles(leader: NDArray[np.integer[Any]], k: int, vehicles: int) -> list[str]:
+    """Each vehicle's role at row `k`.
+
+    Parameters
+    ----------
+    leader : ndarray of int, shape (n,)
+        0-based index of the leader at each row.
+    k : int
+        The row.
+    vehicles : int
+        N.
+
+    Returns
+    -------
+    list of str
+        Per vehicle, ``"leader"`` (the current leader), ``"failed"`` (a vehicle that led at an earlier row and
+        no longer does: a failed leader) or ``"follower"``.
+    """
     now = int(leader[k])
     earlier = set(np.unique(leader[: k + 1]).tolist())
     return ["leader" if i == now else "failed" if i in earlier else "follower" for i in range(vehicles)]
 
 
 def role_colours(roles: list[str], kind: str = "formation") -> list[str]:
-    """A colour per vehicle: the leader red, a failed vehicle grey, follower i (0-based) its own colour;
-    a Simulation-1 vehicle blue."""
+    """A colour per vehicle: the leader red, a failed vehicle grey, follower i (0-based) its own colour.
+
+    Parameters
+    ----------
+    roles : list of str
+        Per vehicle, as :func:`frame_roles` gives them.
+    kind : {"formation", "tracking"}
+        A Simulation-1 vehicle is blue whatever its role.
+
+    Returns
+    -------
+    list of str
+        Matplotlib colours, one per vehicle.
+    """
     if kind == "tracking":
         return [TRACKING_COLOUR] * len(roles)
     return [LEADER_COLOUR if r == "leader" else FAILED_COLOUR if r == "failed"
             else FOLLOWER_COLOURS[(i - 1) % len(FOLLOWER_COLOURS)] for i, r in enumerate(roles)]
 
 
-def rotation(phi: float, theta: float, psi: float) -> np.ndarray:
-    """Body to earth, z up: the project's :func:`~quadform.reference.rigid_body.euler_rotation_matrix`."""
+def rotation(phi: float, theta: float, psi: float) -> _Floats:
+    """Body to earth, z up: the project's :func:`~quadform.reference.rigid_body.euler_rotation_matrix`.
+
+    Parameters
+    ----------
+    phi, theta, psi : float
+        [rad] roll, pitch, yaw.
+
+    Returns
+    -------
+    ndarray of float, shape (3, 3)
+        ``R = R_z(psi) R_y(theta) R_x(phi)``.
+    """
     from .reference.rigid_body import euler_rotation_matrix
 
     return euler_rotation_matrix(float(phi), float(theta), float(psi))
 
 
-def rotor_positions(position, attitude, arm: float) -> np.ndarray:
-    """(4, 3) earth-frame centres of rotors 1..4 of a vehicle at `position` with Euler angles `attitude`
-    (phi, theta, psi) and arms of length `arm`."""
+def rotor_positions(position: ArrayLike, attitude: Sequence[float] | _Floats, arm: float) -> _Floats:
+    """The earth-frame centres of rotors 1..4 of a vehicle.
+
+    Parameters
+    ----------
+    position : array_like, shape (3,)
+        [m] the vehicle's x y z.
+    attitude : array_like, shape (3,)
+        [rad] its Euler angles phi, theta, psi.
+    arm : float
+        [m] the arm length.
+
+    Returns
+    -------
+    ndarray of float, shape (4, 3)
+        The rotor centres, rows rotors 1..4 (:data:`ROTOR_BODY`).
+    """
     return np.asarray(position, float) + (rotation(*attitude) @ (arm * ROTOR_BODY).T).T
 
 
-def _body_outline() -> tuple[np.ndarray, np.ndarray]:
+def _body_outline() -> tuple[_Floats, _Floats]:
     """Polylines in arm lengths, NaN-separated: (the two arms and rotors 1, 2, 4), (rotor 3, the nose)."""
     angle = np.linspace(0.0, 2.0 * np.pi, _DISC_POINTS)
     circle = DISC_RADIUS * np.column_stack([np.cos(angle), np.sin(angle), np.zeros_like(angle)])
@@ -287,7 +462,7 @@ def _body_outline() -> tuple[np.ndarray, np.ndarray]:
 
 # ----------------------------------------------------------------------------------------------- the view
 
-def _active(series: Series, rows: np.ndarray) -> np.ndarray:
+def _active(series: Series, rows: NDArray[np.integer[Any]]) -> NDArray[np.bool_]:
     """(frames, N) bool: not a failed vehicle at that frame."""
     out = np.ones((rows.size, series.vehicles), bool)
     for j, k in enumerate(rows):
@@ -295,12 +470,26 @@ def _active(series: Series, rows: np.ndarray) -> np.ndarray:
     return out
 
 
-def view_bounds(series: Series, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The view's box ``(lo (3,), hi (3,))`` [m], fixed for the whole run: the 0.5th to 99.5th percentile of
-    the frames' vehicle positions and (active vehicles') references per axis (so that the last rows of a
-    diverging run do not shrink everything to a dot; what lies beyond is clipped where matplotlib can), with
-    a margin of 8 % of the largest side, every side at least a quarter of the largest (a flat run is not drawn
-    flat) and at least 2 m."""
+def view_bounds(series: Series, rows: NDArray[np.integer[Any]]) -> tuple[_Floats, _Floats]:
+    """The view's box [m], fixed for the whole run.
+
+    The 0.5th to 99.5th percentile of the frames' vehicle positions and (active vehicles') references per axis
+    (so that the last rows of a diverging run do not shrink everything to a dot; what lies beyond is clipped
+    where matplotlib can), with a margin of 8 % of the largest side, every side at least a quarter of the
+    largest (a flat run is not drawn flat) and at least 2 m.
+
+    Parameters
+    ----------
+    series : Series
+        The run.
+    rows : ndarray of int
+        The rows the frames show (:func:`frame_rows`).
+
+    Returns
+    -------
+    lo, hi : ndarray of float, shape (3,)
+        [m] the box's lower and upper corners (-1 and 1 on each axis if no point is finite).
+    """
     pos = series.position[rows].reshape(-1, 3)
     active = _active(series, rows)
     ref = series.reference[rows][active].reshape(-1, 3)
@@ -317,16 +506,17 @@ def view_bounds(series: Series, rows: np.ndarray) -> tuple[np.ndarray, np.ndarra
     return centre - 0.5 * side, centre + 0.5 * side
 
 
-def _clip_kw() -> dict:
+def _clip_kw() -> dict[str, bool]:
     """axlim_clip (matplotlib >= 3.10): what lies outside the box is not drawn over the margins."""
     import inspect
 
-    from mpl_toolkits.mplot3d import art3d
+    # mpl_toolkits (part of matplotlib) has no py.typed marker and no stubs: mypy cannot analyse it
+    from mpl_toolkits.mplot3d import art3d  # type: ignore[import-untyped]
 
     return {"axlim_clip": True} if "axlim_clip" in inspect.signature(art3d.Line3D.__init__).parameters else {}
 
 
-def _interval_text(schedule: list, t: float, t_end: float) -> str:
+def _interval_text(schedule: list[float], t: float, t_end: float) -> str:
     if not schedule:
         return ""
     j = max(0, int(np.searchsorted(schedule, t + 1e-9, side="right")) - 1)
@@ -340,61 +530,131 @@ def _speed_text(speed: float) -> str:
 
 # ------------------------------------------------------------------------------------------------- render
 
-def _writer(suffix: str, fps: float):
+class _AggCanvas(Protocol):
+    """What the blitting and the writers use of a FigureCanvasAgg (matplotlib's backend_agg is not annotated)."""
+
+    def draw(self) -> None: ...
+    def copy_from_bbox(self, bbox: BboxBase) -> object: ...
+    def restore_region(self, region: object) -> None: ...
+    def buffer_rgba(self) -> memoryview: ...
+
+
+def _writer(suffix: str, fps: float, canvas: _AggCanvas) -> AbstractMovieWriter:
     """A matplotlib movie writer whose grab_frame takes the canvas as it is (drawn by blitting, below) rather
     than redrawing the whole figure: PillowWriter for a GIF (each frame quantised to a palette as it comes, a
     third of the memory of the RGB frames PillowWriter keeps until the end; Pillow would quantise them when
-    saving anyway), FFMpegWriter (H.264) for an MP4."""
+    saving anyway), FFMpegWriter (H.264) for an MP4. `canvas` is the figure's own (``fig.canvas``)."""
     from matplotlib.animation import FFMpegWriter, PillowWriter
     from PIL import Image
 
     class Gif(PillowWriter):
-        def grab_frame(self, **kwargs):
-            im = Image.frombuffer("RGBA", self.frame_size, self.fig.canvas.buffer_rgba(), "raw", "RGBA", 0, 1)
+        _frames: list[Image.Image]  # PillowWriter's frames (set by its setup(); private, so not in the stubs)
+
+        def grab_frame(self, **kwargs: Any) -> None:
+            # Pillow's stub takes bytes or an array interface; frombuffer reads any buffer (here the canvas's
+            # memoryview, without a copy)
+            im = Image.frombuffer("RGBA", self.frame_size, canvas.buffer_rgba(),  # type: ignore[arg-type]
+                                  "raw", "RGBA", 0, 1)
             self._frames.append(im.convert("RGB").quantize(colors=128, method=Image.Quantize.FASTOCTREE))
 
     class Mp4(FFMpegWriter):
-        def grab_frame(self, **kwargs):
-            self._proc.stdin.write(bytes(self.fig.canvas.buffer_rgba()))
+        _proc: subprocess.Popen[bytes]  # MovieWriter's ffmpeg process (set by its setup(); private, not in the stubs)
 
+        def grab_frame(self, **kwargs: Any) -> None:
+            stdin = self._proc.stdin
+            if stdin is None:  # never: MovieWriter starts ffmpeg with stdin=PIPE
+                raise RuntimeError("ffmpeg has no input pipe")
+            stdin.write(bytes(canvas.buffer_rgba()))
+
+    # matplotlib's stubs say fps: int; the writers take any positive number (PillowWriter: a frame lasts
+    # 1000 / fps ms; FFMpegWriter passes it as -framerate), and a non-integer fps is allowed here
     if suffix == ".gif":
-        return Gif(fps=fps)
-    return Mp4(fps=fps, codec="libx264", extra_args=["-pix_fmt", "yuv420p"])
+        return Gif(fps=fps)  # type: ignore[arg-type]
+    return Mp4(fps=fps, codec="libx264", extra_args=["-pix_fmt", "yuv420p"])  # type: ignore[arg-type]
 
 
-def animate(result_or_npz, out, fps: float | None = None, speed: float | None = None,
+class Rendered(TypedDict):
+    """What :func:`animate` returns.
+
+    Attributes
+    ----------
+    path : Path
+        The file written.
+    frames : int
+        Frames in it.
+    fps : float
+        Frames per second.
+    speed : float
+        Speed-up over the simulated time (``fps * frame_period``).
+    frame_period : float
+        [s] simulated time between frames.
+    vehicle_scale : float
+        The drawn arm over ``plant.arm_length``.
+    seconds : float
+        [s] the time taken to render and write.
+    """
+
+    path: Path
+    frames: int
+    fps: float
+    speed: float
+    frame_period: float
+    vehicle_scale: float
+    seconds: float
+
+
+def animate(result_or_npz: Any, out: str | Path, fps: float | None = None, speed: float | None = None,
             frame_period: float | None = None, trail: float = 8.0, vehicle_scale: float | None = None,
-            dpi: int = 80, size: tuple = (6.4, 5.2), progress=None) -> dict:
+            dpi: int = 80, size: tuple[float, float] = (6.4, 5.2),
+            progress: Callable[[int, int], object] | None = None) -> Rendered:
     """Render a run to ``out`` (``.gif``, or ``.mp4`` with ffmpeg installed); the module text says what a frame
     shows.
-
-    Parameters
-    ----------
-    result_or_npz : TrackingResult, FormationResult, Series, or the path of a ``.npz`` time series
-    out : path ending in .gif or .mp4
-    fps, speed, frame_period : frames per second of the file, its speed-up over the simulated time, and the
-        simulated seconds between frames, ``speed = fps * frame_period``; any two (module text, "Timing").
-        Defaults: 0.1 s per frame at 10 fps, real time. A GIF plays at most 50 fps.
-    trail : [s] how much of each vehicle's path is drawn behind it (fading), >= 0 (default 8 s)
-    vehicle_scale : the drawn arm over ``plant.arm_length``; ``None``: so that an arm is 4 % of the view's
-        largest side (never below 1). The factor is printed on the frames.
-    dpi, size : the figure's resolution and size in inches (512 x 416 pixels by default; even numbers of
-        pixels, as H.264 wants)
-    progress : optional callable ``progress(done, total)`` after each frame
 
     The view is fixed for the whole run (:func:`view_bounds`, equal scale on the three axes), so that the
     axes, panes and ticks are drawn once and each frame redraws only the vehicles, trails, links, references
     and texts (blitting).
 
+    Parameters
+    ----------
+    result_or_npz : TrackingResult, FormationResult, Series, str or Path
+        A run with its arrays, a :class:`Series`, or the path of a ``.npz`` time series.
+    out : str or Path
+        The file to write, ending in ``.gif`` or ``.mp4``; its folder is created.
+    fps : float, optional
+        Frames per second of the file. A GIF plays at most 50 fps.
+    speed : float, optional
+        The file's speed-up over the simulated time.
+    frame_period : float, optional
+        [s] simulated time between frames. Any two of `fps`, `speed`, `frame_period` set the third,
+        ``speed = fps * frame_period`` (module text, "Timing"); defaults: 0.1 s per frame at 10 fps, real time.
+    trail : float
+        [s] how much of each vehicle's path is drawn behind it (fading), >= 0.
+    vehicle_scale : float, optional
+        The drawn arm over ``plant.arm_length``; ``None``: so that an arm is 4 % of the view's largest side
+        (never below 1). The factor is printed on the frames.
+    dpi : int
+        The figure's resolution.
+    size : tuple of float
+        The figure's size in inches (512 x 416 pixels by default at 80 dpi; even numbers of pixels, as H.264
+        wants).
+    progress : callable, optional
+        Called as ``progress(done, total)`` after each frame.
+
     Returns
     -------
-    dict: ``path``, ``frames``, ``fps``, ``speed``, ``frame_period``, ``vehicle_scale``, ``seconds`` (the time
-    taken to render and write).
+    Rendered
+        ``path``, ``frames``, ``fps``, ``speed``, ``frame_period``, ``vehicle_scale``, ``seconds`` (the time
+        taken to render and write).
 
     Raises
     ------
-    ScenarioError (a ValueError)
-        An unsupported suffix, an MP4 without ffmpeg, bad timing, a file that is not a time series.
+    ScenarioError
+        (a ValueError) An unsupported suffix, an MP4 without ffmpeg, bad timing or trail, a result without its
+        arrays, a file that is not a time series.
+
+    Examples
+    --------
+    >>> animate(run_formation("tuned"), "out/formation.gif", speed=2.0)  # doctest: +SKIP
     """
     started = time.perf_counter()
     path, fps, speed, frame_period = check_options(out, fps, speed, frame_period)
@@ -404,12 +664,14 @@ def animate(result_or_npz, out, fps: float | None = None, speed: float | None = 
         vehicle_scale = _number(vehicle_scale, "vehicle_scale =")
     series = series_of(result_or_npz)
 
-    import mpl_toolkits.mplot3d  # noqa: F401  (registers the 3d projection)
+    # mpl_toolkits (part of matplotlib) has no py.typed marker and no stubs: mypy cannot analyse it, and its
+    # Axes3D, art3d and their artists are Any to it
+    import mpl_toolkits.mplot3d  # type: ignore[import-untyped]  # noqa: F401  (registers the 3d projection)
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.colors import to_rgba
     from matplotlib.figure import Figure
     from matplotlib.ticker import MaxNLocator
-    from mpl_toolkits.mplot3d import art3d
+    from mpl_toolkits.mplot3d import Axes3D, art3d
 
     times = frame_times(series.t, frame_period)
     rows = frame_rows(series.t, times)
@@ -425,8 +687,8 @@ def animate(result_or_npz, out, fps: float | None = None, speed: float | None = 
     decimals = max(1, int(math.ceil(-math.log10(frame_period) - 1e-9)))  # every frame's time label differs
 
     fig = Figure(figsize=size, dpi=dpi, facecolor="white")
-    canvas = FigureCanvasAgg(fig)  # Agg, on this figure only: no pyplot, no global backend switch
-    ax = fig.add_axes((0.0, 0.0, 0.96, 0.88), projection="3d")
+    canvas: _AggCanvas = FigureCanvasAgg(fig)  # Agg, on this figure only: no pyplot, no global backend switch
+    ax: Axes3D = fig.add_axes((0.0, 0.0, 0.96, 0.88), projection="3d")
     ax.set_xlim(lo[0], hi[0])
     ax.set_ylim(lo[1], hi[1])
     ax.set_zlim(lo[2], hi[2])
@@ -531,7 +793,7 @@ def animate(result_or_npz, out, fps: float | None = None, speed: float | None = 
         return False
 
     dynamic = [trails, *links, *refs, *bodies, *noses, *labels]
-    writer = _writer(path.suffix.lower(), fps)
+    writer = _writer(path.suffix.lower(), fps, canvas)
     path.parent.mkdir(parents=True, exist_ok=True)
     background = None
     with writer.saving(fig, str(path), dpi):

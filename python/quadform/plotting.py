@@ -4,15 +4,36 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from numpy.typing import NDArray
+
+from .scenarios import ScenarioError
+
+if TYPE_CHECKING:
+    from .api import FormationResult, TrackingResult
 
 
-def agg_figure(**kwargs) -> Figure:
-    """A figure drawn by its own Agg canvas, for files only: no pyplot, so neither a window nor a change of the
-    user's matplotlib backend (importing or calling quadform leaves ``matplotlib.get_backend()`` alone)."""
+def agg_figure(**kwargs: Any) -> Figure:
+    """A figure drawn by its own Agg canvas, for files only.
+
+    No pyplot, so neither a window nor a change of the user's matplotlib backend (importing or calling quadform
+    leaves ``matplotlib.get_backend()`` alone).
+
+    Parameters
+    ----------
+    **kwargs : Any
+        Passed to :class:`matplotlib.figure.Figure` (e.g. ``figsize``).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure, with its Agg canvas attached.
+    """
     fig = Figure(**kwargs)
     FigureCanvasAgg(fig)
     return fig
@@ -21,14 +42,36 @@ def agg_figure(**kwargs) -> Figure:
 _AXES = (("x", 0, "m", 1.0), ("y", 1, "m", 1.0), ("z", 2, "m", 1.0), ("psi", 8, "deg", float(np.degrees(1.0))))
 
 
-def figure_tracking(with_eso, without_eso, path: Path, title: str = "") -> Path:
-    """Fig 2 of the paper: the four tracked channels with ESO, without ESO, and the reference."""
+def figure_tracking(with_eso: TrackingResult, without_eso: TrackingResult, path: str | Path, title: str = "") -> Path:
+    """Fig 2 of the paper: the four tracked channels with ESO, without ESO, and the reference.
+
+    Parameters
+    ----------
+    with_eso, without_eso : TrackingResult
+        The two runs (Simulation 1, case 1 and case 2), with their arrays.
+    path : str or Path
+        The image file to write (its suffix picks the format, e.g. ``.png``); its folder is created.
+    title : str
+        The figure's title ("": the default one).
+
+    Returns
+    -------
+    Path
+        `path`.
+
+    Raises
+    ------
+    ScenarioError
+        A result without its time series (a batch run with ``keep_arrays=False``).
+    """
     fig = agg_figure(figsize=(11, 7))
     axes = fig.subplots(2, 2, sharex=True)
+    t_with, t_without = _array(with_eso.t), _array(without_eso.t)
+    reference, state_with, state_without = _array(with_eso.reference), _array(with_eso.state), _array(without_eso.state)
     for ax, (name, col, unit, scale) in zip(axes.flat, _AXES):
-        ax.plot(with_eso.t, with_eso.reference[:, col] * scale, "k--", lw=1.0, label="reference")
-        ax.plot(with_eso.t, with_eso.state[:, col] * scale, lw=1.4, label="with ESO")
-        ax.plot(without_eso.t, without_eso.state[:, col] * scale, lw=1.2, label="without ESO")
+        ax.plot(t_with, reference[:, col] * scale, "k--", lw=1.0, label="reference")
+        ax.plot(t_with, state_with[:, col] * scale, lw=1.4, label="with ESO")
+        ax.plot(t_without, state_without[:, col] * scale, lw=1.2, label="without ESO")
         ax.set_ylabel(f"{name} [{unit}]")
         ax.grid(True, alpha=0.3)
     for ax in axes[1]:
@@ -38,16 +81,37 @@ def figure_tracking(with_eso, without_eso, path: Path, title: str = "") -> Path:
     return _save(fig, path)
 
 
-def figure_formation_errors(result, path: Path, title: str = "") -> Path:
-    """Fig 3 of the paper: formation errors lambda - lambda_ref of every pair in x, y (and z, psi)."""
+def figure_formation_errors(result: FormationResult, path: str | Path, title: str = "") -> Path:
+    """Fig 3 of the paper: formation errors lambda - lambda_ref of every pair in x, y (and z, psi).
+
+    Parameters
+    ----------
+    result : FormationResult
+        A Simulation-2 run with its arrays.
+    path : str or Path
+        The image file to write; its folder is created.
+    title : str
+        The figure's title ("": the default one).
+
+    Returns
+    -------
+    Path
+        `path`.
+
+    Raises
+    ------
+    ScenarioError
+        A result without its time series (``keep_arrays=False``).
+    """
     fig = agg_figure(figsize=(11, 7))
     axes = fig.subplots(2, 2, sharex=True)
-    err = result.lam - result.lam_ref
+    t = _array(result.t)
+    err = _array(result.lam) - _array(result.lam_ref)
     units = (("x", "m", 1.0), ("y", "m", 1.0), ("z", "m", 1.0), ("psi", "deg", float(np.degrees(1.0))))
     for c, (ax, (name, unit, scale)) in enumerate(zip(axes.flat, units)):
         for i in range(err.shape[1]):
             if np.isfinite(err[:, i, c]).any():
-                ax.plot(result.t, err[:, i, c] * scale, lw=1.2, label=f"vehicle {i + 1}")
+                ax.plot(t, err[:, i, c] * scale, lw=1.2, label=f"vehicle {i + 1}")
         ax.axhline(0.0, color="k", lw=0.6)
         ax.set_ylabel(f"{name} error [{unit}]")
         ax.grid(True, alpha=0.3)
@@ -59,14 +123,35 @@ def figure_formation_errors(result, path: Path, title: str = "") -> Path:
     return _save(fig, path)
 
 
-def figure_formation_paths(result, path: Path, title: str = "") -> Path:
-    """Fig 4 of the paper: x, y, z of every vehicle against time, and the 3D view with formation triangles."""
+def figure_formation_paths(result: FormationResult, path: str | Path, title: str = "") -> Path:
+    """Fig 4 of the paper: x, y, z of every vehicle against time, and the 3D view with formation triangles.
+
+    Parameters
+    ----------
+    result : FormationResult
+        A Simulation-2 run with its arrays.
+    path : str or Path
+        The image file to write; its folder is created.
+    title : str
+        The figure's title ("": the default one).
+
+    Returns
+    -------
+    Path
+        `path`.
+
+    Raises
+    ------
+    ScenarioError
+        A result without its time series (``keep_arrays=False``).
+    """
     fig = agg_figure(figsize=(13, 8))
-    n = result.state.shape[1]
+    t, state = _array(result.t), _array(result.state)
+    n = state.shape[1]
     for c, name in enumerate("xyz"):
         ax = fig.add_subplot(3, 2, 2 * c + 1)
         for i in range(n):
-            ax.plot(result.t, result.state[:, i, c], lw=1.2, label=f"vehicle {i + 1}")
+            ax.plot(t, state[:, i, c], lw=1.2, label=f"vehicle {i + 1}")
         ax.set_ylabel(f"{name} [m]")
         ax.grid(True, alpha=0.3)
         _mark_switches(ax, result)
@@ -75,11 +160,11 @@ def figure_formation_paths(result, path: Path, title: str = "") -> Path:
     ax.set_xlabel("t [s]")
     ax3 = fig.add_subplot(1, 2, 2, projection="3d")
     for i in range(n):
-        ax3.plot(result.state[:, i, 0], result.state[:, i, 1], result.state[:, i, 2], lw=1.0)
+        ax3.plot(state[:, i, 0], state[:, i, 1], state[:, i, 2], lw=1.0)
     for t_mark in _snapshot_times(result):
-        k = int(np.searchsorted(result.t, t_mark))
-        k = min(k, result.t.size - 1)
-        pts = result.state[k, :, :3]
+        k = int(np.searchsorted(t, t_mark))
+        k = min(k, t.size - 1)
+        pts = state[k, :, :3]
         ring = np.vstack([pts, pts[:1]])
         ax3.plot(ring[:, 0], ring[:, 1], ring[:, 2], "k--", lw=0.8)
         ax3.scatter(pts[:, 0], pts[:, 1], pts[:, 2], s=12, c="k")
@@ -90,19 +175,27 @@ def figure_formation_paths(result, path: Path, title: str = "") -> Path:
     return _save(fig, path)
 
 
-def _snapshot_times(result) -> list[float]:
-    starts = [iv["t0"] for iv in result.scenario["schedule"]] + [float(result.t[-1])]
+def _array(values: NDArray[np.float64] | None) -> NDArray[np.float64]:
+    """`values`, which a figure needs: a result without its arrays is a ScenarioError."""
+    if values is None:
+        raise ScenarioError("the result has no time series (a batch run with keep_arrays=False): nothing to plot")
+    return values
+
+
+def _snapshot_times(result: FormationResult) -> list[float]:
+    starts = [iv["t0"] for iv in result.scenario["schedule"]] + [float(_array(result.t)[-1])]
     return [starts[j] + 0.8 * (starts[j + 1] - starts[j]) for j in range(len(starts) - 1)]
 
 
-def _mark_switches(ax, result) -> None:
+def _mark_switches(ax: Axes, result: FormationResult) -> None:
     for iv in result.scenario["schedule"][1:]:
         ax.axvline(iv["t0"], color="0.6", lw=0.6, ls=":")
-    if result.metrics.get("failed_at") is not None:
-        ax.axvline(result.metrics["failed_at"], color="r", lw=0.8, ls="--")
+    failed_at = result.metrics.get("failed_at")
+    if failed_at is not None:
+        ax.axvline(failed_at, color="r", lw=0.8, ls="--")
 
 
-def _save(fig, path: Path) -> Path:
+def _save(fig: Figure, path: str | Path) -> Path:
     fig.tight_layout()
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)

@@ -275,7 +275,8 @@ def _filled_entries(current: list[Any], value: Any, source: str, dotted: str, ke
         entries = list(current)
         for k, v in value.items():
             if not k.isdigit() or int(k) >= len(entries):
-                raise ScenarioError(f"{source}: {dotted}.{k}: no such entry (there are {len(entries)}, numbered from 0)")
+                raise ScenarioError(f"{source}: {dotted}.{k}: no such entry (there are {len(entries)}, "
+                                    f"numbered from 0)")
             if not isinstance(v, Mapping):
                 raise ScenarioError(f"{source}: {dotted}.{k} is an entry; expected a table")
             entries[int(k)] = fill(entries[int(k)], v, source, f"{dotted}[{k}]")  # the getter gave copies
