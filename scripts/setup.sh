@@ -27,7 +27,7 @@ if [ ! -x .venv/bin/python ]; then
 fi
 .venv/bin/python -m pip install -q --disable-pip-version-check \
   "scikit-build-core>=0.10" "pybind11==3.1.0" "pybind11-stubgen==3.0.0" cmake ninja "numpy>=1.22" "matplotlib>=3.5" "tqdm>=4.60" "pytest>=7" \
-  "pytest-xdist>=3" "hypothesis>=6" "ruff==0.17.7" \
+  "pytest-xdist>=3" "hypothesis>=6" "ruff==0.17.7" "sphinx==9.0.4" "numpydoc==1.11.0" \
   "dask[distributed]>=2023"
 echo "setup: building and installing quadform into .venv"
 .venv/bin/python -m pip install -q --disable-pip-version-check --no-build-isolation --no-deps .

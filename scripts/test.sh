@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Every test: the C++ GoogleTest suite (with the install-and-consume check) through ctest, the same suite
-# under ASan + UBSan, then ruff and pytest.
+# under ASan + UBSan, then ruff, pytest and the API reference (Sphinx).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 phase() { echo "test.sh: $1 done at ${SECONDS} s" >&2; }
@@ -29,3 +29,8 @@ phase "ruff"
 # pytest on both cores (pytest-xdist; a file's tests stay on one worker, so module fixtures are built once).
 python -m pytest -q -n 2 --dist loadfile --durations=15
 phase "pytest"
+
+# The API reference (docs/api: Sphinx autodoc + numpydoc, of the installed package); any warning fails it, a
+# public parameter without its documentation included (numpydoc_validation_checks in docs/api/conf.py).
+python -m sphinx -W --keep-going -q -b html docs/api build/docs
+phase "docs"

@@ -59,7 +59,8 @@ class TrackingResult(_RunResult):
     disturbance_estimate_x : ndarray of float, shape (n,), or None
         The outer ESO's z2 of x: its estimate of the x channel's total disturbance (a diagnostic).
     diverged : bool
-        The run stopped early on a non-finite or runaway state.
+        The run was stopped early: a state not finite, a tilt beyond 80 deg or a tracking error beyond
+        1000 m (docs/algorithm.md section 4).
     diverged_at : float or None
         [s] when it diverged; None: it did not.
     metrics : TrackingMetrics
@@ -126,7 +127,8 @@ class FormationResult(_RunResult):
     failsafe : ndarray of bool, shape (n, N), or None
         True while a vehicle's link failsafe holds it in place.
     diverged : bool
-        The run stopped early on a non-finite or runaway state.
+        The run was stopped early: a state not finite, a tilt beyond 80 deg or a tracking error beyond
+        1000 m (docs/algorithm.md section 4).
     diverged_at : float or None
         [s] when it diverged; None: it did not.
     failed_leader : int or None

@@ -2,7 +2,7 @@
 
 Both are computed by the compiled engine, where the record is, so that a batch computes them on its worker
 threads: Simulation 1 in cpp/include/quadform/sim/tracking_metrics.hpp (per axis x, y, z [m] and psi [deg],
-settling time into the 2 % band of the step, last exit; peak-to-peak and max |error| over t >= 15 s; RMS over
+settling time into the 2 % band of the step, last exit; peak-to-peak and ``max |error|`` over t >= 15 s; RMS over
 t >= 10 s; max tilt, thrust range, rotor-limit hits), Simulation 2 in formation_metrics.hpp (per pair, per
 interval, per channel: overshoot, time to within 0.1 m / 1 deg and 0.02 m / 0.2 deg, RMS over the last 5 s;
 quadform.reference.metrics is its NumPy cross-check). This module summarises them.
@@ -41,7 +41,15 @@ class TrackingAxisMetrics(TypedDict):
 
 
 class TrackingAxes(TypedDict):
-    """The four tracked channels of a Simulation-1 run: x, y, z [m] and psi [deg]."""
+    """The four tracked channels of a Simulation-1 run.
+
+    Attributes
+    ----------
+    x, y, z : TrackingAxisMetrics
+        The position channels [m].
+    psi : TrackingAxisMetrics
+        The yaw channel [deg].
+    """
 
     x: TrackingAxisMetrics
     y: TrackingAxisMetrics
@@ -59,7 +67,8 @@ class TrackingMetrics(TypedDict):
     eso : bool
         ``control.eso`` as run: with the ESOs (case 1) or without (case 2) (added in Python).
     diverged : bool
-        The run stopped early on a non-finite or runaway state.
+        The run was stopped early: a state not finite, a tilt beyond 80 deg or a tracking error beyond
+        1000 m (docs/algorithm.md section 4).
     diverged_at : float or None
         [s] when it diverged; None: it did not.
     axes : TrackingAxes
@@ -115,7 +124,15 @@ class FormationAxisMetrics(TypedDict):
 
 
 class FormationAxes(TypedDict):
-    """The four channels of a pair's formation error: x, y, z [m] and psi [deg]."""
+    """The four channels of a pair's formation error.
+
+    Attributes
+    ----------
+    x, y, z : FormationAxisMetrics
+        The position channels [m].
+    psi : FormationAxisMetrics
+        The yaw channel [deg].
+    """
 
     x: FormationAxisMetrics
     y: FormationAxisMetrics
@@ -168,7 +185,8 @@ class FormationMetrics(TypedDict):
     predictor : str
         ``formation.predictor`` as run: ``"paper"`` (eq 10-12), ``"none"`` or ``"smith"`` (added in Python).
     diverged : bool
-        The run stopped early on a non-finite or runaway state.
+        The run was stopped early: a state not finite, a tilt beyond 80 deg or a tracking error beyond
+        1000 m (docs/algorithm.md section 4).
     diverged_at : float or None
         [s] when it diverged; None: it did not.
     min_separation : float or None
