@@ -26,7 +26,6 @@ html_static_path: list[str] = []
 # annotations of arrays (NDArray[np.float64]) read poorly there.
 autodoc_typehints = "none"
 autodoc_member_order = "bysource"
-autodoc_default_options = {"show-inheritance": False}
 
 numpydoc_show_class_members = False  # the pages list the members they document
 numpydoc_xref_param_type = False
@@ -39,5 +38,6 @@ numpydoc_attributes_as_param_list = True
 #   description; YD01 a generator without a Yields section.
 numpydoc_validation_checks = {"GL08", "PR01", "PR02", "PR03", "PR07", "PR10", "RT01", "RT03", "YD01"}
 # The compiled core's docstrings come from pybind11 (a line per field, its unit and range): documented, not
-# validated. The re-exports quadform.fal / fhan / RunError are the compiled ones.
+# validated (nor can they be: numpydoc cannot read a compiled function's signature, so every documented
+# parameter would be "unknown", PR02). The re-exports quadform.fal / fhan / RunError are the compiled ones.
 numpydoc_validation_exclude = {r"^quadform\._core\.", r"^quadform\.(fal|fhan|RunError)$"}
