@@ -7,12 +7,10 @@ added, dropped or renamed on either side without its TypedDict fails here, and s
 
 import types
 import typing
-from pathlib import Path
 
 import pytest
 import quadform
 from quadform import metrics
-from quadform.animation import Rendered, animate
 
 
 def conforms(value, annotation, where="metrics"):
@@ -47,10 +45,7 @@ def conforms(value, annotation, where="metrics"):
     if annotation is None or annotation is type(None):
         assert value is None, f"{where}: {value!r}, expected None"
         return
-    assert annotation in (bool, int, float, str, Path), f"{where}: the checker does not know {annotation}"
-    if annotation is Path:
-        assert isinstance(value, Path), f"{where}: {type(value).__name__}, expected a Path"
-        return
+    assert annotation in (bool, int, float, str), f"{where}: the checker does not know {annotation}"
     assert type(value) is annotation, f"{where}: {value!r} is {type(value).__name__}, expected {annotation.__name__}"
 
 
@@ -97,8 +92,16 @@ def test_batch_metrics_without_arrays_follow_the_same_typeddicts():
     conforms(formation[0].metrics, quadform.FormationMetrics)
 
 
-def test_animate_returns_its_typeddict(tmp_path):
-    r = quadform.run_tracking("paper", overrides={"sim.duration": 0.5})
-    info = animate(r, tmp_path / "a.gif", frame_period=0.25, fps=4.0)
-    conforms(info, Rendered, "animate")
-    assert info["frames"] == 3
+def test_a_figure_of_a_result_without_arrays_says_why(tmp_path):
+    # The arrays are typed Optional (None after keep_arrays=False); the figures now say so instead of failing on
+    # None with a TypeError.
+    from quadform import plotting
+
+    (bare,) = quadform.run_batch("tracking", "tuned", [{"sim.duration": 1.0}], keep_arrays=False)
+    (formation,) = quadform.run_batch("formation", "tuned", [{"sim.duration": 1.0}], keep_arrays=False)
+    with pytest.raises(quadform.ScenarioError, match="no time series"):
+        plotting.figure_tracking(bare, bare, tmp_path / "t.png")
+    for figure in (plotting.figure_formation_errors, plotting.figure_formation_paths):
+        with pytest.raises(quadform.ScenarioError, match="no time series"):
+            figure(formation, tmp_path / "f.png")
+    assert not list(tmp_path.iterdir())
