@@ -21,11 +21,33 @@ PRESET_NAMES = ("paper", "tuned", "robust")
 
 
 class ScenarioError(ValueError):
-    """A scenario file or override that cannot be flown; the message names the source and the dotted path."""
+    """A scenario file or override that cannot be flown; the message names the source and the dotted path.
+
+    A subclass of ValueError, raised by every public function that takes a scenario, an override or an option
+    (also for a bad batch, thread count or animation option).
+    """
 
 
 def preset_path(kind: str, preset: str | Path) -> Path:
-    """The file of a named preset (``paper``, ``tuned``) of `kind`, or `preset` itself if it is a path."""
+    """The file of a named preset (``paper``, ``tuned``, ``robust``) of `kind`, or `preset` itself if it is a path.
+
+    Parameters
+    ----------
+    kind : {"tracking", "formation"}
+        The simulation: the preset files are ``<kind>_<preset>.toml`` in ``quadform/presets``.
+    preset : str or Path
+        A preset name (:data:`PRESET_NAMES`) or the path of an existing file.
+
+    Returns
+    -------
+    Path
+        The scenario file.
+
+    Raises
+    ------
+    ScenarioError
+        `preset` is neither a preset name nor an existing file.
+    """
     if isinstance(preset, str) and preset in PRESET_NAMES:
         return PRESETS_DIR / f"{kind}_{preset}.toml"
     path = Path(preset)
@@ -36,14 +58,51 @@ def preset_path(kind: str, preset: str | Path) -> Path:
     return path
 
 
-def load_document(path: Path, data: bytes | None = None) -> dict:
-    """Parse a TOML scenario file (or its bytes `data`, already read) with the files it names as its ``base``
-    composed under it (see `compose`); any error names the file."""
+def load_document(path: Path, data: bytes | None = None) -> dict[str, Any]:
+    """Parse a TOML scenario file (or its bytes `data`, already read), with the files its ``base`` names
+    composed under it (:func:`compose`); any error names the file.
+
+    Parameters
+    ----------
+    path : Path
+        The file (read unless `data` is given; its name starts the error messages; its bases are found
+        beside it).
+    data : bytes, optional
+        The file's content, already read.
+
+    Returns
+    -------
+    dict
+        The composed document (sections as nested dicts), without ``base``.
+
+    Raises
+    ------
+    ScenarioError
+        Not valid TOML, not UTF-8, nested too deep, unreadable, or a bad ``base``.
+    """
     return compose(parse_document(path, data), path)
 
 
-def parse_document(path: Path, data: bytes | None = None) -> dict:
-    """Parse one TOML scenario file as it is written (its ``base`` not applied); any error names the file."""
+def parse_document(path: Path, data: bytes | None = None) -> dict[str, Any]:
+    """Parse one TOML scenario file as it is written (its ``base`` not applied); any error names the file.
+
+    Parameters
+    ----------
+    path : Path
+        The file (read unless `data` is given; its name starts the error messages).
+    data : bytes, optional
+        The file's content, already read.
+
+    Returns
+    -------
+    dict
+        The parsed document (sections as nested dicts).
+
+    Raises
+    ------
+    ScenarioError
+        Not valid TOML, not UTF-8, nested too deep, or unreadable.
+    """
     try:
         return tomllib.loads((path.read_bytes() if data is None else data).decode("utf-8"))
     except tomllib.TOMLDecodeError as exc:
@@ -60,7 +119,7 @@ def parse_document(path: Path, data: bytes | None = None) -> dict:
 MAX_BASE_DEPTH = 8
 
 
-def compose(doc: dict, path: Path, _chain: tuple[Path, ...] = ()) -> dict:
+def compose(doc: Mapping[str, Any], path: Path, _chain: tuple[Path, ...] = ()) -> dict[str, Any]:
     """`doc` (the file `path` as parsed) on top of the files its top-level ``base`` names.
 
     ``base = "tracking_paper.toml"`` starts from every section of that file; a list starts from each entry in
@@ -68,15 +127,35 @@ def compose(doc: dict, path: Path, _chain: tuple[Path, ...] = ()) -> dict:
     sections). Names are relative to the file's folder; a base may have a base of its own. Tables merge key by
     key, later over earlier and the file itself last; a value or an array (of tables too, ``[[vehicles]]``)
     replaces the one below it whole.
+
+    Parameters
+    ----------
+    doc : dict
+        The file as parsed (:func:`parse_document`); not changed.
+    path : Path
+        Where it is (its bases are found beside it; its name starts the error messages).
+    _chain : tuple of Path
+        The files being composed above this one (a cycle check); callers leave it empty.
+
+    Returns
+    -------
+    dict
+        The composed document, without ``base`` (`doc` itself when it names none).
+
+    Raises
+    ------
+    ScenarioError
+        A base that is not a file beside it, a cycle, more than ``MAX_BASE_DEPTH`` files deep, a section the
+        base does not have, or a malformed ``base``; or a base file that cannot be parsed.
     """
     if "base" not in doc:
-        return doc
+        return dict(doc)
     own = {k: v for k, v in doc.items() if k != "base"}
     here = path.resolve()
     chain = _chain + (here,)
     if len(chain) > MAX_BASE_DEPTH:
         raise ScenarioError(f"{path.name}: base: nested more than {MAX_BASE_DEPTH} files deep")
-    out: dict = {}
+    out: dict[str, Any] = {}
     for name, sections in _base_entries(doc["base"], path.name):
         file = here.parent / name
         if file.resolve() in chain:
@@ -116,9 +195,9 @@ def _base_entries(value: Any, source: str) -> list[tuple[str, list[str] | None]]
     return out
 
 
-def _merged(below: Mapping[str, Any], above: Mapping[str, Any]) -> dict:
+def _merged(below: Mapping[str, Any], above: Mapping[str, Any]) -> dict[str, Any]:
     """`above` over `below`: tables key by key, anything else replaced."""
-    out = _deep_copy(below)
+    out: dict[str, Any] = _deep_copy(below)
     for key, value in above.items():
         if isinstance(value, Mapping) and isinstance(out.get(key), Mapping):
             out[key] = _merged(out[key], value)
@@ -128,8 +207,22 @@ def _merged(below: Mapping[str, Any], above: Mapping[str, Any]) -> dict:
 
 
 def source_files(path: Path, data: bytes) -> tuple[tuple[str, bytes], ...]:
-    """The file `path` (its bytes `data`) and every base it names, transitively, with their bytes: what a cache
-    of the composed scenario must be keyed on. Unreadable or malformed bases are left for `load_document`."""
+    """The file `path` and every base it names, transitively, with their bytes: what a cache of the composed
+    scenario must be keyed on.
+
+    Parameters
+    ----------
+    path : Path
+        The scenario file.
+    data : bytes
+        Its content, already read.
+
+    Returns
+    -------
+    tuple of (str, bytes)
+        (resolved path, content) of the file first, then of each base found; unreadable or malformed bases are
+        left out, for :func:`load_document` to report.
+    """
     seen: list[tuple[str, bytes]] = []
 
     def visit(file: Path, content: bytes | None, depth: int) -> None:
@@ -159,9 +252,31 @@ def _named_bases(path: str, data: bytes) -> tuple[str, ...]:
     return tuple(name for name, _ in entries)
 
 
-def apply_overrides(doc: dict, overrides: Mapping[str, Any] | None, source: str = "overrides") -> dict:
-    """Return a copy of `doc` with each ``"section.field": value`` of `overrides` set (paths checked later)."""
-    out = _deep_copy(doc)
+def apply_overrides(doc: Mapping[str, Any], overrides: Mapping[str, Any] | None,
+                    source: str = "overrides") -> dict[str, Any]:
+    """Return a copy of `doc` with each ``"section.field": value`` of `overrides` set (paths checked later).
+
+    Parameters
+    ----------
+    doc : dict
+        A scenario document (nested dicts); not changed.
+    overrides : dict, optional
+        ``{"plant.mass": 1.2, ...}``: values by dotted path. An entry number such as ``vehicles.1.delay`` stays
+        a key (:func:`fill` resolves it).
+    source : str
+        What the overrides are, to start the error messages.
+
+    Returns
+    -------
+    dict
+        The new document.
+
+    Raises
+    ------
+    ScenarioError
+        `overrides` not a dict, a key that is not a dotted path, or a path through a value.
+    """
+    out: dict[str, Any] = _deep_copy(doc)
     for dotted, value in as_overrides(overrides, source).items():
         if not isinstance(dotted, str) or not dotted or any(not part for part in dotted.split(".")):
             raise ScenarioError(f"{source}: {dotted!r} is not a dotted path such as 'plant.mass'")
@@ -177,7 +292,25 @@ def apply_overrides(doc: dict, overrides: Mapping[str, Any] | None, source: str 
 
 
 def as_overrides(overrides: Any, source: str = "overrides") -> Mapping[str, Any]:
-    """`overrides` itself if it is a dict (None: an empty one); anything else is a ScenarioError."""
+    """`overrides` itself if it is a dict (None: an empty one); anything else is a ScenarioError.
+
+    Parameters
+    ----------
+    overrides : Mapping or None
+        The value to check.
+    source : str
+        What it is, to start the error message.
+
+    Returns
+    -------
+    Mapping
+        `overrides`, or an empty dict for None.
+
+    Raises
+    ------
+    ScenarioError
+        `overrides` is neither a mapping nor None.
+    """
     if overrides is None:
         return {}
     if not isinstance(overrides, Mapping):
@@ -186,12 +319,44 @@ def as_overrides(overrides: Any, source: str = "overrides") -> Mapping[str, Any]
 
 
 def toml_value(text: str) -> Any:
-    """A value as the command line gives it, read as a TOML value (number, true/false, list, quoted string)."""
+    """A value as the command line gives it, read as a TOML value (number, true/false, list, quoted string).
+
+    Parameters
+    ----------
+    text : str
+        The value's text, e.g. ``"1.2"``, ``"false"``, ``"[0.1, 0.2]"``, ``'"smith"'``.
+
+    Returns
+    -------
+    Any
+        The value.
+
+    Raises
+    ------
+    tomllib.TOMLDecodeError
+        `text` is not a TOML value.
+    """
     return tomllib.loads(f"v = {text.strip()}")["v"]
 
 
 def parse_set(items: list[str] | None) -> dict[str, Any]:
-    """``["plant.mass=1.2", "control.eso=false"]`` (the CLI's ``--set``) as overrides; values are TOML values."""
+    """``["plant.mass=1.2", "control.eso=false"]`` (the CLI's ``--set``) as overrides; values are TOML values.
+
+    Parameters
+    ----------
+    items : list of str, optional
+        ``path=value`` items.
+
+    Returns
+    -------
+    dict
+        Values by dotted path.
+
+    Raises
+    ------
+    ScenarioError
+        An item without ``=`` or a path, or a value that is not a TOML value.
+    """
     overrides: dict[str, Any] = {}
     for item in items or []:
         path, sep, text = item.partition("=")
@@ -208,10 +373,34 @@ def parse_set(items: list[str] | None) -> dict[str, Any]:
 
 
 def fill(target: Any, doc: Mapping[str, Any], source: str, path: str = "") -> Any:
-    """Set the fields of the compiled struct `target` from the nested dict `doc`, checking names and types."""
+    """Set the fields of the compiled struct `target` from the nested dict `doc`, checking names and types.
+
+    Parameters
+    ----------
+    target : compiled struct
+        E.g. a ``_core.TrackingScenario``; changed in place.
+    doc : Mapping
+        Values by field, sections as nested mappings; an array of tables as a list of tables, or as a table
+        keyed by entry numbers (``{"1": {"delay": 0.2}}``) that changes those entries.
+    source : str
+        What `doc` is, to start the error messages.
+    path : str
+        The dotted path of `target` in the scenario ("" at the top).
+
+    Returns
+    -------
+    compiled struct
+        `target`.
+
+    Raises
+    ------
+    ScenarioError
+        An unknown key, a wrong type, or a value the field cannot hold (ranges are checked by ``validate``).
+    """
+    cls: type = type(target)  # annotated: mypy takes a bare type(...) for unhashable (functools.lru_cache)
     for key, value in doc.items():
         dotted = f"{path}.{key}" if path else key
-        if key not in _class_fields(type(target)):
+        if key not in _class_fields(cls):
             raise ScenarioError(f"{source}: {dotted}: unknown key; known here: {', '.join(_fields(target))}")
         current = getattr(target, key)
         if isinstance(current, list) and current and _is_section(current[0]):  # an array of tables
@@ -239,7 +428,7 @@ def _store(target: Any, key: str, value: Any, source: str, dotted: str) -> None:
         ) from None
 
 
-def _filled_entries(current: list, value: Any, source: str, dotted: str, key: str) -> list:
+def _filled_entries(current: list[Any], value: Any, source: str, dotted: str, key: str) -> list[Any]:
     """A new list for an array of tables: a list of tables replaces it; a table keyed by entry numbers
     (``{"1": {"delay": 0.2}}``, from the override ``vehicles.1.delay``) changes those entries."""
     element = type(current[0])
@@ -249,7 +438,8 @@ def _filled_entries(current: list, value: Any, source: str, dotted: str, key: st
         entries = list(current)
         for k, v in value.items():
             if not k.isdigit() or int(k) >= len(entries):
-                raise ScenarioError(f"{source}: {dotted}.{k}: no such entry (there are {len(entries)}, numbered from 0)")
+                raise ScenarioError(f"{source}: {dotted}.{k}: no such entry (there are {len(entries)}, "
+                                    f"numbered from 0)")
             if not isinstance(v, Mapping):
                 raise ScenarioError(f"{source}: {dotted}.{k} is an entry; expected a table")
             entries[int(k)] = fill(entries[int(k)], v, source, f"{dotted}[{k}]")  # the getter gave copies
@@ -258,7 +448,27 @@ def _filled_entries(current: list, value: Any, source: str, dotted: str, key: st
 
 
 def build(core_type: type, doc: Mapping[str, Any], source: str) -> Any:
-    """A validated instance of `core_type` (e.g. ``_core.TrackingScenario``) from the scenario dict."""
+    """A validated instance of `core_type` (e.g. ``_core.TrackingScenario``) from the scenario dict.
+
+    Parameters
+    ----------
+    core_type : type
+        The compiled scenario's class.
+    doc : Mapping
+        The scenario document (:func:`load_document`).
+    source : str
+        What `doc` is (a file name), to start the error messages.
+
+    Returns
+    -------
+    compiled scenario
+        A new instance, filled and validated.
+
+    Raises
+    ------
+    ScenarioError
+        As :func:`fill`, or the scenario's ``validate()`` finds a field out of range.
+    """
     obj = fill(core_type(), doc, source)
     problem = obj.validate()
     if problem is not None:
@@ -268,7 +478,18 @@ def build(core_type: type, doc: Mapping[str, Any], source: str) -> Any:
 
 
 def to_plain(obj: Any) -> Any:
-    """The compiled struct as nested dicts of plain Python values (the scenario as it was run)."""
+    """The compiled struct as nested dicts of plain Python values (the scenario as it was run).
+
+    Parameters
+    ----------
+    obj : Any
+        A compiled struct, an array, a list or tuple, or a plain value.
+
+    Returns
+    -------
+    Any
+        A struct as a dict of its fields, an array or tuple as a list, each converted; a plain value as it is.
+    """
     if _is_section(obj):
         return {name: to_plain(getattr(obj, name)) for name in _fields(obj)}
     if isinstance(obj, np.ndarray):
@@ -280,7 +501,8 @@ def to_plain(obj: Any) -> Any:
 
 def _fields(obj: Any) -> list[str]:
     """The data fields of a compiled struct: its read-write properties (methods are not fields)."""
-    return _class_fields(type(obj))
+    cls: type = type(obj)
+    return _class_fields(cls)
 
 
 @functools.lru_cache(maxsize=None)
