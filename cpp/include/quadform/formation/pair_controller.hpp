@@ -10,6 +10,7 @@
 #include "quadform/adrc/eso2.hpp"
 #include "quadform/adrc/fal.hpp"
 #include "quadform/adrc/tracking_differentiator.hpp"
+#include "quadform/comm/link.hpp"
 #include "quadform/detail/validate.hpp"
 #include "quadform/formation/relative_motion.hpp"
 #include "quadform/math.hpp"
