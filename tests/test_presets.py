@@ -133,3 +133,14 @@ def test_a_user_file_on_a_shipped_preset_runs_as_that_preset_with_its_change(tmp
     sc = scenario("formation", tmp_path / "heavy.toml")[0]
     want = to_plain(scenario("formation", "tuned", {"plant.mass": 1.2})[0])
     assert _differences(to_plain(sc), want) == []
+
+
+def test_the_100_follower_benchmark_is_the_same_scenario_in_cpp_and_python():
+    """cpp/bench's BM_Formation100Followers (grid_formation of presets::formation_tuned, 10 a row, 4 m apart,
+    50 s) and quadform bench's (the tuned preset with bench.engine.big_formation_overrides)."""
+    from quadform.bench.engine import big_formation_overrides
+
+    cpp = _core.grid_formation(_core.formation_preset("tuned"), 100, 4.0, 10)
+    cpp.sim.duration = 50.0
+    python = scenario("formation", "tuned", big_formation_overrides(100, 50.0))[0]
+    assert _differences(to_plain(cpp), to_plain(python)) == []
