@@ -32,6 +32,23 @@ inline void raise_if_invalid(const Validation& v, const std::string& prefix = ""
 inline py::object none_if_nan(double x) { return std::isnan(x) ? py::object(py::none()) : py::object(py::float_(x)); }
 
 /// `validate()` exposed to Python: None when valid, else (field, message).
+/// `<kind>_preset(name)`: the C++ copy of a shipped preset, `lookup` being presets::tracking or ::formation.
+template <typename Lookup>
+void def_preset(py::module_& m, const char* function, Lookup lookup) {
+  m.def(
+      function,
+      [lookup](const std::string& name) {
+        auto sc = lookup(name);
+        if (!sc) throw py::value_error("preset '" + name + "': not one of paper, tuned, robust");
+        return *sc;
+      },
+      py::arg("name"), R"doc(The C++ copy of a shipped preset (quadform/sim/presets.hpp), for C++ users and tests.
+
+The TOML files in quadform/presets are the source of truth; tests/test_presets.py pins this copy equal to
+them field by field.
+)doc");
+}
+
 inline py::object validation_to_python(const Validation& v) {
   if (!v) return py::none();
   return py::make_tuple(v->field, v->message);

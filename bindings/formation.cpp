@@ -248,18 +248,7 @@ void bind_formation(py::module_& m) {
       .def_readwrite("schedule", &S::schedule)
       .def("validate", [](const S& sc) { return validation_to_python(sc.validate()); });
 
-  m.def(
-      "formation_preset",
-      [](const std::string& name) {
-        auto sc = presets::formation<double>(name);
-        if (!sc) throw py::value_error("preset '" + name + "': not one of paper, tuned, robust");
-        return *sc;
-      },
-      py::arg("name"), R"doc(The C++ copy of a shipped preset (quadform/sim/presets.hpp), for C++ users and tests.
-
-The TOML files in quadform/presets are the source of truth; tests/test_presets.py pins this copy equal to
-them field by field.
-)doc");
+  def_preset(m, "formation_preset", [](const std::string& name) { return presets::formation<double>(name); });
 
   m.def(
       "simulate_formation",

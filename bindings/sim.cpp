@@ -111,18 +111,7 @@ void bind_sim(py::module_& m) {
       .def("validate", [](const T& sc) { return validation_to_python(sc.validate()); },
            "None if valid, else (dotted path, message).");
 
-  m.def(
-      "tracking_preset",
-      [](const std::string& name) {
-        auto sc = presets::tracking<double>(name);
-        if (!sc) throw py::value_error("preset '" + name + "': not one of paper, tuned, robust");
-        return *sc;
-      },
-      py::arg("name"), R"doc(The C++ copy of a shipped preset (quadform/sim/presets.hpp), for C++ users and tests.
-
-The TOML files in quadform/presets are the source of truth; tests/test_presets.py pins this copy equal to
-them field by field.
-)doc");
+  def_preset(m, "tracking_preset", [](const std::string& name) { return presets::tracking<double>(name); });
 
   m.def(
       "simulate_tracking",

@@ -84,8 +84,8 @@ class Mixer {
   const Matrix4& matrix() const noexcept { return m_; }
 
  private:
-  Matrix4 m_{};
-  Matrix4 m_inv_{};
+  Matrix4 m_{Matrix4::Zero()};  // zero until configured with valid parameters
+  Matrix4 m_inv_{Matrix4::Zero()};
   Scalar w2_min_{0}, w2_max_{0};
 };
 
