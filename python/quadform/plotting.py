@@ -42,8 +42,15 @@ def agg_figure(**kwargs: Any) -> Figure:
 _AXES = (("x", 0, "m", 1.0), ("y", 1, "m", 1.0), ("z", 2, "m", 1.0), ("psi", 8, "deg", float(np.degrees(1.0))))
 
 
+#: [s] Where Fig 2's error panels start: the metrics' steady-state window (``p2p_ss``; kSteadyStart in
+#: cpp/include/quadform/sim/tracking_metrics.hpp); a shorter run shows all of it.
+STEADY_START = 15.0
+
+
 def figure_tracking(with_eso: TrackingResult, without_eso: TrackingResult, path: str | Path, title: str = "") -> Path:
-    """Fig 2 of the paper: the four tracked channels with ESO, without ESO, and the reference.
+    """Fig 2 of the paper: the four tracked channels with ESO, without ESO, and the reference; below them the
+    x, y, z errors of both runs in mm over the steady-state window (t >= `STEADY_START`), where the ESO's
+    benefit (a few centimetres against a 3 m step) can be seen.
 
     Parameters
     ----------
@@ -64,19 +71,33 @@ def figure_tracking(with_eso: TrackingResult, without_eso: TrackingResult, path:
     ScenarioError
         A result without its time series (a batch run with ``keep_arrays=False``).
     """
-    fig = agg_figure(figsize=(11, 7))
-    axes = fig.subplots(2, 2, sharex=True)
+    fig = agg_figure(figsize=(12, 10))
+    grid = fig.add_gridspec(3, 6, height_ratios=(1.0, 1.0, 0.9))
+    channels = [fig.add_subplot(grid[row, col:col + 3]) for row in (0, 1) for col in (0, 3)]
     t_with, t_without = _array(with_eso.t), _array(without_eso.t)
     reference, state_with, state_without = _array(with_eso.reference), _array(with_eso.state), _array(without_eso.state)
-    for ax, (name, col, unit, scale) in zip(axes.flat, _AXES):
+    reference_without = _array(without_eso.reference)
+    for ax, (name, col, unit, scale) in zip(channels, _AXES):
         ax.plot(t_with, reference[:, col] * scale, "k--", lw=1.0, label="reference")
         ax.plot(t_with, state_with[:, col] * scale, lw=1.4, label="with ESO")
         ax.plot(t_without, state_without[:, col] * scale, lw=1.2, label="without ESO")
         ax.set_ylabel(f"{name} [{unit}]")
         ax.grid(True, alpha=0.3)
-    for ax in axes[1]:
+    for ax in channels[2:]:
         ax.set_xlabel("t [s]")
-    axes[0, 0].legend(loc="lower right")
+    channels[0].legend(loc="lower right")
+    start = STEADY_START if t_with[-1] > STEADY_START else float(t_with[0])
+    for i, (name, col, _, _) in enumerate(_AXES[:3]):
+        ax = fig.add_subplot(grid[2, 2 * i:2 * i + 2])
+        for t, state, ref, label in ((t_with, state_with, reference, "with ESO"),
+                                     (t_without, state_without, reference_without, "without ESO")):
+            window = t >= start
+            ax.plot(t[window], (state[window, col] - ref[window, col]) * 1e3, lw=1.2, label=label)
+        ax.axhline(0.0, color="k", lw=0.6)
+        ax.set_xlabel("t [s]")
+        ax.set_ylabel(f"{name} error [mm]")
+        ax.set_title(f"{name} - {name}_ref, t >= {start:g} s", fontsize=10)
+        ax.grid(True, alpha=0.3)
     fig.suptitle(title or "Trajectory tracking with / without ESO (Simulation 1)")
     return _save(fig, path)
 
