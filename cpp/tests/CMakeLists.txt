@@ -10,7 +10,8 @@ add_executable(quadform_tests
   test_robustness.cpp
   test_truth.cpp
   test_hostile.cpp
-  test_swarm.cpp)
+  test_swarm.cpp
+  test_configure.cpp)
 # Every template for float and double: a compile check (and a float hover), the most expensive file to build.
 # The sanitizer build leaves it out: it would instrument a second copy of everything the double tests already run.
 if(NOT QUADFORM_SANITIZE)

@@ -26,9 +26,10 @@ class Mixer {
   Mixer() { configure(QuadrotorParams<Scalar>{}); }
   explicit Mixer(const QuadrotorParams<Scalar>& p) { configure(p); }
 
-  /// Keeps the previous configuration and returns the error if `p` is invalid.
+  /// Keeps the previous configuration and returns the error if `p` is not physical (validate_physical: a vehicle
+  /// too heavy for its rotors is mixed all the same).
   Validation configure(const QuadrotorParams<Scalar>& p) {
-    if (auto err = p.validate()) return err;
+    if (auto err = p.validate_physical()) return err;
     const Scalar kt = p.thrust_coefficient;
     const Scalar lkt = p.arm_length * kt;
     const Scalar kd = p.drag_torque_coefficient;

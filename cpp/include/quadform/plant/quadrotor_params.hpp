@@ -22,13 +22,22 @@ struct QuadrotorParams {
   Scalar rotor_speed_min{Scalar(0)};               ///< [rad/s] [0, rotor_speed_max)
   Scalar rotor_speed_max{Scalar(350)};             ///< [rad/s] (rotor_speed_min, inf); 2.75 g with Table 1
 
-  Validation validate() const {
+  /// A vehicle that can be simulated: every quantity in its range. A real vehicle may be too heavy to fly (the
+  /// truth world draws such ones); the mixer and the plant take it.
+  Validation validate_physical() const {
     detail::Checker c;
     c.positive("mass", mass).positive("arm_length", arm_length).positive("thrust_coefficient", thrust_coefficient);
     c.positive("drag_torque_coefficient", drag_torque_coefficient);
     c.positive("inertia_x", inertia_x).positive("inertia_y", inertia_y).positive("inertia_z", inertia_z);
     c.positive("gravity", gravity).non_negative("rotor_speed_min", rotor_speed_min);
     c.in_range("rotor_speed_max", rotor_speed_max, double(rotor_speed_min), INFINITY, true, true);
+    return c.result();
+  }
+
+  /// A vehicle a controller can be designed for: physical, and its rotors can carry its weight and let it descend.
+  Validation validate() const {
+    detail::Checker c;
+    c.adopt(validate_physical());
     if (c.ok()) {  // feasibility: the rotors must be able to carry the weight, and to let the vehicle descend
       const double hover = double(hover_rotor_speed());
       const std::string at = " sqrt(m g / (4 k_T)) = " + detail::num(hover) + " rad/s (with mass = " +

@@ -20,11 +20,11 @@ namespace quadform {
 template <typename Scalar>
 class TruePlant {
  public:
-  /// Keeps the previous configuration and returns the error if `truth` or `gust` is invalid. `gust_phase`
-  /// [rad] shifts this vehicle's square wave (0: the common gust).
+  /// Keeps the previous configuration and returns the error if `truth` (physical: it may be too heavy to fly)
+  /// or `gust` is invalid. `gust_phase` [rad] shifts this vehicle's square wave (0: the common gust).
   Validation configure(const VehicleTruth<Scalar>& truth, const GustParams<Scalar>& gust, Scalar gust_phase) {
     detail::Checker check;
-    check.nested("params", truth.params.validate()).nested("gust", gust.validate());
+    check.nested("params", truth.params.validate_physical()).nested("gust", gust.validate());
     check.in_range("motor_time_constant", truth.motor_time_constant, 0.0, 1.0, false, false);
     check.require(truth.drag.allFinite() && (truth.drag.array() >= Scalar(0)).all(), "drag",
                   "must be 3 finite numbers >= 0");

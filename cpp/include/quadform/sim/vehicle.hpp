@@ -69,11 +69,14 @@ class Vehicle {
                              ? Scalar(6.283185307179586 *
                                       detail::vehicle_stream(seed, index, VehiclePurpose::kGustPhase).uniform())
                              : Scalar(0);
-    plant_.configure(draw_vehicle_truth(plant, world.truth, seed, index), world.gust, phase);
-    wind_.configure(world.wind, detail::vehicle_stream(seed, index, VehiclePurpose::kWind), h);
-    sensors_.configure(world.sensors, detail::vehicle_stream(seed, index, VehiclePurpose::kSensors));
-    receiver_.configure(failsafe_timeout);
-    return std::nullopt;
+    // Each part's own check passes after the ones above (a truth drawn from a valid world is physical); were
+    // one to fail, its error is returned, not a part silently left as it was.
+    check.nested("truth", plant_.configure(draw_vehicle_truth(plant, world.truth, seed, index), world.gust, phase));
+    check.nested("wind", wind_.configure(world.wind, detail::vehicle_stream(seed, index, VehiclePurpose::kWind), h));
+    check.nested("sensors",
+                 sensors_.configure(world.sensors, detail::vehicle_stream(seed, index, VehiclePurpose::kSensors)));
+    check.adopt(receiver_.configure(failsafe_timeout));
+    return check.result();
   }
 
   /// Put down at `s0` (true state); the controller starts from it; the receiver holds it until a packet comes.
