@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['Eso2', 'Eso2Params', 'Eso3', 'Eso3Params', 'EventParams', 'FormationInterval', 'FormationParams', 'FormationScenario', 'GateParams', 'GustParams', 'InitialState', 'InnerLoopParams', 'LadrcParams', 'LeaderTrajectory', 'LinkParams', 'Mixer', 'NoiseParams', 'OuterLoopParams', 'PairController', 'PidParams', 'Quadrotor', 'QuadrotorParams', 'RunError', 'SensorParams', 'SimParams', 'StepReference', 'TdParams', 'TdSetParams', 'TrackingController', 'TrackingControllerParams', 'TrackingDifferentiator', 'TrackingOutput', 'TrackingScenario', 'TrackingSetpoint', 'TruthParams', 'VehicleConfig', 'WindParams', 'fal', 'fhan', 'follower_input', 'formation_f', 'grid_formation', 'relative_rate', 'relative_state', 'simulate_formation', 'simulate_formation_batch', 'simulate_tracking', 'simulate_tracking_batch', 'to_earth_frame', 'validate_batch', 'vehicle_stream_uniforms']
+__all__: list[str] = ['Eso2', 'Eso2Params', 'Eso3', 'Eso3Params', 'EventParams', 'FormationInterval', 'FormationParams', 'FormationScenario', 'GateParams', 'GustParams', 'InitialState', 'InnerLoopParams', 'LadrcParams', 'LeaderTrajectory', 'LinkParams', 'Mixer', 'NoiseParams', 'OuterLoopParams', 'PairController', 'PairControllerParams', 'PidParams', 'Quadrotor', 'QuadrotorParams', 'RunError', 'SensorParams', 'SimParams', 'StepReference', 'TdParams', 'TdSetParams', 'TrackingController', 'TrackingControllerParams', 'TrackingDifferentiator', 'TrackingOutput', 'TrackingScenario', 'TrackingSetpoint', 'TruthParams', 'VehicleConfig', 'WindParams', 'fal', 'fhan', 'follower_input', 'formation_f', 'formation_preset', 'grid_formation', 'relative_rate', 'relative_state', 'simulate_formation', 'simulate_formation_batch', 'simulate_tracking', 'simulate_tracking_batch', 'to_earth_frame', 'tracking_preset', 'validate_batch', 'vehicle_stream_uniforms']
 class RunError(RuntimeError):
     pass
 class TdParams:
@@ -1077,6 +1077,22 @@ class TrackingSetpoint:
     def __init__(self, position: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"], yaw: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> None:
         ...
     @property
+    def acceleration(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+        """
+        [m/s^2] fed forward only
+        """
+    @acceleration.setter
+    def acceleration(self, arg0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"]) -> None:
+        ...
+    @property
+    def feedforward(self) -> bool:
+        """
+        False (the default): position and yaw are setpoints the TDs arrange. True: position, velocity, acceleration, yaw, yaw_rate and yaw_acceleration are a trajectory used as is (e.g. a formation reference); the position and yaw TDs are bypassed.
+        """
+    @feedforward.setter
+    def feedforward(self, arg0: bool) -> None:
+        ...
+    @property
     def position(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
         """
         [m]
@@ -1085,12 +1101,36 @@ class TrackingSetpoint:
     def position(self, arg0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"]) -> None:
         ...
     @property
+    def velocity(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+        """
+        [m/s] fed forward only
+        """
+    @velocity.setter
+    def velocity(self, arg0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"]) -> None:
+        ...
+    @property
     def yaw(self) -> float:
         """
         [rad]
         """
     @yaw.setter
     def yaw(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def yaw_acceleration(self) -> float:
+        """
+        [rad/s^2] fed forward only
+        """
+    @yaw_acceleration.setter
+    def yaw_acceleration(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def yaw_rate(self) -> float:
+        """
+        [rad/s] fed forward only
+        """
+    @yaw_rate.setter
+    def yaw_rate(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
 class TrackingOutput:
     @property
@@ -1319,22 +1359,20 @@ class TrackingScenario:
         """
         None if valid, else (dotted path, message).
         """
-class FormationParams:
+class PairControllerParams:
     """
-    Table 2: the pair controller (section `formation`); channels x, y, z, psi.
+    Table 2: one pair controller (eq 8-12); channels x, y, z, psi.
     """
     def __init__(self) -> None:
         ...
     def internal_loop_multiplier(self, channel: typing.SupportsInt | typing.SupportsIndex, h: typing.SupportsFloat | typing.SupportsIndex) -> float:
         """
-        1 - h beta_1 - h k delta^(alpha-1): the ESO closed with law (9); |.| >= 1 grows without bound.
-        """
-    def station_period(self, h: typing.SupportsFloat | typing.SupportsIndex) -> float:
-        """
-        The ground station's period with control period h.
+        1 - h beta_1 - h k delta^(alpha-1): the ESO closed with law (9); a magnitude >= 1 grows without bound.
         """
     def validate(self, h: typing.SupportsFloat | typing.SupportsIndex) -> typing.Any:
-        ...
+        """
+        None if valid at the pair's sample period h, else (field, message).
+        """
     @property
     def acceleration_feedforward(self) -> str:
         """
@@ -1386,6 +1424,40 @@ class FormationParams:
     def k(self, arg0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[4, 1]"]) -> None:
         ...
     @property
+    def predictor(self) -> str:
+        """
+        paper (eq 10-12; true) | none (false) | smith
+        """
+    @predictor.setter
+    def predictor(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def td_h0(self) -> float:
+        ...
+    @td_h0.setter
+    def td_h0(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def td_r(self) -> float:
+        ...
+    @td_r.setter
+    def td_r(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class FormationParams(PairControllerParams):
+    """
+    Section `formation`: the ground station's pair controllers (PairControllerParams, Table 2) and what the station does around them.
+    """
+    def __init__(self) -> None:
+        ...
+    def station_period(self, h: typing.SupportsFloat | typing.SupportsIndex) -> float:
+        """
+        The ground station's period with control period h.
+        """
+    def validate(self, h: typing.SupportsFloat | typing.SupportsIndex) -> typing.Any:
+        """
+        None if valid with the vehicles' control period h, else (field, message).
+        """
+    @property
     def leader_feedforward(self) -> str:
         """
         none | measured | reference: the leader's velocity and yaw rate (eq 7's f) fed forward
@@ -1410,14 +1482,6 @@ class FormationParams:
     def period(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
-    def predictor(self) -> str:
-        """
-        paper (eq 10-12; true) | none (false) | smith
-        """
-    @predictor.setter
-    def predictor(self, arg1: typing.Any) -> None:
-        ...
-    @property
     def reference_leash(self) -> float:
         """
         [m] anti-windup of the integrated reference; inf: off
@@ -1425,23 +1489,11 @@ class FormationParams:
     @reference_leash.setter
     def reference_leash(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
-    @property
-    def td_h0(self) -> float:
-        ...
-    @td_h0.setter
-    def td_h0(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def td_r(self) -> float:
-        ...
-    @td_r.setter
-    def td_r(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
 class PairController:
     """
     The ground station's controller of one pair (eq 8-12).
     """
-    def __init__(self, params: FormationParams, h: typing.SupportsFloat | typing.SupportsIndex, tau: typing.SupportsFloat | typing.SupportsIndex) -> None:
+    def __init__(self, params: PairControllerParams, h: typing.SupportsFloat | typing.SupportsIndex, tau: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     def reset(self, lam: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[4, 1]"], command: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[4, 1]"] = ...) -> None:
         """
@@ -1778,6 +1830,13 @@ def formation_f(lam: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[4
     """
     Eq 7's f (erratum 4 fixed).
     """
+def formation_preset(name: str) -> FormationScenario:
+    """
+    The C++ copy of a shipped preset (quadform/sim/presets.hpp), for C++ users and tests.
+    
+    The TOML files in quadform/presets are the source of truth; tests/test_presets.py pins this copy equal to
+    them field by field.
+    """
 def grid_formation(base: FormationScenario, followers: typing.SupportsInt | typing.SupportsIndex, spacing: typing.SupportsFloat | typing.SupportsIndex = 4.0, columns: typing.SupportsInt | typing.SupportsIndex = 0) -> FormationScenario:
     """
     `base` with a leader at the origin and `followers` on a grid behind it, `columns` per row (0: square), `spacing` m apart, held as one interval; delays 0.05 .. 0.15 s (quadform::grid_formation).
@@ -1856,6 +1915,13 @@ def simulate_tracking_batch(scenarios: collections.abc.Sequence[TrackingScenario
 def to_earth_frame(m: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[4, 1]"], psi_leader: typing.SupportsFloat | typing.SupportsIndex) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
     """
     Eq 13.
+    """
+def tracking_preset(name: str) -> TrackingScenario:
+    """
+    The C++ copy of a shipped preset (quadform/sim/presets.hpp), for C++ users and tests.
+    
+    The TOML files in quadform/presets are the source of truth; tests/test_presets.py pins this copy equal to
+    them field by field.
     """
 @typing.overload
 def validate_batch(scenarios: collections.abc.Sequence[TrackingScenario], threads: typing.SupportsInt | typing.SupportsIndex = 0) -> None:
