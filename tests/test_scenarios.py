@@ -6,6 +6,7 @@ from pathlib import Path
 import pytest
 import quadform
 from quadform import scenarios
+from quadform.scenarios import load_document, parse_document
 
 PRESETS = Path(quadform.__file__).parent / "presets"
 
@@ -40,15 +41,23 @@ def _leaves(d, prefix=""):
             yield f"{prefix}{k}", v
 
 
+def _from_another_base(kind, preset, key):
+    """`key` of the preset comes from a base other than the same kind's previous preset (a tracking preset's
+    [control] under a formation preset)."""
+    own = parse_document(PRESETS / f"{kind}_{preset}.toml")
+    others = [e for e in own.get("base", []) if isinstance(e, dict)]
+    return any(key.split(".")[0] in e.get("sections", []) for e in others)
+
+
 @pytest.mark.parametrize("kind", ["tracking", "formation"])
 @pytest.mark.parametrize("base, preset, mark", [("paper", "tuned", "TUNED"), ("tuned", "robust", "ROBUST")])
 def test_every_departure_is_marked(kind, base, preset, mark):
     """Every value of a preset that differs from the one it departs from carries the marker on its line. The
     baselines' sections (control.ladrc, control.pid) are not departures of the paper's controller: their gains
     are the tuning procedure's (tests/test_baselines.py checks them)."""
-    before = dict(_leaves(tomllib.loads((PRESETS / f"{kind}_{base}.toml").read_text())))
+    before = dict(_leaves(load_document(PRESETS / f"{kind}_{base}.toml")))  # composed with its own bases
     text = (PRESETS / f"{kind}_{preset}.toml").read_text()
-    changed = [k for k, v in _leaves(tomllib.loads(text)) if before.get(k) != v
+    changed = [k for k, v in _leaves(load_document(PRESETS / f"{kind}_{preset}.toml")) if before.get(k) != v
                and not k.startswith(("control.ladrc.", "control.pid."))]
     assert changed, f"the {preset} preset departs from the {base} one somewhere"
     lines = {}
@@ -58,6 +67,9 @@ def test_every_departure_is_marked(kind, base, preset, mark):
             section = line.split("]")[0].strip("[") + "."
         elif "=" in line and not line.lstrip().startswith("#"):
             lines[section + line.split("=")[0].strip()] = line
+    # A departure the file does not write itself is one its other base makes (formation_tuned's [control]
+    # is tracking_tuned's), and is marked there: each of the preset's bases is checked on its own.
+    changed = [k for k in changed if k in lines or not _from_another_base(kind, preset, k)]
     for path in changed:
         assert mark in lines[path], path
 
@@ -139,7 +151,7 @@ def test_parse_set_reads_toml_values():
 
 
 def test_formation_paper_preset_is_table_2_exactly():
-    doc = tomllib.loads((PRESETS / "formation_paper.toml").read_text())
+    doc = load_document(PRESETS / "formation_paper.toml")
     f = doc["formation"]
     assert (f["alpha_ob"], f["delta_ob"]) == (0.65, 0.005)
     assert f["beta_1"][:3] == [200.0] * 3 and f["beta_2"][:3] == [4.0] * 3
@@ -155,5 +167,5 @@ def test_formation_paper_preset_is_table_2_exactly():
     assert doc["leader"]["velocity"] == [0.3, 0.4, 0.2] and doc["leader"]["psi_deg"] == 0.0
     assert doc["link"]["loss_probability"] == 0.0 and doc["link"]["jitter_max"] == 0.0
     # The vehicles fly the paper's tracking controller (Table 1), as in the tracking preset.
-    tracking = tomllib.loads((PRESETS / "tracking_paper.toml").read_text())
+    tracking = load_document(PRESETS / "tracking_paper.toml")
     assert doc["control"] == tracking["control"] and doc["plant"] == tracking["plant"]
