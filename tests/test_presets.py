@@ -16,7 +16,7 @@ NAMES = ("paper", "tuned", "robust")
 
 
 def _differences(a, b, path=""):
-    """The dotted paths at which two plain scenarios differ (NaN equal to NaN; none here)."""
+    """The dotted paths at which two plain scenarios differ (a scenario holds no NaN; inf equals inf)."""
     if isinstance(a, dict) and isinstance(b, dict):
         out = []
         for key in sorted(set(a) | set(b)):

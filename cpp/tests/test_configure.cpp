@@ -76,6 +76,18 @@ TEST(Configure, AMixerKeepsItsMatrixAndTakesAVehicleTooHeavyToFly) {
   truth.params = heavy;
   EXPECT_FALSE(plant.configure(truth, qf::GustParams<double>{}, 0.0));
   EXPECT_EQ(plant.truth().params.mass, 3.0);
+  // A drawn vehicle's motor lag and drag have the ranges of the [truth] section, named alike.
+  qf::VehicleTruth<double> draggy = truth;
+  draggy.drag(1) = -0.1;
+  const auto drag = plant.configure(draggy, qf::GustParams<double>{}, 0.0);
+  ASSERT_TRUE(drag);
+  EXPECT_EQ(drag->field, "drag[1]");
+  draggy.drag(1) = 0.0;
+  draggy.motor_time_constant = 2.0;
+  const auto lag = plant.configure(draggy, qf::GustParams<double>{}, 0.0);
+  ASSERT_TRUE(lag);
+  EXPECT_EQ(lag->field, "motor_time_constant");
+  EXPECT_EQ(plant.truth().motor_time_constant, 0.0);
 }
 
 TEST(Configure, ALinkAndAReceiverKeepTheirsOnAnError) {

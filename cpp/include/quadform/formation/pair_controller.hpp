@@ -84,7 +84,7 @@ struct PairControllerParams {
               "acceleration_feedforward", "= '" + acceleration_feedforward + "' is not one of: derivative, rate, none");
     c.require(td_h0 >= h, "td_h0",
               "= " + detail::num(double(td_h0)) +
-                  " is out of range: allowed [h, inf) with the ground station's period h = " + detail::num(double(h)) +
+                  " is out of range: allowed [h, inf) with the pair controllers' period h = " + detail::num(double(h)) +
                   " s");
     for (int i = 0; i < 4 && c.ok(); ++i) {
       const std::string b2 = std::string("beta_2[") + std::to_string(i) + "]";

@@ -24,10 +24,7 @@ class TruePlant {
   /// or `gust` is invalid. `gust_phase` [rad] shifts this vehicle's square wave (0: the common gust).
   Validation configure(const VehicleTruth<Scalar>& truth, const GustParams<Scalar>& gust, Scalar gust_phase) {
     detail::Checker check;
-    check.nested("params", truth.params.validate_physical()).nested("gust", gust.validate());
-    check.in_range("motor_time_constant", truth.motor_time_constant, 0.0, 1.0, false, false);
-    check.require(truth.drag.allFinite() && (truth.drag.array() >= Scalar(0)).all(), "drag",
-                  "must be 3 finite numbers >= 0");
+    check.adopt(truth.validate()).nested("gust", gust.validate());
     check.finite("gust_phase", gust_phase);
     if (!check.ok()) return check.result();
     truth_ = truth;

@@ -14,6 +14,16 @@ namespace quadform {
 /// Which equations of motion the true vehicle follows.
 enum class Dynamics { kPaper, kRigidBody };
 
+namespace detail {
+/// The ranges of the motor lag and the drag, the same for the truth world's section and for one drawn vehicle.
+template <typename Scalar>
+void check_motor_and_drag(Checker& c, Scalar motor_time_constant, const Vector3<Scalar>& drag) {
+  c.in_range("motor_time_constant", motor_time_constant, 0.0, 1.0, false, false);
+  static const char* drags[3] = {"drag[0]", "drag[1]", "drag[2]"};
+  for (int a = 0; a < 3; ++a) c.in_range(drags[a], drag(a), 0.0, 100.0, false, false);
+}
+}  // namespace detail
+
 /// The truth: factors on the nominal `[plant]`, their spread between vehicles, motors, drag, dynamics. The
 /// defaults are the paper's ideal world (the truth is the model).
 template <typename Scalar>
@@ -39,9 +49,7 @@ struct TruthParams {
     c.in_range("drag_torque_coefficient_scale", drag_torque_coefficient_scale, 0.0, 100.0, true, false);
     c.in_range("arm_length_scale", arm_length_scale, 0.0, 100.0, true, false);
     c.in_range("spread", spread, 0.0, 1.0, false, true);
-    c.in_range("motor_time_constant", motor_time_constant, 0.0, 1.0, false, false);
-    static const char* drags[3] = {"drag[0]", "drag[1]", "drag[2]"};
-    for (int a = 0; a < 3; ++a) c.in_range(drags[a], drag(a), 0.0, 100.0, false, false);
+    detail::check_motor_and_drag(c, motor_time_constant, drag);
     c.require(dynamics == "paper" || dynamics == "rigid_body", "dynamics",
               "= \"" + dynamics + "\" is not one of: \"paper\", \"rigid_body\"");
     return c.result();
@@ -57,6 +65,14 @@ struct VehicleTruth {
   Scalar motor_time_constant{0};
   Vector3<Scalar> drag{Vector3<Scalar>::Zero()};
   Dynamics dynamics{Dynamics::kPaper};
+
+  /// Physical (`params.validate_physical`: it may be too heavy to fly), a motor lag and drag in range.
+  Validation validate() const {
+    detail::Checker c;
+    c.nested("params", params.validate_physical());
+    detail::check_motor_and_drag(c, motor_time_constant, drag);
+    return c.result();
+  }
 };
 
 /// Vehicle i's truth, drawn from its truth stream (seven uniforms: mass, J_x, J_y, J_z, k_T, k_d, l), each
