@@ -255,8 +255,8 @@ def test_other_leader_trajectories():
         ({"formation.period": -0.01}, r"formation\.period = -0\.01 is out of range"),
         ({"formation.period": 0.05, "link.failsafe_timeout": 0.05},
          r"formation\.period = 0\.05 .*shorter than link\.failsafe_timeout = 0\.05 s"),
-        ({"formation.period": 0.1}, r"formation\.td_h0 = 0\.05 is out of range: allowed \[h, inf\) with the ground "
-                                    r"station's period h = 0\.1 s"),
+        ({"formation.period": 0.1}, r"formation\.td_h0 = 0\.05 is out of range: allowed \[h, inf\) with the "
+                                    r"pair controllers' period h = 0\.1 s"),
     ],
 )
 def test_bad_formation_input_is_refused_by_path(overrides, message):
