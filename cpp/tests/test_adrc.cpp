@@ -1,6 +1,9 @@
 // ADRC building blocks: fal (eq 8), fhan (fst of eq 11), the TD (eq 11), the ESOs (eq 8, 23, 27).
 #include <cmath>
+#include <limits>
 #include <random>
+
+#include <Eigen/LU>
 
 #include <gtest/gtest.h>
 
@@ -211,4 +214,56 @@ TEST(Eso, NonFiniteInputLeavesStateUnchanged) {
   EXPECT_FALSE(eso.step(0.0, INFINITY));
   EXPECT_EQ(eso.z1(), 1.0);
   EXPECT_EQ(eso.z3(), 3.0);
+}
+
+// detail::spectral_radius (the observers' stability test) against matrices built with known eigenvalues:
+// S J S^-1 with J a real block (a complex pair a +- bi and a real c, or three reals).
+namespace {
+Eigen::Matrix3d WithEigenvalues(const Eigen::Matrix3d& j) {
+  Eigen::Matrix3d s;
+  s << 1.0, 0.3, -0.2, 0.5, 2.0, 0.1, -0.7, 0.4, 1.5;
+  return s * j * s.inverse();
+}
+}  // namespace
+
+TEST(SpectralRadius, KnownEigenvalues) {
+  Eigen::Matrix3d j;
+  j << 0.6, -0.7, 0.0, 0.7, 0.6, 0.0, 0.0, 0.0, -0.5;  // 0.6 +- 0.7i and -0.5
+  EXPECT_NEAR(qf::detail::spectral_radius(WithEigenvalues(j)), std::hypot(0.6, 0.7), 1e-13);
+  j << 0.2, 0.0, 0.0, 0.0, -1.7, 0.0, 0.0, 0.0, 0.9;  // three reals, the largest negative
+  EXPECT_NEAR(qf::detail::spectral_radius(WithEigenvalues(j)), 1.7, 1e-13);
+  j << 0.2, -3.0, 0.0, 3.0, 0.2, 0.0, 0.0, 0.0, 1.1;  // the pair is the largest
+  EXPECT_NEAR(qf::detail::spectral_radius(WithEigenvalues(j)), std::hypot(0.2, 3.0), 1e-12);
+  Eigen::Matrix2d a;
+  a << 0.5, -2.0, 1.0, 0.5;  // 0.5 +- sqrt(2) i
+  EXPECT_NEAR(qf::detail::spectral_radius(a), std::sqrt(2.25), 1e-15);
+  a << 3.0, 1.0, 0.0, -4.0;  // triangular: 3 and -4
+  EXPECT_NEAR(qf::detail::spectral_radius(a), 4.0, 1e-15);
+}
+
+// An observer placed at one bandwidth w (beta = 3w, 3w^2, w^3, linear) has the triple eigenvalue 1 - w h:
+// the worst case for any eigenvalue solver. Rounding the entries alone perturbs the matrix by eps |A|, which
+// moves a triple eigenvalue by up to (eps |A|)^(1/3) (5e-6 at |A| = 1; Eigen's EigenSolver is off by 3e-8 ..
+// 1.5e-5 here, this test's matrices).
+TEST(SpectralRadius, TripleEigenvalueOfABandwidthObserverWithinItsConditioning) {
+  for (const double w : {1.0, 10.0, 50.0}) {
+    for (const double h : {0.001, 0.01}) {
+      Eigen::Matrix3d a;
+      a << 1.0 - 3.0 * w * h, h, 0.0, -3.0 * w * w * h, 1.0, h, -w * w * w * h, 0.0, 1.0;
+      const double conditioning = std::cbrt(std::numeric_limits<double>::epsilon() * a.lpNorm<Eigen::Infinity>());
+      EXPECT_NEAR(qf::detail::spectral_radius(a), 1.0 - w * h, conditioning) << "w = " << w << ", h = " << h;
+    }
+  }
+}
+
+TEST(SpectralRadius, NonFiniteEntriesGiveNanWhichEveryStabilityTestRefuses) {
+  Eigen::Matrix3d a = Eigen::Matrix3d::Identity();
+  a(1, 2) = NAN;
+  EXPECT_TRUE(std::isnan(qf::detail::spectral_radius(a)));
+  a(1, 2) = 1e300;  // finite entries whose polynomial overflows
+  a(2, 1) = 1e300;
+  EXPECT_FALSE(qf::detail::spectral_radius(a) < 1.0);
+  qf::Eso3Params<double> p;
+  p.beta1 = 1e305;  // positive and finite, but h beta1 l2 overflows
+  EXPECT_TRUE(qf::Eso3d{}.configure(p));
 }
