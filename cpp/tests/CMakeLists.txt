@@ -18,6 +18,15 @@ if(NOT QUADFORM_SANITIZE)
   target_sources(quadform_tests PRIVATE test_instantiation.cpp)
 endif()
 target_link_libraries(quadform_tests PRIVATE quadform::sim quadform_warnings GTest::gtest_main)
+# Two unity groups of about equal compile time (one per core of a small CI machine), by each file's measured
+# cost when compiled alone.
+if(QUADFORM_UNITY_BUILD)
+  set_target_properties(quadform_tests PROPERTIES UNITY_BUILD ON UNITY_BUILD_MODE GROUP)
+  set_source_files_properties(test_adrc.cpp test_plant.cpp test_control.cpp test_sim.cpp test_formation.cpp
+    test_robustness.cpp test_configure.cpp PROPERTIES UNITY_GROUP blocks_and_formation)
+  set_source_files_properties(test_truth.cpp test_hostile.cpp test_swarm.cpp test_instantiation.cpp
+    PROPERTIES UNITY_GROUP truth_hostile_swarm)
+endif()
 gtest_discover_tests(quadform_tests DISCOVERY_TIMEOUT 60)
 
 # Its own executable: it replaces the global operator new and builds Eigen with EIGEN_RUNTIME_NO_MALLOC.

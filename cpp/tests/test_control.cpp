@@ -10,7 +10,9 @@
 namespace qf = quadform;
 using State = qf::State12<double>;
 
-namespace {
+// A named namespace: a gtest fixture's test classes derive from it, which GCC refuses for an anonymous-namespace
+// base once the file is compiled as part of a unity build (-Wsubobject-linkage).
+namespace control_tests {
 const auto kCalm = [](double) { return qf::Vector3<double>::Zero().eval(); };
 
 struct ControllerFixture : ::testing::Test {
@@ -31,7 +33,9 @@ struct ControllerFixture : ::testing::Test {
     }
   }
 };
-}  // namespace
+}  // namespace control_tests
+using control_tests::ControllerFixture;
+using control_tests::kCalm;
 
 TEST_F(ControllerFixture, HoldsHover) {
   s(qf::kZ) = 2.0;
