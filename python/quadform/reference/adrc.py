@@ -14,6 +14,8 @@ Everything here is a plain function on floats or NumPy arrays (element-wise, ``s
 
 from __future__ import annotations
 
+import math
+from functools import lru_cache
 from typing import overload
 
 import numpy as np
@@ -44,6 +46,93 @@ def _out(value: FloatArray, *inputs: ArrayLike) -> float | FloatArray:
     return value
 
 
+# Fast paths on Python floats.  The controllers call these primitives on a few numbers at a time, where NumPy's
+# per-call overhead is most of the cost.  On numbers, and on 1-D arrays of at most _SMALL elements (numbers
+# broadcast), each primitive is evaluated element by element on Python floats with the same IEEE operations, in the
+# same order, as its array form below, so that both give the same bits.  Two things keep it so: the power is
+# NumPy's ``np.power`` (a SIMD routine that may differ from the C library's ``pow`` in the last bit), and an input
+# that is not finite, or that would divide by zero or take the square root of a negative number, is left to the
+# array form (its inf, NaN and warnings are NumPy's).
+
+#: The longest 1-D array the element-wise fast path takes (longer ones: the array form).
+_SMALL = 16
+
+
+def _number(x: object) -> bool:
+    """Whether ``x`` is a real Python or NumPy float, or a Python int (not a bool, not an array)."""
+    return isinstance(x, (float, int)) and not isinstance(x, bool)
+
+
+def _small_columns(values: tuple[ArrayLike, ...]) -> list[list[float]] | None:
+    """``values`` as columns of Python floats, when each is a number or a 1-D float array, the arrays all of one
+    length n (1 <= n <= _SMALL, at least one array; the numbers repeated n times).  None otherwise."""
+    n = 0
+    for value in values:
+        if type(value) is np.ndarray:
+            if value.ndim != 1 or value.dtype != np.float64 or not 0 < value.shape[0] <= _SMALL \
+                    or (n and value.shape[0] != n):
+                return None
+            n = value.shape[0]
+        elif not _number(value):
+            return None
+    if not n:
+        return None
+    columns: list[list[float]] = [
+        value.tolist() if type(value) is np.ndarray else [float(value)] * n  # type: ignore[arg-type]
+        for value in values
+    ]
+    return columns
+
+
+def _sign(x: float) -> float:
+    """``np.sign`` of a finite float: 1, -1, or 0 for both zeros."""
+    if x > 0.0:
+        return 1.0
+    if x < 0.0:
+        return -1.0
+    return 0.0
+
+
+@lru_cache(maxsize=256)
+def _fal_inner_gain(alpha: float, delta: float) -> float:
+    """``delta^(1 - alpha)``, the divisor of fal's linear branch (constant for an observer: computed once)."""
+    return float(np.power(delta, 1.0 - alpha))
+
+
+def _fal_float(e: float, alpha: float, delta: float) -> float:
+    """:func:`fal` of three floats."""
+    if math.isfinite(e) and math.isfinite(alpha) and math.isfinite(delta):
+        abs_e = abs(e)
+        if abs_e > delta:
+            return float(np.power(abs_e, alpha)) * _sign(e)
+        gain = _fal_inner_gain(alpha, delta)
+        if gain != 0.0:
+            return e / gain
+    return float(_fal_array(e, alpha, delta))
+
+
+def _fhan_float(x1: float, x2: float, r: float, h0: float) -> float:
+    """:func:`fhan` of four floats."""
+    d = r * h0
+    if math.isfinite(x1) and math.isfinite(x2) and math.isfinite(r) and math.isfinite(h0) and d != 0.0:
+        d0 = h0 * d
+        y = x1 + h0 * x2
+        radicand = d * d + 8.0 * r * abs(y)
+        if radicand >= 0.0 and math.isfinite(radicand):
+            a0 = math.sqrt(radicand)
+            a = x2 + 0.5 * (a0 - d) * _sign(y) if abs(y) > d0 else x2 + y / h0
+            if math.isfinite(a):
+                return -r * _sign(a) if abs(a) > d else -r * a / d
+    return float(_fhan_array(x1, x2, r, h0))
+
+
+def _wrap_float(angle: float) -> float:
+    """:func:`wrap_angle` of a float (Python's ``%`` on floats is NumPy's ``np.mod``: the divisor's sign)."""
+    if math.isfinite(angle):
+        return math.pi - (math.pi - angle) % (2.0 * math.pi)
+    return float(_wrap_array(angle))
+
+
 @overload
 def fal(e: float, alpha: float, delta: float) -> float: ...
 @overload
@@ -55,6 +144,16 @@ def fal(e: ArrayLike, alpha: ArrayLike, delta: ArrayLike) -> float | FloatArray:
     Odd, and continuous at ``|e| = delta`` where both branches give ``delta^alpha``.
     Requires ``delta > 0`` and ``alpha`` in (0, 1].
     """
+    if _number(e) and _number(alpha) and _number(delta):
+        return _fal_float(float(e), float(alpha), float(delta))  # type: ignore[arg-type]
+    columns = _small_columns((e, alpha, delta))
+    if columns is not None:
+        return np.array([_fal_float(*args) for args in zip(*columns)])
+    return _fal_array(e, alpha, delta)
+
+
+def _fal_array(e: ArrayLike, alpha: ArrayLike, delta: ArrayLike) -> float | FloatArray:
+    """:func:`fal`, the array form."""
     e_arr = np.asarray(e, dtype=float)
     alpha_arr = np.asarray(alpha, dtype=float)
     delta_arr = np.asarray(delta, dtype=float)
@@ -79,6 +178,16 @@ def fhan(x1: ArrayLike, x2: ArrayLike, r: ArrayLike, h0: ArrayLike) -> float | F
 
     ``r > 0`` is the speed factor (the bound on the returned value), ``h0 > 0`` the filter factor.
     """
+    if _number(x1) and _number(x2) and _number(r) and _number(h0):
+        return _fhan_float(float(x1), float(x2), float(r), float(h0))  # type: ignore[arg-type]
+    columns = _small_columns((x1, x2, r, h0))
+    if columns is not None:
+        return np.array([_fhan_float(*args) for args in zip(*columns)])
+    return _fhan_array(x1, x2, r, h0)
+
+
+def _fhan_array(x1: ArrayLike, x2: ArrayLike, r: ArrayLike, h0: ArrayLike) -> float | FloatArray:
+    """:func:`fhan`, the array form."""
     x1_arr = np.asarray(x1, dtype=float)
     x2_arr = np.asarray(x2, dtype=float)
     r_arr = np.asarray(r, dtype=float)
@@ -136,6 +245,16 @@ def wrap_angle(angle: float) -> float: ...
 def wrap_angle(angle: ArrayLike) -> float | FloatArray: ...
 def wrap_angle(angle: ArrayLike) -> float | FloatArray:
     """Wrap an angle (rad) to (-pi, pi]."""
+    if _number(angle):
+        return _wrap_float(float(angle))  # type: ignore[arg-type]
+    columns = _small_columns((angle,))
+    if columns is not None:
+        return np.array([_wrap_float(a) for a in columns[0]])
+    return _wrap_array(angle)
+
+
+def _wrap_array(angle: ArrayLike) -> float | FloatArray:
+    """:func:`wrap_angle`, the array form."""
     a = np.asarray(angle, dtype=float)
     wrapped = np.pi - np.mod(np.pi - a, 2.0 * np.pi)
     return _out(wrapped, angle)
@@ -155,6 +274,19 @@ def td_step(x1: ArrayLike, x2: ArrayLike, v: ArrayLike, r: ArrayLike, h0: ArrayL
     wraps the difference ``x1 - v`` to (-pi, pi] (yaw).  Returns ``(x1_new, x2_new, a)``: the
     arranged signal, its derivative and its second derivative (the value used in this step).
     """
+    columns = _small_columns((x1, x2, v, r, h0))
+    flags = np.asarray(wrap, dtype=bool)
+    if columns is not None and flags.shape in ((), (len(columns[0]),)):
+        # element by element on floats (the same operations as the array form below)
+        wraps = [bool(flags)] * len(columns[0]) if flags.ndim == 0 else flags.tolist()
+        x1_new, x2_new, acc = [], [], []
+        for x1_i, x2_i, v_i, r_i, h0_i, wrap_i in zip(*columns, wraps):
+            diff = x1_i - v_i
+            a_i = _fhan_float(_wrap_float(diff) if wrap_i else diff, x2_i, r_i, h0_i)
+            x1_new.append(x1_i + h * x2_i)
+            x2_new.append(x2_i + h * a_i)
+            acc.append(a_i)
+        return np.array(x1_new), np.array(x2_new), np.array(acc)
     x1 = np.asarray(x1, dtype=float)
     x2 = np.asarray(x2, dtype=float)
     diff = x1 - np.asarray(v, dtype=float)
@@ -177,6 +309,14 @@ def eso2_step(z1: FloatArray, z2: FloatArray, y: float | FloatArray, b: float | 
     Erratum 2: eq 23 prints ``z1 - beta01 e + h(...)``; the gain is multiplied by ``h`` as in eq 8.
     Returns ``(z1_new, z2_new)``; ``z2`` estimates ``d``.
     """
+    columns = _small_columns((z1, z2, y, b, beta1, beta2, alpha, delta))
+    if columns is not None:  # element by element on floats (the same operations as the array form below)
+        z1_next, z2_next = [], []
+        for z1_i, z2_i, y_i, b_i, beta1_i, beta2_i, alpha_i, delta_i in zip(*columns):
+            e_i = z1_i - y_i
+            z1_next.append(z1_i + h * (-beta1_i * e_i + b_i + z2_i))
+            z2_next.append(z2_i - h * beta2_i * _fal_float(e_i, alpha_i, delta_i))
+        return np.array(z1_next), np.array(z2_next)
     e = np.asarray(z1, dtype=float) - y
     z1_new = z1 + h * (-beta1 * e + b + z2)
     z2_new = z2 - h * beta2 * np.asarray(fal(e, alpha, delta))
@@ -198,6 +338,15 @@ def eso3_step(z1: FloatArray, z2: FloatArray, z3: FloatArray, y: float | FloatAr
     All updates use the values before the step.  Returns ``(z1, z2, z3)``; ``z2`` estimates ``y'``
     and ``z3`` estimates ``d``.
     """
+    columns = _small_columns((z1, z2, z3, y, b, beta1, beta2, beta3, alpha1, alpha2, delta))
+    if columns is not None:  # element by element on floats (the same operations as the array form below)
+        z1_next, z2_next, z3_next = [], [], []
+        for z1_i, z2_i, z3_i, y_i, b_i, beta1_i, beta2_i, beta3_i, alpha1_i, alpha2_i, delta_i in zip(*columns):
+            e_i = z1_i - y_i
+            z1_next.append(z1_i + h * (-beta1_i * e_i + z2_i))
+            z2_next.append(z2_i + h * (-beta2_i * _fal_float(e_i, alpha1_i, delta_i) + b_i + z3_i))
+            z3_next.append(z3_i - h * beta3_i * _fal_float(e_i, alpha2_i, delta_i))
+        return np.array(z1_next), np.array(z2_next), np.array(z3_next)
     e = np.asarray(z1, dtype=float) - y
     z1_new = z1 + h * (-beta1 * e + z2)
     z2_new = z2 + h * (-beta2 * np.asarray(fal(e, alpha1, delta)) + b + z3)
