@@ -177,8 +177,8 @@ def known_input_terms(state: Vector, wrench: Vector, params: Params) -> tuple[Fl
     pp = params["plant"]
     m, g = pp["m"], pp["g"]
     Ix, Iy, Iz = pp["Ix"], pp["Iy"], pp["Iz"]
-    _, _, _, _, _, _, phi, theta, psi, p, q, r = (float(c) for c in np.asarray(state, dtype=float))
-    F_a, tau_phi_a, tau_theta_a, tau_psi_a = (float(c) for c in wrench)
+    _, _, _, _, _, _, phi, theta, psi, p, q, r = np.asarray(state, dtype=float).tolist()
+    F_a, tau_phi_a, tau_theta_a, tau_psi_a = np.asarray(wrench, dtype=float).tolist()
     s_psi, c_psi = math.sin(psi), math.cos(psi)
     U1a = F_a * math.sin(phi) / m
     U2a = F_a * math.sin(theta) * math.cos(phi) / m

@@ -139,13 +139,14 @@ def gate_prediction(memory: Memory, params: Params) -> FloatArray:
     if np.isnan(W_a[0]):
         W_a = hover_wrench(params)
     b_xy, b_inner = known_input_terms(s_u, W_a, params)
-    a = np.array([b_xy[0], b_xy[1], b_inner[0]])
-    alpha = b_inner[1:4]
-    return np.concatenate([
-        s_u[0:3] + h * s_u[3:6],
-        s_u[3:6] + h * a,
-        s_u[6:9] + h * s_u[9:12],
-        s_u[9:12] + h * alpha,
+    a_x, a_y = b_xy.tolist()
+    a_z, alpha_phi, alpha_theta, alpha_psi = b_inner.tolist()
+    x, y, z, u, v, w, phi, theta, psi, p, q, r = np.asarray(s_u, dtype=float).tolist()
+    return np.array([
+        x + h * u, y + h * v, z + h * w,
+        u + h * a_x, v + h * a_y, w + h * a_z,
+        phi + h * p, theta + h * q, psi + h * r,
+        p + h * alpha_phi, q + h * alpha_theta, r + h * alpha_psi,
     ])
 
 
@@ -160,15 +161,22 @@ def gate_step(memory: Memory, measured: Vector,
     """
     s = np.asarray(measured, dtype=float)
     predicted = gate_prediction(memory, params)
-    innovation = s - predicted
+    innovation = (s - predicted).tolist()
     innovation[_PSI] = wrap_angle(innovation[_PSI])
-    count = memory["gate_count"]
-    beyond = np.abs(innovation) > params["gate_thresholds"]
-    forced = beyond & (count >= params["gate"]["reinit_after"])
-    rejected = beyond & ~forced
-    used = np.where(rejected, predicted, s)
-    new_count = np.where(rejected, count + 1, 0).astype(np.int64)
-    return used, rejected, bool(np.any(forced)), new_count
+    reinit_after = params["gate"]["reinit_after"]
+    used, rejected, new_count, reinit = [], [], [], False
+    # component by component, on Python numbers
+    for s_i, predicted_i, innovation_i, threshold_i, count_i in zip(
+            s.tolist(), predicted.tolist(), innovation, params["gate_thresholds"].tolist(),
+            memory["gate_count"].tolist()):
+        beyond = abs(innovation_i) > threshold_i
+        forced = beyond and count_i >= reinit_after
+        rejected_i = beyond and not forced
+        reinit = reinit or forced
+        used.append(predicted_i if rejected_i else s_i)
+        rejected.append(rejected_i)
+        new_count.append(count_i + 1 if rejected_i else 0)
+    return np.array(used), np.array(rejected, dtype=bool), reinit, np.array(new_count, dtype=np.int64)
 
 
 def reinitialise(memory: Memory, state: Vector, params: Params, what: str = "observers") -> None:

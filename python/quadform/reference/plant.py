@@ -99,9 +99,11 @@ def unmix(wrench: ArrayLike, params: Params) -> FloatArray:
 
 def clamped_squared_speeds(wrench: ArrayLike, params: Params) -> FloatArray:
     """Squared rotor speeds for a commanded wrench, each clamped to ``[w_min^2, w_max^2]`` (section 2)."""
-    w_min: float = params["w_min"]
-    w_max: float = params["w_max"]
-    return np.clip(unmix(wrench, params), w_min ** 2, w_max ** 2)
+    lo: float = params["w_min"] ** 2
+    hi: float = params["w_max"] ** 2
+    # np.clip(unmix(wrench), lo, hi) element by element on floats (NaN kept, as np.clip keeps it)
+    raised = [lo if s < lo else s for s in unmix(wrench, params).tolist()]
+    return np.array([hi if s > hi else s for s in raised])
 
 
 def unmix_clamped(wrench: ArrayLike, params: Params) -> tuple[FloatArray, FloatArray]:
@@ -136,11 +138,11 @@ def plant_derivative(state: Vector, wrench: Vector, t: float, params: Params,
     ``disturbance`` (3,), when given, replaces the gusts of Section V as ``d`` (docs/algorithm.md
     section 6: the vehicle's own gust plus its drag); ``t`` is then unused.
     """
-    _, _, _, u, v, w, phi, theta, psi, p, q, r = (float(s) for s in state)
-    force, tau_phi, tau_theta, tau_psi = (float(c) for c in wrench)
+    _, _, _, u, v, w, phi, theta, psi, p, q, r = np.asarray(state, dtype=float).tolist()
+    force, tau_phi, tau_theta, tau_psi = np.asarray(wrench, dtype=float).tolist()
     m, g = params["m"], params["g"]
     Ix, Iy, Iz = params["Ix"], params["Iy"], params["Iz"]
-    d_x, d_y, d_z = gust(t, params) if disturbance is None else disturbance
+    d_x, d_y, d_z = np.asarray(gust(t, params) if disturbance is None else disturbance, dtype=float).tolist()
     s_phi, c_phi = math.sin(phi), math.cos(phi)
     s_theta, c_theta = math.sin(theta), math.cos(theta)
     s_psi, c_psi = math.sin(psi), math.cos(psi)

@@ -300,8 +300,9 @@ def controller_step(memory: Memory, state: Vector, setpoint: ArrayLike | None, p
     sp, ff = split_reference(setpoint, feedforward)
     s = np.asarray(state, dtype=float)
     reference = sp if ff is None else ff
-    copy = {key: value.copy() for key, value in memory.items()}
-    if not (bool(memory["reset_finite"]) and np.all(np.isfinite(s)) and np.all(np.isfinite(reference))):
+    # Every step stores new arrays in its memory (none is changed in place): a shallow copy leaves `memory` as it was.
+    copy = dict(memory)
+    if not (bool(memory["reset_finite"]) and _all_finite(s) and _all_finite(reference)):
         out = safe_output(params)
         out.update(valid=False, rejected=0, reinitialised=False, used_state=s.copy())
         return copy, out  # the internal state is left unchanged
@@ -316,10 +317,10 @@ def controller_step(memory: Memory, state: Vector, setpoint: ArrayLike | None, p
         new, out = ladrc.ladrc_step(copy, used, sp, ff, params, eso)
     else:
         new, out = pid.pid_step(copy, used, sp, ff, params)
-    mask = int(sum(1 << i for i in np.flatnonzero(rejected)))
+    mask = sum(1 << i for i, rejected_i in enumerate(rejected.tolist()) if rejected_i)
 
     wrench = out["wrench_commanded"]
-    if not (np.all(np.isfinite(wrench)) and not np.any(np.isnan(np.linalg.solve(params["plant"]["mixing"], wrench)))):
+    if not (_all_finite(wrench) and not np.isnan(np.linalg.solve(params["plant"]["mixing"], wrench)).any()):
         # Validity: an internal overflow (a wrench that is not finite, or whose inverse mixing is not a
         # number); the mixer never sees it.  Everything starts afresh at the used state, as at reset.
         reinitialise(copy, used, params, "all")
@@ -332,6 +333,11 @@ def controller_step(memory: Memory, state: Vector, setpoint: ArrayLike | None, p
     new["gate_count"] = count
     out.update(valid=True, rejected=mask, reinitialised=reinit, used_state=used)
     return new, out
+
+
+def _all_finite(values: FloatArray) -> bool:
+    """``np.all(np.isfinite(values))``, on Python floats (quicker on the few numbers of a state)."""
+    return all(map(math.isfinite, values.ravel().tolist()))
 
 
 def adrc_reset(state0: Vector) -> Memory:
@@ -368,13 +374,14 @@ def adrc_step(memory: Memory, state: Vector, sp: FloatArray, ff: FloatArray | No
     Ix, Iy, Iz = pp["Ix"], pp["Iy"], pp["Iz"]
 
     s = np.asarray(state, dtype=float)
-    x, y, z, u, v, w, phi, theta, psi, p, q, r = (float(c) for c in s)
-    new = {key: value.copy() for key, value in memory.items()}
+    x, y, z, u, v, w, phi, theta, psi, p, q, r = s.tolist()
+    # Every update below stores a new array (none is changed in place): a shallow copy leaves `memory` as it was.
+    new = dict(memory)
 
     # Disturbance estimates from the previous step (predictor form, step 9); zero without ESO.
     if eso:
-        zx2, zy2 = (float(c) for c in memory["outer_z2"])
-        sigma_z, sigma_phi, sigma_theta, sigma_psi = (float(c) for c in memory["inner_z3"])
+        zx2, zy2 = memory["outer_z2"].tolist()
+        sigma_z, sigma_phi, sigma_theta, sigma_psi = memory["inner_z3"].tolist()
     else:
         zx2 = zy2 = sigma_z = sigma_phi = sigma_theta = sigma_psi = 0.0
 
@@ -464,7 +471,7 @@ def is_diverged(state: Vector, position_sp: Vector | None = None) -> bool:
     step; without it only the first two tests).  Distance from the origin alone is no verdict.
     """
     s = np.asarray(state, dtype=float)
-    if not np.all(np.isfinite(s)):
+    if not _all_finite(s):
         return True
     tilt = math.acos(min(1.0, max(-1.0, math.cos(s[6]) * math.cos(s[7]))))
     if tilt > TILT_DIVERGED:
@@ -472,7 +479,7 @@ def is_diverged(state: Vector, position_sp: Vector | None = None) -> bool:
     if position_sp is None:
         return False
     error = s[0:3] - np.asarray(position_sp, dtype=float)[0:3]
-    return float(np.linalg.norm(error)) > DIVERGED_TRACKING_ERROR
+    return math.sqrt(float(error.dot(error))) > DIVERGED_TRACKING_ERROR  # |error|, as np.linalg.norm computes it
 
 
 def simulate_tracking(scenario: Scenario, eso: bool = True) -> Record:
