@@ -24,6 +24,8 @@ __all__ = [
     "hover_rotor_speed",
     "gust",
     "plant_derivative",
+    "derivative_floats",
+    "gust_floats",
     "rk4_step",
 ]
 
@@ -131,6 +133,13 @@ def gust(t: float, params: Params) -> FloatArray:
     return amplitude * sign
 
 
+def gust_floats(t: float, params: Params) -> list[float]:
+    """:func:`gust` as 3 Python floats (the same products: ``np.sign`` of a finite sine is 1, -1 or 0)."""
+    s = math.sin(params["gust_frequency"] * t)
+    sign = 1.0 if s > 0.0 else -1.0 if s < 0.0 else 0.0 if s == 0.0 else float(np.sign(s))
+    return [a * sign for a in params["gust"].tolist()]
+
+
 def plant_derivative(state: Vector, wrench: Vector, t: float, params: Params,
                      disturbance: Vector | None = None) -> FloatArray:
     """Right-hand side of eq 5 (as printed, ``xi' = Omega``) with the gusts as ``Delta f``.
@@ -138,31 +147,37 @@ def plant_derivative(state: Vector, wrench: Vector, t: float, params: Params,
     ``disturbance`` (3,), when given, replaces the gusts of Section V as ``d`` (docs/algorithm.md
     section 6: the vehicle's own gust plus its drag); ``t`` is then unused.
     """
-    _, _, _, u, v, w, phi, theta, psi, p, q, r = np.asarray(state, dtype=float).tolist()
-    force, tau_phi, tau_theta, tau_psi = np.asarray(wrench, dtype=float).tolist()
+    d = gust(t, params) if disturbance is None else disturbance
+    state_f, wrench_f, d_f = (np.asarray(value, dtype=float).tolist() for value in (state, wrench, d))
+    derivative: FloatArray = np.array(derivative_floats(state_f, wrench_f, d_f, params))
+    return derivative
+
+
+def derivative_floats(state: list[float], wrench: list[float], disturbance: list[float], params: Params) -> list[float]:
+    """:func:`plant_derivative` on Python floats: the 12-vector, the wrench and ``d`` as lists; a list."""
+    _, _, _, u, v, w, phi, theta, psi, p, q, r = state
+    force, tau_phi, tau_theta, tau_psi = wrench
     m, g = params["m"], params["g"]
     Ix, Iy, Iz = params["Ix"], params["Iy"], params["Iz"]
-    d_x, d_y, d_z = np.asarray(gust(t, params) if disturbance is None else disturbance, dtype=float).tolist()
+    d_x, d_y, d_z = disturbance
     s_phi, c_phi = math.sin(phi), math.cos(phi)
     s_theta, c_theta = math.sin(theta), math.cos(theta)
     s_psi, c_psi = math.sin(psi), math.cos(psi)
     f_over_m = force / m
-    return np.array(
-        [
-            u,
-            v,
-            w,
-            (s_psi * s_phi + c_psi * s_theta * c_phi) * f_over_m + d_x,
-            (-c_psi * s_phi + s_psi * s_theta * c_phi) * f_over_m + d_y,
-            (c_theta * c_phi) * f_over_m - g + d_z,
-            p,
-            q,
-            r,
-            (Iy - Iz) / Ix * q * r + tau_phi / Ix,
-            (Iz - Ix) / Iy * p * r + tau_theta / Iy,
-            (Ix - Iy) / Iz * p * q + tau_psi / Iz,
-        ]
-    )
+    return [
+        u,
+        v,
+        w,
+        (s_psi * s_phi + c_psi * s_theta * c_phi) * f_over_m + d_x,
+        (-c_psi * s_phi + s_psi * s_theta * c_phi) * f_over_m + d_y,
+        (c_theta * c_phi) * f_over_m - g + d_z,
+        p,
+        q,
+        r,
+        (Iy - Iz) / Ix * q * r + tau_phi / Ix,
+        (Iz - Ix) / Iy * p * r + tau_theta / Iy,
+        (Ix - Iy) / Iz * p * q + tau_psi / Iz,
+    ]
 
 
 def rk4_step(state: ArrayLike, wrench: Vector, t: float, h: float, params: Params, substeps: int = 1) -> FloatArray:

@@ -28,7 +28,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ._typing import FloatArray, Params, Vector
-from .plant import gust, mixing_matrix, plant_derivative
+from .plant import derivative_floats, gust, gust_floats, mixing_matrix
 from .rigid_body import (
     euler_rotation_matrix,
     normalise_quaternion,
@@ -299,46 +299,52 @@ class TruePlant:
         w_air = np.zeros(3) if w_air is None else np.asarray(w_air, dtype=float)
         p = self.params
 
-        # (fixed is None exactly when lag: the wrench is then computed at each stage time)
+        # (fixed is None exactly when lag: the wrench is then computed at each stage time).  The integration runs
+        # on Python floats (lists): the same operations, element by element, as on the arrays.
         if self.rigid:
-            def deriv(x: FloatArray, tt: float, s: float) -> FloatArray:
+            def deriv(x: list[float], tt: float, s: float) -> list[float]:
                 wrench = self._wrench_at(s, squared_cmd) if fixed is None else fixed
                 rotation = quaternion_rotation_matrix(x[6:10]) if self.drag_on else None
-                return rigid_body_derivative(x, wrench, p, self.disturbance(tt, x[3:6], rotation, w_air))
+                xdot: list[float] = rigid_body_derivative(
+                    x, wrench, p, self.disturbance(tt, x[3:6], rotation, w_air)).tolist()
+                return xdot
 
             assert self.body is not None  # the rigid body's 13 numbers, set at reset
-            x = self.body
+            x: list[float] = self.body.tolist()
         else:
-            def deriv(x: FloatArray, tt: float, s: float) -> FloatArray:
-                wrench = self._wrench_at(s, squared_cmd) if fixed is None else fixed
+            fixed_floats = None if fixed is None else fixed.tolist()
+
+            def deriv(x: list[float], tt: float, s: float) -> list[float]:
+                wrench = self._wrench_at(s, squared_cmd).tolist() if fixed_floats is None else fixed_floats
                 if self.drag_on:
                     rotation = euler_rotation_matrix(x[6], x[7], x[8])
-                    d = self.disturbance(tt, x[3:6], rotation, w_air)
+                    d = self.disturbance(tt, x[3:6], rotation, w_air).tolist()
                 elif self.phase is not None:
-                    d = vehicle_gust(tt, p, self.phase)
+                    d = vehicle_gust(tt, p, self.phase).tolist()
                 else:
-                    d = None  # section 2's gust, evaluated by plant_derivative itself
-                return plant_derivative(x, wrench, tt, p, d)
+                    d = gust_floats(tt, p)  # section 2's gust
+                return derivative_floats(x, wrench, d, p)
 
-            x = self.state
+            x = self.state.tolist()
 
         dt = h / n
         for j in range(n):
             tj = t + j * dt
             sj = j * dt
             k1 = deriv(x, tj, sj)
-            k2 = deriv(x + 0.5 * dt * k1, tj + 0.5 * dt, sj + 0.5 * dt)
-            k3 = deriv(x + 0.5 * dt * k2, tj + 0.5 * dt, sj + 0.5 * dt)
-            k4 = deriv(x + dt * k3, tj + dt, sj + dt)
-            x = x + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+            k2 = deriv([x_i + 0.5 * dt * k_i for x_i, k_i in zip(x, k1)], tj + 0.5 * dt, sj + 0.5 * dt)
+            k3 = deriv([x_i + 0.5 * dt * k_i for x_i, k_i in zip(x, k2)], tj + 0.5 * dt, sj + 0.5 * dt)
+            k4 = deriv([x_i + dt * k_i for x_i, k_i in zip(x, k3)], tj + dt, sj + dt)
+            x = [x_i + dt / 6.0 * (k1_i + 2.0 * k2_i + 2.0 * k3_i + k4_i)
+                 for x_i, k1_i, k2_i, k3_i, k4_i in zip(x, k1, k2, k3, k4)]
             if self.rigid:
-                x = normalise_quaternion(x)
+                x = normalise_quaternion(x).tolist()
 
         if self.rigid:
-            self.body = x
-            self.state = state13_to_12(x, psi_prev=float(self.state[8]))
+            self.body = np.array(x)
+            self.state = state13_to_12(self.body, psi_prev=float(self.state[8]))
         else:
-            self.state = x
+            self.state = np.array(x)
         self.motors.advance(h)
         return self.state
 
