@@ -111,7 +111,7 @@ __all__ = [
 ]
 
 #: Only the psi channel (the 4th) is an angle: its errors are wrapped to (-pi, pi].
-_PSI = np.array([False, False, False, True])
+_PSI = 3
 
 #: Fixed capacity of a link buffer, in packets (docs/algorithm.md section 5, "What crosses the radio").
 LINK_CAPACITY = 256
@@ -135,8 +135,8 @@ def relative_state(leader_state: Vector, follower_state: Vector) -> FloatArray:
         lambda_z   = z_F - z_L
         lambda_psi = psi_F - psi_L,   wrapped to (-pi, pi]
     """
-    sl = np.asarray(leader_state, dtype=float)
-    sf = np.asarray(follower_state, dtype=float)
+    sl = np.asarray(leader_state, dtype=float).tolist()  # (Python floats: quicker)
+    sf = np.asarray(follower_state, dtype=float).tolist()
     c, s = math.cos(sl[8]), math.sin(sl[8])
     dx, dy = sf[0] - sl[0], sf[1] - sl[1]
     return np.array(
@@ -154,8 +154,8 @@ def relative_rate(leader_state: Vector, follower_state: Vector) -> FloatArray:
         lambda_z'   = w_F - w_L
         lambda_psi' = r_F - r_L
     """
-    sl = np.asarray(leader_state, dtype=float)
-    sf = np.asarray(follower_state, dtype=float)
+    sl = np.asarray(leader_state, dtype=float).tolist()  # (Python floats: quicker)
+    sf = np.asarray(follower_state, dtype=float).tolist()
     lam = relative_state(sl, sf)
     c, s = math.cos(sl[8]), math.sin(sl[8])
     du, dv = sf[3] - sl[3], sf[4] - sl[4]
@@ -177,8 +177,8 @@ def formation_f(lambda_: Vector, leader_state: Vector) -> FloatArray:
 
     so that ``lambda' = f(lambda) + u`` (eq 7 without delay and Delta) equals eq 3 exactly.
     """
-    lam = np.asarray(lambda_, dtype=float)
-    sl = np.asarray(leader_state, dtype=float)
+    lam = np.asarray(lambda_, dtype=float).tolist()
+    sl = np.asarray(leader_state, dtype=float).tolist()  # (Python floats: quicker)
     c, s = math.cos(sl[8]), math.sin(sl[8])
     u_l, v_l, w_l, r_l = sl[3], sl[4], sl[5], sl[11]
     return np.array(
@@ -191,8 +191,8 @@ def formation_f_as_printed(lambda_: Vector, leader_state: Vector) -> FloatArray:
 
     Wrong (erratum 4); kept only so that a test can show it disagrees with eq 3.
     """
-    lam = np.asarray(lambda_, dtype=float)
-    sl = np.asarray(leader_state, dtype=float)
+    lam = np.asarray(lambda_, dtype=float).tolist()
+    sl = np.asarray(leader_state, dtype=float).tolist()  # (Python floats: quicker)
     c, s = math.cos(sl[8]), math.sin(sl[8])
     u_l, v_l, w_l, r_l = sl[3], sl[4], sl[5], sl[11]
     return np.array(
@@ -202,7 +202,7 @@ def formation_f_as_printed(lambda_: Vector, leader_state: Vector) -> FloatArray:
 
 def to_leader_frame(velocity4: Vector, psi_leader: float) -> FloatArray:
     """Eq 7's ``u`` from an earth-frame ``(u, v, w, r)``: ``(c u + s v, c v - s u, w, r)``, ``psi_L``."""
-    v = np.asarray(velocity4, dtype=float)
+    v = np.asarray(velocity4, dtype=float).tolist()
     c, s = math.cos(psi_leader), math.sin(psi_leader)
     return np.array([c * v[0] + s * v[1], c * v[1] - s * v[0], v[2], v[3]])
 
@@ -220,7 +220,7 @@ def to_earth_frame(u: Vector, psi_leader: float) -> FloatArray:
     ``r_ref'`` (the rotation's own rate ``r_L`` is neglected, as the paper assumes; with
     ``formation.leader_feedforward`` the station adds :func:`turning_frame_acceleration`).
     """
-    uu = np.asarray(u, dtype=float)
+    uu = np.asarray(u, dtype=float).tolist()
     c, s = math.cos(psi_leader), math.sin(psi_leader)
     return np.array([uu[0] * c - uu[1] * s, uu[0] * s + uu[1] * c, uu[2], uu[3]])
 
@@ -244,6 +244,17 @@ def _vec4(value: ArrayLike, name: str) -> FloatArray:
     if arr.shape != (4,):
         raise ValueError(f"formation.{name} must be a number or 4 numbers (x, y, z, psi), got {value!r}")
     return arr.copy()
+
+
+def _channels(value: ArrayLike) -> list[float]:
+    """A value of the four channels (4 numbers, or one for all) as 4 Python floats."""
+    if type(value) is np.ndarray and value.shape == (4,) and value.dtype == np.float64:
+        channels: list[float] = value.tolist()
+    elif isinstance(value, list) and len(value) == 4:
+        channels = [float(x) for x in value]
+    else:
+        channels = np.broadcast_to(np.asarray(value, dtype=float), (4,)).tolist()
+    return channels
 
 
 def pair_params(formation: Params, h: float) -> Params:
@@ -455,6 +466,7 @@ def pair_step(memory: Memory, lambda_measured: Vector, lambda_ref: Vector, pp: P
     s1, s2, x1, x2 = memory["s1"], memory["s2"], memory["x1"], memory["x2"]
     smith = predictor == "smith"
     paper = predictor == "paper"
+    n = 0
     if smith:
         n = link_delay_steps(tau, h)
         store = memory.get("store")
@@ -467,29 +479,45 @@ def pair_step(memory: Memory, lambda_measured: Vector, lambda_ref: Vector, pp: P
     else:
         e = ref - s1
         law_g = g
-    e = np.where(_PSI, wrap_angle(e), e)
-    U = pp["k"] * np.asarray(fal(e, pp["alpha"], pp["delta"])) - s2 - law_g
-
-    a = np.asarray(fhan(x1 - U, x2, pp["td_r"], pp["td_h0"]))
-    x1_new = x1 + h * x2
-    x2_new = x2 + h * a
-    u = x1_new + tau * x2_new if paper else x1_new.copy()
-    if kind == "derivative":
-        u_dot = x2_new + tau * a if paper else x2_new.copy()
-    elif kind == "rate":
-        u_dot = x2_new.copy()
-    else:  # "none"
-        u_dot = np.zeros(4)
-
+    e[_PSI] = wrap_angle(float(e[_PSI]))  # (e is this step's own array)
     e_o = s1 - lam
-    e_o = np.where(_PSI, wrap_angle(e_o), e_o)
-    if smith:  # the ESO is fed the command that acts now, u(k-n) (n = 0: this step's)
+    e_o[_PSI] = wrap_angle(float(e_o[_PSI]))
+    # Smith: the ESO is fed the command that acts now, u(k-n) (n = 0: this step's u); else the virtual control
+    # U(t) = u(t - tau).
+    fed_stored = [math.nan] * 4
+    if smith and n > 0:
         assert store is not None  # the Smith store, read above
-        fed = store[0] if n > 0 else u
-    else:      # the virtual control U(t) = u(t - tau)
-        fed = U
-    s1_new = s1 + h * (-pp["beta_1"] * e_o + fed + g + s2)
-    s2_new = s2 - h * pp["beta_2"] * np.asarray(fal(e_o, pp["alpha_ob"], pp["delta_ob"]))
+        fed_stored = store[0].tolist()
+
+    # The equations above, channel by channel on Python floats (the same operations as on the 4-vectors).
+    columns = zip(*(_channels(v) for v in (e, e_o, s1, s2, x1, x2, g, law_g, fed_stored, pp["k"], pp["alpha"],
+                                           pp["delta"], pp["td_r"], pp["td_h0"], pp["beta_1"], pp["beta_2"])))
+    U_c, a_c, x1_c, x2_c, u_c, u_dot_c, fed_c, s1_c, s2_c = ([] for _ in range(9))
+    for e_i, e_o_i, s1_i, s2_i, x1_i, x2_i, g_i, law_g_i, stored_i, k_i, alpha_i, delta_i, r_i, h0_i, beta_1_i, \
+            beta_2_i in columns:
+        U_i = k_i * fal(e_i, alpha_i, delta_i) - s2_i - law_g_i
+        a_i = fhan(x1_i - U_i, x2_i, r_i, h0_i)
+        x1_next = x1_i + h * x2_i
+        x2_next = x2_i + h * a_i
+        u_i = x1_next + tau * x2_next if paper else x1_next
+        if kind == "derivative":
+            u_dot_i = x2_next + tau * a_i if paper else x2_next
+        elif kind == "rate":
+            u_dot_i = x2_next
+        else:  # "none"
+            u_dot_i = 0.0
+        fed_i = (stored_i if n > 0 else u_i) if smith else U_i
+        U_c.append(U_i)
+        a_c.append(a_i)
+        x1_c.append(x1_next)
+        x2_c.append(x2_next)
+        u_c.append(u_i)
+        u_dot_c.append(u_dot_i)
+        fed_c.append(fed_i)
+        s1_c.append(s1_i + h * (-beta_1_i * e_o_i + fed_i + g_i + s2_i))
+        s2_c.append(s2_i - h * beta_2_i * fal(e_o_i, pp["alpha_ob"], pp["delta_ob"]))
+    U, a, u, u_dot, fed = np.array(U_c), np.array(a_c), np.array(u_c), np.array(u_dot_c), np.array(fed_c)
+    x1_new, x2_new, s1_new, s2_new = np.array(x1_c), np.array(x2_c), np.array(s1_c), np.array(s2_c)
 
     new = {"s1": s1_new, "s2": s2_new, "x1": x1_new, "x2": x2_new}
     if smith:
@@ -497,8 +525,7 @@ def pair_step(memory: Memory, lambda_measured: Vector, lambda_ref: Vector, pp: P
         new["store"] = np.vstack([store[1:], u[None, :]]) if n > 0 else np.zeros((0, 4))
     elif "store" in memory:
         new["store"] = memory["store"]
-    return new, {"U": U, "u": u, "u_dot": u_dot, "e": e, "a": a, "g": g.copy(), "g_then": g_then.copy(),
-                 "fed": np.array(fed, dtype=float, copy=True)}
+    return new, {"U": U, "u": u, "u_dot": u_dot, "e": e, "a": a, "g": g.copy(), "g_then": g_then.copy(), "fed": fed}
 
 
 # --------------------------------------------------------------------------------------------
@@ -725,24 +752,25 @@ def leader_reference(leader: Params, t: float) -> FloatArray:
     if yaw not in LEADER_YAW:
         raise ValueError(f"leader.yaw must be one of {', '.join(LEADER_YAW)}, got {yaw!r}")
     along = yaw == "along_path"
-    p = np.zeros(3)
-    v = np.zeros(3)
-    a = np.zeros(3)
+    # p, v, a as 3 Python floats each (the ramp and the circle) or arrays (the waypoints)
+    p: Sequence[float] | FloatArray = [0.0, 0.0, 0.0]
+    v: Sequence[float] | FloatArray = [0.0, 0.0, 0.0]
+    a: Sequence[float] | FloatArray = [0.0, 0.0, 0.0]
     heading, rate = 0.0, 0.0
     if kind == "ramp":
-        start = np.asarray(leader.get("start", [0.0, 0.0, 0.0]), dtype=float)
-        vel = np.asarray(leader.get("velocity", [0.0, 0.0, 0.0]), dtype=float)
-        p, v = start + vel * t, vel.copy()
+        start = _floats3(leader.get("start", [0.0, 0.0, 0.0]), "start")
+        vel = _floats3(leader.get("velocity", [0.0, 0.0, 0.0]), "velocity", broadcast=False)
+        p, v = [start_i + vel_i * t for start_i, vel_i in zip(start, vel)], vel
         if along and not (vel[0] == 0.0 and vel[1] == 0.0):
             heading = math.atan2(vel[1], vel[0])
     elif kind == "circle":
-        center = np.asarray(leader.get("center", [0.0, 0.0, 0.0]), dtype=float)
+        center = _floats3(leader.get("center", [0.0, 0.0, 0.0]), "center")
         radius = float(leader["radius"])
         w = float(leader["angular_rate"])
         c, s = math.cos(w * t), math.sin(w * t)
-        p = center + radius * np.array([c, s, 0.0])
-        v = radius * w * np.array([-s, c, 0.0])
-        a = -radius * w * w * np.array([c, s, 0.0])
+        p = [center_i + radius * unit_i for center_i, unit_i in zip(center, (c, s, 0.0))]
+        v = [radius * w * unit_i for unit_i in (-s, c, 0.0)]
+        a = [-radius * w * w * unit_i for unit_i in (c, s, 0.0)]
         if along:
             heading = w * t - math.pi / 2 if w < 0.0 else w * t + math.pi / 2
             rate = w
@@ -770,7 +798,18 @@ def leader_reference(leader: Params, t: float) -> FloatArray:
     else:
         raise ValueError(f"leader.trajectory must be ramp, circle or waypoints, got {kind!r}")
     psi0 = math.radians(float(leader["psi_deg"])) if "psi_deg" in leader else float(leader.get("psi", 0.0))
-    return np.concatenate([p, v, a, [heading + psi0, rate, 0.0]])
+    return np.array([*p, *v, *a, heading + psi0, rate, 0.0], dtype=float)
+
+
+def _floats3(value: ArrayLike, name: str, broadcast: bool = True) -> list[float]:
+    """A 3-vector of ``[leader]`` as 3 Python floats (with ``broadcast``, one number for the three)."""
+    arr = np.asarray(value, dtype=float)
+    if broadcast and arr.shape != (3,):
+        arr = np.broadcast_to(arr, (3,))
+    elif arr.shape != (3,):
+        raise ValueError(f"leader.{name} must be 3 numbers, got {value!r}")
+    values: list[float] = arr.tolist()
+    return values
 
 
 def schedule_index(t0s: ArrayLike, t: float) -> int:

@@ -285,9 +285,11 @@ class GroundStation:
             dist = math.sqrt(float(lead @ lead))
             if dist > leash:
                 self.p_ref[j] = meas[j, 0:3] + lead * (leash / dist)
-            packets[j] = np.concatenate([[t_k], self.p_ref[j], vel[0:3], acc[0:3], [self.psi_ref[j], vel[3], acc[3]]])
-            self.psi_sent[j] = self.psi_ref[j]
-            ground[j] = np.array([*self.p_ref[j], self.psi_ref[j]])
+            p_ref, psi_ref, (u_2, v_2, w_2, r_2), (a_x, a_y, a_z, r_2_dot) = \
+                self.p_ref[j].tolist(), float(self.psi_ref[j]), vel.tolist(), acc.tolist()
+            packets[j] = np.array([t_k, *p_ref, u_2, v_2, w_2, a_x, a_y, a_z, psi_ref, r_2, r_2_dot])
+            self.psi_sent[j] = psi_ref
+            ground[j] = np.array([*p_ref, psi_ref])
             self.p_ref[j] = self.p_ref[j] + h * vel[0:3]
             self.psi_ref[j] = self.psi_ref[j] + h * vel[3]
             self.v_cmd_last[j] = vel

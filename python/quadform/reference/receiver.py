@@ -58,7 +58,7 @@ class Receiver:
         self.failsafe = False
         if self.fixed is not None:
             return self.fixed.copy()
-        ff = self.link.receive(k)[1:].copy()
+        packet = self.link.receive(k)
         since = t_k - self.link.arrival_step * self.h
         if self.link.fresh:
             self.failsafe_hold = None
@@ -67,7 +67,8 @@ class Receiver:
         if self.failsafe_hold is not None:
             self.failsafe = True
             return self.failsafe_hold.copy()
-        # Dead reckoning on the newest packet from the sample it arrived.
-        ff[0:3] = ff[0:3] + since * ff[3:6]
-        ff[9] = ff[9] + since * ff[10]
-        return ff
+        # Dead reckoning on the newest packet from the sample it arrived (on Python floats).
+        _, x, y, z, u, v, w, *accel_and_yaw = packet.tolist()
+        psi, r, r_dot = accel_and_yaw[3:6]
+        return np.array([x + since * u, y + since * v, z + since * w, u, v, w, *accel_and_yaw[0:3],
+                         psi + since * r, r, r_dot])
