@@ -56,6 +56,8 @@ def _out(value: FloatArray, *inputs: ArrayLike) -> float | FloatArray:
 
 #: The longest 1-D array the element-wise fast path takes (longer ones: the array form).
 _SMALL = 16
+#: The (native) float64 dtype of the arrays the fast path takes.
+_FLOAT64 = np.dtype(np.float64)
 
 
 def _number(x: object) -> bool:
@@ -69,11 +71,16 @@ def _small_columns(values: tuple[ArrayLike, ...]) -> list[list[float]] | None:
     n = 0
     for value in values:
         if type(value) is np.ndarray:
-            if value.ndim != 1 or value.dtype != np.float64 or not 0 < value.shape[0] <= _SMALL \
-                    or (n and value.shape[0] != n):
+            if value.dtype is not _FLOAT64 or value.ndim != 1:
                 return None
-            n = value.shape[0]
-        elif not _number(value):
+            length = len(value)
+            if not n:
+                if not 0 < length <= _SMALL:
+                    return None
+                n = length
+            elif length != n:
+                return None
+        elif type(value) is not float and not _number(value):
             return None
     if not n:
         return None
@@ -144,6 +151,8 @@ def fal(e: ArrayLike, alpha: ArrayLike, delta: ArrayLike) -> float | FloatArray:
     Odd, and continuous at ``|e| = delta`` where both branches give ``delta^alpha``.
     Requires ``delta > 0`` and ``alpha`` in (0, 1].
     """
+    if type(e) is float and type(alpha) is float and type(delta) is float:  # (the common case: no conversion)
+        return _fal_float(e, alpha, delta)
     if _number(e) and _number(alpha) and _number(delta):
         return _fal_float(float(e), float(alpha), float(delta))  # type: ignore[arg-type]
     columns = _small_columns((e, alpha, delta))
@@ -178,6 +187,8 @@ def fhan(x1: ArrayLike, x2: ArrayLike, r: ArrayLike, h0: ArrayLike) -> float | F
 
     ``r > 0`` is the speed factor (the bound on the returned value), ``h0 > 0`` the filter factor.
     """
+    if type(x1) is float and type(x2) is float and type(r) is float and type(h0) is float:
+        return _fhan_float(x1, x2, r, h0)
     if _number(x1) and _number(x2) and _number(r) and _number(h0):
         return _fhan_float(float(x1), float(x2), float(r), float(h0))  # type: ignore[arg-type]
     columns = _small_columns((x1, x2, r, h0))
@@ -245,6 +256,8 @@ def wrap_angle(angle: float) -> float: ...
 def wrap_angle(angle: ArrayLike) -> float | FloatArray: ...
 def wrap_angle(angle: ArrayLike) -> float | FloatArray:
     """Wrap an angle (rad) to (-pi, pi]."""
+    if type(angle) is float:
+        return _wrap_float(angle)
     if _number(angle):
         return _wrap_float(float(angle))  # type: ignore[arg-type]
     columns = _small_columns((angle,))
