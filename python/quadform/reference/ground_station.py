@@ -285,6 +285,8 @@ class GroundStation:
             dist = math.sqrt(float(lead @ lead))
             if dist > leash:
                 self.p_ref[j] = meas[j, 0:3] + lead * (leash / dist)
+            # the packet [t_k, p_ref, v_ref, a_ref, psi_ref, r_ref, r_ref']: eq 13's (u_2, v_2, w_2, r_2) and their
+            # derivatives, on Python floats
             p_ref, psi_ref, (u_2, v_2, w_2, r_2), (a_x, a_y, a_z, r_2_dot) = \
                 self.p_ref[j].tolist(), float(self.psi_ref[j]), vel.tolist(), acc.tolist()
             packets[j] = np.array([t_k, *p_ref, u_2, v_2, w_2, a_x, a_y, a_z, psi_ref, r_2, r_2_dot])

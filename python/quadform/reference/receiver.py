@@ -67,8 +67,8 @@ class Receiver:
         if self.failsafe_hold is not None:
             self.failsafe = True
             return self.failsafe_hold.copy()
-        # Dead reckoning on the newest packet from the sample it arrived (on Python floats).
-        _, x, y, z, u, v, w, *accel_and_yaw = packet.tolist()
-        psi, r, r_dot = accel_and_yaw[3:6]
-        return np.array([x + since * u, y + since * v, z + since * w, u, v, w, *accel_and_yaw[0:3],
-                         psi + since * r, r, r_dot])
+        # Dead reckoning on the newest packet from the sample it arrived (on Python floats):
+        # p = p_ref + since v_ref, psi = psi_ref + since r_ref.
+        _, x, y, z, u, v, w, a_x, a_y, a_z, psi, r, r_dot = packet.tolist()
+        return np.array([x + since * u, y + since * v, z + since * w, u, v, w, a_x, a_y, a_z, psi + since * r, r,
+                         r_dot])
