@@ -208,7 +208,7 @@ def test_record_every_lets_a_long_run_fit_its_budget():
 
 # -- Ctrl-C during one long run ---------------------------------------------------------------------------
 
-def test_ctrl_c_during_one_long_run_is_seen_at_once():
+def test_ctrl_c_during_one_long_run_is_seen_at_once(interruptible_popen):
     code = textwrap.dedent("""
         import sys, quadform
         print("started", flush=True)
@@ -221,7 +221,7 @@ def test_ctrl_c_during_one_long_run_is_seen_at_once():
             sys.exit(0)
         print("finished", flush=True)
     """)
-    p = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    p = interruptible_popen([sys.executable, "-c", code])
     assert p.stdout.readline().strip() == "started"
     time.sleep(1.5)  # well into the run (1e8 steps: minutes)
     sent = time.monotonic()

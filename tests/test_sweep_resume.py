@@ -243,11 +243,10 @@ SIGINT_ARGS = ["sweep", "grid", "--set", "sim.duration=10", *[a for x in SIGINT_
                "--chunk", "1", "--threads", "1", "--quiet"]
 
 
-def test_sigint_mid_sweep_leaves_a_valid_partial_table_and_resume_completes_it(tmp_path):
+def test_sigint_mid_sweep_leaves_a_valid_partial_table_and_resume_completes_it(tmp_path, interruptible_popen):
     out = tmp_path / "cli"
     path = out / "sweep.csv"
-    p = subprocess.Popen([sys.executable, "-m", "quadform.cli", *SIGINT_ARGS, "--out", str(out)],
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    p = interruptible_popen([sys.executable, "-m", "quadform.cli", *SIGINT_ARGS, "--out", str(out)])
     deadline = time.monotonic() + 60
     while not (path.exists() and path.read_bytes().count(b"\n") >= 2):  # the header and a first row
         assert p.poll() is None and time.monotonic() < deadline, p.stderr.read() if p.poll() is not None else "slow"
