@@ -215,9 +215,15 @@ def test_a_damaged_table_is_refused_in_one_line_naming_it(full, tmp_path, capsys
     assert len(err.strip().splitlines()) == 1 and f"--resume: {path}: {message}" in err, err
 
 
-def test_a_sigint_while_rows_are_written_is_raised_after_them(tmp_path, monkeypatch):
-    if signal.getsignal(signal.SIGINT) is not signal.default_int_handler:
-        pytest.skip("SIGINT is not Python's default handler here")
+@pytest.fixture
+def default_sigint():
+    """Python's own SIGINT handler for the test (a runner started in the background has SIGINT ignored)."""
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, previous)
+
+
+def test_a_sigint_while_rows_are_written_is_raised_after_them(tmp_path, monkeypatch, default_sigint):
     table = sweep.CsvTable(tmp_path / "t.csv", ["a", "b"], ["a"], [["1"], ["2"]])
     real = table._write
 
