@@ -19,7 +19,7 @@ if(NOT QUADFORM_SANITIZE)
 endif()
 target_link_libraries(quadform_tests PRIVATE quadform::sim quadform_warnings GTest::gtest_main)
 # Two unity groups of about equal compile time (one per core of a small CI machine), by each file's measured
-# cost when compiled alone.
+# cost when compiled alone. A file left out of both groups still builds, on its own.
 if(QUADFORM_UNITY_BUILD)
   set_target_properties(quadform_tests PROPERTIES UNITY_BUILD ON UNITY_BUILD_MODE GROUP)
   set_source_files_properties(test_adrc.cpp test_plant.cpp test_control.cpp test_sim.cpp test_formation.cpp

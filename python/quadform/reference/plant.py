@@ -128,13 +128,11 @@ def hover_rotor_speed(params: Params) -> float:
 
 def gust(t: float, params: Params) -> FloatArray:
     """Gust accelerations of Section V: ``(a_x, a_y, a_z) sign(sin(omega t))`` in m/s^2."""
-    amplitude: FloatArray = params["gust"]
-    sign: float = np.sign(math.sin(params["gust_frequency"] * t))
-    return amplitude * sign
+    return np.array(gust_floats(t, params))
 
 
 def gust_floats(t: float, params: Params) -> list[float]:
-    """:func:`gust` as 3 Python floats (the same products: ``np.sign`` of a finite sine is 1, -1 or 0)."""
+    """:func:`gust` as 3 Python floats: ``a_i sign(sin(omega t))`` (``np.sign`` of a finite sine is 1, -1 or 0)."""
     s = math.sin(params["gust_frequency"] * t)
     sign = 1.0 if s > 0.0 else -1.0 if s < 0.0 else 0.0 if s == 0.0 else float(np.sign(s))
     return [a * sign for a in params["gust"].tolist()]

@@ -37,7 +37,10 @@ Scalar real_eigenvalue_3(const Eigen::Matrix<Scalar, 3, 3>& a, Scalar bound) {
            b(0, 2) * (b(1, 0) * b(2, 1) - b(1, 1) * b(2, 0));
   };
   Scalar lo = -bound, hi = bound;  // p(lo) < 0 < p(hi); each halving keeps a sign change
-  for (int i = 0; i < 4 * std::numeric_limits<Scalar>::digits + 64; ++i) {
+  // Enough halvings to reach adjacent floats from any finite bound (a root near 1 takes about 55; the loop
+  // ends there), so the cap is never what stops it.
+  using Limits = std::numeric_limits<Scalar>;
+  for (int i = 0; i < Limits::max_exponent - Limits::min_exponent + Limits::digits + 8; ++i) {
     const Scalar mid = lo + (hi - lo) / Scalar(2);
     if (!(mid > lo && mid < hi)) break;  // no representable point left between them
     if (p(mid) < Scalar(0)) lo = mid; else hi = mid;
