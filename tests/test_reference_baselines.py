@@ -2,14 +2,12 @@
 
 ``control.kind`` selects each vehicle's tracking controller: "adrc" (section 3, the default), "ladrc" (Gao's
 linear ADRC, python/quadform/reference/ladrc.py) or "pid" (a PX4-style cascade, pid.py).  These tests pin that
-"adrc" is unchanged bit for bit (SHA-256 digests of short runs, captured before the dispatch was added), and that
+"adrc" is unchanged (the recorded arrays of short runs, to 1e-10; see PIN_TOLERANCE), and that
 each baseline flies, estimates, holds its integrators and refuses a scenario that lacks its section.  The
 reference is slow Python: every run here is short.
 """
 
 import copy
-import hashlib
-import json
 import math
 from pathlib import Path
 
@@ -30,7 +28,7 @@ from quadform.reference import (
 )
 
 PRESETS = Path(__file__).resolve().parents[1] / "python" / "quadform" / "presets"
-PIN = Path(__file__).parent / "data" / "reference_adrc_pin.json"
+PIN = Path(__file__).parent / "data" / "reference_adrc_pin.npz"
 
 
 def _scenario(name, **overrides):
@@ -48,7 +46,11 @@ def _scenario(name, **overrides):
 # ---------------------------------------------------------------------- "adrc" is what it was
 
 
-#: The short ADRC runs whose every recorded array is pinned (captured at commit 787b164, before section 7).
+#: The short ADRC runs whose every recorded array is pinned. They were pinned at commit 787b164, before section 7,
+#: as SHA-256 digests, bit for bit. Bits depend on the host: NumPy picks its float64 sin, cos, exp and power loops
+#: for the CPU it runs on (AVX-512 or not), and the same commit that matched the digests on an Intel host with
+#: AVX-512 (CI of b596fdf) gave other digests on an AMD host without it. The arrays in PIN are that commit's on
+#: the AMD host; they are compared to PIN_TOLERANCE.
 PIN_RUNS = {
     "sim1_eso": lambda: simulate_tracking(
         _scenario("tracking_tuned.toml", **{"sim.duration": 3.0, "initial.attitude_deg": [2.0, -3.0, 170.0],
@@ -63,30 +65,38 @@ PIN_RUNS = {
 PIN_ARRAYS = ("state", "control", "rotor_speed", "reference")
 
 
-def _digest(array) -> str:
-    return hashlib.sha256(np.ascontiguousarray(array, dtype="<f8").tobytes()).hexdigest()
+#: |got - pinned| <= PIN_TOLERANCE max(|pinned|, 1), element by element. Making the reference's sin, cos, exp, pow,
+#: atan2, tan and log 1 ulp off at random in 5 % of their calls (what another host's library does) moves these
+#: runs by at most 2e-14 on that scale; a changed gain, equation or branch moves them by far more than 1e-10.
+PIN_TOLERANCE = 1e-10
 
 
-def _pin_digests(run) -> dict:
-    return {f"{run}.{key}": _digest(result[key]) for result in [PIN_RUNS[run]()] for key in PIN_ARRAYS}
+def _assert_pinned(run, result):
+    with np.load(PIN) as pin:
+        for key in PIN_ARRAYS:
+            want, got = pin[f"{run}.{key}"], np.asarray(result[key], dtype=float)
+            assert got.shape == want.shape, f"{run}.{key}: shape {got.shape}, pinned {want.shape}"
+            error = float(np.max(np.abs(got - want) / np.maximum(np.abs(want), 1.0)))
+            assert error <= PIN_TOLERANCE, f"{run}.{key} changed: {error:.3g} off the pinned run"
 
 
 @pytest.mark.parametrize("run", list(PIN_RUNS))
-def test_adrc_is_bit_for_bit_what_it_was(run):
-    want = json.loads(PIN.read_text())
-    got = _pin_digests(run)
-    for key, digest in got.items():
-        assert digest == want[key], f"{key} changed"
+def test_adrc_is_what_it_was(run):
+    _assert_pinned(run, PIN_RUNS[run]())
+
+
+def test_the_pin_sees_a_changed_gain():
+    """The comparison can fail: the outer loop's k_x1 0.1 % off (5 -> 5.005) moves the run beyond the tolerance."""
+    sc = _scenario("tracking_tuned.toml", **{"sim.duration": 2.0, "control.outer.k_x1": 5.005})
+    with pytest.raises(AssertionError, match="sim1_noeso.state changed"):
+        _assert_pinned("sim1_noeso", simulate_tracking(sc, eso=False))
 
 
 def test_an_explicit_adrc_reads_no_baseline_section():
     """kind = "adrc" given explicitly is the default, and the sections of the other kinds are not read."""
     sc = _scenario("tracking_tuned.toml", **{"sim.duration": 2.0, "control.kind": "adrc", "control.ladrc": {},
                                             "control.pid": {"not_a_field": 1.0}})
-    result = simulate_tracking(sc, eso=False)
-    want = json.loads(PIN.read_text())
-    for key in PIN_ARRAYS:
-        assert _digest(result[key]) == want[f"sim1_noeso.{key}"], key
+    _assert_pinned("sim1_noeso", simulate_tracking(sc, eso=False))
 
 
 # ------------------------------------------------------------------------------------ the baselines
@@ -400,4 +410,8 @@ def test_an_unknown_kind_is_refused_naming_the_allowed_values(kind):
 
 
 if __name__ == "__main__":  # python tests/test_reference_baselines.py: (re)write the pin (only before a change!)
-    PIN.write_text(json.dumps({k: v for run in PIN_RUNS for k, v in _pin_digests(run).items()}, indent=1) + "\n")
+    pinned = {}
+    for pin_run, make in PIN_RUNS.items():
+        pin_result = make()
+        pinned.update({f"{pin_run}.{key}": np.asarray(pin_result[key], dtype=float) for key in PIN_ARRAYS})
+    np.savez_compressed(PIN, **pinned)
