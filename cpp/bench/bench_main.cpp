@@ -468,14 +468,15 @@ BENCHMARK(BM_Formation100Followers)->ArgName("followers")->Arg(100)->Unit(benchm
 
 /// Swarm scale (issue 13): the tuned grid formation (square, 4 m apart) of `vehicles` vehicles on `threads`
 /// threads, recording every 10th row; the loop set up once and rerun (its record reused), so the time is the
-/// steps' and the rows'. 10 s of flight, 2 s for 10,000 vehicles (per vehicle-step the same family).
+/// steps' and the rows'. 10 s of flight, 2 s for 10,000 vehicles (per vehicle-step the same family). `block`:
+/// the longest block of steps (FormationSimulation; 1 steps the formation step by step, the same record).
 void BM_Swarm(benchmark::State& state) {
   const auto vehicles = static_cast<std::size_t>(state.range(0));
   auto sc = qf::grid_formation(tuned_formation(), vehicles - 1);
   sc.sim.duration = vehicles >= 10000 ? 2.0 : 10.0;
   sc.sim.record_every = 10;
   if (!usable(state, sc)) return;
-  qf::FormationSimulation<double> sim(sc, static_cast<unsigned>(state.range(1)));
+  qf::FormationSimulation<double> sim(sc, static_cast<unsigned>(state.range(1)), state.range(2));
   qf::FormationRecord<double> rec;
   sim.fit(rec);
   bool diverged = false;
@@ -489,8 +490,8 @@ void BM_Swarm(benchmark::State& state) {
   run_counters(state, double(sc.sim.steps() + 1) * double(vehicles), "per_vehicle_step");
 }
 BENCHMARK(BM_Swarm)
-    ->ArgNames({"vehicles", "threads"})
-    ->ArgsProduct({{10, 100, 1000, 10000}, {1, 2}})
+    ->ArgNames({"vehicles", "threads", "block"})
+    ->ArgsProduct({{10, 100, 1000, 10000}, {1, 2}, {1, qf::kFormationBlockSteps}})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 

@@ -123,6 +123,42 @@ qf::FormationScenario<double> busy_formation(std::size_t followers) {
   sc.sensors.position_std = 0.002;
   return sc;
 }
+
+/// The whole record of `b` equals `a`'s: NaN where NaN, every other value bitwise; the run's outcome too.
+::testing::AssertionResult SameRecord(const qf::FormationRecord<double>& a, const qf::FormationRecord<double>& b) {
+  if (a.rows != b.rows) return ::testing::AssertionFailure() << "rows " << a.rows << " != " << b.rows;
+  const auto same = [&](const auto& x, const auto& y) {
+    const auto xs = x.topRows(a.rows).array(), ys = y.topRows(a.rows).array();
+    return ((xs == ys) || (xs != xs && ys != ys)).all();
+  };
+  const std::pair<const char*, bool> checks[] = {
+      {"t", same(a.t, b.t)},
+      {"state", same(a.state, b.state)},
+      {"measured", same(a.measured, b.measured)},
+      {"reference", same(a.reference, b.reference)},
+      {"control", same(a.control, b.control)},
+      {"rotor_speed", same(a.rotor_speed, b.rotor_speed)},
+      {"lambda", same(a.lambda, b.lambda)},
+      {"lambda_ref", same(a.lambda_ref, b.lambda_ref)},
+      {"separation", same(a.separation, b.separation)},
+      {"leader", (a.leader.head(a.rows).array() == b.leader.head(a.rows).array()).all()},
+      {"failsafe", (a.failsafe.topRows(a.rows).array() == b.failsafe.topRows(a.rows).array()).all()},
+      {"diverged", a.diverged == b.diverged && (a.diverged_at == b.diverged_at || !a.diverged)},
+      {"leaders", a.failed_leader == b.failed_leader && a.new_leader == b.new_leader},
+      {"gate", a.gate_rejections == b.gate_rejections && a.gate_reinits == b.gate_reinits},
+      {"cancelled", a.cancelled == b.cancelled}};
+  for (const auto& [name, ok] : checks)
+    if (!ok) return ::testing::AssertionFailure() << name << " differs";
+  return ::testing::AssertionSuccess();
+}
+
+qf::FormationRecord<double> run_blocks(const qf::FormationScenario<double>& sc, unsigned threads, long blocks) {
+  qf::FormationSimulation<double> sim(sc, threads, blocks);
+  qf::FormationRecord<double> rec;
+  sim.fit(rec);
+  sim.run(rec);
+  return rec;
+}
 }  // namespace
 
 TEST(Swarm, OneRunOnSeveralThreadsIsBitwiseOneThread) {
@@ -131,23 +167,46 @@ TEST(Swarm, OneRunOnSeveralThreadsIsBitwiseOneThread) {
   const auto one = qf::simulate_formation(sc, nullptr, 1);
   ASSERT_GT(one.rows, 100);
   EXPECT_GE(one.failed_leader, 0);
-  for (unsigned threads : {2u, 3u, 8u}) {
-    const auto many = qf::simulate_formation(sc, nullptr, threads);
-    ASSERT_EQ(many.rows, one.rows) << threads;
-    const auto same = [](const auto& a, const auto& b) {  // NaN where NaN, every other value bitwise equal
-      return ((a.array() == b.array()) || (a.array() != a.array() && b.array() != b.array())).all();
-    };
-    EXPECT_TRUE(same(many.state, one.state)) << threads;
-    EXPECT_TRUE(same(many.measured, one.measured)) << threads;
-    EXPECT_TRUE(same(many.reference, one.reference)) << threads;
-    EXPECT_TRUE(same(many.rotor_speed, one.rotor_speed)) << threads;
-    EXPECT_TRUE(same(many.lambda, one.lambda)) << threads;
-    EXPECT_TRUE(same(many.separation, one.separation)) << threads;
-    EXPECT_TRUE((many.failsafe.array() == one.failsafe.array()).all()) << threads;
-    EXPECT_EQ(many.gate_rejections, one.gate_rejections);
-    EXPECT_EQ(many.gate_reinits, one.gate_reinits);
-    EXPECT_EQ(many.new_leader, one.new_leader);
+  for (unsigned threads : {2u, 3u, 8u}) EXPECT_TRUE(SameRecord(one, qf::simulate_formation(sc, nullptr, threads)));
+}
+
+// The blocks of steps (FormationSimulation::run): the record of any block length and thread count is that of
+// the formation stepped step by step, one thread; with a leader failure inside a block's reach, record_every,
+// a station off the vehicles' period or noisy (one-step blocks), and runs that diverge inside a block.
+TEST(Swarm, BlocksOfStepsAreBitwiseStepByStep) {
+  auto quiet = busy_formation(12);
+  quiet.noise.position_std = 0;  // blocks are only taken without the station's noise
+  quiet.events.leader_failure_at = 1.234;
+  quiet.sim.record_every = 7;
+  auto every_step = quiet;
+  every_step.sim.record_every = 1;
+  auto slower = quiet, faster = quiet;
+  slower.formation.period = 0.02;
+  faster.formation.period = 0.005;
+  // Divergence: the paper's pair gains (its Simulation 2 diverges at 27.2 s, a follower first: the run is
+  // done again), and a gust no vehicle can hold (the paper's gains, no leash): the leader diverges with the
+  // others, at a step inside a block.
+  qf::FormationScenario<double> paper;
+  paper.sim.duration = 30;
+  auto stormy = qf::grid_formation(qf::FormationScenario<double>{}, 12, 3.0);
+  stormy.sim.duration = 4;
+  stormy.disturbance.gust_x = stormy.disturbance.gust_y = 300.0;
+  stormy.disturbance.gust_z = 600.0;
+  const std::pair<const char*, qf::FormationScenario<double>> cases[] = {
+      {"quiet", quiet}, {"every step", every_step}, {"noisy", busy_formation(12)}, {"slower station", slower},
+      {"faster station", faster}, {"paper", paper}, {"stormy", stormy}};
+  for (const auto& [name, sc] : cases) {
+    ASSERT_FALSE(sc.validate()) << name << ": " << sc.validate()->what();
+    const auto ref = run_blocks(sc, 1, 1);
+    ASSERT_GT(ref.rows, 10) << name;
+    for (unsigned threads : {1u, 2u})
+      for (long blocks : {3L, 16L, 64L})
+        EXPECT_TRUE(SameRecord(ref, run_blocks(sc, threads, blocks))) << name << ", " << threads << " threads, "
+                                                                          << blocks << " steps a block";
   }
+  EXPECT_TRUE(run_blocks(paper, 1, 16).diverged);
+  EXPECT_TRUE(run_blocks(stormy, 1, 16).diverged);
+  EXPECT_GE(run_blocks(quiet, 1, 16).failed_leader, 0);
 }
 
 TEST(Swarm, TwoThousandVehiclesSeparationAndMetricsPerRow) {

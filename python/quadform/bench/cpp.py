@@ -28,9 +28,10 @@ _CPP_ROWS: list[tuple[str, str, str | None]] = [
     ("BM_Simulation1", "Simulation 1 (simulate_tracking, 3000 steps)", None),
     ("BM_Simulation2Tuned", "Simulation 2 tuned (simulate_formation, 3 vehicles x 5000 steps)", None),
     ("BM_Formation100Followers/followers:100", "101 vehicles x 5000 steps (simulate_formation)", None),
-    *[(f"BM_Swarm/vehicles:{n}/threads:{t}/real_time", f"swarm: {n:,} vehicles, {t} thread{'s' if t > 1 else ''}, "
-       f"{2 if n >= 10000 else 10} s, record_every 10 (FormationSimulation rerun)", None)
-      for n in (10, 100, 1000, 10000) for t in (1, 2)],
+    *[(f"BM_Swarm/vehicles:{n}/threads:{t}/block:{b}/real_time",
+       f"swarm: {n:,} vehicles, {t} thread{'s' if t > 1 else ''}, {2 if n >= 10000 else 10} s, record_every 10, "
+       f"{'step by step' if b == 1 else f'blocks of {b} steps'} (FormationSimulation rerun)", None)
+      for n in (10, 100, 1000, 10000) for t in (1, 2) for b in (1, 64)],
 ]
 
 

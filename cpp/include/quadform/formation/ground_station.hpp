@@ -33,6 +33,16 @@ struct NoiseParams {
   }
 };
 
+/// What the followers' pair controllers take from the leader at a station step: its measurement and its
+/// reference's velocity and yaw rate (GroundStation::leader_view after begin_step). A copy, so that the
+/// followers of a step may be stepped after the leader has moved on (docs/algorithm.md section 6, "Swarms").
+template <typename Scalar>
+struct LeaderView {
+  State12<Scalar> measured{State12<Scalar>::Zero()};
+  Vector3<Scalar> velocity{Vector3<Scalar>::Zero()};  ///< [m/s] of its reference packet
+  Scalar yaw_rate{0};                                 ///< [rad/s] of its reference packet
+};
+
 template <typename Scalar>
 class GroundStation {
  public:
@@ -118,12 +128,14 @@ class GroundStation {
   /// integration. The packets are then `packet(i)`.
   void step(long k, std::size_t iv, Scalar t, const std::vector<State12<Scalar>>& reported) noexcept {
     begin_step(t, reported);
-    step_followers(k, iv, t, 0, nv_);
+    step_followers(k, iv, t, 0, nv_, reported, leader_view());
   }
 
-  /// The first part of `step`: the measurement (one random stream, in vehicle order) and the leader's
-  /// reference. `step_followers` over every vehicle then completes the step; its ranges are independent
-  /// (each touches only its own vehicles), so they may run on different threads.
+  /// The first part of `step`: the measurement and the leader's reference. With noise (`noisy()`) every
+  /// report is measured here (one random stream, in vehicle order); without, only the leader's, and each
+  /// follower's in its `step_followers`. `step_followers` over every vehicle, given `leader_view()`, then
+  /// completes the step; its ranges are independent (each touches only its own vehicles), so they may run on
+  /// different threads, and, without noise, later than the leader's next steps.
   void begin_step(Scalar t, const std::vector<State12<Scalar>>& reported) noexcept {
     measure(reported);
     if (failed_[leader_]) return;
@@ -144,23 +156,32 @@ class GroundStation {
     leash(p.position, measured_[leader_]);
   }
 
-  /// The followers among vehicles [begin, end) at station step k: pair controller (eq 8-12), eq 13 and the
-  /// integration over the station's period.
-  void step_followers(long k, std::size_t iv, Scalar t, std::size_t begin, std::size_t end) noexcept {
-    const Scalar psi_now = measured_[leader_](kPsi);
+  /// The leader as the followers' pairs see it at this station step (after begin_step).
+  LeaderView<Scalar> leader_view() const noexcept {
+    return {measured_[leader_], commanded_[leader_].velocity, commanded_[leader_].yaw_rate};
+  }
+
+  /// The followers among vehicles [begin, end) at station step k, on their `reported` states (without noise;
+  /// with it, on begin_step's measurement) and the leader's `view` of that step: pair controller (eq 8-12),
+  /// eq 13 and the integration over the station's period.
+  void step_followers(long k, std::size_t iv, Scalar t, std::size_t begin, std::size_t end,
+                      const std::vector<State12<Scalar>>& reported, const LeaderView<Scalar>& view) noexcept {
+    const Scalar psi_now = view.measured(kPsi);
     // formation.leader_feedforward: the leader's velocity and yaw rate (measured, or of its reference).
     const bool feedforward = leader_feedforward_ != LeaderFeedforward::kNone;
-    State12<Scalar> leader = measured_[leader_];
+    State12<Scalar> leader = view.measured;
     const bool reference = leader_feedforward_ == LeaderFeedforward::kReference;
     const bool look_ahead = reference && smith_;
     if (reference) {
-      leader.template segment<3>(kU) = commanded_[leader_].velocity;
-      leader(kR) = commanded_[leader_].yaw_rate;
+      leader.template segment<3>(kU) = view.velocity;
+      leader(kR) = view.yaw_rate;
     }
+    const bool noiseless = !noisy();
     for (std::size_t i = begin; i < end; ++i) {
       if (failed_[i] || i == leader_) continue;
+      if (noiseless) measured_[i] = reported[i];
       ReferencePacket<Scalar>& p = commanded_[i];
-      const Vector4<Scalar> lam = relative_state(measured_[leader_], measured_[i]);
+      const Vector4<Scalar> lam = relative_state(view.measured, measured_[i]);
       const Vector4<Scalar> ref = offset(iv, i);
       // formation.leader_feedforward: eq 7's f from the leader's velocity and yaw rate, its rotation terms at
       // the commanded offset (at the measured one a follower far out in a turning frame would be asked for
@@ -209,6 +230,8 @@ class GroundStation {
 
   const ReferencePacket<Scalar>& packet(std::size_t i) const noexcept { return commanded_[i]; }
   bool failed(std::size_t i) const noexcept { return failed_[i]; }
+  /// The station measures with an error (`[noise]`): begin_step draws it for every vehicle, in order.
+  bool noisy() const noexcept { return noise_.position_std > Scalar(0) || noise_.yaw_std_deg > Scalar(0); }
   std::size_t leader() const noexcept { return leader_; }
   /// [s] the station's period (formation.period, or the vehicles' control period).
   Scalar period() const noexcept { return h_; }
@@ -224,15 +247,17 @@ class GroundStation {
     if (lead.squaredNorm() > leash * leash) position = measured.template head<3>() + lead * (leash / lead.norm());
   }
 
+  /// Without noise only the leader (the followers are measured in step_followers); with it every vehicle.
   void measure(const std::vector<State12<Scalar>>& reported) noexcept {
-    const bool noisy = noise_.position_std > Scalar(0) || noise_.yaw_std_deg > Scalar(0);
+    if (!noisy()) {
+      measured_[leader_] = reported[leader_];
+      return;
+    }
     const Scalar yaw_std = deg_to_rad(noise_.yaw_std_deg);
     for (std::size_t i = 0; i < nv_; ++i) {
       measured_[i] = reported[i];
-      if (noisy) {
-        for (int a = 0; a < 3; ++a) measured_[i](kX + a) += noise_.position_std * Scalar(normal_(rng_));
-        measured_[i](kPsi) += yaw_std * Scalar(normal_(rng_));
-      }
+      for (int a = 0; a < 3; ++a) measured_[i](kX + a) += noise_.position_std * Scalar(normal_(rng_));
+      measured_[i](kPsi) += yaw_std * Scalar(normal_(rng_));
     }
   }
 

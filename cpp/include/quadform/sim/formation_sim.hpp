@@ -93,6 +93,10 @@ struct FormationRecord;
 /// needs is checked against sim.record_budget_mb).
 inline constexpr std::size_t kMaxVehicles = 100000;
 
+/// The longest block of steps a formation run takes (FormationSimulation::run): long enough that a
+/// follower's state stays in the cache over its steps, short enough that the leader's copies stay there too.
+inline constexpr long kFormationBlockSteps = 64;
+
 /// [bytes] the state a formation run keeps per vehicle besides its record: the vehicle (plant, wind, sensors,
 /// controller, receiver), its link's buffer, its pair controller and the loop's per-vehicle arrays.
 template <typename Scalar>
@@ -247,7 +251,9 @@ struct FormationRecord {
 template <typename Scalar>
 class FormationSimulation {
  public:
-  explicit FormationSimulation(const FormationScenario<Scalar>& sc, unsigned threads = 1)
+  /// `block_steps`: the longest block of steps (see run; at least 1, which steps the formation step by step).
+  explicit FormationSimulation(const FormationScenario<Scalar>& sc, unsigned threads = 1,
+                               long block_steps = kFormationBlockSteps)
       : sc_(sc),
         nv_(sc.vehicles.size()),
         vehicle_(nv_),
@@ -257,7 +263,11 @@ class FormationSimulation {
         setpoint_(nv_),
         output_(nv_),
         team_(std::max(1u, std::min<unsigned>(threads, static_cast<unsigned>(nv_)))),
-        tally_(team_.size()) {
+        tally_(team_.size()),
+        block_steps_(std::max(1L, block_steps)),
+        step_(std::size_t(block_steps_)),
+        view_(std::size_t(block_steps_)),
+        leader_state_(std::size_t(block_steps_)) {
     const auto seed = static_cast<std::uint64_t>(sc.sim.seed);
     const Scalar h = sc.sim.control_period;
     const VehicleWorld<Scalar> world = sc.world();
@@ -287,111 +297,222 @@ class FormationSimulation {
     if (rec.t.size() < rows_needed() || rec.vehicles != vehicles()) rec.resize(rows_needed(), vehicles());
   }
 
-  /// One step at t_k: a failure due is handled; the ground station measures the vehicles' reports and steps
-  /// (at its own period, formation.period: every m-th step, or m times, at t_k + j period, of which the first
-  /// is sent); each vehicle hears its link and its controller steps; the row is recorded (every
+  /// The run: at each step t_k a failure due is handled; the ground station measures the vehicles' reports and
+  /// steps (at its own period, formation.period: every m-th step, or m times, at t_k + j period, of which the
+  /// first is sent); each vehicle hears its link and its controller steps; the row is recorded (every
   /// sim.record_every-th step, the last and a diverged one); every true plant flies on and senses for the next
   /// step. `stop`: as TrackingSimulation::run.
+  ///
+  /// The steps go in blocks (docs/algorithm.md section 6, "Swarms"): a follower depends on the rest of the
+  /// formation only through what the station takes of the leader, so within a block the leader's steps run
+  /// first and each follower then runs all of its steps while its state is in the cache. The record is the
+  /// same bit for bit as step by step (`block_steps` = 1). A block is one step where that does not hold: a
+  /// noisy station (one random stream over all vehicles), a station not at the vehicles' period, a leader
+  /// failure. A follower that diverges inside a block has left the others ahead of it: the run is then done
+  /// again with a block ending at that step (a diverged run costs up to twice its steps).
   void run(FormationRecord<Scalar>& rec, const std::atomic<bool>* stop = nullptr) noexcept {
+    long cut = std::numeric_limits<long>::max();
+    for (;;) {
+      const long diverged = attempt(rec, stop, cut);
+      if (diverged < 0) return;
+      cut = diverged;
+    }
+  }
+
+ private:
+  /// What one chunk of vehicles counts in a block (summed in chunk order: the same for any thread count). A
+  /// cache line each: the chunks' threads write theirs at every vehicle step.
+  struct alignas(64) Tally {
+    long rejections{0}, reinits{0};
+    long diverged_at{std::numeric_limits<long>::max()};  // the block's first step at which one diverged
+  };
+
+  /// One step of a block.
+  struct Step {
+    long k{0};         // the vehicles' step
+    long ks{0};        // the station's step (counted at its period)
+    Scalar t{0};
+    std::size_t iv{0};  // the schedule's interval at t
+    bool station{false};  // the station steps at this vehicle step
+    long row{-1};         // the record's row, or -1
+  };
+
+  /// The run up to its end, a divergence or `stop` (returns -1), or up to a follower's divergence inside a
+  /// block, which it returns as the step at which the next attempt must end a block. No block goes past `cut`.
+  long attempt(FormationRecord<Scalar>& rec, const std::atomic<bool>* stop, long cut) noexcept {
     reset();
     const long n_steps = sc_.sim.steps();
+    const Scalar h = sc_.sim.control_period;
     rec.diverged = false;
     rec.cancelled = false;
     rec.failed_leader = rec.new_leader = -1;
     rec.failed_at = std::numeric_limits<Scalar>::quiet_NaN();
     rec.gate_rejections = rec.gate_reinits = 0;
-    long r = 0;  // the record's row
-    Scalar t = 0;
-    long k = 0;
-    std::size_t iv = 0;
-    bool recording = false;
+    long r = 0;  // the record's next row
     // formation.period: the station steps every `every`-th vehicle step, `sub` times each (one is 1).
-    const auto rate = sc_.formation.rate(sc_.sim.control_period);
+    const auto rate = sc_.formation.rate(h);
     const long every = rate.vehicle_steps, sub = rate.station_steps;
     const Scalar hs = station_.period();
-    long ks = 0;                // the station's step
-    bool station_due = false;   // the station steps at this vehicle step
-    bool frozen = false;        // the leader has failed (the station learns it at its next step)
-    Scalar ts = 0;              // a station sub-step's time
-    std::size_t ivs = 0;        // and its interval
-    // The vehicles' part of a step, on the team: pair controllers, links, controllers, the row's vehicle part.
-    auto control = [&](unsigned c, std::size_t b, std::size_t e) noexcept {
+    const long max_steps = every == 1 && sub == 1 && !station_.noisy() ? block_steps_ : 1;
+    long ks = 0;           // the station's step
+    bool frozen = false;   // the leader has failed (the station learns it at its next step)
+    long n = 0;            // steps in this block
+    std::size_t leader = station_.leader();
+    // The leader's steps of the block (on this thread): its station part, link, controller, row part; its
+    // true state and what the followers' pairs take of it are kept for the followers' turn.
+    Tally lead{};
+    auto lead_block = [&]() noexcept {
+      for (long j = 0; j < n; ++j) {
+        const Step& s = step_[std::size_t(j)];
+        if (s.station) station_.begin_step(s.t, reported_);
+        view_[std::size_t(j)] = station_.leader_view();
+        leader_state_[std::size_t(j)] = vehicle_[leader].state();
+        if (s.station && !station_.failed(leader) && !sc_.events.in_outage(leader, s.t))
+          link_[leader].send(station_.packet(leader), s.k);
+        if (vehicle_step(lead, leader, j, n, rec)) {
+          n = j + 1;  // the followers stop there too
+          return;
+        }
+      }
+    };
+    // The followers' steps of the block, on the team: each follower all of its steps in turn.
+    auto follow_block = [&](unsigned c, std::size_t b, std::size_t e) noexcept {
       Tally& tally = tally_[c];
       tally = Tally{};
       for (std::size_t i = b; i < e; ++i) {
-        if (station_due) {
-          station_.step_followers(ks, iv, t, i, i + 1);
-          if (!station_.failed(i) && !sc_.events.in_outage(i, t)) link_[i].send(station_.packet(i), k);
+        if (i == leader) continue;
+        for (long j = 0; j < n; ++j) {
+          const Step& s = step_[std::size_t(j)];
+          if (s.station && !station_.failed(i)) {
+            station_.step_followers(s.ks, s.iv, s.t, i, i + 1, reported_, view_[std::size_t(j)]);
+            if (!sc_.events.in_outage(i, s.t)) link_[i].send(station_.packet(i), s.k);
+          }
+          if (vehicle_step(tally, i, j, n, rec)) break;
         }
-        tally.diverged = control_vehicle(tally, i, k, t) || tally.diverged;
-        if (recording) record_vehicle(rec, r, iv, i);
       }
     };
     // A faster station's further sub-steps of this vehicle step (on the reports of t_k; nothing is sent).
+    Scalar ts = 0;
+    std::size_t ivs = 0;
     auto station_only = [&](unsigned, std::size_t b, std::size_t e) noexcept {
-      station_.step_followers(ks, ivs, ts, b, e);
+      station_.step_followers(ks, ivs, ts, b, e, reported_, station_.leader_view());
     };
+    long row_now = -1;  // a diverged step's row, when it was not one of the recorded steps
     auto record_all = [&](unsigned, std::size_t b, std::size_t e) noexcept {
-      for (std::size_t i = b; i < e; ++i) record_vehicle(rec, r, iv, i);
+      for (std::size_t i = b; i < e; ++i) record_vehicle(rec, row_now, step_[std::size_t(n - 1)].iv, i, n - 1);
     };
+    Scalar t_fly = 0;
     auto fly = [&](unsigned, std::size_t b, std::size_t e) noexcept {
-      for (std::size_t i = b; i < e; ++i) {
-        vehicle_[i].fly(output_[i].rotor_speed, t, sc_.sim.control_period, sc_.sim.plant_substeps);
-        reported_[i] = vehicle_[i].sense();
-      }
+      for (std::size_t i = b; i < e; ++i) fly_vehicle(i, t_fly);
     };
     auto sense = [&](unsigned, std::size_t b, std::size_t e) noexcept {
       for (std::size_t i = b; i < e; ++i) reported_[i] = vehicle_[i].sense();
     };
     team_.run(nv_, sense);
-    for (k = 0; k <= n_steps; ++k) {
-      if (detail::stop_requested(stop, k)) {
+    for (long k0 = 0; k0 <= n_steps;) {
+      if (detail::stop_requested(stop, k0)) {
         rec.cancelled = true;
         break;
       }
-      t = Scalar(k) * sc_.sim.control_period;
-      iv = interval_at(sc_.schedule, t);
-      station_due = k % every == 0;
-      const bool failure_due = t + kEventTimeTolerance<Scalar> >= sc_.events.leader_failure_at;
+      // A failure due at the block's first step is handled there (the block is then that step alone).
+      const Scalar t0 = Scalar(k0) * h;
+      const bool failure_due = t0 + kEventTimeTolerance<Scalar> >= sc_.events.leader_failure_at;
       if (failure_due && !frozen) {
-        freeze_leader(rec, t);
+        freeze_leader(rec, t0);
         frozen = true;
       }
-      if (failure_due && station_due && rec.failed_leader < 0) fail_leader(rec, iv, t);
-      if (station_due) station_.begin_step(t, reported_);
-      recording = sc_.sim.records(k);
-      team_.run(nv_, control);
-      if (station_due) ++ks;
-      for (long j = 1; j < sub; ++j, ++ks) {
-        ts = t + Scalar(j) * hs;
+      if (failure_due && k0 % every == 0 && rec.failed_leader < 0) fail_leader(rec, interval_at(sc_.schedule, t0), t0);
+      leader = station_.leader();
+      // The block: up to max_steps steps, ending before a failure due (or a stop poll), at `cut` or the end.
+      n = 0;
+      for (long k = k0, ksk = ks, rk = r; k <= n_steps && n < max_steps; ++k) {
+        const Scalar t = Scalar(k) * h;
+        if (k > k0 && (k % detail::kStopPollSteps == 0 ||
+                       (t + kEventTimeTolerance<Scalar> >= sc_.events.leader_failure_at && rec.failed_leader < 0)))
+          break;
+        Step& s = step_[std::size_t(n++)];
+        s.k = k;
+        s.t = t;
+        s.iv = interval_at(sc_.schedule, t);
+        s.station = k % every == 0;
+        s.ks = ksk;
+        if (s.station) ksk += sub;
+        s.row = sc_.sim.records(k) ? rk++ : -1;
+        if (k == cut) break;
+      }
+      lead_block();
+      team_.run(nv_, follow_block);
+      const Step& last = step_[std::size_t(n - 1)];
+      for (long j = 1; j < sub; ++j) {
+        ts = last.t + Scalar(j) * hs;
         ivs = interval_at(sc_.schedule, ts);
+        ks = last.ks + j;
         station_.begin_step(ts, reported_);
         team_.run(nv_, station_only);
       }
-      bool diverged = false;
+      ks = last.ks + (last.station ? sub : 0);
+      long diverged_at = lead.diverged_at;
+      rec.gate_rejections += lead.rejections;
+      rec.gate_reinits += lead.reinits;
+      lead = Tally{};
       for (const Tally& c : tally_) {
         rec.gate_rejections += c.rejections;
         rec.gate_reinits += c.reinits;
-        diverged = diverged || c.diverged;
+        diverged_at = std::min(diverged_at, c.diverged_at);
       }
-      if (diverged && !recording) team_.run(nv_, record_all);
-      if (diverged || recording) record_row(rec, r++, t);
+      if (diverged_at < n - 1) return step_[std::size_t(diverged_at)].k;  // a follower left the others behind
+      const bool diverged = diverged_at == n - 1;
+      for (long j = 0; j < n; ++j)
+        if (step_[std::size_t(j)].row >= 0) r = step_[std::size_t(j)].row + 1;
+      if (diverged && last.row < 0) {
+        row_now = r++;
+        team_.run(nv_, record_all);
+      }
+      for (long j = 0; j < n; ++j) {
+        const Step& s = step_[std::size_t(j)];
+        if (s.row >= 0) record_row(rec, s.row, s.t);
+      }
+      if (row_now >= 0) record_row(rec, row_now, last.t);
       if (diverged) {
         rec.diverged = true;
-        rec.diverged_at = t;
+        rec.diverged_at = last.t;
         break;
       }
-      if (k < n_steps) team_.run(nv_, fly);
+      if (last.k < n_steps) {
+        t_fly = last.t;
+        team_.run(nv_, fly);
+      }
+      k0 = last.k + 1;
     }
     rec.rows = r;
+    return -1;
   }
 
- private:
-  /// What one chunk of vehicles counts in a step (summed in chunk order: the same for any thread count).
-  struct Tally {
-    long rejections{0}, reinits{0};
-    bool diverged{false};
-  };
+  /// Vehicle i's step j of the block of n: it hears its link, its controller steps on its measurement, its row
+  /// part is recorded, and, unless it diverged (its true state against the reference it tracks) or the step
+  /// is the block's last (flown for all once the block is judged), it flies on and senses. True if it diverged.
+  bool vehicle_step(Tally& tally, std::size_t i, long j, long n, FormationRecord<Scalar>& rec) noexcept {
+    const Step& s = step_[std::size_t(j)];
+    Vehicle<Scalar>& v = vehicle_[i];
+    v.receiver().hear(link_[i], s.k, s.t, reported_[i]);
+    setpoint_[i] = v.receiver().setpoint(s.t);
+    output_[i] = v.control(setpoint_[i]);
+    tally.rejections += output_[i].rejected != 0 ? 1 : 0;
+    tally.reinits += output_[i].reinitialised ? 1 : 0;
+    if (s.row >= 0) record_vehicle(rec, s.row, s.iv, i, j);
+    if (is_diverged(v.state(), setpoint_[i].position)) {
+      tally.diverged_at = std::min(tally.diverged_at, j);
+      return true;
+    }
+    if (j + 1 < n) fly_vehicle(i, s.t);
+    return false;
+  }
+
+  /// Vehicle i flies the command of the step at t and senses for the next.
+  void fly_vehicle(std::size_t i, Scalar t) noexcept {
+    vehicle_[i].fly(output_[i].rotor_speed, t, sc_.sim.control_period, sc_.sim.plant_substeps);
+    reported_[i] = vehicle_[i].sense();
+  }
 
   void reset() noexcept {
     for (std::size_t i = 0; i < nv_; ++i) {
@@ -416,20 +537,8 @@ class FormationSimulation {
     if (chosen >= 0) rec.new_leader = chosen;
   }
 
-  /// Vehicle i hears its link and tracks its reference on its measurement. True if it diverged (its true
-  /// state against the reference it tracks).
-  bool control_vehicle(Tally& tally, std::size_t i, long k, Scalar t) noexcept {
-    Vehicle<Scalar>& v = vehicle_[i];
-    v.receiver().hear(link_[i], k, t, reported_[i]);
-    setpoint_[i] = v.receiver().setpoint(t);
-    output_[i] = v.control(setpoint_[i]);
-    tally.rejections += output_[i].rejected != 0 ? 1 : 0;
-    tally.reinits += output_[i].reinitialised ? 1 : 0;
-    return is_diverged(v.state(), setpoint_[i].position);
-  }
-
-  /// Vehicle i's part of row `row`: its state, measurement, reference and command of this step.
-  void record_vehicle(FormationRecord<Scalar>& rec, long row, std::size_t iv, std::size_t i) noexcept {
+  /// Vehicle i's part of row `row`: its state, measurement, reference and command of the block's step j.
+  void record_vehicle(FormationRecord<Scalar>& rec, long row, std::size_t iv, std::size_t i, long j) noexcept {
     const Scalar nan = std::numeric_limits<Scalar>::quiet_NaN();
     const std::size_t leader = station_.leader();
     const Vehicle<Scalar>& v = vehicle_[i];
@@ -453,7 +562,7 @@ class FormationSimulation {
       rec.lambda.row(row).segment(c4, 4).setConstant(nan);
       rec.lambda_ref.row(row).segment(c4, 4).setConstant(nan);
     } else {
-      rec.lambda.row(row).segment(c4, 4) = relative_state(vehicle_[leader].state(), s).transpose();
+      rec.lambda.row(row).segment(c4, 4) = relative_state(leader_state_[std::size_t(j)], s).transpose();
       rec.lambda_ref.row(row).segment(c4, 4) = station_.offset(iv, i).transpose();
     }
     rec.failsafe(row, static_cast<long>(i)) = v.receiver().holding() ? 1 : 0;
@@ -479,6 +588,10 @@ class FormationSimulation {
   std::vector<TrackingOutput<Scalar>> output_;      // each controller's output of this step
   detail::ForkJoin team_;
   std::vector<Tally> tally_;  // one per chunk of the team
+  long block_steps_;
+  std::vector<Step> step_;                   // the block's steps
+  std::vector<LeaderView<Scalar>> view_;     // what the followers' pairs take of the leader at each of them
+  std::vector<State12<Scalar>> leader_state_;  // the leader's true state at each of them (the rows' lambda)
   ClosestPair<Scalar> closest_;
 };
 
