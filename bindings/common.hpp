@@ -17,6 +17,7 @@
 
 #include "quadform/detail/validate.hpp"
 #include "quadform/sim/batch.hpp"
+#include "slabs.hpp"
 
 namespace quadform {
 namespace bindings {
@@ -116,11 +117,9 @@ void run_interruptible(const Work& work) {
   if (error) std::rethrow_exception(error);
 }
 
-// Per simulation, in its binding file: the dict of a run's summary (the arrays None), and its arrays added.
+// Per simulation, in its binding file: the dict of a run's summary (the arrays None); slabs.hpp adds arrays.
 py::dict to_dict(const TrackingSummary<double>& run);
 py::dict to_dict(const FormationSummary<double>& run);
-void add_arrays(py::dict& out, TrackingRecord<double>&& rec);
-void add_arrays(py::dict& out, FormationRecord<double>&& rec);
 
 /// A finished run with its arrays: the record and its summary (computed on the thread that ran it).
 template <typename Scenario>
@@ -160,26 +159,38 @@ py::dict simulate_to_python(const Scenario& sc, unsigned threads = 1, bool keep_
 }
 
 /// Many runs for Python on `threads` worker threads (0: all), the GIL released, dicts in the order of
-/// `scenarios`. Without arrays, each thread records into one buffer that it reuses (summarize_batch).
-/// Every scenario is validated, whatever `validate` says: the engine requires it (an invalid run may read
-/// out of bounds), and it costs little next to a run.
+/// `scenarios`. Each thread records into one buffer that it reuses (summarize_batch); with arrays, it copies
+/// each finished run's rows into its slabs (slabs.hpp), which the run's arrays then view (a slab, 8 MB or one
+/// run's arrays if larger, is freed with the last array that views it). Every scenario is validated, whatever
+/// `validate` says: the engine requires it (an invalid run may read out of bounds), and it costs little next
+/// to a run.
 template <typename Scenario>
 py::list simulate_batch_to_python(const std::vector<Scenario>& scenarios, unsigned threads, bool /*validate*/,
                                   bool keep_arrays) {
+  using Record = typename SimulationOf<Scenario>::Record;
   validate_all(scenarios, threads);
-  py::list out;
-  if (!keep_arrays) {
-    decltype(summarize_batch(scenarios, threads)) summaries;
-    run_interruptible([&](const std::atomic<bool>& stop) { summaries = summarize_batch(scenarios, threads, &stop); });
-    for (const auto& s : summaries) out.append(to_dict(s));
-    return out;
-  }
-  std::vector<RunWithArrays<Scenario>> runs(scenarios.size());
+  decltype(summarize_batch(scenarios, threads)) summaries;
+  std::vector<std::vector<SlabArray>> arrays(keep_arrays ? scenarios.size() : 0);
   run_interruptible([&](const std::atomic<bool>& stop) {
-    parallel_for(
-        scenarios.size(), threads, [&](std::size_t i) { runs[i] = run_with_arrays(scenarios[i], &stop); }, &stop);
+    if (!keep_arrays) {
+      summaries = summarize_batch(scenarios, threads, &stop);
+      return;
+    }
+    summaries = summarize_batch(scenarios, threads, &stop, [&](std::size_t i, Record& rec) {
+      thread_local SlabCursor slabs;  // the pool's threads end with the batch
+      arrays[i] = copy_into_slabs(rec, slabs);
+    });
   });
-  for (auto& r : runs) out.append(to_dict(std::move(r)));
+  py::list out;
+  for (std::size_t i = 0; i < summaries.size(); ++i) {
+    py::dict run = to_dict(summaries[i]);
+    if (keep_arrays && !arrays[i].empty()) {
+      add_arrays(run, std::move(arrays[i]));
+    } else if (keep_arrays) {  // a run that never started (stopped): empty arrays, as a run of no rows
+      add_arrays(run, Record{});
+    }
+    out.append(std::move(run));
+  }
   return out;
 }
 

@@ -74,20 +74,6 @@ py::dict to_dict(const FormationSummary<double>& run) {
   return out;
 }
 
-void add_arrays(py::dict& out, FormationRecord<double>&& rec) {
-  out["t"] = std::move(rec.t);
-  out["state"] = std::move(rec.state);
-  out["measured"] = std::move(rec.measured);
-  out["reference"] = std::move(rec.reference);
-  out["control"] = std::move(rec.control);
-  out["rotor_speed"] = std::move(rec.rotor_speed);
-  out["lam"] = std::move(rec.lambda);
-  out["lam_ref"] = std::move(rec.lambda_ref);
-  out["leader"] = std::move(rec.leader);
-  out["separation"] = std::move(rec.separation);
-  out["failsafe"] = std::move(rec.failsafe);
-}
-
 void bind_formation(py::module_& m) {
   m.def("relative_state", &relative_state<double>, py::arg("leader"), py::arg("follower"),
         "Eq 2: (lambda_x, lambda_y, lambda_z, lambda_psi) of a follower in the leader's yaw frame.");
@@ -294,7 +280,8 @@ dict
       &simulate_batch_to_python<S>,
       py::arg("scenarios"), py::arg("threads") = 0u, py::arg("validate") = true, py::arg("keep_arrays") = true,
       "Simulation 2 for each scenario on a pool of threads (0: all); results do not depend on the thread count. "
-      "keep_arrays=False returns the metrics and flags only (arrays None), each thread reusing one record.");
+      "Each thread reuses one record; keep_arrays=True copies each run's rows into slabs its arrays view, "
+      "keep_arrays=False returns the metrics and flags only (arrays None).");
   m.def("validate_batch", &validate_all<S>, py::arg("scenarios"), py::arg("threads") = 0u,
         "Validate every scenario in parallel; ValueError names the first bad run and its field.");
 }

@@ -55,16 +55,6 @@ py::dict to_dict(const TrackingSummary<double>& run) {
   return out;
 }
 
-void add_arrays(py::dict& out, TrackingRecord<double>&& rec) {
-  out["t"] = std::move(rec.t);
-  out["state"] = std::move(rec.state);
-  out["measured"] = std::move(rec.measured);
-  out["reference"] = std::move(rec.reference);
-  out["control"] = std::move(rec.control);
-  out["rotor_speed"] = std::move(rec.rotor_speed);
-  out["disturbance_estimate_x"] = std::move(rec.disturbance_estimate_x);
-}
-
 void bind_sim(py::module_& m) {
   using S = SimParams<double>;
   py::class_<S>(m, "SimParams", "Section `sim` of a scenario.")
@@ -146,8 +136,10 @@ threads : int
 validate : bool
     Ignored: every scenario is validated (an invalid one is a ValueError naming its run and field).
 keep_arrays : bool
-    False returns the metrics and flags only (the arrays are None): each thread then records into one buffer
-    that it reuses, so the batch allocates a record per thread instead of one per run.
+    Each thread records into one buffer that it reuses, so the batch allocates a record per thread instead of
+    one per run. True copies each run's rows into slabs (8 MB, or one run's arrays if larger; huge pages where
+    the system has them) that its arrays view; a slab is freed with the last array viewing it. False returns
+    the metrics and flags only (the arrays are None).
 
 Returns
 -------

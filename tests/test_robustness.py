@@ -1,6 +1,7 @@
 """Robustness: link faults and the failsafe against their targets, determinism, and property-based fuzzing
 (finite outputs or a clean ValueError naming the field, never a crash)."""
 
+import gc
 import math
 
 import numpy as np
@@ -63,6 +64,47 @@ def test_run_batch_matches_single_runs_and_validates():
     assert batch[1].eso is False
     light = quadform.run_batch("tracking", "tuned", [{}], keep_arrays=False)[0]
     assert light.state is None and light.metrics["axes"]["x"]["p2p_ss"] > 0
+
+
+TRACKING_ARRAYS = ("t", "state", "measured", "reference", "control", "rotor_speed", "disturbance_estimate_x")
+FORMATION_ARRAYS = ("t", "state", "measured", "reference", "control", "rotor_speed", "lam", "lam_ref", "leader",
+                    "separation", "failsafe")
+
+
+def test_batch_arrays_are_those_of_single_runs_and_outlive_their_batch():
+    # With arrays, each thread records into one buffer that it reuses and copies each run's rows into slabs
+    # that the arrays view (bindings/slabs.hpp): runs growing and shrinking in length, one diverging, a sparse
+    # record, on two threads, must each give every array of the run alone, bit for bit, type and shape.
+    overrides = [{"sim.duration": d, "plant.mass": 0.95 + 0.02 * i} for i, d in enumerate((5.0, 20.0, 8.0))]
+    overrides += [{"initial.rates": [300.0, 0.0, 0.0]}, {"sim.record_every": 7, "sim.duration": 12.0}]
+    batch = quadform.run_batch("tracking", "paper", overrides, threads=2)
+    assert batch[3].diverged and batch[4].t.size == 1200 // 7 + 2
+    for o, b in zip(overrides, batch):
+        single = quadform.run_tracking("paper", overrides=o)
+        for name in TRACKING_ARRAYS:
+            got, want = getattr(b, name), getattr(single, name)
+            assert got.dtype == want.dtype and got.shape == want.shape, name
+            np.testing.assert_array_equal(got, want, err_msg=name)
+    # One array kept alone keeps its memory: the rest of the batch freed, another batch run over that memory.
+    kept, copy = batch[1].state, batch[1].state.copy()
+    del batch, b
+    gc.collect()
+    quadform.run_batch("tracking", "paper", overrides[:3], threads=2)
+    np.testing.assert_array_equal(kept, copy)
+
+
+def test_formation_batch_arrays_larger_than_a_slab_are_those_of_the_run_alone():
+    # 101 vehicles for 10 s: the state alone is 1001 x 1212 doubles, 9.7 MB, more than a slab's 8 MB.
+    overrides = {**quadform.grid_formation(100), "sim.duration": 10.0}
+    batch = quadform.run_batch("formation", "tuned", [overrides, {**overrides, "events.leader_failure_at": 4.0}],
+                               threads=2)
+    assert batch[0].state.nbytes > 8 << 20 and batch[1].new_leader is not None
+    for o, b in zip([overrides, {**overrides, "events.leader_failure_at": 4.0}], batch):
+        single = quadform.run_formation("tuned", overrides=o)
+        for name in FORMATION_ARRAYS:
+            got, want = getattr(b, name), getattr(single, name)
+            assert got.dtype == want.dtype and got.shape == want.shape, name
+            np.testing.assert_array_equal(got, want, err_msg=name)
 
 
 def test_run_batch_without_arrays_gives_the_metrics_of_the_full_runs():

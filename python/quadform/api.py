@@ -501,8 +501,11 @@ def run_batch(
         Worker threads; ``None`` uses every core; at most 64 are started. The results are identical whatever
         the number.
     keep_arrays : bool
-        False records no time series (the arrays are ``None``): each worker thread runs into one record that it
-        reuses and keeps the metrics, computed in C++, so that very large batches fit in memory and scale.
+        Each worker thread runs into one record that it reuses and computes the metrics in C++. True copies each
+        run's rows into large blocks of memory (8 MB, or one run's arrays if larger, in huge pages where the
+        system has them) that its arrays view: a block is freed with the last array that views it, so a result
+        kept alone can hold the memory of a few other runs' arrays. False keeps no time series (the arrays are
+        ``None``), so that very large batches fit in memory.
     progress : callable, optional
         Called as ``progress(done, total)`` after each chunk of runs.
 

@@ -212,12 +212,21 @@ auto simulate_batch(const std::vector<Scenario>& scenarios, unsigned threads = 0
   return out;
 }
 
+namespace detail {
+struct KeepNothing {
+  template <typename Record>
+  void operator()(std::size_t, const Record&) const noexcept {}
+};
+}  // namespace detail
+
 /// Simulation 1 or 2 for every scenario (each must validate), in parallel, keeping only the summaries: each
 /// thread records into one buffer that it reuses from run to run, so a batch of any size allocates a record
-/// per thread (not per run) and its memory stays that of one run per thread.
-template <typename Scenario>
+/// per thread (not per run) and its memory stays that of one run per thread. `keep(i, rec)` is called on the
+/// worker with run i's finished record (the thread's buffer, which its next run overwrites): what a caller
+/// copies of the arrays (the Python bindings' keep_arrays=True).
+template <typename Scenario, typename Keep = detail::KeepNothing>
 auto summarize_batch(const std::vector<Scenario>& scenarios, unsigned threads = 0,
-                     const std::atomic<bool>* stop = nullptr) {
+                     const std::atomic<bool>* stop = nullptr, const Keep& keep = Keep{}) {
   using Simulation = SimulationOf<Scenario>;
   using Record = typename Simulation::Record;
   std::vector<decltype(summarize(std::declval<const Scenario&>(), std::declval<const Record&>()))> out(
@@ -230,6 +239,7 @@ auto summarize_batch(const std::vector<Scenario>& scenarios, unsigned threads = 
         sim.fit(rec);
         sim.run(rec, stop);
         out[i] = summarize(scenarios[i], rec);
+        keep(i, rec);
       },
       stop);
   return out;
