@@ -1873,7 +1873,7 @@ def simulate_formation(scenario: FormationScenario, threads: typing.SupportsInt 
     """
 def simulate_formation_batch(scenarios: collections.abc.Sequence[FormationScenario], threads: typing.SupportsInt | typing.SupportsIndex = 0, validate: bool = True, keep_arrays: bool = True) -> list:
     """
-    Simulation 2 for each scenario on a pool of threads (0: all); results do not depend on the thread count. keep_arrays=False returns the metrics and flags only (arrays None), each thread reusing one record.
+    Simulation 2 for each scenario on a pool of threads (0: all); results do not depend on the thread count. Each thread reuses one record; keep_arrays=True copies each run's rows into slabs its arrays view, keep_arrays=False returns the metrics and flags only (arrays None).
     """
 def simulate_tracking(scenario: TrackingScenario) -> dict:
     """
@@ -1904,8 +1904,10 @@ def simulate_tracking_batch(scenarios: collections.abc.Sequence[TrackingScenario
     validate : bool
         Ignored: every scenario is validated (an invalid one is a ValueError naming its run and field).
     keep_arrays : bool
-        False returns the metrics and flags only (the arrays are None): each thread then records into one buffer
-        that it reuses, so the batch allocates a record per thread instead of one per run.
+        Each thread records into one buffer that it reuses, so the batch allocates a record per thread instead of
+        one per run. True copies each run's rows into slabs (8 MB, or one run's arrays if larger; huge pages where
+        the system has them) that its arrays view; a slab is freed with the last array viewing it. False returns
+        the metrics and flags only (the arrays are None).
     
     Returns
     -------
