@@ -14,6 +14,11 @@
 #include <string>
 #include <vector>
 
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#include <immintrin.h>
+#define QUADFORM_BENCH_AVX2_FMA 1
+#endif
+
 #include <quadform/quadform.hpp>
 
 namespace qf = quadform;
@@ -494,5 +499,107 @@ BENCHMARK(BM_Swarm)
     ->ArgsProduct({{10, 100, 1000, 10000}, {1, 2}, {1, qf::kFormationBlockSteps}})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
+
+// ---------------------------------------------------------------------------------------------------------
+// The machine's limits (issue 13, item 5): the core's double-precision peak, with the bench's own flags and
+// with AVX2+FMA, and the memory bandwidth (STREAM triad), for the roofline of one vehicle-step
+// (scripts/flops.sh counts its floating-point work).
+
+constexpr int kPeakChains = 28;     // independent multiply-add chains of doubles (14 SSE2 registers)
+constexpr long kPeakRounds = 4096;  // rounds of all the chains per benchmark iteration
+
+/// kPeakChains independent chains acc = acc * a + b, `rounds` times. The bench's flags (SSE2, no -march):
+/// GCC unrolls the chains and packs them into 14 xmm registers, 14 mulpd + 14 addpd per round, no load or
+/// store in the loop (objdump -d). A multiply (3 cycles) then an add (3 cycles) per chain: 12 packed chains
+/// keep 2 multipliers and 2 adders busy, 14 give some slack.
+double peak_build_kernel(double a, double b, long rounds) {
+  double acc[kPeakChains];
+  for (int j = 0; j < kPeakChains; ++j) acc[j] = 1.0 + 1e-3 * double(j);
+  for (long r = 0; r < rounds; ++r) {
+    for (int j = 0; j < kPeakChains; ++j) acc[j] = acc[j] * a + b;
+  }
+  double sum = 0.0;
+  for (int j = 0; j < kPeakChains; ++j) sum += acc[j];
+  return sum;
+}
+
+/// The double-precision peak of the build's own code: 2 FLOPs (a multiply and an add) per chain and round.
+void BM_PeakFlopsBuild(benchmark::State& state) {
+  double a = 0.999999, b = 1e-6;  // acc stays near 1: no overflow, no subnormals
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(a);
+    benchmark::DoNotOptimize(b);
+    double sum = peak_build_kernel(a, b, kPeakRounds);
+    benchmark::DoNotOptimize(sum);
+  }
+  state.counters["flops"] =
+      benchmark::Counter(2.0 * kPeakChains * double(kPeakRounds), benchmark::Counter::kIsIterationInvariantRate);
+}
+BENCHMARK(BM_PeakFlopsBuild);
+
+#ifdef QUADFORM_BENCH_AVX2_FMA
+constexpr int kFmaChains = 12;  // independent chains of 4 doubles (12 ymm registers)
+
+/// 12 independent chains of vfmadd231pd on 4 doubles: FMA latency 4 cycles, 2 per cycle on current cores,
+/// so 8 chains saturate, 12 give slack; a, b and the 12 accumulators fit the 16 ymm registers (objdump -d:
+/// 12 vfmadd231pd per round, no load or store in the loop).
+__attribute__((target("avx2,fma"))) double peak_avx2_fma_kernel(double a, double b, long rounds) {
+  const __m256d va = _mm256_set1_pd(a), vb = _mm256_set1_pd(b);
+  __m256d acc[kFmaChains];
+  for (int j = 0; j < kFmaChains; ++j) acc[j] = _mm256_set1_pd(1.0 + 1e-3 * double(j));
+  for (long r = 0; r < rounds; ++r) {
+    for (int j = 0; j < kFmaChains; ++j) acc[j] = _mm256_fmadd_pd(acc[j], va, vb);
+  }
+  __m256d sum = acc[0];
+  for (int j = 1; j < kFmaChains; ++j) sum = _mm256_add_pd(sum, acc[j]);
+  alignas(32) double lanes[4];
+  _mm256_store_pd(lanes, sum);
+  return lanes[0] + lanes[1] + lanes[2] + lanes[3];
+}
+#endif
+
+/// The core's real double-precision peak: AVX2 fused multiply-adds (an FMA counted as 2 FLOPs), chosen at
+/// run time; skipped where the CPU (or the compiler) has no AVX2+FMA.
+void BM_PeakFlopsAvx2Fma(benchmark::State& state) {
+#ifdef QUADFORM_BENCH_AVX2_FMA
+  if (!(__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma"))) {
+    state.SkipWithError("this CPU has no AVX2+FMA");
+    return;
+  }
+  double a = 0.999999, b = 1e-6;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(a);
+    benchmark::DoNotOptimize(b);
+    double sum = peak_avx2_fma_kernel(a, b, kPeakRounds);
+    benchmark::DoNotOptimize(sum);
+  }
+  state.counters["flops"] = benchmark::Counter(2.0 * 4.0 * kFmaChains * double(kPeakRounds),
+                                               benchmark::Counter::kIsIterationInvariantRate);
+#else
+  state.SkipWithError("built without x86-64 AVX2+FMA intrinsics");
+#endif
+}
+BENCHMARK(BM_PeakFlopsAvx2Fma);
+
+/// STREAM triad a[i] = b[i] + s c[i] over 3 arrays of 2^23 doubles (64 MB each, 192 MB in all: 6x the 32 MB L3).
+/// `bytes_per_second` counts 24 bytes per element, STREAM's convention (read b, c; write a); with ordinary
+/// stores the cache also reads a before writing it (write-allocate), so the bus moves 32: 4/3 of the counter.
+void BM_StreamTriad(benchmark::State& state) {
+  constexpr std::size_t n = std::size_t(1) << 23;
+  std::vector<double> a(n, 0.0), b(n, 1.0), c(n, 2.0);  // every page touched before the timing
+  double s = 3.0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(s);
+    double* pa = a.data();
+    const double* pb = b.data();
+    const double* pc = c.data();
+    for (std::size_t i = 0; i < n; ++i) pa[i] = pb[i] + s * pc[i];
+    benchmark::DoNotOptimize(pa);
+    benchmark::ClobberMemory();
+  }
+  state.counters["bytes_per_second"] =
+      benchmark::Counter(24.0 * double(n), benchmark::Counter::kIsIterationInvariantRate);
+}
+BENCHMARK(BM_StreamTriad)->Unit(benchmark::kMillisecond);
 
 }  // namespace

@@ -32,6 +32,11 @@ _CPP_ROWS: list[tuple[str, str, str | None]] = [
        f"swarm: {n:,} vehicles, {t} thread{'s' if t > 1 else ''}, {2 if n >= 10000 else 10} s, record_every 10, "
        f"{'step by step' if b == 1 else f'blocks of {b} steps'} (FormationSimulation rerun)", None)
       for n in (10, 100, 1000, 10000) for t in (1, 2) for b in (1, 64)],
+    ("BM_PeakFlopsBuild", "peak double FLOP/s of the build's flags: 28 multiply-add chains, SSE2 mulpd + addpd",
+     None),
+    ("BM_PeakFlopsAvx2Fma", "peak double FLOP/s of the core: 48 chains of AVX2 vfmadd231pd (an FMA = 2 FLOPs)",
+     None),
+    ("BM_StreamTriad", "STREAM triad a = b + s c, 3 x 64 MB of doubles (24 bytes per element counted)", None),
 ]
 
 
@@ -53,7 +58,8 @@ def _cpp_rows(cpp_json: dict[str, Any]) -> dict[str, Any]:
         row: dict[str, Any] = {"label": label, "time_s": t}
         for b in cpp_json.get("benchmarks", []):
             if b.get("name") == key:
-                for counter in ("per_step", "per_vehicle_step", "per_td", "items_per_second"):
+                for counter in ("per_step", "per_vehicle_step", "per_td", "items_per_second", "flops",
+                                "bytes_per_second"):
                     if counter in b:
                         row[counter] = float(b[counter])
         out[key] = row

@@ -121,6 +121,10 @@ def markdown(r: dict[str, Any]) -> str:
         for counter, what in per.items():
             if counter in c:
                 value += f" ({_seconds(c[counter])} per {what})"
+        if "flops" in c:
+            value += f" ({c['flops'] / 1e9:.1f} GFLOP/s)"
+        if "bytes_per_second" in c:
+            value += f" ({c['bytes_per_second'] / 1e9:.1f} GB/s)"
         name = f"C++ {label}" if kind in ("adrc", "adrc_td3") else None if kind is None else {
             "closed_loop": "C++ closed loop per vehicle per control period",
             "closed_loop_truth": "C++ closed loop per vehicle per control period, truth world on"}.get(kind)
