@@ -540,9 +540,9 @@ BENCHMARK(BM_PeakFlopsBuild);
 #ifdef QUADFORM_BENCH_AVX2_FMA
 constexpr int kFmaChains = 12;  // independent chains of 4 doubles (12 ymm registers)
 
-/// 12 independent chains of vfmadd231pd on 4 doubles: FMA latency 4 cycles, 2 per cycle on current cores,
+/// 12 independent chains of FMAs on 4 doubles: FMA latency 4 cycles, 2 per cycle on current cores,
 /// so 8 chains saturate, 12 give slack; a, b and the 12 accumulators fit the 16 ymm registers (objdump -d:
-/// 12 vfmadd231pd per round, no load or store in the loop).
+/// 12 vfmadd132pd per round, no load or store in the loop).
 __attribute__((target("avx2,fma"))) double peak_avx2_fma_kernel(double a, double b, long rounds) {
   const __m256d va = _mm256_set1_pd(a), vb = _mm256_set1_pd(b);
   __m256d acc[kFmaChains];

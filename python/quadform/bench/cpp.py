@@ -34,7 +34,7 @@ _CPP_ROWS: list[tuple[str, str, str | None]] = [
       for n in (10, 100, 1000, 10000) for t in (1, 2) for b in (1, 64)],
     ("BM_PeakFlopsBuild", "peak double FLOP/s of the build's flags: 28 multiply-add chains, SSE2 mulpd + addpd",
      None),
-    ("BM_PeakFlopsAvx2Fma", "peak double FLOP/s of the core: 48 chains of AVX2 vfmadd231pd (an FMA = 2 FLOPs)",
+    ("BM_PeakFlopsAvx2Fma", "peak double FLOP/s of the core: 12 x 4 chains of AVX2 FMA, vfmadd...pd (an FMA = 2 FLOPs)",
      None),
     ("BM_StreamTriad", "STREAM triad a = b + s c, 3 x 64 MB of doubles (24 bytes per element counted)", None),
 ]
