@@ -45,11 +45,13 @@ struct Eso2Params {
     c.in_range(n.alpha, alpha, 0.0, 1.0, true, false).positive(n.delta, delta).positive("h", h);
     if (c.ok()) {
       const Scalar rho = spectral_radius();
-      std::ostringstream s;
-      s << "= " << double(beta1) << ": with " << n.beta2 << " = " << double(beta2) << ", " << n.alpha << " = "
-        << double(alpha) << ", " << n.delta << " = " << double(delta) << " the observer is unstable at h = "
-        << double(h) << " s (spectral radius " << double(rho) << ", must be < 1)";
-      c.require(rho < Scalar(1), n.beta1, s.str());
+      c.require(rho < Scalar(1), n.beta1, [&] {
+        std::ostringstream s;
+        s << "= " << double(beta1) << ": with " << n.beta2 << " = " << double(beta2) << ", " << n.alpha << " = "
+          << double(alpha) << ", " << n.delta << " = " << double(delta) << " the observer is unstable at h = "
+          << double(h) << " s (spectral radius " << double(rho) << ", must be < 1)";
+        return s.str();
+      });
     }
     return c.result();
   }

@@ -49,12 +49,14 @@ struct Eso3Params {
     c.positive(n.delta, delta).positive("h", h);
     if (c.ok()) {
       const Scalar rho = spectral_radius();
-      std::ostringstream s;
-      s << "= " << double(beta1) << ": with " << n.beta2 << " = " << double(beta2) << ", " << n.beta3 << " = "
-        << double(beta3) << ", " << n.alpha1 << " = " << double(alpha1) << ", " << n.alpha2 << " = "
-        << double(alpha2) << ", " << n.delta << " = " << double(delta) << " the observer is unstable at h = "
-        << double(h) << " s (spectral radius " << double(rho) << ", must be < 1)";
-      c.require(rho < Scalar(1), n.beta1, s.str());
+      c.require(rho < Scalar(1), n.beta1, [&] {
+        std::ostringstream s;
+        s << "= " << double(beta1) << ": with " << n.beta2 << " = " << double(beta2) << ", " << n.beta3 << " = "
+          << double(beta3) << ", " << n.alpha1 << " = " << double(alpha1) << ", " << n.alpha2 << " = "
+          << double(alpha2) << ", " << n.delta << " = " << double(delta) << " the observer is unstable at h = "
+          << double(h) << " s (spectral radius " << double(rho) << ", must be < 1)";
+        return s.str();
+      });
     }
     return c.result();
   }

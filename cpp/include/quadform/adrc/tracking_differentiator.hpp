@@ -18,9 +18,10 @@ struct TdParams {
   Validation validate() const {
     detail::Checker c;
     c.positive("r", r).positive("h", h).positive("h0", h0);
-    c.require(h0 >= h, "h0",
-              "= " + detail::num(double(h0)) + " is out of range: allowed [h, inf) with h = " +
-                  detail::num(double(h)) + " s (a filter factor below the sample period chatters)");
+    c.require(h0 >= h, "h0", [&] {
+      return "= " + detail::num(double(h0)) + " is out of range: allowed [h, inf) with h = " +
+             detail::num(double(h)) + " s (a filter factor below the sample period chatters)";
+    });
     return c.result();
   }
 };

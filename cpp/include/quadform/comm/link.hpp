@@ -42,9 +42,10 @@ struct LinkParams {
       // Gilbert-Elliott: leave the lossy state with q = 1/B, enter it with p = L q / (1 - L) <= 1.
       const double q = 1.0 / double(loss_burst_length);
       const double p = double(loss_probability) * q / (1.0 - double(loss_probability));
-      c.require(p <= 1.0, "loss_burst_length",
-                "= " + detail::num(double(loss_burst_length)) + " is too short for loss_probability = " +
-                    detail::num(double(loss_probability)) + ": allowed [L / (1 - L), inf)");
+      c.require(p <= 1.0, "loss_burst_length", [&] {
+        return "= " + detail::num(double(loss_burst_length)) + " is too short for loss_probability = " +
+               detail::num(double(loss_probability)) + ": allowed [L / (1 - L), inf)";
+      });
     }
     return c.result();
   }

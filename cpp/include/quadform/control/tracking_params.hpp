@@ -120,9 +120,10 @@ struct LadrcParams {
         {"omega_o_xy", omega_o_xy}, {"omega_o_z", omega_o_z}, {"omega_o_att", omega_o_att},
         {"omega_o_psi", omega_o_psi}};
     for (const auto& [name, w] : observers) {
-      c.require(h * w < Scalar(2), name,
-                "= " + detail::num(double(w)) + " is out of range: the linear observer is unstable at h = " +
-                    detail::num(double(h)) + " s; allowed (0, 2/h) = (0, " + detail::num(2.0 / double(h)) + ")");
+      c.require(h * w < Scalar(2), name, [&] {
+        return "= " + detail::num(double(w)) + " is out of range: the linear observer is unstable at h = " +
+               detail::num(double(h)) + " s; allowed (0, 2/h) = (0, " + detail::num(2.0 / double(h)) + ")";
+      });
     }
     return c.result();
   }
@@ -214,14 +215,16 @@ struct TrackingControllerParams {
   /// `h` is the control period [s], (0, inf); the TD filter factor must be at least h.
   Validation validate(Scalar h) const {
     detail::Checker c;
-    c.require(kind == "adrc" || kind == "ladrc" || kind == "pid", "kind",
-              "= \"" + kind + "\" is not a controller: allowed \"adrc\", \"ladrc\", \"pid\"");
+    c.require(kind == "adrc" || kind == "ladrc" || kind == "pid", "kind", [&] {
+      return "= \"" + kind + "\" is not a controller: allowed \"adrc\", \"ladrc\", \"pid\"";
+    });
     c.in_range("tilt_max_deg", tilt_max_deg, 0.0, 90.0, true, true);
     c.positive_or_off("yaw_rate_max_deg", yaw_rate_max_deg);
     c.nested("td", td.validate());
-    c.require(!(td.h0 < h), "td.h0",
-              "= " + detail::num(double(td.h0)) + " is out of range: allowed [h, inf) with the control period h = " +
-                  detail::num(double(h)) + " s (a filter factor below the sample period chatters)");
+    c.require(!(td.h0 < h), "td.h0", [&] {
+      return "= " + detail::num(double(td.h0)) + " is out of range: allowed [h, inf) with the control period h = " +
+             detail::num(double(h)) + " s (a filter factor below the sample period chatters)";
+    });
     c.nested("outer", outer.validate(h)).nested("inner", inner.validate(h));
     c.nested("ladrc", ladrc.validate(h)).nested("pid", pid.validate()).nested("gate", gate.validate());
     return c.result();

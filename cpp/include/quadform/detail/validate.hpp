@@ -5,6 +5,7 @@
 #include <cmath>
 #include <sstream>
 #include <string>
+#include <type_traits>
 
 #include "quadform/validation.hpp"
 
@@ -73,6 +74,14 @@ class Checker {
   /// A check that is not a range: `ok` false records `message` for `field`.
   Checker& require(bool ok, const char* field, const std::string& message) {
     if (!error_ && !ok) error_ = ParamError{field, message};
+    return *this;
+  }
+  /// The same with the message built only when the check fails: `message()` returns it. Validation runs for
+  /// every vehicle of a formation; formatting the numbers of messages that are never shown cost 60 % of
+  /// setting up 10,000 vehicles.
+  template <typename Message, typename = std::enable_if_t<std::is_invocable_r_v<std::string, const Message&>>>
+  Checker& require(bool ok, const char* field, const Message& message) {
+    if (!error_ && !ok) error_ = ParamError{field, message()};
     return *this;
   }
   bool ok() const { return !error_; }

@@ -65,31 +65,42 @@ struct PairControllerParams {
     static const char* names[4] = {"x", "y", "z", "psi"};
     for (int i = 0; i < 4; ++i) {
       const std::string idx = std::string("[") + std::to_string(i) + "] (" + names[i] + ")";
-      c.require(std::isfinite(double(beta_1(i))) && beta_1(i) > 0, "beta_1",
-                idx + " = " + detail::num(double(beta_1(i))) + " is out of range: allowed (0, inf)");
-      c.require(std::isfinite(double(beta_2(i))) && beta_2(i) > 0, "beta_2",
-                idx + " = " + detail::num(double(beta_2(i))) + " is out of range: allowed (0, inf)");
-      c.require(std::isfinite(double(alpha(i))) && alpha(i) > 0 && alpha(i) <= 1, "alpha",
-                idx + " = " + detail::num(double(alpha(i))) + " is out of range: allowed (0, 1]");
-      c.require(std::isfinite(double(delta(i))) && delta(i) > 0, "delta",
-                idx + " = " + detail::num(double(delta(i))) + " is out of range: allowed (0, inf)");
-      c.require(std::isfinite(double(k(i))) && k(i) > 0, "k",
-                idx + " = " + detail::num(double(k(i))) + " is out of range: allowed (0, inf)");
+      c.require(std::isfinite(double(beta_1(i))) && beta_1(i) > 0, "beta_1", [&] {
+        return idx + " = " + detail::num(double(beta_1(i))) + " is out of range: allowed (0, inf)";
+      });
+      c.require(std::isfinite(double(beta_2(i))) && beta_2(i) > 0, "beta_2", [&] {
+        return idx + " = " + detail::num(double(beta_2(i))) + " is out of range: allowed (0, inf)";
+      });
+      c.require(std::isfinite(double(alpha(i))) && alpha(i) > 0 && alpha(i) <= 1, "alpha", [&] {
+        return idx + " = " + detail::num(double(alpha(i))) + " is out of range: allowed (0, 1]";
+      });
+      c.require(std::isfinite(double(delta(i))) && delta(i) > 0, "delta", [&] {
+        return idx + " = " + detail::num(double(delta(i))) + " is out of range: allowed (0, inf)";
+      });
+      c.require(std::isfinite(double(k(i))) && k(i) > 0, "k", [&] {
+        return idx + " = " + detail::num(double(k(i))) + " is out of range: allowed (0, inf)";
+      });
     }
     c.positive("td_r", td_r).positive("td_h0", td_h0);
-    c.require(predictor == "paper" || predictor == "none" || predictor == "smith", "predictor",
-              "= '" + predictor + "' is not one of: paper, none, smith (true: paper, false: none)");
+    c.require(predictor == "paper" || predictor == "none" || predictor == "smith", "predictor", [&] {
+      return "= '" + predictor + "' is not one of: paper, none, smith (true: paper, false: none)";
+    });
     c.require(acceleration_feedforward == "derivative" || acceleration_feedforward == "rate" ||
                   acceleration_feedforward == "none",
-              "acceleration_feedforward", "= '" + acceleration_feedforward + "' is not one of: derivative, rate, none");
-    c.require(td_h0 >= h, "td_h0",
-              "= " + detail::num(double(td_h0)) +
-                  " is out of range: allowed [h, inf) with the pair controllers' period h = " + detail::num(double(h)) +
-                  " s");
+              "acceleration_feedforward", [&] {
+      return "= '" + acceleration_feedforward + "' is not one of: derivative, rate, none";
+    });
+    c.require(td_h0 >= h, "td_h0", [&] {
+      return "= " + detail::num(double(td_h0)) +
+             " is out of range: allowed [h, inf) with the pair controllers' period h = " + detail::num(double(h)) +
+             " s";
+    });
     for (int i = 0; i < 4 && c.ok(); ++i) {
       const std::string b2 = std::string("beta_2[") + std::to_string(i) + "]";
       if (auto err = eso(i, h).validate({"beta_1", b2.c_str(), "alpha_ob", "delta_ob"})) {
-        c.require(false, "beta_1", std::string("[") + std::to_string(i) + "] (" + names[i] + ") " + err->message);
+        c.require(false, "beta_1", [&] {
+          return std::string("[") + std::to_string(i) + "] (" + names[i] + ") " + err->message;
+        });
       }
     }
     return c.result();
@@ -140,7 +151,9 @@ struct FormationParams : PairControllerParams<Scalar> {
     c.positive_or_off("reference_leash", reference_leash);
     c.positive_or_off("leader_yaw_rate_max_deg", leader_yaw_rate_max_deg);
     c.require(leader_feedforward == "none" || leader_feedforward == "measured" || leader_feedforward == "reference",
-              "leader_feedforward", "= '" + leader_feedforward + "' is not one of: none, measured, reference");
+              "leader_feedforward", [&] {
+      return "= '" + leader_feedforward + "' is not one of: none, measured, reference";
+    });
     return c.result();
   }
 
@@ -151,15 +164,18 @@ struct FormationParams : PairControllerParams<Scalar> {
                                 "the control period h = " + detail::num(double(h)) + " s (h / m for m up to " +
                                 std::to_string(kMaxStationSteps) + ")";
     if (!(std::isfinite(double(period)) && period >= Scalar(0))) {
-      c.require(false, "period", "= " + detail::num(double(period)) + allowed);
+      c.require(false, "period", [&] {
+        return "= " + detail::num(double(period)) + allowed;
+      });
       return;
     }
     if (period == Scalar(0)) return;
     const double r = double(period) / double(h);
     const double m = r >= 1.0 ? r : 1.0 / r;
     const double most = r >= 1.0 ? 1e6 : double(kMaxStationSteps);
-    c.require(std::isfinite(m) && m <= most && std::abs(m - std::round(m)) <= 1e-9 * m, "period",
-              "= " + detail::num(double(period)) + allowed);
+    c.require(std::isfinite(m) && m <= most && std::abs(m - std::round(m)) <= 1e-9 * m, "period", [&] {
+      return "= " + detail::num(double(period)) + allowed;
+    });
   }
 };
 

@@ -35,17 +35,21 @@ Validation validate_schedule(const std::vector<FormationInterval<Scalar>>& sched
   for (std::size_t i = 0; i < schedule.size() && c.ok(); ++i) {
     const auto& iv = schedule[i];
     const std::string at = "schedule[" + std::to_string(i) + "]";
-    c.require(i > 0 || iv.t0 == Scalar(0), (at + ".t0").c_str(), "= " + detail::num(double(iv.t0)) +
-                                                                     ": the first interval must start at 0");
-    c.require(i == 0 || iv.t0 > schedule[i - 1].t0, (at + ".t0").c_str(),
-              "= " + detail::num(double(iv.t0)) + ": interval starts must increase strictly");
+    c.require(i > 0 || iv.t0 == Scalar(0), (at + ".t0").c_str(), [&] {
+      return "= " + detail::num(double(iv.t0)) +
+             ": the first interval must start at 0";
+    });
+    c.require(i == 0 || iv.t0 > schedule[i - 1].t0, (at + ".t0").c_str(), [&] {
+      return "= " + detail::num(double(iv.t0)) + ": interval starts must increase strictly";
+    });
     const std::vector<Scalar>* lists[4] = {&iv.lambda_x, &iv.lambda_y, &iv.lambda_z, &iv.lambda_psi_deg};
     static const char* names[4] = {"lambda_x", "lambda_y", "lambda_z", "lambda_psi_deg"};
     for (int k = 0; k < 4; ++k) {
       const std::string field = at + "." + names[k];
-      c.require(lists[k]->size() == followers, field.c_str(),
-                "has " + std::to_string(lists[k]->size()) + " entries: needs one per follower (" +
-                    std::to_string(followers) + ")");
+      c.require(lists[k]->size() == followers, field.c_str(), [&] {
+        return "has " + std::to_string(lists[k]->size()) + " entries: needs one per follower (" +
+               std::to_string(followers) + ")";
+      });
       bool finite = true;
       for (Scalar v : *lists[k]) finite = finite && std::isfinite(double(v));
       c.require(finite, field.c_str(), "must be finite numbers");

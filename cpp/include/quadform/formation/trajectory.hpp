@@ -51,20 +51,25 @@ struct LeaderTrajectory {
 
   Validation validate() const {
     detail::Checker c;
-    c.require(trajectory == "ramp" || trajectory == "circle" || trajectory == "waypoints", "trajectory",
-              "= '" + trajectory + "' is not one of: ramp, circle, waypoints");
-    c.require(yaw == "constant" || yaw == "along_path", "yaw", "= '" + yaw + "' is not one of: constant, along_path");
+    c.require(trajectory == "ramp" || trajectory == "circle" || trajectory == "waypoints", "trajectory", [&] {
+      return "= '" + trajectory + "' is not one of: ramp, circle, waypoints";
+    });
+    c.require(yaw == "constant" || yaw == "along_path", "yaw", [&] {
+      return "= '" + yaw + "' is not one of: constant, along_path";
+    });
     c.require(start.allFinite(), "start", "must be 3 finite numbers");
     c.require(velocity.allFinite(), "velocity", "must be 3 finite numbers");
     c.require(center.allFinite(), "center", "must be 3 finite numbers");
     c.in_range("psi_deg", psi_deg, -360.0, 360.0, false, false);
     const auto flyable = [&c](const char* field, double speed, double acceleration) {
-      c.require(!(speed > kMaxLeaderSpeed), field,
-                "gives a leader speed of " + detail::num(speed) + " m/s: allowed up to " +
-                    detail::num(kMaxLeaderSpeed) + " m/s");
-      c.require(!(acceleration > kMaxLeaderAcceleration), field,
-                "gives a leader acceleration of " + detail::num(acceleration) + " m/s^2: allowed up to " +
-                    detail::num(kMaxLeaderAcceleration) + " m/s^2");
+      c.require(!(speed > kMaxLeaderSpeed), field, [&] {
+        return "gives a leader speed of " + detail::num(speed) + " m/s: allowed up to " +
+               detail::num(kMaxLeaderSpeed) + " m/s";
+      });
+      c.require(!(acceleration > kMaxLeaderAcceleration), field, [&] {
+        return "gives a leader acceleration of " + detail::num(acceleration) + " m/s^2: allowed up to " +
+               detail::num(kMaxLeaderAcceleration) + " m/s^2";
+      });
     };
     if (path() == LeaderPath::kRamp && c.ok()) flyable("velocity", double(velocity.norm()), 0.0);
     if (path() == LeaderPath::kCircle) {
@@ -77,17 +82,21 @@ struct LeaderTrajectory {
       for (std::size_t i = 0; i < waypoints.size() && c.ok(); ++i) {
         bool finite = true;
         for (Scalar v : waypoints[i]) finite = finite && std::isfinite(double(v));
-        c.require(finite, "waypoints", "row " + std::to_string(i) + " has a non-finite number");
-        c.require(i == 0 || waypoints[i][0] > waypoints[i - 1][0], "waypoints",
-                  "row " + std::to_string(i) + ": times must increase strictly");
+        c.require(finite, "waypoints", [&] {
+          return "row " + std::to_string(i) + " has a non-finite number";
+        });
+        c.require(i == 0 || waypoints[i][0] > waypoints[i - 1][0], "waypoints", [&] {
+          return "row " + std::to_string(i) + ": times must increase strictly";
+        });
         if (i > 0 && c.ok()) {
           const Scalar dt = waypoints[i][0] - waypoints[i - 1][0];
           const Vector3<Scalar> d(waypoints[i][1] - waypoints[i - 1][1], waypoints[i][2] - waypoints[i - 1][2],
                                   waypoints[i][3] - waypoints[i - 1][3]);
           const std::string row = "row " + std::to_string(i);
-          c.require(!(double(d.norm() / dt) > kMaxLeaderSpeed), "waypoints",
-                    row + " gives a leader speed of " + detail::num(double(d.norm() / dt)) +
-                        " m/s: allowed up to " + detail::num(kMaxLeaderSpeed) + " m/s");
+          c.require(!(double(d.norm() / dt) > kMaxLeaderSpeed), "waypoints", [&] {
+            return row + " gives a leader speed of " + detail::num(double(d.norm() / dt)) +
+                   " m/s: allowed up to " + detail::num(kMaxLeaderSpeed) + " m/s";
+          });
         }
       }
     }

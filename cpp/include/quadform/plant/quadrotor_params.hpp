@@ -40,15 +40,19 @@ struct QuadrotorParams {
     c.adopt(validate_physical());
     if (c.ok()) {  // feasibility: the rotors must be able to carry the weight, and to let the vehicle descend
       const double hover = double(hover_rotor_speed());
-      const std::string at = " sqrt(m g / (4 k_T)) = " + detail::num(hover) + " rad/s (with mass = " +
-                             detail::num(double(mass)) + ", gravity = " + detail::num(double(gravity)) +
-                             ", thrust_coefficient = " + detail::num(double(thrust_coefficient)) + ")";
-      c.require(hover < double(rotor_speed_max), "rotor_speed_max",
-                "= " + detail::num(double(rotor_speed_max)) + " is below the hover speed" + at +
-                    ": the vehicle cannot carry its weight");
-      c.require(hover > double(rotor_speed_min), "rotor_speed_min",
-                "= " + detail::num(double(rotor_speed_min)) + " is above the hover speed" + at +
-                    ": the vehicle cannot descend");
+      const auto at = [&] {
+        return " sqrt(m g / (4 k_T)) = " + detail::num(hover) + " rad/s (with mass = " + detail::num(double(mass)) +
+               ", gravity = " + detail::num(double(gravity)) +
+               ", thrust_coefficient = " + detail::num(double(thrust_coefficient)) + ")";
+      };
+      c.require(hover < double(rotor_speed_max), "rotor_speed_max", [&] {
+        return "= " + detail::num(double(rotor_speed_max)) + " is below the hover speed" + at() +
+               ": the vehicle cannot carry its weight";
+      });
+      c.require(hover > double(rotor_speed_min), "rotor_speed_min", [&] {
+        return "= " + detail::num(double(rotor_speed_min)) + " is above the hover speed" + at() +
+               ": the vehicle cannot descend";
+      });
     }
     return c.result();
   }

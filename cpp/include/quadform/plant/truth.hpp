@@ -50,8 +50,9 @@ struct TruthParams {
     c.in_range("arm_length_scale", arm_length_scale, 0.0, 100.0, true, false);
     c.in_range("spread", spread, 0.0, 1.0, false, true);
     detail::check_motor_and_drag(c, motor_time_constant, drag);
-    c.require(dynamics == "paper" || dynamics == "rigid_body", "dynamics",
-              "= \"" + dynamics + "\" is not one of: \"paper\", \"rigid_body\"");
+    c.require(dynamics == "paper" || dynamics == "rigid_body", "dynamics", [&] {
+      return "= \"" + dynamics + "\" is not one of: \"paper\", \"rigid_body\"";
+    });
     return c.result();
   }
 

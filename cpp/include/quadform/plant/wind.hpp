@@ -28,8 +28,9 @@ struct WindParams {
 
   Validation validate() const {
     detail::Checker c;
-    c.require(model == "none" || model == "constant" || model == "dryden", "model",
-              "= \"" + model + "\" is not one of: \"none\", \"constant\", \"dryden\"");
+    c.require(model == "none" || model == "constant" || model == "dryden", "model", [&] {
+      return "= \"" + model + "\" is not one of: \"none\", \"constant\", \"dryden\"";
+    });
     static const char* names[3] = {"mean[0]", "mean[1]", "mean[2]"};
     for (int a = 0; a < 3; ++a) c.in_range(names[a], mean(a), -100.0, 100.0, false, false);
     c.in_range("turbulence", turbulence, 0.0, 10.0, false, false);

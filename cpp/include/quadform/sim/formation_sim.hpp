@@ -62,16 +62,19 @@ struct EventParams {
 
   Validation validate(std::size_t vehicles) const {
     detail::Checker c;
-    c.require(leader_failure_at >= Scalar(0), "leader_failure_at",
-              "= " + detail::num(double(leader_failure_at)) + " is out of range: allowed [0, inf]");
+    c.require(leader_failure_at >= Scalar(0), "leader_failure_at", [&] {
+      return "= " + detail::num(double(leader_failure_at)) + " is out of range: allowed [0, inf]";
+    });
     for (std::size_t i = 0; i < link_outages.size() && c.ok(); ++i) {
       const auto& o = link_outages[i];
       const std::string row = "row " + std::to_string(i);
-      c.require(o[0] >= Scalar(1) && o[0] <= Scalar(vehicles) && std::floor(o[0]) == o[0], "link_outages",
-                row + ": vehicle = " + detail::num(double(o[0])) + " is out of range: allowed 1.." +
-                    std::to_string(vehicles));
-      c.require(std::isfinite(double(o[1])) && o[1] >= Scalar(0) && o[2] >= o[1], "link_outages",
-                row + ": needs 0 <= start <= end");
+      c.require(o[0] >= Scalar(1) && o[0] <= Scalar(vehicles) && std::floor(o[0]) == o[0], "link_outages", [&] {
+        return row + ": vehicle = " + detail::num(double(o[0])) + " is out of range: allowed 1.." +
+               std::to_string(vehicles);
+      });
+      c.require(std::isfinite(double(o[1])) && o[1] >= Scalar(0) && o[2] >= o[1], "link_outages", [&] {
+        return row + ": needs 0 <= start <= end";
+      });
     }
     return c.result();
   }
@@ -138,21 +141,24 @@ struct FormationScenario {
     c.nested("disturbance", disturbance.validate()).nested("formation", formation.validate(h));
     c.nested("leader", leader.validate()).nested("noise", noise.validate()).nested("link", link.validate());
     // Between the packets of a slower ground station the vehicles must not take the silence for a lost link.
-    c.require(!c.ok() || formation.station_period(h) < link.failsafe_timeout, "formation.period",
-              "= " + detail::num(double(formation.period)) + " is out of range: the ground station's period must be " +
-                  "shorter than link.failsafe_timeout = " + detail::num(double(link.failsafe_timeout)) + " s");
+    c.require(!c.ok() || formation.station_period(h) < link.failsafe_timeout, "formation.period", [&] {
+      return "= " + detail::num(double(formation.period)) + " is out of range: the ground station's period must be " +
+             "shorter than link.failsafe_timeout = " + detail::num(double(link.failsafe_timeout)) + " s";
+    });
     c.nested("events", events.validate(vehicles.size()));
     c.adopt(world().validate(h));
     // The link buffer holds the delay plus the jitter: jitter_max is judged on its own first (room with no
     // delay), then each vehicle's delay against what the jitter leaves, so that a long delay is blamed on itself.
     const Scalar room = Scalar(Link<Scalar>::capacity - 1) * h;
-    c.require(!(link.jitter_max > room), "link.jitter_max",
-              "= " + detail::num(double(link.jitter_max)) + " is out of range: allowed [0, " +
-                  detail::num(double(room)) + "] (the link buffer holds " +
-                  std::to_string(Link<Scalar>::capacity) + " samples, with the delay)");
-    c.require(vehicles.size() >= 2 && vehicles.size() <= kMaxVehicles, "vehicles",
-              "has " + std::to_string(vehicles.size()) + " entries: allowed 2.." + std::to_string(kMaxVehicles) +
-                  " (a leader and at least one follower)");
+    c.require(!(link.jitter_max > room), "link.jitter_max", [&] {
+      return "= " + detail::num(double(link.jitter_max)) + " is out of range: allowed [0, " +
+             detail::num(double(room)) + "] (the link buffer holds " +
+             std::to_string(Link<Scalar>::capacity) + " samples, with the delay)";
+    });
+    c.require(vehicles.size() >= 2 && vehicles.size() <= kMaxVehicles, "vehicles", [&] {
+      return "has " + std::to_string(vehicles.size()) + " entries: allowed 2.." + std::to_string(kMaxVehicles) +
+             " (a leader and at least one follower)";
+    });
     if (c.ok()) {
       const long nv = static_cast<long>(vehicles.size());
       // A Smith predictor's store: the commands of the longest delay at the station's period.
@@ -161,11 +167,12 @@ struct FormationScenario {
       const double commands = std::ceil(double(longest) / double(formation.station_period(h)));
       const double store = formation.predictor == "smith" ? commands * double(sizeof(Vector4<Scalar>)) : 0.0;
       const double state_mb = double(nv) * (double(formation_bytes_per_vehicle<Scalar>()) + store) / 1e6;
-      c.require(!(state_mb > double(sim.record_budget_mb)), "vehicles",
-                "has " + std::to_string(nv) + " entries: their run state needs " + detail::num(state_mb) + " MB (" +
-                    detail::num(double(formation_bytes_per_vehicle<Scalar>()) + store) +
-                    " bytes each), above the budget sim.record_budget_mb = " +
-                    detail::num(double(sim.record_budget_mb)) + ": fewer vehicles or a larger budget");
+      c.require(!(state_mb > double(sim.record_budget_mb)), "vehicles", [&] {
+        return "has " + std::to_string(nv) + " entries: their run state needs " + detail::num(state_mb) + " MB (" +
+               detail::num(double(formation_bytes_per_vehicle<Scalar>()) + store) +
+               " bytes each), above the budget sim.record_budget_mb = " +
+               detail::num(double(sim.record_budget_mb)) + ": fewer vehicles or a larger budget";
+      });
       if (c.ok())
         c.nested("sim", sim.validate_record(double(FormationRecord<Scalar>::bytes_per_row(nv)),
                                             std::to_string(nv) + " vehicles"));
@@ -320,9 +327,9 @@ class FormationSimulation {
   }
 
  private:
-  /// What one chunk of vehicles counts in a block (summed in chunk order: the same for any thread count). A
-  /// cache line each: the chunks' threads write theirs at every vehicle step.
-  struct alignas(64) Tally {
+  /// What one chunk of vehicles counts in a block (summed in chunk order: the same for any thread count); a
+  /// chunk counts on its thread's stack and stores its tally once per block.
+  struct Tally {
     long rejections{0}, reinits{0};
     long diverged_at{std::numeric_limits<long>::max()};  // the block's first step at which one diverged
   };
@@ -377,8 +384,7 @@ class FormationSimulation {
     };
     // The followers' steps of the block, on the team: each follower all of its steps in turn.
     auto follow_block = [&](unsigned c, std::size_t b, std::size_t e) noexcept {
-      Tally& tally = tally_[c];
-      tally = Tally{};
+      Tally tally{};  // on this thread's stack, stored once at the end
       for (std::size_t i = b; i < e; ++i) {
         if (i == leader) continue;
         for (long j = 0; j < n; ++j) {
@@ -390,6 +396,7 @@ class FormationSimulation {
           if (vehicle_step(tally, i, j, n, rec)) break;
         }
       }
+      tally_[c] = tally;
     };
     // A faster station's further sub-steps of this vehicle step (on the reports of t_k; nothing is sent).
     Scalar ts = 0;

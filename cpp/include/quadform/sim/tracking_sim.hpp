@@ -44,9 +44,12 @@ struct SimParams {
     c.in_range("control_period", control_period, 0.0, 1.0, true, false);
     c.in_range("plant_substeps", plant_substeps, 1, 1000, false, false);
     c.non_negative("collision_distance", collision_distance);
-    c.require(seed >= 0, "seed", "= " + std::to_string(seed) + " is out of range: allowed [0, 2^63)");
-    c.require(duration >= control_period, "duration",
-              "= " + detail::num(double(duration)) + " is out of range: allowed [control_period, 1e6]");
+    c.require(seed >= 0, "seed", [&] {
+      return "= " + std::to_string(seed) + " is out of range: allowed [0, 2^63)";
+    });
+    c.require(duration >= control_period, "duration", [&] {
+      return "= " + detail::num(double(duration)) + " is out of range: allowed [control_period, 1e6]";
+    });
     c.in_range("record_budget_mb", record_budget_mb, 1.0, 1e9, false, false);
     c.in_range("record_every", record_every, 1.0, 1e6, false, false);
     return c.result();
@@ -62,13 +65,14 @@ struct SimParams {
   Validation validate_record(double bytes_per_row, const std::string& what) const {
     const double rows = double(record_rows()), mb = rows * bytes_per_row / 1e6;
     detail::Checker c;
-    c.require(!(mb > double(record_budget_mb)), "duration",
-              "= " + detail::num(double(duration)) + " s at sim.control_period = " +
-                  detail::num(double(control_period)) + " s needs a record of " + detail::num(mb) + " MB (" +
-                  detail::num(rows) + " rows of " + detail::num(bytes_per_row) + " bytes, " + what +
-                  "), above the budget sim.record_budget_mb = " + detail::num(double(record_budget_mb)) +
-                  ": shorten the run, record fewer rows (sim.record_every), lengthen the control period or "
-                  "raise the budget");
+    c.require(!(mb > double(record_budget_mb)), "duration", [&] {
+      return "= " + detail::num(double(duration)) + " s at sim.control_period = " +
+             detail::num(double(control_period)) + " s needs a record of " + detail::num(mb) + " MB (" +
+             detail::num(rows) + " rows of " + detail::num(bytes_per_row) + " bytes, " + what +
+             "), above the budget sim.record_budget_mb = " + detail::num(double(record_budget_mb)) +
+             ": shorten the run, record fewer rows (sim.record_every), lengthen the control period or "
+             "raise the budget";
+    });
     return c.result();
   }
 };
@@ -96,9 +100,10 @@ struct InitialState {
   Validation validate_tilt(Scalar tilt_max_deg) const {
     const Scalar tilt = rad_to_deg(std::acos(std::cos(deg_to_rad(attitude_deg(0))) * std::cos(deg_to_rad(attitude_deg(1)))));
     detail::Checker c;
-    c.require(!(tilt > tilt_max_deg), "attitude_deg",
-              "tilts the vehicle " + detail::num(double(tilt)) + " deg: allowed within control.tilt_max_deg = " +
-                  detail::num(double(tilt_max_deg)) + " deg");
+    c.require(!(tilt > tilt_max_deg), "attitude_deg", [&] {
+      return "tilts the vehicle " + detail::num(double(tilt)) + " deg: allowed within control.tilt_max_deg = " +
+             detail::num(double(tilt_max_deg)) + " deg";
+    });
     return c.result();
   }
   State12<Scalar> state() const {

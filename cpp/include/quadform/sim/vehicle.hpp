@@ -33,16 +33,18 @@ struct VehicleWorld {
     detail::Checker c;
     c.nested("truth", truth.validate()).nested("wind", wind.validate()).nested("sensors", sensors.validate());
     if (!c.ok() || wind.kind() == WindModel::kNone) return c.result();
-    c.require((truth.drag.array() > Scalar(0)).any(), "wind.model",
-              "= \"" + wind.model + "\" has no effect with truth.drag = [0, 0, 0]: the wind acts only through the "
-              "drag; set truth.drag (e.g. [0.1, 0.1, 0.1])");
+    c.require((truth.drag.array() > Scalar(0)).any(), "wind.model", [&] {
+      return "= \"" + wind.model + "\" has no effect with truth.drag = [0, 0, 0]: the wind acts only through the "
+             "drag; set truth.drag (e.g. [0.1, 0.1, 0.1])";
+    });
     if (wind.kind() == WindModel::kDryden) {
       // The discrete filters (docs/algorithm.md section 6) hold their variance to 3 % while h V / L_w <= 0.1.
       const double ratio = double(h) * std::max(double(wind.mean.norm()), 1.0) / double(wind.altitude);
-      c.require(ratio <= 0.1, "wind.mean",
-                "is too fast for the Dryden filters at this altitude and period: h max(|mean|, 1) / altitude = " +
-                    detail::num(ratio) + ", allowed <= 0.1 (raise wind.altitude, or lower |wind.mean| or "
-                    "sim.control_period)");
+      c.require(ratio <= 0.1, "wind.mean", [&] {
+        return "is too fast for the Dryden filters at this altitude and period: h max(|mean|, 1) / altitude = " +
+               detail::num(ratio) + ", allowed <= 0.1 (raise wind.altitude, or lower |wind.mean| or "
+               "sim.control_period)";
+      });
     }
     return c.result();
   }
