@@ -223,12 +223,24 @@ def scenario(kind: str, preset: str | Path, overrides: Mapping[str, Any] | None 
     ScenarioError
         An unreadable or invalid file, an unknown path, a wrong type or a value out of range.
     """
+    base, path = _preset_base(kind, preset)
+    return _variant(kind, base, path, overrides, tau_scale, validate), str(preset)
+
+
+def _preset_base(kind: str, preset: str | Path) -> tuple[Any, Path]:
+    """The parsed and checked compiled scenario of a preset or file (shared: copy it), and the file's path."""
     path = preset_path(kind, preset).resolve()
     try:
         data = path.read_bytes()
     except OSError as exc:
         raise ScenarioError(f"{path.name}: cannot be read: {exc.strerror or exc}") from None
-    obj = KINDS[kind](_base(kind, source_files(path, data)))
+    return _base(kind, source_files(path, data)), path
+
+
+def _variant(kind: str, base: Any, path: Path, overrides: Mapping[str, Any] | None, tau_scale: float,
+             validate: bool) -> Any:
+    """A copy of `base` (of the file `path`) with `overrides` and `tau_scale`, validated if asked (:func:`scenario`)."""
+    obj = KINDS[kind](base)
     if overrides:
         fill(obj, apply_overrides({}, overrides), f"{path.name} overrides")
     if tau_scale != 1.0:
@@ -242,7 +254,7 @@ def scenario(kind: str, preset: str | Path, overrides: Mapping[str, Any] | None 
         problem = obj.validate()
         if problem is not None:
             raise ScenarioError(f"{path.name}: {problem[0]} {problem[1]}")
-    return obj, str(preset)
+    return obj
 
 
 def tracking_scenario(preset: str | Path = "paper", eso: bool = True,
@@ -533,7 +545,10 @@ def run_batch(
     check_threads(threads)
     # Names and types are checked here; the ranges and observer stability of every run in parallel, before any
     # run starts (so that a bad run is refused at once, not after the ones before it have flown).
-    runs = [scenario(kind, preset, o, validate=False) for o in overrides]
+    # The file is read and its cache key checked once for the batch, not once per run (that was most of the
+    # serial part of a large batch: 0.3 ms a run on a VM, where the file system's calls are slow).
+    base, path = _preset_base(kind, preset)
+    runs = [(_variant(kind, base, path, o, 1.0, False), str(preset)) for o in overrides]
     try:
         _core.validate_batch([sc for sc, _ in runs], threads or 0)
     except ValueError as exc:
