@@ -177,7 +177,8 @@ py::list simulate_batch_to_python(const std::vector<Scenario>& scenarios, unsign
       return;
     }
     summaries = summarize_batch(scenarios, threads, &stop, [&](std::size_t i, Record& rec) {
-      thread_local SlabCursor slabs;  // the pool's threads end with the batch
+      // The pool's threads end with the batch; one that outlives it (no thread to spare) keeps its last slab.
+      thread_local SlabCursor slabs;
       arrays[i] = copy_into_slabs(rec, slabs);
     });
   });

@@ -21,6 +21,8 @@
 
 #include <quadform/quadform.hpp>
 
+#include "truth_world.hpp"
+
 namespace qf = quadform;
 
 namespace {
@@ -378,23 +380,11 @@ void BM_ClosedLoopPerVehicle(benchmark::State& state) {
 }
 BENCHMARK(BM_ClosedLoopPerVehicle);
 
-/// The same closed loop with the whole truth world on (issue 13, item 4), through the library's Vehicle (the
-/// block both simulations fly): the rigid-body dynamics, first-order motor lag (20 ms), quadratic drag, Dryden
-/// wind (2 m/s mean, light turbulence 0.77 m/s), the paper's gusts, a vehicle drawn +-10 % off the nominal one,
-/// and noisy sensors the controller reads. One RK4 sub-step per period; restarts from rest after each 30 s.
+/// The same closed loop with the whole truth world on (issue 13, item 4; truth_world.hpp), through the
+/// library's Vehicle (the block both simulations fly). One RK4 sub-step per period; restarts from rest after
+/// each 30 s.
 void BM_ClosedLoopPerVehicleTruthWorld(benchmark::State& state) {
-  qf::TrackingScenario<double> sc;
-  sc.truth.dynamics = "rigid_body";
-  sc.truth.motor_time_constant = 0.02;
-  sc.truth.drag = qf::Vector3<double>::Constant(0.1);
-  sc.truth.spread = 0.1;
-  sc.wind.model = "dryden";
-  sc.wind.mean = qf::Vector3<double>(2.0, 0.0, 0.0);
-  sc.wind.turbulence = 0.77;
-  sc.sensors.position_std = 0.005;
-  sc.sensors.velocity_std = 0.02;
-  sc.sensors.attitude_std_deg = 0.1;
-  sc.sensors.rate_std_deg = 0.5;
+  const auto sc = quadform_bench::truth_world_scenario();
   if (!usable(state, sc)) return;
   qf::Vehicle<double> v;
   v.configure(sc.plant, sc.control, sc.sim.control_period, sc.world(), sc.sim.seed, 0);

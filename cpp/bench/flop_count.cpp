@@ -18,6 +18,8 @@
 
 #include <quadform/quadform.hpp>
 
+#include "truth_world.hpp"
+
 namespace qf = quadform;
 
 namespace {
@@ -66,18 +68,7 @@ double ideal(long periods, std::size_t vehicles) {
 }
 
 double truth(long periods, std::size_t vehicles) {
-  qf::TrackingScenario<double> sc;
-  sc.truth.dynamics = "rigid_body";
-  sc.truth.motor_time_constant = 0.02;
-  sc.truth.drag = qf::Vector3<double>::Constant(0.1);
-  sc.truth.spread = 0.1;
-  sc.wind.model = "dryden";
-  sc.wind.mean = qf::Vector3<double>(2.0, 0.0, 0.0);
-  sc.wind.turbulence = 0.77;
-  sc.sensors.position_std = 0.005;
-  sc.sensors.velocity_std = 0.02;
-  sc.sensors.attitude_std_deg = 0.1;
-  sc.sensors.rate_std_deg = 0.5;
+  const auto sc = quadform_bench::truth_world_scenario();
   if (auto err = sc.validate()) {
     std::fprintf(stderr, "invalid scenario: %s\n", err->what().c_str());
     std::exit(2);
@@ -115,7 +106,7 @@ int main(int argc, char** argv) {
   const long periods = argc > 2 ? std::atol(argv[2]) : 3000;
   const long vehicles = argc > 3 ? std::atol(argv[3]) : 1;
   if (periods < 0 || vehicles < 1) {
-    std::fprintf(stderr, "periods >= 0 and vehicles >= 1\n");
+    std::fprintf(stderr, "periods = %ld, vehicles = %ld: allowed periods >= 0, vehicles >= 1\n", periods, vehicles);
     return 2;
   }
   const bool is_ideal = std::strcmp(argv[1], "ideal") == 0;
