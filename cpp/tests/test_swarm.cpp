@@ -95,6 +95,37 @@ TEST(ForkJoin, EveryIndexOnceOnAnyTeam) {
   }
 }
 
+TEST(ForkJoin, SharedPiecesCoverEveryIndexOnceOnAnyTeam) {
+  for (unsigned threads : {1u, 2u, 3u, 5u}) {
+    qf::detail::ForkJoin team(threads);
+    for (std::size_t n : {std::size_t(0), std::size_t(1), std::size_t(2), std::size_t(7), std::size_t(1000)}) {
+      for (std::size_t grain : {std::size_t(0), std::size_t(1), std::size_t(3), std::size_t(16), std::size_t(5000)}) {
+        for (int rep = 0; rep < 50; ++rep) {
+          std::vector<int> hits(n, 0);
+          std::vector<std::size_t> per_thread(team.size(), 0);  // each thread writes only its own
+          bool bad_piece = false;
+          auto fn = [&](unsigned c, std::size_t b, std::size_t e) noexcept {
+            const std::size_t g = grain < 1 ? 1 : grain;
+            if (c >= team.size() || b % g != 0 || e <= b || e > n || (e - b != g && e != n)) bad_piece = true;
+            for (std::size_t i = b; i < e; ++i) ++hits[i];
+            if (c < team.size()) per_thread[c] += e - b;
+          };
+          team.run_shared(n, grain, fn);
+          ASSERT_FALSE(bad_piece) << "threads " << threads << ", n " << n << ", grain " << grain;
+          for (std::size_t i = 0; i < n; ++i) ASSERT_EQ(hits[i], 1) << "index " << i << ", threads " << threads;
+          std::size_t total = 0;
+          for (std::size_t t : per_thread) total += t;
+          EXPECT_EQ(total, n);
+        }
+      }
+    }
+  }
+  qf::detail::ForkJoin two(2);
+  EXPECT_EQ(two.grain_for(10, 64, 16), 1u);
+  EXPECT_EQ(two.grain_for(1000, 64, 16), 7u);
+  EXPECT_EQ(two.grain_for(10000, 64, 16), 16u);
+}
+
 namespace {
 /// A formation with everything that draws random numbers or branches per vehicle: ground-station noise,
 /// lossy jittery links, an outage, a leader failure, the truth world with wind and sensors.

@@ -1,7 +1,10 @@
 // A fork-join team for the steps of one run (docs/algorithm.md section 6, "threads"): `run(n, fn)` splits
 // [0, n) into one contiguous chunk per thread, the calling thread takes chunk 0, and returns when every chunk
 // is done. The split depends only on n and the team's size, and every chunk writes only what belongs to its
-// own indices, so a run's results do not depend on the thread count.
+// own indices, so a run's results do not depend on the thread count. `run_shared(n, grain, fn)` hands out
+// [0, n) in pieces of `grain` to whichever thread is free first, for work whose threads may run at different
+// speeds (the host's other load): which thread takes which piece then varies from run to run, so `fn` must
+// write only what belongs to its indices, and what it sums per thread must not depend on the order.
 //
 // Workers spin briefly between jobs (a simulation step publishes two jobs a few microseconds apart) and then
 // sleep on a condition variable, so an idle team costs nothing. Creating a team may throw std::system_error
@@ -47,17 +50,31 @@ class ForkJoin {
       fn(0u, std::size_t(0), n);
       return;
     }
-    ctx_ = &fn;
-    call_ = [](void* ctx, unsigned c, std::size_t b, std::size_t e) { (*static_cast<Fn*>(ctx))(c, b, e); };
-    n_ = n;
-    done_.store(0, std::memory_order_relaxed);
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      generation_.fetch_add(1, std::memory_order_release);
-    }
-    wake_.notify_all();
+    start(n, 0, fn);
     fn(0u, std::size_t(0), chunk_begin(n, 1, size_));
-    for (unsigned spins = 0; done_.load(std::memory_order_acquire) != size_ - 1; ++spins) pause(spins);
+    finish();
+  }
+
+  /// Calls fn(c, begin, end) on pieces [begin, end) of [0, n), each `grain` long (the last shorter), every
+  /// piece once, on whichever thread c takes it first; returns when all are done. A thread may take many
+  /// pieces, or none. `fn` must not throw.
+  template <typename Fn>
+  void run_shared(std::size_t n, std::size_t grain, Fn& fn) noexcept {
+    if (grain < 1) grain = 1;
+    if (size_ == 1 || n <= grain) {
+      if (n > 0) fn(0u, std::size_t(0), n);
+      return;
+    }
+    next_.store(0, std::memory_order_relaxed);
+    start(n, grain, fn);
+    take_pieces(0u);
+    finish();
+  }
+
+  /// The piece length for run_shared: about `pieces` per thread, at most `most` indices each.
+  std::size_t grain_for(std::size_t n, std::size_t pieces, std::size_t most) const noexcept {
+    const std::size_t g = n / (std::size_t(size_) * (pieces < 1 ? 1 : pieces));
+    return g < 1 ? 1 : g > most ? most : g;
   }
 
  private:
@@ -80,8 +97,38 @@ class ForkJoin {
       }
       seen = g;
       if (stopping_.load(std::memory_order_acquire)) return;
-      call_(ctx_, w, chunk_begin(n_, w, size_), chunk_begin(n_, w + 1, size_));
+      if (grain_ == 0) call_(ctx_, w, chunk_begin(n_, w, size_), chunk_begin(n_, w + 1, size_));
+      else take_pieces(w);
       done_.fetch_add(1, std::memory_order_acq_rel);
+    }
+  }
+
+  /// Publishes a job of n indices to the workers: their static chunks (grain 0) or pieces of `grain`.
+  template <typename Fn>
+  void start(std::size_t n, std::size_t grain, Fn& fn) noexcept {
+    ctx_ = &fn;
+    call_ = [](void* ctx, unsigned c, std::size_t b, std::size_t e) { (*static_cast<Fn*>(ctx))(c, b, e); };
+    n_ = n;
+    grain_ = grain;
+    done_.store(0, std::memory_order_relaxed);
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      generation_.fetch_add(1, std::memory_order_release);
+    }
+    wake_.notify_all();
+  }
+
+  /// Waits for every worker's part of the job.
+  void finish() noexcept {
+    for (unsigned spins = 0; done_.load(std::memory_order_acquire) != size_ - 1; ++spins) pause(spins);
+  }
+
+  /// Thread c takes pieces of the shared job until none is left.
+  void take_pieces(unsigned c) noexcept {
+    for (;;) {
+      const std::size_t b = next_.fetch_add(grain_, std::memory_order_relaxed);
+      if (b >= n_) return;
+      call_(ctx_, c, b, b + grain_ < n_ ? b + grain_ : n_);
     }
   }
 
@@ -108,6 +155,8 @@ class ForkJoin {
   void* ctx_{nullptr};
   void (*call_)(void*, unsigned, std::size_t, std::size_t){nullptr};
   std::size_t n_{0};
+  std::size_t grain_{0};  // 0: static chunks (run); else the pieces of run_shared
+  alignas(64) std::atomic<std::size_t> next_{0};  // run_shared's next piece, on a line of its own
 };
 
 }  // namespace quadform::detail

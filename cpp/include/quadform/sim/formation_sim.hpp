@@ -100,6 +100,12 @@ inline constexpr std::size_t kMaxVehicles = 100000;
 /// follower's state stays in the cache over its steps, short enough that the leader's copies stay there too.
 inline constexpr long kFormationBlockSteps = 64;
 
+/// How a block's followers are shared out among the team's threads (ForkJoin::run_shared): in pieces of about
+/// n / (64 threads) followers, at most 16 (a piece of 16 followers is about 1,000 vehicle-steps of a block,
+/// so one thread's last piece leaves the other idle for little; 64 pieces per thread make the grabs rare).
+inline constexpr std::size_t kPiecesPerThread = 64;
+inline constexpr std::size_t kMostVehiclesPerPiece = 16;
+
 /// [bytes] the state a formation run keeps per vehicle besides its record: the vehicle (plant, wind, sensors,
 /// controller, receiver), its link's buffer, its pair controller and the loop's per-vehicle arrays.
 template <typename Scalar>
@@ -252,8 +258,8 @@ struct FormationRecord {
 
 /// The closed loop of Simulation 2 (docs/algorithm.md sections 5 and 6), set up once: vehicles, links, the
 /// ground station. Requires `sc.validate()` to pass. The constructor allocates (and starts `threads` - 1
-/// worker threads: the vehicles of each step are split between them, the ground station's measurement and
-/// leader in between; the results do not depend on the thread count); `run()` does not allocate (the record
+/// worker threads: the followers of each block are shared out among them, the ground station's measurement
+/// and the leader in between; the results do not depend on the thread count); `run()` does not allocate (the record
 /// must have been allocated for at least `rows_needed()` rows of `vehicles()` vehicles: `fit()`).
 template <typename Scalar>
 class FormationSimulation {
@@ -327,9 +333,10 @@ class FormationSimulation {
   }
 
  private:
-  /// What one chunk of vehicles counts in a block (summed in chunk order: the same for any thread count); a
-  /// chunk counts on its thread's stack and stores its tally once per block.
-  struct Tally {
+  /// What one thread's vehicles count in a block (sums and a least step: the same in any order, on any thread
+  /// count); a piece of vehicles counts on its thread's stack and adds its tally to its thread's at its end.
+  /// A line each, as two threads end pieces at the same time.
+  struct alignas(64) Tally {
     long rejections{0}, reinits{0};
     long diverged_at{std::numeric_limits<long>::max()};  // the block's first step at which one diverged
   };
@@ -382,7 +389,8 @@ class FormationSimulation {
         }
       }
     };
-    // The followers' steps of the block, on the team: each follower all of its steps in turn.
+    // The followers' steps of the block, on the team: each follower all of its steps in turn. The pieces go
+    // to whichever thread is free (ForkJoin::run_shared); a thread adds its pieces' counts to its own tally.
     auto follow_block = [&](unsigned c, std::size_t b, std::size_t e) noexcept {
       Tally tally{};  // on this thread's stack, stored once at the end
       for (std::size_t i = b; i < e; ++i) {
@@ -396,7 +404,10 @@ class FormationSimulation {
           if (vehicle_step(tally, i, j, n, rec)) break;
         }
       }
-      tally_[c] = tally;
+      Tally& mine = tally_[c];
+      mine.rejections += tally.rejections;
+      mine.reinits += tally.reinits;
+      mine.diverged_at = std::min(mine.diverged_at, tally.diverged_at);
     };
     // A faster station's further sub-steps of this vehicle step (on the reports of t_k; nothing is sent).
     Scalar ts = 0;
@@ -448,7 +459,8 @@ class FormationSimulation {
         if (k == cut) break;
       }
       lead_block();
-      team_.run(nv_, follow_block);
+      std::fill(tally_.begin(), tally_.end(), Tally{});
+      team_.run_shared(nv_, team_.grain_for(nv_, kPiecesPerThread, kMostVehiclesPerPiece), follow_block);
       const Step& last = step_[std::size_t(n - 1)];
       for (long j = 1; j < sub; ++j) {
         ts = last.t + Scalar(j) * hs;
@@ -594,7 +606,7 @@ class FormationSimulation {
   std::vector<TrackingSetpoint<Scalar>> setpoint_;  // what each vehicle tracks at this step
   std::vector<TrackingOutput<Scalar>> output_;      // each controller's output of this step
   detail::ForkJoin team_;
-  std::vector<Tally> tally_;  // one per chunk of the team
+  std::vector<Tally> tally_;  // one per thread of the team
   long block_steps_;
   std::vector<Step> step_;                   // the block's steps
   std::vector<LeaderView<Scalar>> view_;     // what the followers' pairs take of the leader at each of them
