@@ -2,7 +2,9 @@
 // the schedule, leader selection, and Simulation 2 closed in C++.
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <random>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -351,6 +353,78 @@ TEST(Link, DelaysByTheRoundedUpNumberOfSamples) {
   }
   EXPECT_TRUE(qf::Link<double>::validate_delay(3.0, 0.01));
   EXPECT_EQ(qf::Link<double>::validate_delay(-0.1, 0.01)->field, "delay");
+}
+
+// The ring of a link starts on what one send and one receipt per step can keep in flight and grows when a
+// caller keeps more (comm/link.hpp): against a model of the link with no buffer limit at all (every packet
+// kept, delivered at its arrival step, the newest by stamp taken), with jitter that reorders the packets and
+// with three packets sent per step, the packet taken at every step is the same; a copy made in flight goes on
+// as the original does.
+TEST(Link, ItsRingLosesNothingThatAnUnlimitedBufferWouldDeliver) {
+  struct Case {
+    double tau, jitter;
+    int sends;  // per step
+  };
+  for (const Case& c : {Case{0.0, 0.0, 1}, Case{0.15, 0.0, 1}, Case{0.05, 0.3, 1}, Case{0.0, 0.07, 1},
+                        Case{0.3, 2.2, 1}, Case{0.15, 0.0, 3}, Case{0.05, 0.3, 3}}) {
+    const double h = 0.01;
+    qf::LinkParams<double> faults;
+    faults.jitter_max = c.jitter;
+    qf::Link<double> link;
+    ASSERT_FALSE(link.configure(c.tau, h, faults, 11));
+    EXPECT_EQ(link.ring_slots(), std::min(256L, qf::delay_steps(c.tau + c.jitter, h) + 2));
+    std::mt19937_64 rng(11);  // the link's own draws: one uniform per packet sent with jitter
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    std::vector<std::pair<long, double>> flight;  // (arrival, stamp) of every packet not yet delivered
+    bool have = false;
+    double newest = 0.0;
+    qf::ReferencePacket<double> got, got_copy;
+    std::optional<qf::Link<double>> copy;
+    const auto where = [&](long k) {
+      return "tau " + std::to_string(c.tau) + " jitter " + std::to_string(c.jitter) + " sends " +
+             std::to_string(c.sends) + " k " + std::to_string(k);
+    };
+    for (long k = 0; k < 3000; ++k) {
+      for (int j = 0; j < c.sends; ++j) {
+        qf::ReferencePacket<double> p;
+        p.stamp = h * double(k) + 1e-4 * double(j);
+        p.position << double(k), double(j), 0.0;
+        link.send(p, k);
+        if (copy) copy->send(p, k);
+        const double delay = c.jitter > 0 ? c.tau + c.jitter * u(rng) : c.tau;
+        flight.emplace_back(k + qf::delay_steps(delay, h), p.stamp);
+      }
+      bool model_got = false;
+      for (auto it = flight.begin(); it != flight.end();) {
+        if (it->first > k) {
+          ++it;
+          continue;
+        }
+        if (!have || it->second > newest) {
+          newest = it->second;
+          have = model_got = true;
+        }
+        it = flight.erase(it);
+      }
+      ASSERT_EQ(link.receive(k, got), model_got) << where(k);
+      if (have) {
+        ASSERT_EQ(got.stamp, newest) << where(k);
+      }
+      if (copy) {
+        ASSERT_EQ(copy->receive(k, got_copy), model_got) << "the copy, " << where(k);
+        if (have) {
+          ASSERT_EQ(got_copy.stamp, newest) << "the copy, " << where(k);
+        }
+      }
+      if (k == 1234) {
+        copy.emplace(link);
+        got_copy = got;
+      }
+    }
+    if (c.sends > 1) {
+      EXPECT_EQ(link.ring_slots(), 256) << "the ring grew";
+    }
+  }
 }
 
 TEST(Schedule, LookupAndValidation) {

@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <new>
 #include <random>
 #include <string>
 
@@ -64,12 +65,32 @@ long delay_steps(Scalar delay, Scalar h) noexcept {
 /// A one-way link with delay `tau`: a packet sent at step k is delivered at step `k + ceil(tau/h - 1e-9)`
 /// (the first sample at or after `t_k + tau`), or with jitter `j ~ U[0, jitter_max]` at
 /// `k + ceil((tau + j)/h - 1e-9)`; the loss model may drop it. The receiver takes the newest packet by stamp
-/// among those delivered, so packets that arrive out of order never replace a newer one. A full buffer drops
-/// its oldest packet. The faults draw from the link's own generator, seeded at configuration.
+/// among those delivered, so packets that arrive out of order never replace a newer one. The faults draw from
+/// the link's own generator, seeded at configuration.
+///
+/// The buffer: `Capacity` slots in the object (nothing is allocated), a first-in first-out ring that drops its
+/// oldest packet when all Capacity are in flight. configure() starts it on the ring_slots() =
+/// ceil((tau + jitter_max)/h - 1e-9) + 2 (at most Capacity) that one send and one receipt per step can keep
+/// in flight (after the receipt at step k the oldest packet left is due after k, so it was sent after
+/// k - ceil((tau + jitter_max)/h), and the send at k + 1 makes at most that many plus one); a caller that keeps
+/// more in flight grows it to all Capacity slots, so what is delivered never depends on where the ring
+/// starts. The slots are left unwritten until a packet is put in them, so the memory of those past the ring
+/// is never touched: at a 0.15 s delay and 10 ms, 17 slots of 256, and about 10 kB of the link's 31.5 kB
+/// resident (its generator's 2.5 kB state, the 4 kB pages).
 template <typename Scalar, int Capacity = 256>
 class Link {
  public:
   static constexpr int capacity = Capacity;
+
+  Link() noexcept {}  // user-provided: the slots stay unwritten (a value-initialised Link is not zeroed)
+  Link(const Link& o) noexcept : st_(o.st_) { copy_ring(o); }
+  Link& operator=(const Link& o) noexcept {
+    if (this != &o) {
+      st_ = o.st_;
+      copy_ring(o);
+    }
+    return *this;
+  }
 
   /// Validation of a delay (plus the largest jitter) for this link's capacity at control period h.
   static Validation validate_delay(Scalar tau, Scalar h, Scalar jitter_max = Scalar(0)) {
@@ -87,34 +108,38 @@ class Link {
     check.positive("h", h).adopt(faults.validate());
     if (check.ok()) check.adopt(validate_delay(tau, h, faults.jitter_max));
     if (!check.ok()) return check.result();
-    h_ = h;
-    tau_ = tau;
-    delay_steps_ = steps_for(tau);
-    faults_ = faults;
+    st_.h = h;
+    st_.tau = tau;
+    st_.delay_steps = steps_for(tau);
+    const long most = steps_for(tau + faults.jitter_max) + 2;
+    st_.ring = int(most < long(Capacity) ? most : long(Capacity));
+    st_.faults = faults;
     const double q = 1.0 / double(faults.loss_burst_length);
-    leave_bad_ = q;
-    enter_bad_ = double(faults.loss_probability) * q / (1.0 - double(faults.loss_probability));
-    seed_ = seed;
+    st_.leave_bad = q;
+    st_.enter_bad = double(faults.loss_probability) * q / (1.0 - double(faults.loss_probability));
+    st_.seed = seed;
     reset();
     return std::nullopt;
   }
   void reset() noexcept {
-    head_ = 0;
-    count_ = 0;
-    have_newest_ = false;
-    bad_ = false;
-    rng_.seed(seed_);
-    uniform_.reset();
+    st_.head = 0;
+    st_.count = 0;
+    st_.have_newest = false;
+    st_.bad = false;
+    st_.rng.seed(st_.seed);
+    st_.uniform.reset();
   }
 
-  long delay_steps() const noexcept { return delay_steps_; }
+  long delay_steps() const noexcept { return st_.delay_steps; }
+  /// The slots of the ring (see the class comment): ring_slots() from configure(), Capacity once grown.
+  int ring_slots() const noexcept { return st_.ring; }
 
   /// Sends at step k: delivered at step k + delay_steps() (plus its jitter), unless the loss model drops it.
   void send(const ReferencePacket<Scalar>& p, long k) noexcept {
-    if (faults_.loss_probability > Scalar(0) && lost()) return;
-    long steps = delay_steps_;
-    if (faults_.jitter_max > Scalar(0)) {
-      steps = steps_for(tau_ + faults_.jitter_max * Scalar(uniform_(rng_)));
+    if (st_.faults.loss_probability > Scalar(0) && lost()) return;
+    long steps = st_.delay_steps;
+    if (st_.faults.jitter_max > Scalar(0)) {
+      steps = steps_for(st_.tau + st_.faults.jitter_max * Scalar(st_.uniform(st_.rng)));
     }
     push(p, k + steps);
   }
@@ -125,66 +150,104 @@ class Link {
     bool got = false;
     // Without jitter the packets arrive in the order they were sent: the first one not yet due ends the
     // search (the buffer is kept as arrays, so the search reads the arrival steps only).
-    const bool in_order = !(faults_.jitter_max > Scalar(0));
-    for (int i = 0; i < count_; ++i) {
-      const int s = (head_ + i) % Capacity;
+    const bool in_order = !(st_.faults.jitter_max > Scalar(0));
+    for (int i = 0; i < st_.count; ++i) {
+      const int s = slot(i);
       if (delivered_[s]) continue;
       if (arrival_[s] > k) {
         if (in_order) break;
         continue;
       }
       delivered_[s] = true;
-      if (!have_newest_ || packet_[s].stamp > newest_stamp_) {  // an older packet never replaces a newer one
-        out = packet_[s];
-        newest_stamp_ = packet_[s].stamp;
-        have_newest_ = true;
+      if (!st_.have_newest || slots_[s].packet.stamp > st_.newest_stamp) {  // an older one never replaces a newer one
+        out = slots_[s].packet;
+        st_.newest_stamp = slots_[s].packet.stamp;
+        st_.have_newest = true;
         got = true;
       }
     }
-    while (count_ > 0 && delivered_[head_]) {  // drop what is delivered from the front
-      head_ = (head_ + 1) % Capacity;
-      --count_;
+    while (st_.count > 0 && delivered_[st_.head]) {  // drop what is delivered from the front
+      st_.head = slot(1);
+      --st_.count;
     }
     return got;
   }
 
  private:
-  long steps_for(Scalar delay) const noexcept { return quadform::delay_steps(delay, h_); }
+  /// The i-th slot from the front of the ring.
+  int slot(int i) const noexcept { return (st_.head + i) % st_.ring; }
+  long steps_for(Scalar delay) const noexcept { return quadform::delay_steps(delay, st_.h); }
   /// The loss model: independent (burst length 1) or Gilbert-Elliott with mean burst length B.
   bool lost() noexcept {
-    if (faults_.loss_burst_length <= Scalar(1)) return uniform_(rng_) < double(faults_.loss_probability);
-    bad_ = bad_ ? uniform_(rng_) >= leave_bad_ : uniform_(rng_) < enter_bad_;
-    return bad_;
+    if (st_.faults.loss_burst_length <= Scalar(1)) return st_.uniform(st_.rng) < double(st_.faults.loss_probability);
+    st_.bad = st_.bad ? st_.uniform(st_.rng) >= st_.leave_bad : st_.uniform(st_.rng) < st_.enter_bad;
+    return st_.bad;
   }
 
   void push(const ReferencePacket<Scalar>& p, long arrival) noexcept {
-    if (count_ == Capacity) {  // full: the oldest goes
-      head_ = (head_ + 1) % Capacity;
-      --count_;
+    if (st_.count == st_.ring && st_.ring < Capacity) grow();
+    if (st_.count == Capacity) {  // full: the oldest goes
+      st_.head = slot(1);
+      --st_.count;
     }
-    const int s = (head_ + count_) % Capacity;
-    packet_[s] = p;
+    const int s = slot(st_.count);
+    ::new (static_cast<void*>(&slots_[s].packet)) ReferencePacket<Scalar>(p);
     arrival_[s] = arrival;
     delivered_[s] = false;
-    ++count_;
+    ++st_.count;
   }
 
-  // The small state first (one cache line or two), then the buffer, slot s of each array together.
-  int head_{0}, count_{0};
-  long delay_steps_{0};
-  Scalar h_{Scalar(0.01)};
-  Scalar tau_{0};
-  LinkParams<Scalar> faults_{};
-  double enter_bad_{0}, leave_bad_{1};
-  bool bad_{false};
-  bool have_newest_{false};
-  Scalar newest_stamp_{0};
-  std::uint64_t seed_{0};
-  std::uniform_real_distribution<double> uniform_{0.0, 1.0};
-  long arrival_[Capacity]{};
-  bool delivered_[Capacity]{};
-  ReferencePacket<Scalar> packet_[Capacity]{};
-  std::mt19937_64 rng_{0};
+  /// A full ring below Capacity takes every slot: its packets from the front to its end move to the end of
+  /// the buffer (the last first, as the two ranges may overlap); those that wrapped to slot 0 stay.
+  void grow() noexcept {
+    const int moved = st_.ring - st_.head, to = Capacity - moved;
+    for (int j = moved - 1; j >= 0; --j) move_slot(st_.head + j, to + j);
+    st_.head = to;
+    st_.ring = Capacity;
+  }
+  void move_slot(int from, int to) noexcept {
+    ::new (static_cast<void*>(&slots_[to].packet)) ReferencePacket<Scalar>(slots_[from].packet);
+    arrival_[to] = arrival_[from];
+    delivered_[to] = delivered_[from];
+  }
+
+  /// The packets in flight of `o` into the same slots of this link (only slots that hold one are read).
+  void copy_ring(const Link& o) noexcept {
+    for (int i = 0; i < st_.count; ++i) {
+      const int s = slot(i);
+      ::new (static_cast<void*>(&slots_[s].packet)) ReferencePacket<Scalar>(o.slots_[s].packet);
+      arrival_[s] = o.arrival_[s];
+      delivered_[s] = o.delivered_[s];
+    }
+  }
+
+  /// Everything but the slots: written at construction and copied whole.
+  struct State {
+    int head{0}, count{0};
+    int ring{Capacity};
+    long delay_steps{0};
+    Scalar h{Scalar(0.01)};
+    Scalar tau{0};
+    LinkParams<Scalar> faults{};
+    double enter_bad{0}, leave_bad{1};
+    bool bad{false};
+    bool have_newest{false};
+    Scalar newest_stamp{0};
+    std::uint64_t seed{0};
+    std::uniform_real_distribution<double> uniform{0.0, 1.0};
+    std::mt19937_64 rng{0};
+  };
+  State st_{};
+  // The slots, slot s of each array together; unwritten until push() puts a packet in slot s. A packet's
+  // storage is a union (a ReferencePacket would construct its members), the packet made in it by placement new.
+  long arrival_[Capacity];
+  bool delivered_[Capacity];
+  union Slot {
+    Slot() noexcept {}
+    ~Slot() {}
+    ReferencePacket<Scalar> packet;
+  };
+  Slot slots_[Capacity];
 };
 
 }  // namespace quadform
