@@ -28,10 +28,10 @@ def test_quick_run_writes_the_expected_json(tmp_path, capsys):
     assert m["cpu"] and _positive(m["cores"]) and m["numpy"]
 
     s2 = r["simulation2"]
-    for key in ("run_formation_s", "raw_compiled_s", "reference_s", "reference_vs_run_formation",
-                "reference_vs_raw_compiled"):
+    for key in ("run_formation_s", "run_formation_truth_world_s", "raw_compiled_s", "reference_s",
+                "reference_vs_run_formation", "reference_vs_raw_compiled"):
         assert _positive(s2[key]), key
-    assert s2["diverged"] is False
+    assert s2["diverged"] is False and s2["truth_world_diverged"] is False
 
     st = r["per_vehicle_step"]
     assert _positive(st["quadform_sim1_loop_per_step_s"]) and _positive(st["sim1_compiled_s"])
@@ -59,7 +59,8 @@ def test_quick_run_writes_the_expected_json(tmp_path, capsys):
     assert f["diverged"] is False
 
     swarm = r["swarm"]["rows"]
-    assert [(x["vehicles"], x["threads"]) for x in swarm] == [(10, 1), (10, 2), (100, 1), (100, 2)]
+    assert [(x["truth"], x["vehicles"], x["threads"]) for x in swarm] == [
+        (truth, n, t) for truth in (False, True) for n in (10, 100) for t in (1, 2)]
     for x in swarm:
         assert x["available"] is True and x["diverged"] is False and x["pairs"] == x["vehicles"] - 1, x
         for key in ("wall_s", "per_vehicle_step_s", "peak_mb"):

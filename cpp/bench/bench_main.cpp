@@ -465,9 +465,12 @@ BENCHMARK(BM_Formation100Followers)->ArgName("followers")->Arg(100)->Unit(benchm
 /// threads, recording every 10th row; the loop set up once and rerun (its record reused), so the time is the
 /// steps' and the rows'. 10 s of flight, 2 s for 10,000 vehicles (per vehicle-step the same family). `block`:
 /// the longest block of steps (FormationSimulation; 1 steps the formation step by step, the same record).
+/// `truth`: 1 puts the whole truth world of truth_world.hpp on every vehicle (each its own wind, gust phase,
+/// sensors and drawn vehicle).
 void BM_Swarm(benchmark::State& state) {
   const auto vehicles = static_cast<std::size_t>(state.range(0));
   auto sc = qf::grid_formation(tuned_formation(), vehicles - 1);
+  if (state.range(3) != 0) sc = quadform_bench::with_truth_world(sc);
   sc.sim.duration = vehicles >= 10000 ? 2.0 : 10.0;
   sc.sim.record_every = 10;
   if (!usable(state, sc)) return;
@@ -485,8 +488,9 @@ void BM_Swarm(benchmark::State& state) {
   run_counters(state, double(sc.sim.steps() + 1) * double(vehicles), "per_vehicle_step");
 }
 BENCHMARK(BM_Swarm)
-    ->ArgNames({"vehicles", "threads", "block"})
-    ->ArgsProduct({{10, 100, 1000, 10000}, {1, 2}, {1, qf::kFormationBlockSteps}})
+    ->ArgNames({"vehicles", "threads", "block", "truth"})
+    ->ArgsProduct({{10, 100, 1000, 10000}, {1, 2}, {1, qf::kFormationBlockSteps}, {0}})
+    ->ArgsProduct({{10, 100, 1000, 10000}, {1, 2}, {qf::kFormationBlockSteps}, {1}})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 

@@ -28,10 +28,11 @@ _CPP_ROWS: list[tuple[str, str, str | None]] = [
     ("BM_Simulation1", "Simulation 1 (simulate_tracking, 3000 steps)", None),
     ("BM_Simulation2Tuned", "Simulation 2 tuned (simulate_formation, 3 vehicles x 5000 steps)", None),
     ("BM_Formation100Followers/followers:100", "101 vehicles x 5000 steps (simulate_formation)", None),
-    *[(f"BM_Swarm/vehicles:{n}/threads:{t}/block:{b}/real_time",
-       f"swarm: {n:,} vehicles, {t} thread{'s' if t > 1 else ''}, {2 if n >= 10000 else 10} s, record_every 10, "
-       f"{'step by step' if b == 1 else f'blocks of {b} steps'} (FormationSimulation rerun)", None)
-      for n in (10, 100, 1000, 10000) for t in (1, 2) for b in (1, 64)],
+    *[(f"BM_Swarm/vehicles:{n}/threads:{t}/block:{b}/truth:{w}/real_time",
+       f"swarm{', truth world on' if w else ''}: {n:,} vehicles, {t} thread{'s' if t > 1 else ''}, "
+       f"{2 if n >= 10000 else 10} s, record_every 10, {'step by step' if b == 1 else f'blocks of {b} steps'} "
+       "(FormationSimulation rerun)", None)
+      for w, blocks in ((0, (1, 64)), (1, (64,))) for n in (10, 100, 1000, 10000) for t in (1, 2) for b in blocks],
     ("BM_PeakFlopsBuild", "peak double FLOP/s of the build's flags: 28 multiply-add chains, SSE2 mulpd + addpd",
      None),
     ("BM_PeakFlopsAvx2Fma", "peak double FLOP/s of the core: 12 x 4 chains of AVX2 FMA, vfmadd...pd (an FMA = 2 FLOPs)",

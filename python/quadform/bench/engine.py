@@ -11,6 +11,16 @@ from typing import Any
 
 from .timing import _median
 
+#: The whole truth world on every vehicle (issue 13, item 4): rigid-body dynamics, motor lag 20 ms, drag 0.1, Dryden
+#: wind (light turbulence 0.77 m/s on 2 m/s), each vehicle its own gust phase, a fleet drawn +-10 %, noisy sensors.
+#: The same world as cpp/bench/truth_world.hpp's with_truth_world (the C++ truth-world rows).
+TRUTH_WORLD: dict[str, Any] = {
+    "truth.dynamics": "rigid_body", "truth.motor_time_constant": 0.02, "truth.drag": [0.1, 0.1, 0.1],
+    "truth.spread": 0.1, "disturbance.independent": True, "wind.model": "dryden", "wind.mean": [2.0, 0.0, 0.0],
+    "wind.turbulence": 0.77, "sensors.position_std": 0.005, "sensors.velocity_std": 0.02,
+    "sensors.attitude_std_deg": 0.1, "sensors.rate_std_deg": 0.5,
+}
+
 # ---------------------------------------------------------------------------------------------------------
 # (a) Simulation 2
 
@@ -25,6 +35,9 @@ def bench_simulation2(quick: bool) -> dict[str, Any]:
     result = quadform.run_formation("tuned", overrides=overrides)
     scenario, _ = api.formation_scenario("tuned", overrides=overrides)
     t_py = _median(lambda: quadform.run_formation("tuned", overrides=overrides), repeats)
+    truth = {**(overrides or {}), **TRUTH_WORLD}
+    truth_diverged = bool(quadform.run_formation("tuned", overrides=truth, keep_arrays=False).diverged)
+    t_truth = _median(lambda: quadform.run_formation("tuned", overrides=truth), repeats)
     t_raw = _median(lambda: _core.simulate_formation(scenario), repeats)
     t_ref = _median(lambda: reference.simulate_formation(result.scenario), ref_repeats, warmup=0)
     steps = int(round(duration / result.scenario["sim"]["control_period"]))
@@ -36,6 +49,8 @@ def bench_simulation2(quick: bool) -> dict[str, Any]:
         "repeats": repeats,
         "reference_repeats": ref_repeats,
         "run_formation_s": t_py,
+        "run_formation_truth_world_s": t_truth,
+        "truth_world_diverged": truth_diverged,
         "raw_compiled_s": t_raw,
         "reference_s": t_ref,
         "reference_vs_run_formation": t_ref / t_py,
@@ -179,7 +194,8 @@ _SWARM_CHILD = """
 import json, resource, sys, time
 import quadform
 n, duration, threads, repeats = int(sys.argv[1]), float(sys.argv[2]), int(sys.argv[3]), int(sys.argv[4])
-overrides = {**quadform.grid_formation(n - 1), "sim.duration": duration, "sim.record_every": 10}
+world = json.loads(sys.argv[5])
+overrides = {**quadform.grid_formation(n - 1), "sim.duration": duration, "sim.record_every": 10, **world}
 best = None
 for _ in range(repeats):
     t0 = time.perf_counter()
@@ -193,30 +209,33 @@ print(json.dumps({"wall_s": best, "diverged": bool(r.diverged), "pairs": len(r.m
 """
 
 
-def _swarm_run(vehicles: int, duration: float, threads: int, repeats: int) -> dict[str, Any]:
+def _swarm_run(vehicles: int, duration: float, threads: int, repeats: int, truth: bool = False) -> dict[str, Any]:
     """One count in a fresh interpreter (so that its peak resident memory is its own): the tuned grid
     formation (quadform.grid_formation, square, 4 m), recording every 10th row, no arrays kept, best of
-    `repeats` wall times of run_formation (scenario built, run, metrics)."""
+    `repeats` wall times of run_formation (scenario built, run, metrics); `truth`: with :data:`TRUTH_WORLD`."""
     import subprocess
 
+    world = json.dumps(TRUTH_WORLD if truth else {})
     done = subprocess.run([sys.executable, "-c", _SWARM_CHILD, str(vehicles), str(duration), str(threads),
-                           str(repeats)], capture_output=True, text=True, timeout=3600)
+                           str(repeats), world], capture_output=True, text=True, timeout=3600)
     if done.returncode != 0:
         return {"available": False, "note": (done.stderr.strip().splitlines() or ["failed"])[-1]}
     out: dict[str, Any] = json.loads(done.stdout.strip().splitlines()[-1])
     steps = int(round(duration / 0.01)) + 1
-    out.update(available=True, vehicles=vehicles, duration_s=duration, threads=threads, repeats=repeats,
+    out.update(available=True, vehicles=vehicles, duration_s=duration, threads=threads, repeats=repeats, truth=truth,
                per_vehicle_step_s=out["wall_s"] / (steps * vehicles))
     return out
 
 
 def bench_swarm(quick: bool) -> dict[str, Any]:
-    """Swarm scale: 10 .. 10,000 vehicles on 1 and 2 threads (10 s of flight; best of 3, 1 at 10,000)."""
+    """Swarm scale: 10 .. 10,000 vehicles on 1 and 2 threads (10 s of flight; best of 3, 1 at 10,000), in the
+    ideal world and then with the whole truth world on (:data:`TRUTH_WORLD`)."""
     counts = (10, 100) if quick else (10, 100, 1000, 10000)
     duration = 1.0 if quick else 10.0
     rows = []
-    for n in counts:
-        for threads in (1, 2):
-            repeats = 1 if quick or n >= 10000 else 3
-            rows.append(_swarm_run(n, duration, threads, repeats))
+    for truth in (False, True):
+        for n in counts:
+            for threads in (1, 2):
+                repeats = 1 if quick or n >= 10000 else 3
+                rows.append(_swarm_run(n, duration, threads, repeats, truth))
     return {"duration_s": duration, "rows": rows}

@@ -14,6 +14,7 @@ TARGETS = {
     "adrc_step_ns": 10.0,
     "closed_loop_step_us": 0.5,
     "sim2_python_ms": 10.0,
+    "sim2_truth_python_ms": 12.0,     # the same with the whole truth world on (bench.engine.TRUTH_WORLD)
     "sim2_vs_reference": 300.0,
     "step_vs_rotorpy": 300.0,
     "batch_speedup": 1.7,
@@ -63,6 +64,8 @@ def _targets(r: dict[str, Any]) -> list[dict[str, Any]]:
     s2 = r["simulation2"]
     if s2["duration_s"] == 50.0:
         add("Simulation 2 (tuned) from Python", s2["run_formation_s"] * 1e3, TARGETS["sim2_python_ms"], True, "ms")
+        add("Simulation 2 (tuned) from Python, truth world on", s2["run_formation_truth_world_s"] * 1e3,
+            TARGETS["sim2_truth_python_ms"], True, "ms")
     add("Simulation 2: NumPy reference / run_formation", s2["reference_vs_run_formation"],
         TARGETS["sim2_vs_reference"], False, "x")
     add("per-vehicle step: RotorPy / quadform", r["per_vehicle_step"]["rotorpy_vs_sim1_loop"],
@@ -80,7 +83,7 @@ def _targets(r: dict[str, Any]) -> list[dict[str, Any]]:
     f = r["formation_100"]
     if f["followers"] == 100:
         add("100-follower 50 s formation from Python", f["run_formation_s"], TARGETS["formation_100_s"], True, "s")
-    sw = {(x["vehicles"], x["threads"]): x for x in r["swarm"]["rows"] if x.get("available")}
+    sw = {(x["vehicles"], x["threads"]): x for x in r["swarm"]["rows"] if x.get("available") and not x["truth"]}
     if (10, 1) in sw and (10000, 1) in sw:
         add("swarm: per vehicle-step at 10,000 vehicles / at 10 (1 thread)",
             sw[10000, 1]["per_vehicle_step_s"] / sw[10, 1]["per_vehicle_step_s"], TARGETS["swarm_cost_ratio"], True,
@@ -136,6 +139,9 @@ def markdown(r: dict[str, Any]) -> str:
     tag = f"Simulation 2 tuned ({s2['vehicles']} vehicles, {s2['duration_s']:g} s)"
     row(f"{tag}: quadform.run_formation (median of {s2['repeats']})", _seconds(s2["run_formation_s"]),
         "Simulation 2 (tuned) from Python")
+    row(f"{tag}, truth world on (bench.engine.TRUTH_WORLD): quadform.run_formation (median of {s2['repeats']}"
+        f"{'; DIVERGED' if s2['truth_world_diverged'] else ''})", _seconds(s2["run_formation_truth_world_s"]),
+        "Simulation 2 (tuned) from Python, truth world on")
     row(f"{tag}: compiled loop _core.simulate_formation, no metrics", _seconds(s2["raw_compiled_s"]))
     row(f"{tag}: NumPy reference (median of {s2['reference_repeats']})", _seconds(s2["reference_s"]))
     row(f"{tag}: reference / run_formation", _ratio(s2["reference_vs_run_formation"]),
@@ -211,8 +217,8 @@ def markdown(r: dict[str, Any]) -> str:
         if not x.get("available"):
             row("swarm (tuned grid formation)", x["note"])
             continue
-        row(f"swarm: {x['vehicles']:,} vehicles, {x['duration_s']:g} s, {x['threads']} thread"
-            f"{'s' if x['threads'] > 1 else ''} (run_formation, record_every 10, no arrays; best of {x['repeats']})",
+        row(f"swarm{', truth world on' if x['truth'] else ''}: {x['vehicles']:,} vehicles, {x['duration_s']:g} s, "
+            f"{x['threads']} thread{'s' if x['threads'] > 1 else ''} (run_formation, record_every 10, no arrays; best of {x['repeats']})",
             f"{_seconds(x['wall_s'])} ({_seconds(x['per_vehicle_step_s'])} per vehicle-step, peak "
             f"{x['peak_mb']:,.0f} MB{', DIVERGED' if x['diverged'] else ''})")
     for t in r["targets"]:
