@@ -27,4 +27,6 @@ build/bench/cpp/bench/quadform_bench --benchmark_out=out/bench/cpp.json --benchm
 
 echo
 echo "== Python =="
-python -m quadform.bench --json out/bench/python.json --cpp-json out/bench/cpp.json "$@"
+flops=()  # the FLOPs counted by scripts/flops.sh (valgrind, not run here), when they have been
+if [ -f out/bench/flops.json ]; then flops=(--flops-json out/bench/flops.json); fi
+python -m quadform.bench --json out/bench/python.json --cpp-json out/bench/cpp.json "${flops[@]}" "$@"

@@ -25,6 +25,8 @@
 #   3. cachegrind: the cache lines one vehicle-step touches, from D1 and LL misses per vehicle-step when 2000
 #      copies of the vehicle step in turn (each cold when its turn comes; LL simulated as 4 MB so that their
 #      12 MB do not fit), and the misses per step of the single vehicle (its working set stays in L1).
+# The counts per vehicle-step also go to out/bench/flops.json, which `quadform bench --flops-json` (and
+# scripts/bench.sh, when the file is there) puts beside the measured times and the core's peaks.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 N=${FLOPS_PERIODS:-3000}
@@ -51,10 +53,12 @@ done
 "$BIN" ideal 0 | head -1
 "$BIN" truth 0 | head -1
 
-python3 - "$OUT" "$N" <<'EOF'
-import collections, os, re, subprocess, sys
+python3 - "$OUT" "$N" out/bench/flops.json <<'EOF'
+import collections, json, os, re, subprocess, sys
+from pathlib import Path
 
-out, n = sys.argv[1], int(sys.argv[2])
+out, n, json_out = sys.argv[1], int(sys.argv[2]), sys.argv[3]
+counts = {}
 
 def callgrind(path):
     """{(object, address): executions}, {(object, function): {address}} and {libm function: calls} of a
@@ -223,4 +227,12 @@ for mode in ("ideal", "truth"):
     d1, ll = (b["D1"] - a["D1"]) / steps, (b["LLd"] - a["LLd"]) / steps
     print(f"  cachegrind, 2000 vehicles in turn (cold): D1 misses {d1:.1f} ({64 * d1:.0f} B), LL misses {ll:.1f} "
           f"({64 * ll:.0f} B) per vehicle-step")
+    libm = sum(v for o, v in by_obj.items() if "libm" in o)
+    counts[mode] = {"flops": cats["FLOPs"] / n, "libm_flops": libm / n, "instructions": ir / n,
+                    "cold_bytes": 64 * ll}
+
+# For `quadform bench --flops-json` (scripts/bench.sh passes it when the file is there): the bound beside the time.
+Path(json_out).parent.mkdir(parents=True, exist_ok=True)
+Path(json_out).write_text(json.dumps({"periods": n, **counts}, indent=2) + "\n", encoding="utf-8")
+print(f"\n(JSON: {json_out})")
 EOF

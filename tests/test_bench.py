@@ -8,8 +8,10 @@ import json
 import math
 import sys
 
+import pytest
 import quadform
 import quadform.bench
+from quadform.bench.cpp import _cpp_rows, _limit
 
 
 def _positive(x):
@@ -82,3 +84,43 @@ def test_quick_run_without_rotorpy_and_run_batch(tmp_path, monkeypatch, capsys):
     assert r["per_vehicle_step"]["rotorpy"]["available"] is False
     assert r["batch"] == {"available": False, "runs": 10, "note": "run_batch not available"}
     assert _positive(r["simulation2"]["run_formation_s"]) and _positive(r["formation_100"]["run_formation_s"])
+
+
+def _google_benchmark_json():
+    """A Google Benchmark JSON with the rows the limit reads (times in ns, the peaks' FLOP/s counters)."""
+    def bench(name, ns, **counters):
+        return {"name": name, "run_type": "iteration", "real_time": ns, "time_unit": "ns", **counters}
+    return {"benchmarks": [bench("BM_ClosedLoopPerVehicle", 600.0), bench("BM_ClosedLoopPerVehicleTruthWorld", 1400.0),
+                           bench("BM_PeakFlopsAvx2Fma", 9000.0, flops=40e9), bench("BM_PeakFlopsBuild", 16000.0,
+                                                                                      flops=20e9)]}
+
+
+def test_the_limit_is_the_counted_work_at_the_measured_peaks():
+    rows = _cpp_rows(_google_benchmark_json())
+    flops = {"periods": 3000, "ideal": {"flops": 1500.0, "libm_flops": 700.0}, "truth": {"flops": 3000.0}}
+    lim = _limit(rows, flops)
+    assert lim["ideal"]["bound_avx2_fma_s"] == pytest.approx(1500.0 / 40e9, rel=1e-12)
+    assert lim["ideal"]["bound_build_s"] == pytest.approx(1500.0 / 20e9, rel=1e-12)
+    assert lim["ideal"]["measured_over_avx2_fma"] == pytest.approx(600e-9 / (1500.0 / 40e9), rel=1e-12)
+    assert lim["truth"]["measured_over_build"] == pytest.approx(1400e-9 / (3000.0 / 20e9), rel=1e-12)
+    assert lim["truth"]["benchmark"] == "BM_ClosedLoopPerVehicleTruthWorld"
+    # Without the peaks there is no bound; without a count or a time, no row.
+    no_peaks = _limit({k: v for k, v in rows.items() if not k.startswith("BM_Peak")}, flops)
+    assert "bound_avx2_fma_s" not in no_peaks["ideal"] and no_peaks["ideal"]["measured_s"] == pytest.approx(600e-9)
+    assert _limit(rows, {"ideal": {"flops": 0}}) == {} and _limit({}, flops) == {}
+
+
+def test_quick_run_shows_the_limit_and_reports_an_unreadable_count(tmp_path, capsys):
+    cpp, flops, out = tmp_path / "cpp.json", tmp_path / "flops.json", tmp_path / "b.json"
+    cpp.write_text(json.dumps(_google_benchmark_json()))
+    flops.write_text(json.dumps({"ideal": {"flops": 1500.0, "libm_flops": 700.0}}))
+    assert quadform.bench.main(["--quick", "--json", str(out), "--cpp-json", str(cpp), "--flops-json",
+                                str(flops)]) == 0
+    printed = capsys.readouterr().out
+    assert "the limit, ideal world (scripts/flops.sh): 1,500 FLOPs per vehicle-step, 700 of them in libm" in printed
+    assert "37.5 ns at the core's AVX2+FMA peak (measured 16x it)" in printed
+    assert set(json.loads(out.read_text())["limit"]) == {"ideal"}
+    flops.write_text("{not json")
+    assert quadform.bench.main(["--quick", "--json", str(out), "--flops-json", str(flops)]) == 0
+    captured = capsys.readouterr()
+    assert f"bench: cannot read {flops}" in captured.err and json.loads(out.read_text())["limit"] == {}

@@ -11,7 +11,7 @@ from pathlib import Path
 from typing import Any
 
 from .._help import plain
-from .cpp import _cpp_rows
+from .cpp import _cpp_rows, _limit
 from .engine import bench_batch, bench_batch_10000, bench_formation_100, bench_simulation2, bench_swarm
 from .report import _targets, markdown
 from .timing import _machine
@@ -25,6 +25,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--json", metavar="FILE", help="write every number as JSON to FILE")
     parser.add_argument("--cpp-json", metavar="FILE", default=None,
                         help="Google Benchmark JSON of cpp/bench (quadform_bench --benchmark_out=FILE) to include")
+    parser.add_argument("--flops-json", metavar="FILE", default=None,
+                        help="FLOPs per vehicle-step counted by scripts/flops.sh (out/bench/flops.json), put beside "
+                        "the core's peaks of --cpp-json")
     parser.add_argument("--quick", action="store_true", help="fast smoke mode (shortened runs, few repeats)")
     parser.add_argument("--threads-batch", metavar="N", type=int, default=200,
                         help="Simulation-1 runs in the 1-vs-2-thread run_batch comparison (default 200)")
@@ -38,11 +41,18 @@ def main(argv: list[str] | None = None) -> int:
             cpp_json = json.loads(Path(args.cpp_json).read_text(encoding="utf-8"))
         except (OSError, ValueError) as exc:
             print(f"bench: cannot read {args.cpp_json}: {exc}; C++ rows left out", file=sys.stderr)
+    flops_json: dict[str, Any] = {}
+    if args.flops_json:
+        try:
+            flops_json = json.loads(Path(args.flops_json).read_text(encoding="utf-8"))
+        except (OSError, ValueError) as exc:
+            print(f"bench: cannot read {args.flops_json}: {exc}; the limit's rows left out", file=sys.stderr)
     n_batch = min(args.threads_batch, 10) if args.quick else args.threads_batch
 
     t_start = time.perf_counter()
     r: dict[str, Any] = {"machine": _machine(), "quick": bool(args.quick)}
     r["cpp"] = _cpp_rows(cpp_json)
+    r["limit"] = _limit(r["cpp"], flops_json if isinstance(flops_json, dict) else {})
     r["simulation2"] = bench_simulation2(args.quick)
     r["per_vehicle_step"] = bench_step(args.quick, cpp_json)
     r["batch"] = bench_batch(n_batch, args.quick)

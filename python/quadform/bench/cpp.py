@@ -65,3 +65,31 @@ def _cpp_rows(cpp_json: dict[str, Any]) -> dict[str, Any]:
                         row[counter] = float(b[counter])
         out[key] = row
     return out
+
+
+#: (mode in flops.json, the closed-loop benchmark timed for it)
+_LIMIT_MODES = (("ideal", "BM_ClosedLoopPerVehicle"), ("truth", "BM_ClosedLoopPerVehicleTruthWorld"))
+
+
+def _limit(cpp_rows: dict[str, Any], flops: dict[str, Any]) -> dict[str, Any]:
+    """Item 5's distance to the machine's limit: the FLOPs per vehicle-step counted by ``scripts/flops.sh``
+    (``flops``, its JSON) against the core's peaks measured in the same C++ run (``BM_PeakFlopsAvx2Fma``, the
+    build's own ``BM_PeakFlopsBuild``): the time the work would take at each peak (the compute bound) and the
+    measured closed loop's multiple of it. Modes or peaks not measured are left out."""
+    peaks = {name: cpp_rows.get(key, {}).get("flops") for name, key in
+             (("avx2_fma", "BM_PeakFlopsAvx2Fma"), ("build", "BM_PeakFlopsBuild"))}
+    out: dict[str, Any] = {}
+    for mode, bench in _LIMIT_MODES:
+        counted = flops.get(mode)
+        measured = cpp_rows.get(bench, {}).get("time_s")
+        if not isinstance(counted, dict) or not counted.get("flops") or measured is None:
+            continue
+        row: dict[str, Any] = {"flops": float(counted["flops"]), "libm_flops": counted.get("libm_flops"),
+                               "benchmark": bench, "measured_s": measured}
+        for name, peak in peaks.items():
+            if peak:
+                bound = row["flops"] / peak
+                row[f"bound_{name}_s"] = bound
+                row[f"measured_over_{name}"] = measured / bound
+        out[mode] = row
+    return out

@@ -26,6 +26,7 @@ TARGETS = {
     "swarm_threads_speedup": 1.7,     # 1000 vehicles, 2 threads / 1
     "swarm_peak_mb": 1000.0,          # 10,000 vehicles, 10 s, record_every = 10
     "swarm_headline_s": 5.0,          # 10,000 vehicles, 10 s of flight, 2 cores, with metrics
+    "swarm_lanes_ns": 200.0,          # per vehicle-step at 10,000 vehicles on one core (item 5: SIMD lanes)
 }
 
 
@@ -91,6 +92,9 @@ def _targets(r: dict[str, Any]) -> list[dict[str, Any]]:
     if (1000, 1) in sw and (1000, 2) in sw:
         add("swarm: 1000 vehicles, 2 threads / 1", sw[1000, 1]["wall_s"] / sw[1000, 2]["wall_s"],
             TARGETS["swarm_threads_speedup"], False, "x")
+    v = cpp.get("BM_Swarm/vehicles:10000/threads:1/block:64/truth:0/real_time", {}).get("per_vehicle_step")
+    add("swarm: per vehicle-step at 10,000 vehicles, one core (C++, blocks of 64)", None if v is None else v * 1e9,
+        TARGETS["swarm_lanes_ns"], True, "ns")
     if (10000, 2) in sw:
         add("swarm: 10,000 vehicles, 10 s, peak resident memory", sw[10000, 2]["peak_mb"], TARGETS["swarm_peak_mb"],
             True, "MB")
@@ -134,6 +138,15 @@ def markdown(r: dict[str, Any]) -> str:
         row(f"C++ (Google Benchmark): {label}", value, name)
     if not r["cpp"]:
         row("C++ (Google Benchmark)", "not measured (no --cpp-json; scripts/bench.sh runs it)")
+    for mode, x in r.get("limit", {}).items():
+        where = "ideal world" if mode == "ideal" else "truth world"
+        bounds = [f"{_seconds(x[f'bound_{p}_s'])} at the {what} (measured {_ratio(x[f'measured_over_{p}'])} it)"
+                  for p, what in (("avx2_fma", "core's AVX2+FMA peak"), ("build", "build's own peak"))
+                  if f"bound_{p}_s" in x]
+        libm = "" if x.get("libm_flops") is None else f", {x['libm_flops']:,.0f} of them in libm"
+        row(f"the limit, {where} (scripts/flops.sh): {x['flops']:,.0f} FLOPs per vehicle-step{libm}; "
+            f"{x['benchmark']} against its compute bound",
+            f"{_seconds(x['measured_s'])}; bound " + ", ".join(bounds))
 
     s2 = r["simulation2"]
     tag = f"Simulation 2 tuned ({s2['vehicles']} vehicles, {s2['duration_s']:g} s)"
@@ -223,5 +236,6 @@ def markdown(r: dict[str, Any]) -> str:
             f"{x['peak_mb']:,.0f} MB{', DIVERGED' if x['diverged'] else ''})")
     for t in r["targets"]:
         if t["name"].startswith("swarm:"):
-            row(t["name"], f"{t['value']:.3g} {t['unit']}", t["name"])
+            value = "not measured (no --cpp-json)" if t["value"] is None else f"{t['value']:.3g} {t['unit']}"
+            row(t["name"], value, t["name"])
     return f"{machine}\n\n" + markdown_table(["measurement", "value", "target", "met"], table).rstrip("\n")
