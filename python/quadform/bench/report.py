@@ -236,6 +236,7 @@ def markdown(r: dict[str, Any]) -> str:
             f"{x['peak_mb']:,.0f} MB{', DIVERGED' if x['diverged'] else ''})")
     for t in r["targets"]:
         if t["name"].startswith("swarm:"):
-            value = "not measured (no --cpp-json)" if t["value"] is None else f"{t['value']:.3g} {t['unit']}"
+            value = ("not measured (no --cpp-json)" if t["value"] is None
+                     else number(t["value"], 3, t["unit"], grouped=True))
             row(t["name"], value, t["name"])
     return f"{machine}\n\n" + markdown_table(["measurement", "value", "target", "met"], table).rstrip("\n")
