@@ -13,6 +13,7 @@
 #include <gtest/gtest.h>
 
 #include "quadform/control/tracking_controller.hpp"
+#include "quadform/detail/finite.hpp"
 #include "quadform/formation/pair_controller.hpp"
 #include "quadform/plant/mixer.hpp"
 #include "quadform/plant/quadrotor.hpp"
@@ -298,6 +299,57 @@ TEST(Verdicts, AHoverFarFromTheOriginIsNotDiverged) {
   s(qf::kX) = 2000.0;
   EXPECT_FALSE(qf::is_diverged(s, qf::Vector3<double>(2000, 0, 0)));
   EXPECT_TRUE(qf::is_diverged(s, qf::Vector3<double>(0, 0, 0)));  // 2000 m from its reference
+}
+
+// The tilt verdict skips its cosines when |phi| + |theta| <= 1.3 rad (is_diverged): on a grid over +-4 rad
+// that is dense near the 80 deg boundary, and at the skip's edge, the verdict is the cosines' own.
+TEST(Verdicts, TheTiltVerdictIsTheCosinesOwnWhereverItSkipsThem) {
+  const qf::Vector3<double> ref = qf::Vector3<double>::Zero();
+  long tilted = 0, skipped_region = 0;
+  const auto check = [&](double phi, double theta) {
+    State s = State::Zero();
+    s(qf::kPhi) = phi;
+    s(qf::kTheta) = theta;
+    const bool expected = std::cos(phi) * std::cos(theta) < qf::kDivergedTiltCos;
+    tilted += expected ? 1 : 0;
+    skipped_region += std::abs(phi) + std::abs(theta) <= qf::kLevelEnoughRad ? 1 : 0;
+    ASSERT_EQ(qf::is_diverged(s, ref), expected) << "phi " << phi << " theta " << theta;
+  };
+  for (int i = -400; i <= 400; ++i)
+    for (int j = -400; j <= 400; ++j) check(0.01 * i, 0.01 * j);
+  const double edge = qf::kDivergedTiltDeg * 3.14159265358979323846 / 180.0;
+  for (int i = 0; i < 2000; ++i) {
+    const double a = edge * i / 2000.0;
+    for (double d : {-1e-12, 0.0, 1e-12}) {
+      check(a, std::acos(qf::kDivergedTiltCos / std::cos(a)) + d);  // on the 80 deg boundary
+      check(-a, -(qf::kLevelEnoughRad - a) + d);                       // on the skip's edge
+    }
+  }
+  EXPECT_GT(tilted, 100000);
+  EXPECT_GT(skipped_region, 30000);
+}
+
+// all_finite (detail/finite.hpp), which the controllers and the verdicts use at every step, is Eigen's
+// allFinite() on every kind of coefficient, in every position, for fixed and dynamic sizes.
+TEST(Verdicts, AllFiniteIsEigensAllFinite) {
+  const double inf = std::numeric_limits<double>::infinity(), nan = std::numeric_limits<double>::quiet_NaN();
+  const double values[] = {0.0, -0.0, 1.0, -3.5, std::numeric_limits<double>::max(),
+                           -std::numeric_limits<double>::max(), std::numeric_limits<double>::denorm_min(), inf,
+                           -inf, nan, -nan};
+  for (double v : values) {
+    for (int at = 0; at < 12; ++at) {
+      State s = State::Constant(0.25);
+      s(at) = v;
+      EXPECT_EQ(qf::detail::all_finite(s), s.allFinite()) << v << " at " << at;
+      Eigen::MatrixXd m = Eigen::MatrixXd::Constant(3, 4, -1.0);
+      m(at % 3, at / 3) = v;
+      EXPECT_EQ(qf::detail::all_finite(m), m.allFinite()) << v << " at " << at;
+      EXPECT_EQ(qf::detail::all_finite(s.segment<3>(at / 4 * 3)), s.segment<3>(at / 4 * 3).allFinite());
+      const Eigen::Vector4f f = Eigen::Vector4f::Constant(float(v)).cwiseProduct(Eigen::Vector4f(1, 0, 1, 1));
+      EXPECT_EQ(qf::detail::all_finite(f), f.allFinite()) << v;
+    }
+  }
+  EXPECT_TRUE(qf::detail::all_finite(Eigen::VectorXd(0)));
 }
 
 TEST(Verdicts, InfeasibleVehiclesTrajectoriesAndAnglesAreRefusedByName) {

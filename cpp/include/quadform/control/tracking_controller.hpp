@@ -16,6 +16,7 @@
 #include "quadform/control/pid.hpp"
 #include "quadform/control/reference_arranger.hpp"
 #include "quadform/control/tracking_params.hpp"
+#include "quadform/detail/finite.hpp"
 #include "quadform/detail/validate.hpp"
 #include "quadform/math.hpp"
 #include "quadform/plant/mixer.hpp"
@@ -42,8 +43,8 @@ struct TrackingSetpoint {
   Scalar yaw_acceleration{0};                             ///< [rad/s^2] feed-forward only
 
   bool all_finite() const noexcept {
-    return position.allFinite() && std::isfinite(yaw) &&
-           (!feedforward || (velocity.allFinite() && acceleration.allFinite() && std::isfinite(yaw_rate) &&
+    return detail::all_finite(position) && std::isfinite(yaw) &&
+           (!feedforward || (detail::all_finite(velocity) && detail::all_finite(acceleration) && std::isfinite(yaw_rate) &&
                              std::isfinite(yaw_acceleration)));
   }
 };
@@ -104,7 +105,7 @@ class TrackingController {
   /// measurement gate at the state. A non-finite state resets nothing and every step is the safe command,
   /// `valid = false`, until a finite reset (returns false).
   bool reset(const State12<Scalar>& s) noexcept {
-    initialised_ = s.allFinite();
+    initialised_ = detail::all_finite(s);
     if (!initialised_) return false;
     gate_.reset(s);
     reset_observers(s);
@@ -120,7 +121,7 @@ class TrackingController {
   TrackingOutput<Scalar> step(const State12<Scalar>& measured,
                               const TrackingSetpoint<Scalar>& sp) noexcept {
     TrackingOutput<Scalar> out;
-    if (!initialised_ || !measured.allFinite() || !sp.all_finite()) return safe(out);
+    if (!initialised_ || !detail::all_finite(measured) || !sp.all_finite()) return safe(out);
     // 0. The measurement gate: a component beyond its gate is replaced by its prediction.
     const GatedMeasurement<Scalar> g = gate_.gate(measured);
     const State12<Scalar>& s = g.used;
@@ -179,7 +180,7 @@ class TrackingController {
     // 8. Mixing with saturation; the applied wrench is what the clamped rotor speeds give. A wrench that is
     //    not finite (an internal overflow) is never mixed: safe command, and a clean start at this state.
     bool rotor_sat = false, defined = false;
-    if (cmd.allFinite()) out.rotor_speed = mixer_.rotor_speeds(cmd, &rotor_sat, &defined);
+    if (detail::all_finite(cmd)) out.rotor_speed = mixer_.rotor_speeds(cmd, &rotor_sat, &defined);
     if (!defined) {
       reset(s);
       out.reinitialised = true;

@@ -13,6 +13,8 @@
 
 #include <Eigen/Core>
 
+#include "quadform/detail/finite.hpp"
+
 namespace quadform {
 namespace detail {
 
@@ -51,7 +53,7 @@ Scalar real_eigenvalue_3(const Eigen::Matrix<Scalar, 3, 3>& a, Scalar bound) {
 template <typename Scalar, int N>
 Scalar spectral_radius(const Eigen::Matrix<Scalar, N, N>& a) {
   static_assert(N == 2 || N == 3, "spectral_radius: 2x2 and 3x3 matrices (the observers' error matrices)");
-  if (!a.allFinite()) return std::numeric_limits<Scalar>::quiet_NaN();
+  if (!detail::all_finite(a)) return std::numeric_limits<Scalar>::quiet_NaN();
   if constexpr (N == 2) {
     return quadratic_root_radius(a.trace(), a.determinant());
   } else {

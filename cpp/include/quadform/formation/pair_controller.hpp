@@ -11,6 +11,7 @@
 #include "quadform/adrc/fal.hpp"
 #include "quadform/adrc/tracking_differentiator.hpp"
 #include "quadform/comm/link.hpp"
+#include "quadform/detail/finite.hpp"
 #include "quadform/detail/validate.hpp"
 #include "quadform/formation/relative_motion.hpp"
 #include "quadform/math.hpp"
@@ -219,7 +220,7 @@ class PairController {
   /// command in the leader frame, zero at the start) with zero rate. A non-finite lambda or command resets
   /// nothing (returns false): the controller goes on from where it was.
   bool reset(const Vector4<Scalar>& lambda, const Vector4<Scalar>& command = Vector4<Scalar>::Zero()) noexcept {
-    if (!lambda.allFinite() || !command.allFinite()) return false;
+    if (!detail::all_finite(lambda) || !detail::all_finite(command)) return false;
     for (int c = 0; c < 4; ++c) {
       eso_[c].reset(lambda(c));
       td_[c].reset(command(c));
@@ -247,7 +248,7 @@ class PairController {
   /// the one now (`known`, in the ESO): "smith" with leader_feedforward = "reference" looks tau ahead.
   PairCommand<Scalar> step(const Vector4<Scalar>& lambda, const Vector4<Scalar>& lambda_ref,
                            const Vector4<Scalar>& known, const Vector4<Scalar>& known_then) noexcept {
-    if (!lambda.allFinite() || !lambda_ref.allFinite() || !known.allFinite() || !known_then.allFinite()) {
+    if (!detail::all_finite(lambda) || !detail::all_finite(lambda_ref) || !detail::all_finite(known) || !detail::all_finite(known_then)) {
       return held();
     }
     PairCommand<Scalar> out;
@@ -271,7 +272,7 @@ class PairController {
       const Scalar acting = !smith_ ? u_virtual : in_flight_.empty() ? out.u(c) : in_flight_[oldest_](c);
       eso_[c].step(lambda(c), acting + known(c));                                // eq 8
     }
-    out.valid = out.u.allFinite() && out.u_rate.allFinite();
+    out.valid = detail::all_finite(out.u) && detail::all_finite(out.u_rate);
     if (!out.valid) return held();  // cannot happen with finite inputs and valid parameters; a guard
     if (!in_flight_.empty()) {  // the newest command replaces the one that has now acted
       in_flight_[oldest_] = out.u;

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "quadform/comm/link.hpp"
+#include "quadform/detail/finite.hpp"
 #include "quadform/detail/validate.hpp"
 #include "quadform/math.hpp"
 #include "quadform/plant/types.hpp"
@@ -57,9 +58,9 @@ struct LeaderTrajectory {
     c.require(yaw == "constant" || yaw == "along_path", "yaw", [&] {
       return "= '" + yaw + "' is not one of: constant, along_path";
     });
-    c.require(start.allFinite(), "start", "must be 3 finite numbers");
-    c.require(velocity.allFinite(), "velocity", "must be 3 finite numbers");
-    c.require(center.allFinite(), "center", "must be 3 finite numbers");
+    c.require(detail::all_finite(start), "start", "must be 3 finite numbers");
+    c.require(detail::all_finite(velocity), "velocity", "must be 3 finite numbers");
+    c.require(detail::all_finite(center), "center", "must be 3 finite numbers");
     c.in_range("psi_deg", psi_deg, -360.0, 360.0, false, false);
     const auto flyable = [&c](const char* field, double speed, double acceleration) {
       c.require(!(speed > kMaxLeaderSpeed), field, [&] {

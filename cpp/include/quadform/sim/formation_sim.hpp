@@ -18,6 +18,7 @@
 #include "quadform/comm/link.hpp"
 #include "quadform/comm/receiver.hpp"
 #include "quadform/control/tracking_controller.hpp"
+#include "quadform/detail/finite.hpp"
 #include "quadform/detail/fork_join.hpp"
 #include "quadform/detail/seed.hpp"
 #include "quadform/detail/stop.hpp"
@@ -47,7 +48,7 @@ struct VehicleConfig {
 
   Validation validate(Scalar h, Scalar jitter_max) const {
     detail::Checker c;
-    c.require(position.allFinite(), "position", "must be 3 finite numbers");
+    c.require(detail::all_finite(position), "position", "must be 3 finite numbers");
     c.in_range("psi_deg", psi_deg, -360.0, 360.0, false, false);
     c.adopt(Link<Scalar>::validate_delay(delay, h, jitter_max));
     return c.result();

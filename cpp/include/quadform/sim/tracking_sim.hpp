@@ -8,6 +8,7 @@
 #include <Eigen/Core>
 
 #include "quadform/control/tracking_controller.hpp"
+#include "quadform/detail/finite.hpp"
 #include "quadform/detail/stop.hpp"
 #include "quadform/detail/validate.hpp"
 #include "quadform/math.hpp"
@@ -23,6 +24,7 @@ namespace quadform {
 /// error beyond 1000 m.
 inline constexpr double kDivergedTiltDeg = 80.0;
 inline constexpr double kDivergedTiltCos = 0.17364817766693033;  // cos(80 deg)
+inline constexpr double kLevelEnoughRad = 1.3;  // |phi| + |theta| within it: tilted far less than 80 deg (is_diverged)
 inline constexpr double kDivergedDistance = 1000.0;              // [m]
 
 template <typename Scalar>
@@ -87,12 +89,12 @@ struct InitialState {
 
   Validation validate() const {
     detail::Checker c;
-    c.require(position.allFinite(), "position", "must be 3 finite numbers");
-    c.require(velocity.allFinite(), "velocity", "must be 3 finite numbers");
-    c.require(attitude_deg.allFinite(), "attitude_deg", "must be 3 finite numbers");
+    c.require(detail::all_finite(position), "position", "must be 3 finite numbers");
+    c.require(detail::all_finite(velocity), "velocity", "must be 3 finite numbers");
+    c.require(detail::all_finite(attitude_deg), "attitude_deg", "must be 3 finite numbers");
     c.require(attitude_deg.head(2).cwiseAbs().maxCoeff() < Scalar(kDivergedTiltDeg), "attitude_deg",
               "is out of range: roll and pitch allowed (-80, 80) deg (a start at the divergence verdict's tilt)");
-    c.require(rates.allFinite(), "rates", "must be 3 finite numbers");
+    c.require(detail::all_finite(rates), "rates", "must be 3 finite numbers");
     c.require(!(std::abs(attitude_deg(2)) > Scalar(360)), "attitude_deg", "is out of range: yaw allowed [-360, 360] deg");
     return c.result();
   }
@@ -124,7 +126,7 @@ struct StepReference {
 
   Validation validate() const {
     detail::Checker c;
-    c.require(position.allFinite(), "position", "must be 3 finite numbers");
+    c.require(detail::all_finite(position), "position", "must be 3 finite numbers");
     c.in_range("psi_deg", psi_deg, -360.0, 360.0, false, false);
     return c.result();
   }
@@ -167,8 +169,11 @@ struct TrackingScenario {
 /// origin is no verdict).
 template <typename Scalar>
 inline bool is_diverged(const State12<Scalar>& s, const Vector3<Scalar>& reference) noexcept {
-  if (!s.allFinite()) return true;
-  if (std::cos(s(kPhi)) * std::cos(s(kTheta)) < Scalar(kDivergedTiltCos)) return true;
+  if (!detail::all_finite(s)) return true;
+  // cos a cos b = (cos(a - b) + cos(a + b)) / 2 >= cos(|a| + |b|) while |a| + |b| <= pi: within 1.3 rad
+  // (74.5 deg, cos 0.27) the tilt is far inside 80 deg (cos 0.17) and its two cosines need not be computed.
+  const bool near_level = std::abs(s(kPhi)) + std::abs(s(kTheta)) <= Scalar(kLevelEnoughRad);
+  if (!near_level && std::cos(s(kPhi)) * std::cos(s(kTheta)) < Scalar(kDivergedTiltCos)) return true;
   return !((s.template head<3>() - reference).norm() <= Scalar(kDivergedDistance));
 }
 
