@@ -124,3 +124,8 @@ def test_quick_run_shows_the_limit_and_reports_an_unreadable_count(tmp_path, cap
     assert quadform.bench.main(["--quick", "--json", str(out), "--flops-json", str(flops)]) == 0
     captured = capsys.readouterr()
     assert f"bench: cannot read {flops}" in captured.err and json.loads(out.read_text())["limit"] == {}
+    flops.write_text("[1500]")
+    assert quadform.bench.main(["--quick", "--json", str(out), "--cpp-json", str(cpp), "--flops-json",
+                                str(flops)]) == 0
+    captured = capsys.readouterr()
+    assert f"bench: {flops} holds no JSON object" in captured.err and json.loads(out.read_text())["limit"] == {}

@@ -18,6 +18,21 @@ from .timing import _machine
 from .versus_rotorpy import bench_step
 
 
+def _read_json(path: str | None, rows: str) -> dict[str, Any]:
+    """The JSON object in `path` ({} without a path); one line on stderr, naming the file, if it cannot be read."""
+    if not path:
+        return {}
+    try:
+        data = json.loads(Path(path).read_text(encoding="utf-8"))
+    except (OSError, ValueError) as exc:
+        print(f"bench: cannot read {path}: {exc}; {rows} left out", file=sys.stderr)
+        return {}
+    if not isinstance(data, dict):
+        print(f"bench: {path} holds no JSON object; {rows} left out", file=sys.stderr)
+        return {}
+    return data
+
+
 def main(argv: list[str] | None = None) -> int:
     doc = sys.modules[__package__].__doc__  # the package's docstring (None under python -OO)
     summary = None if doc is None else doc.split("\n\n")[0]
@@ -35,24 +50,14 @@ def main(argv: list[str] | None = None) -> int:
     if args.threads_batch < 1:
         parser.error("--threads-batch must be at least 1")
 
-    cpp_json: dict[str, Any] = {}
-    if args.cpp_json:
-        try:
-            cpp_json = json.loads(Path(args.cpp_json).read_text(encoding="utf-8"))
-        except (OSError, ValueError) as exc:
-            print(f"bench: cannot read {args.cpp_json}: {exc}; C++ rows left out", file=sys.stderr)
-    flops_json: dict[str, Any] = {}
-    if args.flops_json:
-        try:
-            flops_json = json.loads(Path(args.flops_json).read_text(encoding="utf-8"))
-        except (OSError, ValueError) as exc:
-            print(f"bench: cannot read {args.flops_json}: {exc}; the limit's rows left out", file=sys.stderr)
+    cpp_json = _read_json(args.cpp_json, "C++ rows")
+    flops_json = _read_json(args.flops_json, "the limit's rows")
     n_batch = min(args.threads_batch, 10) if args.quick else args.threads_batch
 
     t_start = time.perf_counter()
     r: dict[str, Any] = {"machine": _machine(), "quick": bool(args.quick)}
     r["cpp"] = _cpp_rows(cpp_json)
-    r["limit"] = _limit(r["cpp"], flops_json if isinstance(flops_json, dict) else {})
+    r["limit"] = _limit(r["cpp"], flops_json)
     r["simulation2"] = bench_simulation2(args.quick)
     r["per_vehicle_step"] = bench_step(args.quick, cpp_json)
     r["batch"] = bench_batch(n_batch, args.quick)
