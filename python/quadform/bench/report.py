@@ -231,7 +231,8 @@ def markdown(r: dict[str, Any]) -> str:
             row("swarm (tuned grid formation)", x["note"])
             continue
         row(f"swarm{', truth world on' if x['truth'] else ''}: {x['vehicles']:,} vehicles, {x['duration_s']:g} s, "
-            f"{x['threads']} thread{'s' if x['threads'] > 1 else ''} (run_formation, record_every 10, no arrays; best of {x['repeats']})",
+            f"{x['threads']} thread{'s' if x['threads'] > 1 else ''} (run_formation, record_every 10, no arrays; "
+            f"best of {x['repeats']})",
             f"{_seconds(x['wall_s'])} ({_seconds(x['per_vehicle_step_s'])} per vehicle-step, peak "
             f"{x['peak_mb']:,.0f} MB{', DIVERGED' if x['diverged'] else ''})")
     for t in r["targets"]:

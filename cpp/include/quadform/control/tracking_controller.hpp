@@ -44,8 +44,8 @@ struct TrackingSetpoint {
 
   bool all_finite() const noexcept {
     return detail::all_finite(position) && std::isfinite(yaw) &&
-           (!feedforward || (detail::all_finite(velocity) && detail::all_finite(acceleration) && std::isfinite(yaw_rate) &&
-                             std::isfinite(yaw_acceleration)));
+           (!feedforward || (detail::all_finite(velocity) && detail::all_finite(acceleration) &&
+                             std::isfinite(yaw_rate) && std::isfinite(yaw_acceleration)));
   }
 };
 

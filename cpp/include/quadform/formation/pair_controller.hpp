@@ -248,7 +248,8 @@ class PairController {
   /// the one now (`known`, in the ESO): "smith" with leader_feedforward = "reference" looks tau ahead.
   PairCommand<Scalar> step(const Vector4<Scalar>& lambda, const Vector4<Scalar>& lambda_ref,
                            const Vector4<Scalar>& known, const Vector4<Scalar>& known_then) noexcept {
-    if (!detail::all_finite(lambda) || !detail::all_finite(lambda_ref) || !detail::all_finite(known) || !detail::all_finite(known_then)) {
+    if (!detail::all_finite(lambda) || !detail::all_finite(lambda_ref) || !detail::all_finite(known) ||
+        !detail::all_finite(known_then)) {
       return held();
     }
     PairCommand<Scalar> out;

@@ -260,8 +260,8 @@ struct FormationRecord {
 /// The closed loop of Simulation 2 (docs/algorithm.md sections 5 and 6), set up once: vehicles, links, the
 /// ground station. Requires `sc.validate()` to pass. The constructor allocates (and starts `threads` - 1
 /// worker threads: the followers of each block are shared out among them, the ground station's measurement
-/// and the leader in between; the results do not depend on the thread count); `run()` does not allocate (the record
-/// must have been allocated for at least `rows_needed()` rows of `vehicles()` vehicles: `fit()`).
+/// and the leader in between; the results do not depend on the thread count); `run()` does not allocate (the
+/// record must have been allocated for at least `rows_needed()` rows of `vehicles()` vehicles: `fit()`).
 template <typename Scalar>
 class FormationSimulation {
  public:
@@ -393,7 +393,7 @@ class FormationSimulation {
     // The followers' steps of the block, on the team: each follower all of its steps in turn. The pieces go
     // to whichever thread is free (ForkJoin::run_shared); a thread adds its pieces' counts to its own tally.
     auto follow_block = [&](unsigned c, std::size_t b, std::size_t e) noexcept {
-      Tally tally{};  // on this thread's stack, stored once at the end
+      Tally tally{};  // on this thread's stack, added to the thread's tally at the piece's end
       for (std::size_t i = b; i < e; ++i) {
         if (i == leader) continue;
         for (long j = 0; j < n; ++j) {
