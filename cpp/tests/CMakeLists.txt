@@ -11,6 +11,7 @@ add_executable(quadform_tests
   test_truth.cpp
   test_hostile.cpp
   test_swarm.cpp
+  test_lanes.cpp
   test_configure.cpp)
 # Every template for float and double: a compile check (and a float hover), the most expensive file to build.
 # The sanitizer build leaves it out: it would instrument a second copy of everything the double tests already run.
@@ -24,7 +25,7 @@ if(QUADFORM_UNITY_BUILD)
   set_target_properties(quadform_tests PROPERTIES UNITY_BUILD ON UNITY_BUILD_MODE GROUP)
   set_source_files_properties(test_adrc.cpp test_plant.cpp test_control.cpp test_sim.cpp test_formation.cpp
     test_robustness.cpp test_configure.cpp PROPERTIES UNITY_GROUP blocks_and_formation)
-  set_source_files_properties(test_truth.cpp test_hostile.cpp test_swarm.cpp test_instantiation.cpp
+  set_source_files_properties(test_truth.cpp test_hostile.cpp test_swarm.cpp test_lanes.cpp test_instantiation.cpp
     PROPERTIES UNITY_GROUP truth_hostile_swarm)
 endif()
 gtest_discover_tests(quadform_tests DISCOVERY_TIMEOUT 60)

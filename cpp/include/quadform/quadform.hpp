@@ -17,6 +17,7 @@
 #include "quadform/control/pid.hpp"
 #include "quadform/control/reference_arranger.hpp"
 #include "quadform/control/tracking_controller.hpp"
+#include "quadform/control/tracking_lanes.hpp"
 #include "quadform/control/tracking_params.hpp"
 #include "quadform/formation/ground_station.hpp"
 #include "quadform/formation/pair_controller.hpp"
@@ -43,3 +44,4 @@
 #include "quadform/sim/tracking_metrics.hpp"
 #include "quadform/sim/tracking_sim.hpp"
 #include "quadform/sim/vehicle.hpp"
+#include "quadform/simd/lanes.hpp"

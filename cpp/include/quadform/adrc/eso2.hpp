@@ -10,6 +10,7 @@
 #include "quadform/detail/stability.hpp"
 #include "quadform/detail/validate.hpp"
 #include "quadform/math.hpp"
+#include "quadform/simd/lanes.hpp"
 
 namespace quadform {
 
@@ -62,7 +63,9 @@ struct Eso2Params {
 /// @note Paper eq 8 (formation) and eq 23 (outer loop), erratum 2: eq 23 prints
 ///       `z_x1 = z_x1 - beta01 e + h(...)`, the gain not multiplied by h (eigenvalue 1 - beta01 = -99, diverges
 ///       at once). We multiply it by h as eq 8 does: `z1 += h(-beta1 e + b + z2)`, `z2 -= h beta2 fal(e)`.
-template <typename Scalar>
+///
+///       `Value` is the state's type: Scalar, or Lanes<N> for N vehicles' observers with the same parameters.
+template <typename Scalar, typename Value = Scalar>
 class Eso2 {
  public:
   Eso2() = default;
@@ -76,24 +79,31 @@ class Eso2 {
     return std::nullopt;
   }
 
-  void reset(Scalar z1, Scalar z2 = Scalar(0)) noexcept {
+  void reset(const Value& z1, const Value& z2 = Value(Scalar(0))) noexcept {
     z1_ = z1;
     z2_ = z2;
   }
 
   /// One sample: measurement y, known input term b (the modelled derivative of y). Returns false and keeps the
-  /// state if an input is not finite.
-  bool step(Scalar y, Scalar b) noexcept {
-    if (!std::isfinite(y) || !std::isfinite(b)) return false;
-    const Scalar e = wrap_ ? wrap_angle(z1_ - y) : z1_ - y;
-    const Scalar z2 = z2_;
-    z2_ -= p_.h * p_.beta2 * fal_(e);
-    z1_ += p_.h * (-p_.beta1 * e + b + z2);
-    return true;
+  /// state if an input is not finite (for lanes: lane by lane).
+  simd::Mask<Value> step(const Value& y, const Value& b) noexcept {
+    const simd::Mask<Value> ok = simd::isfinite(y) & simd::isfinite(b);
+    if (simd::none(ok)) return ok;
+    const Value e = wrap_ ? simd::wrap_angle(Value(z1_ - y)) : Value(z1_ - y);
+    const Value z2 = z2_;
+    simd::assign_where(ok, z2_, Value(z2_ - p_.h * p_.beta2 * fal_(e)));
+    simd::assign_where(ok, z1_, Value(z1_ + p_.h * (-p_.beta1 * e + b + z2)));
+    return ok;
   }
 
-  Scalar z1() const noexcept { return z1_; }  ///< estimate of y
-  Scalar z2() const noexcept { return z2_; }  ///< estimate of the total disturbance
+  /// Where `m`, the state of `other` (an observer with the same parameters).
+  void keep_where(const simd::Mask<Value>& m, const Eso2& other) noexcept {
+    simd::assign_where(m, z1_, other.z1_);
+    simd::assign_where(m, z2_, other.z2_);
+  }
+
+  Value z1() const noexcept { return z1_; }  ///< estimate of y
+  Value z2() const noexcept { return z2_; }  ///< estimate of the total disturbance
   const Eso2Params<Scalar>& params() const noexcept { return p_; }
 
  private:
@@ -104,7 +114,7 @@ class Eso2 {
   Eso2Params<Scalar> p_{};
   Fal<Scalar> fal_{};
   bool wrap_{false};
-  Scalar z1_{0}, z2_{0};
+  Value z1_{Scalar(0)}, z2_{Scalar(0)};
 };
 
 using Eso2d = Eso2<double>;

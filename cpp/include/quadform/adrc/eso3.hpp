@@ -9,6 +9,7 @@
 #include "quadform/adrc/fal.hpp"
 #include "quadform/detail/stability.hpp"
 #include "quadform/detail/validate.hpp"
+#include "quadform/simd/lanes.hpp"
 
 namespace quadform {
 
@@ -66,7 +67,9 @@ struct Eso3Params {
 ///
 /// @note Paper eq 27. The known input term `b = f(x) + g(x) u` is the caller's (erratum 3: for the z channel
 ///       the input gain is `cos(theta) cos(phi) / m`; the paper prints it inverted).
-template <typename Scalar>
+///
+///       `Value` is the state's type: Scalar, or Lanes<N> for N vehicles' observers with the same parameters.
+template <typename Scalar, typename Value = Scalar>
 class Eso3 {
  public:
   Eso3() = default;
@@ -78,27 +81,36 @@ class Eso3 {
     return std::nullopt;
   }
 
-  void reset(Scalar z1, Scalar z2 = Scalar(0), Scalar z3 = Scalar(0)) noexcept {
+  void reset(const Value& z1, const Value& z2 = Value(Scalar(0)), const Value& z3 = Value(Scalar(0))) noexcept {
     z1_ = z1;
     z2_ = z2;
     z3_ = z3;
   }
 
-  /// One sample: measurement y, known input term b. Returns false and keeps the state if an input is not finite.
-  bool step(Scalar y, Scalar b) noexcept {
-    if (!std::isfinite(y) || !std::isfinite(b)) return false;
-    const Scalar e = z1_ - y;
-    const Scalar z2 = z2_;
-    const Scalar z3 = z3_;
-    z3_ -= p_.h * p_.beta3 * fal2_(e);
-    z2_ += p_.h * (-p_.beta2 * fal1_(e) + b + z3);
-    z1_ += p_.h * (-p_.beta1 * e + z2);
-    return true;
+  /// One sample: measurement y, known input term b. Returns false and keeps the state if an input is not finite
+  /// (for lanes: lane by lane).
+  simd::Mask<Value> step(const Value& y, const Value& b) noexcept {
+    const simd::Mask<Value> ok = simd::isfinite(y) & simd::isfinite(b);
+    if (simd::none(ok)) return ok;
+    const Value e = z1_ - y;
+    const Value z2 = z2_;
+    const Value z3 = z3_;
+    simd::assign_where(ok, z3_, Value(z3_ - p_.h * p_.beta3 * fal2_(e)));
+    simd::assign_where(ok, z2_, Value(z2_ + p_.h * (-p_.beta2 * fal1_(e) + b + z3)));
+    simd::assign_where(ok, z1_, Value(z1_ + p_.h * (-p_.beta1 * e + z2)));
+    return ok;
   }
 
-  Scalar z1() const noexcept { return z1_; }  ///< estimate of y
-  Scalar z2() const noexcept { return z2_; }  ///< estimate of y'
-  Scalar z3() const noexcept { return z3_; }  ///< estimate of the total disturbance on y''
+  /// Where `m`, the state of `other` (an observer with the same parameters).
+  void keep_where(const simd::Mask<Value>& m, const Eso3& other) noexcept {
+    simd::assign_where(m, z1_, other.z1_);
+    simd::assign_where(m, z2_, other.z2_);
+    simd::assign_where(m, z3_, other.z3_);
+  }
+
+  Value z1() const noexcept { return z1_; }  ///< estimate of y
+  Value z2() const noexcept { return z2_; }  ///< estimate of y'
+  Value z3() const noexcept { return z3_; }  ///< estimate of the total disturbance on y''
   const Eso3Params<Scalar>& params() const noexcept { return p_; }
 
  private:
@@ -109,7 +121,7 @@ class Eso3 {
   }
   Eso3Params<Scalar> p_{};
   Fal<Scalar> fal1_{}, fal2_{};
-  Scalar z1_{0}, z2_{0}, z3_{0};
+  Value z1_{Scalar(0)}, z2_{Scalar(0)}, z3_{Scalar(0)};
 };
 
 using Eso3d = Eso3<double>;

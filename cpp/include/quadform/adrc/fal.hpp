@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "quadform/math.hpp"
+#include "quadform/simd/lanes.hpp"
 
 namespace quadform {
 
@@ -19,10 +20,13 @@ class Fal {
   Fal(Scalar alpha, Scalar delta) noexcept
       : alpha_(alpha), delta_(delta), linear_gain_(std::pow(delta, alpha - Scalar(1))), kind_(kind_of(alpha)) {}
 
-  Scalar operator()(Scalar e) const noexcept {
-    const Scalar ae = std::abs(e);
-    if (ae > delta_) return power(ae, alpha_, kind_) * sign(e);
-    return e * linear_gain_;
+  /// fal(e) for a scalar or for lanes (simd/lanes.hpp: each lane takes its own branch).
+  template <typename Value>
+  Value operator()(const Value& e) const noexcept {
+    const Value ae = simd::abs(e);
+    return simd::choose(
+        ae > Value(delta_), [&] { return Value(power(ae, alpha_, kind_) * simd::sign(e)); },
+        [&] { return Value(e * Value(linear_gain_)); });
   }
 
   /// fal without a bound object: computes only the branch it needs (the free function below).
@@ -48,20 +52,21 @@ class Fal {
     if (alpha == Scalar(0.75)) return Kind::kThreeQuarters;
     return Kind::kGeneral;
   }
-  static Scalar power(Scalar x, Scalar alpha, Kind kind) noexcept {
+  template <typename Value>
+  static Value power(const Value& x, Scalar alpha, Kind kind) noexcept {
     switch (kind) {
       case Kind::kOne:
         return x;
       case Kind::kHalf:
-        return std::sqrt(x);
+        return simd::sqrt(x);
       case Kind::kQuarter:
-        return std::sqrt(std::sqrt(x));
+        return simd::sqrt(simd::sqrt(x));
       case Kind::kThreeQuarters: {
-        const Scalar r = std::sqrt(x);
-        return r * std::sqrt(r);
+        const Value r = simd::sqrt(x);
+        return r * simd::sqrt(r);
       }
       default:  // x > delta > 0 here: exp2(alpha log2 x) is x^alpha within a few ulps and ~25 % cheaper than pow
-        return std::exp2(alpha * std::log2(x));
+        return simd::exp2(Value(alpha * simd::log2(x)));
     }
   }
 

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "quadform/math.hpp"
+#include "quadform/simd/lanes.hpp"
 
 namespace quadform {
 
@@ -26,22 +27,26 @@ struct FhanConstants {
       : r(r_), h0(h0_), d0(h0_ * r_ * h0_), inv_h0(Scalar(1) / h0_), inv_d(Scalar(1) / (r_ * h0_)),
         k(Scalar(2) / (r_ * h0_ * h0_)) {}
 
-  /// fhan(x1, x2, r, h0) / (-r), in [-1, 1].
-  Scalar unit(Scalar x1, Scalar x2) const noexcept {
-    const Scalar y = x1 + h0 * x2;
-    const Scalar ay = std::abs(y);
-    Scalar u;
-    if (ay > d0) {
-      const Scalar beside = x2 * inv_d - std::copysign(Scalar(0.5), y);
-      u = beside + std::copysign(std::sqrt(Scalar(0.25) + k * ay), y);
-    } else {
-      u = (x2 + y * inv_h0) * inv_d;
-    }
-    return std::clamp(u, Scalar(-1), Scalar(1));
+  /// fhan(x1, x2, r, h0) / (-r), in [-1, 1], for a scalar or for lanes (simd/lanes.hpp).
+  template <typename Value>
+  Value unit(const Value& x1, const Value& x2) const noexcept {
+    const Value y = x1 + h0 * x2;
+    const Value ay = simd::abs(y);
+    const Value u = simd::choose(
+        ay > Value(d0),
+        [&] {
+          const Value beside = x2 * inv_d - simd::copysign(Value(Scalar(0.5)), y);
+          return Value(beside + simd::copysign(simd::sqrt(Value(Scalar(0.25) + k * ay)), y));
+        },
+        [&] { return Value((x2 + y * inv_h0) * inv_d); });
+    return simd::clamp(u, Value(Scalar(-1)), Value(Scalar(1)));
   }
 
   /// fhan(x1, x2, r, h0) with these constants.
-  Scalar operator()(Scalar x1, Scalar x2) const noexcept { return -r * unit(x1, x2); }
+  template <typename Value>
+  Value operator()(const Value& x1, const Value& x2) const noexcept {
+    return -r * unit(x1, x2);
+  }
 };
 
 /// fhan(x1, x2, r, h0): the acceleration, bounded by r, that drives the double integrator (x1, x2) to the

@@ -18,12 +18,13 @@
 namespace quadform {
 
 /// An arranged reference of one inner channel: value, derivative, second derivative.
-template <typename Scalar>
+template <typename Value>
 struct ChannelReference {
-  Scalar value{0}, rate{0}, acceleration{0};
+  Value value{0.0}, rate{0.0}, acceleration{0.0};
 };
 
-template <typename Scalar>
+/// `Value` is the state's type: Scalar, or Lanes<N> for N vehicles with the same gains (simd/lanes.hpp).
+template <typename Scalar, typename Value = Scalar>
 class InnerLoop {
  public:
   enum Channel : int { kChZ = 0, kChPhi, kChTheta, kChPsi };
@@ -39,11 +40,11 @@ class InnerLoop {
     p_ = p;
     plant_ = plant;
     yaw_rate_max_ = yaw_rate_max;
-    for (auto& e : eso_) e = Eso3<Scalar>(p.eso(h));
+    for (auto& e : eso_) e = Eso3<Scalar, Value>(p.eso(h));
     return std::nullopt;
   }
 
-  void reset(const State12<Scalar>& s) noexcept {
+  void reset(const State12<Value>& s) noexcept {
     eso_[kChZ].reset(s(kZ), s(kW));
     eso_[kChPhi].reset(s(kPhi), s(kP));
     eso_[kChTheta].reset(s(kTheta), s(kQ));
@@ -54,34 +55,35 @@ class InnerLoop {
   ///
   /// @note Erratum 6: eq 31 writes both `(z' - z_d')` and `(w - w_d)`; `z' = w` is the measured rate and
   ///       `w_d = -k_z1 e1 + z_d'` is the virtual control of eq 29, which is the law that makes eq 32 hold.
-  Scalar vertical_acceleration(const State12<Scalar>& s, const ChannelReference<Scalar>& z,
-                               bool use_eso) const noexcept {
-    return channel_law(s(kZ) - z.value, s(kW), z, p_.k_z1, p_.k_z2) + plant_.gravity -
-           (use_eso ? eso_[kChZ].z3() : Scalar(0));
+  Value vertical_acceleration(const State12<Value>& s, const ChannelReference<Value>& z,
+                              bool use_eso) const noexcept {
+    return channel_law(Value(s(kZ) - z.value), s(kW), z, p_.k_z1, p_.k_z2) + plant_.gravity -
+           (use_eso ? eso_[kChZ].z3() : Value(Scalar(0)));
   }
 
   /// Eq 31, rows 2-4: torques for the arranged attitude references. The yaw error is wrapped to (-pi, pi].
-  Vector3<Scalar> torques(const State12<Scalar>& s, const ChannelReference<Scalar>& phi,
-                          const ChannelReference<Scalar>& theta, const ChannelReference<Scalar>& psi,
-                          bool use_eso) const noexcept {
+  Vector3<Value> torques(const State12<Value>& s, const ChannelReference<Value>& phi,
+                         const ChannelReference<Value>& theta, const ChannelReference<Value>& psi,
+                         bool use_eso) const noexcept {
     const Scalar ix = plant_.inertia_x, iy = plant_.inertia_y, iz = plant_.inertia_z;
-    const Scalar p = s(kP), q = s(kQ), r = s(kR);
-    const auto sigma = [&](int ch) { return use_eso ? eso_[ch].z3() : Scalar(0); };
-    Vector3<Scalar> tau;
+    const Value p = s(kP), q = s(kQ), r = s(kR);
+    const auto sigma = [&](int ch) { return use_eso ? eso_[ch].z3() : Value(Scalar(0)); };
+    Vector3<Value> tau;
     tau(0) = ix * ((iz - iy) / ix * q * r - sigma(kChPhi) +
-                   channel_law(s(kPhi) - phi.value, p, phi, p_.k_phi1, p_.k_phi2));
+                   channel_law(Value(s(kPhi) - phi.value), p, phi, p_.k_phi1, p_.k_phi2));
     tau(1) = iy * ((ix - iz) / iy * p * r - sigma(kChTheta) +
-                   channel_law(s(kTheta) - theta.value, q, theta, p_.k_theta1, p_.k_theta2));
+                   channel_law(Value(s(kTheta) - theta.value), q, theta, p_.k_theta1, p_.k_theta2));
     tau(2) = iz * ((iy - ix) / iz * p * q - sigma(kChPsi) +
-                   channel_law(wrap_angle(s(kPsi) - psi.value), r, psi, p_.k_psi1, p_.k_psi2, yaw_rate_max_));
+                   channel_law(simd::wrap_angle(Value(s(kPsi) - psi.value)), r, psi, p_.k_psi1, p_.k_psi2,
+                               yaw_rate_max_));
     return tau;
   }
 
   /// Eq 27 for each channel, fed the measured state and the wrench actually applied (erratum 3: the z input
   /// gain is cos(theta) cos(phi) / m; the paper prints it inverted).
-  void update_observers(const State12<Scalar>& s, const detail::AttitudeTrig<Scalar>& trig,
-                        const Wrench<Scalar>& applied) noexcept {
-    const Wrench<Scalar> b = known_inputs(s, trig, applied, plant_);
+  void update_observers(const State12<Value>& s, const detail::AttitudeTrig<Value>& trig,
+                        const Wrench<Value>& applied) noexcept {
+    const Wrench<Value> b = known_inputs(s, trig, applied, plant_);
     eso_[kChZ].step(s(kZ), b(0));
     eso_[kChPhi].step(s(kPhi), b(1));
     eso_[kChTheta].step(s(kTheta), b(2));
@@ -90,31 +92,35 @@ class InnerLoop {
 
   /// The known input terms of the z, phi, theta, psi observers (eq 26-27, erratum 3): the modelled part of each
   /// output's second derivative on the applied wrench and the measured state (also the linear ADRC's, section 7).
-  static Wrench<Scalar> known_inputs(const State12<Scalar>& s, const detail::AttitudeTrig<Scalar>& trig,
-                                     const Wrench<Scalar>& applied, const QuadrotorParams<Scalar>& plant) noexcept {
+  static Wrench<Value> known_inputs(const State12<Value>& s, const detail::AttitudeTrig<Value>& trig,
+                                    const Wrench<Value>& applied, const QuadrotorParams<Scalar>& plant) noexcept {
     const Scalar ix = plant.inertia_x, iy = plant.inertia_y, iz = plant.inertia_z;
-    const Scalar p = s(kP), q = s(kQ), r = s(kR);
-    Wrench<Scalar> b;
+    const Value p = s(kP), q = s(kQ), r = s(kR);
+    Wrench<Value> b;
     b << -plant.gravity + trig.tilt_cos() * applied(0) / plant.mass, (iy - iz) / ix * q * r + applied(1) / ix,
         (iz - ix) / iy * p * r + applied(2) / iy, (ix - iy) / iz * p * q + applied(3) / iz;
     return b;
   }
 
-  const Eso3<Scalar>& eso(Channel ch) const noexcept { return eso_[ch]; }
+  const Eso3<Scalar, Value>& eso(Channel ch) const noexcept { return eso_[ch]; }
+  /// Where `m`, the observers of `other` (a loop with the same gains).
+  void keep_where(const simd::Mask<Value>& m, const InnerLoop& other) noexcept {
+    for (int i = 0; i < 4; ++i) eso_[i].keep_where(m, other.eso_[i]);
+  }
 
  private:
   /// The common part of eq 31: x_d'' - e1 - k1 (rate - x_d') - k2 (rate - rate_d), rate_d = -k1 e1 + x_d'
   /// (clamped to +-rate_limit).
-  static Scalar channel_law(Scalar e1, Scalar rate, const ChannelReference<Scalar>& ref, Scalar k1, Scalar k2,
-                            Scalar rate_limit = std::numeric_limits<Scalar>::infinity()) noexcept {
-    const Scalar rate_d = std::min(rate_limit, std::max(-rate_limit, -k1 * e1 + ref.rate));
+  static Value channel_law(const Value& e1, const Value& rate, const ChannelReference<Value>& ref, Scalar k1,
+                           Scalar k2, Scalar rate_limit = std::numeric_limits<Scalar>::infinity()) noexcept {
+    const Value rate_d = simd::min(Value(rate_limit), simd::max(Value(-rate_limit), Value(-k1 * e1 + ref.rate)));
     return ref.acceleration - e1 - k1 * (rate - ref.rate) - k2 * (rate - rate_d);
   }
 
   InnerLoopParams<Scalar> p_{};
   QuadrotorParams<Scalar> plant_{};
   Scalar yaw_rate_max_{std::numeric_limits<Scalar>::infinity()};
-  Eso3<Scalar> eso_[4]{};
+  Eso3<Scalar, Value> eso_[4]{};
 };
 
 }  // namespace quadform

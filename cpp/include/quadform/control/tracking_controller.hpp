@@ -22,6 +22,7 @@
 #include "quadform/plant/mixer.hpp"
 #include "quadform/plant/quadrotor_params.hpp"
 #include "quadform/plant/types.hpp"
+#include "quadform/simd/lanes.hpp"
 
 namespace quadform {
 
@@ -42,10 +43,14 @@ struct TrackingSetpoint {
   Scalar yaw_rate{0};                                     ///< [rad/s] feed-forward only
   Scalar yaw_acceleration{0};                             ///< [rad/s^2] feed-forward only
 
-  bool all_finite() const noexcept {
-    return detail::all_finite(position) && std::isfinite(yaw) &&
-           (!feedforward || (detail::all_finite(velocity) && detail::all_finite(acceleration) &&
-                             std::isfinite(yaw_rate) && std::isfinite(yaw_acceleration)));
+  /// Every field in use finite (`Scalar` may be Lanes<N>: lane by lane).
+  simd::Mask<Scalar> all_finite() const noexcept {
+    simd::Mask<Scalar> ok = simd::all_finite(position) & simd::isfinite(yaw);
+    if (feedforward) {
+      ok &= simd::all_finite(velocity) & simd::all_finite(acceleration) & simd::isfinite(yaw_rate) &
+            simd::isfinite(yaw_acceleration);
+    }
+    return ok;
   }
 };
 

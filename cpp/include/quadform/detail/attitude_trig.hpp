@@ -4,21 +4,21 @@
 #include <cmath>
 
 #include "quadform/plant/types.hpp"
+#include "quadform/simd/lanes.hpp"
 
 namespace quadform {
 namespace detail {
 
+/// `Scalar` may be Lanes<N> (simd/lanes.hpp: its sines and cosines in packed arithmetic).
 template <typename Scalar>
 struct AttitudeTrig {
   Scalar sphi, cphi, sth, cth, spsi, cpsi;
 
-  explicit AttitudeTrig(const State12<Scalar>& s) noexcept
-      : sphi(std::sin(s(kPhi))),
-        cphi(std::cos(s(kPhi))),
-        sth(std::sin(s(kTheta))),
-        cth(std::cos(s(kTheta))),
-        spsi(std::sin(s(kPsi))),
-        cpsi(std::cos(s(kPsi))) {}
+  explicit AttitudeTrig(const State12<Scalar>& s) noexcept {
+    simd::sincos(s(kPhi), &sphi, &cphi);
+    simd::sincos(s(kTheta), &sth, &cth);
+    simd::sincos(s(kPsi), &spsi, &cpsi);
+  }
 
   /// cos(theta) cos(phi): the vertical component of the thrust axis.
   Scalar tilt_cos() const noexcept { return cth * cphi; }

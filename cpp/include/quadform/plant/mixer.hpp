@@ -10,6 +10,7 @@
 #include "quadform/detail/validate.hpp"
 #include "quadform/plant/quadrotor_params.hpp"
 #include "quadform/plant/types.hpp"
+#include "quadform/simd/lanes.hpp"
 
 namespace quadform {
 
@@ -44,29 +45,31 @@ class Mixer {
     return std::nullopt;
   }
 
-  /// Eq 6: wrench from rotor speeds.
-  Wrench<Scalar> wrench(const RotorSpeeds<Scalar>& w) const noexcept { return m_ * w.cwiseAbs2(); }
+  /// Eq 6: wrench from rotor speeds (of one vehicle, or of N in Lanes<N>).
+  template <typename Derived>
+  Wrench<typename Derived::Scalar> wrench(const Eigen::MatrixBase<Derived>& w) const noexcept {
+    const RotorSpeeds<typename Derived::Scalar> speeds = w;
+    return m_ * speeds.cwiseAbs2();
+  }
 
   /// Inverse of eq 6 with each squared speed clamped to [w_min^2, w_max^2] (documented saturation).
   /// `saturated`, when given, tells whether any rotor hit a limit; `defined`, whether every squared speed was
   /// a number before the clamp (a NaN, from a non-finite wrench or an overflow, gives w_min there and false:
-  /// such a command is not to be trusted, TrackingController then uses its safe command).
-  RotorSpeeds<Scalar> rotor_speeds(const Wrench<Scalar>& u, bool* saturated = nullptr,
-                                   bool* defined = nullptr) const noexcept {
-    const Wrench<Scalar> w2 = m_inv_ * u;
-    RotorSpeeds<Scalar> w;
-    bool sat = false, number = true;
+  /// such a command is not to be trusted, TrackingController then uses its safe command). For N vehicles in
+  /// Lanes<N>, the flags are lane by lane.
+  template <typename Value>
+  RotorSpeeds<Value> rotor_speeds(const Wrench<Value>& u, simd::Mask<Value>* saturated = nullptr,
+                                  simd::Mask<Value>* defined = nullptr) const noexcept {
+    const Wrench<Value> w2 = m_inv_ * u;
+    RotorSpeeds<Value> w;
+    simd::Mask<Value> sat(false), number(true);
     for (int i = 0; i < 4; ++i) {
-      Scalar v = w2(i);
-      if (!(v >= w2_min_)) {  // also catches NaN
-        number = number && !std::isnan(v);
-        v = w2_min_;
-        sat = true;
-      } else if (v > w2_max_) {
-        v = w2_max_;
-        sat = true;
-      }
-      w(i) = std::sqrt(v);
+      const Value v = w2(i);
+      const simd::Mask<Value> low = !(v >= Value(w2_min_));  // also catches NaN
+      const simd::Mask<Value> high = v > Value(w2_max_);
+      number &= !(v != v);
+      sat |= low | high;
+      w(i) = simd::sqrt(simd::select(low, Value(w2_min_), simd::select(high, Value(w2_max_), v)));
     }
     if (saturated) *saturated = sat;
     if (defined) *defined = number;

@@ -19,15 +19,17 @@ class Quadrotor {
   explicit Quadrotor(const QuadrotorParams<Scalar>& p) : p_(p), mixer_(p) {}
 
   /// Eq 5 as printed (Euler-angle rates equal body rates: xi' = Omega), with an acceleration disturbance
-  /// `d` = (Delta f_x, Delta f_y, Delta f_z) and the wrench u = (F, tau_phi, tau_theta, tau_psi).
-  State12<Scalar> derivative(const State12<Scalar>& s, const Wrench<Scalar>& u,
-                             const Vector3<Scalar>& d) const noexcept {
-    const detail::AttitudeTrig<Scalar> a(s);
-    const Scalar sphi = a.sphi, cphi = a.cphi, sth = a.sth, cth = a.cth, spsi = a.spsi, cpsi = a.cpsi;
-    const Scalar f_m = u(0) / p_.mass;
+  /// `d` = (Delta f_x, Delta f_y, Delta f_z) and the wrench u = (F, tau_phi, tau_theta, tau_psi). For N
+  /// vehicles in Lanes<N> (simd/lanes.hpp), `d` is one disturbance for all or one per lane.
+  template <typename Value, typename DisturbanceVector>
+  State12<Value> derivative(const State12<Value>& s, const Wrench<Value>& u,
+                            const DisturbanceVector& d) const noexcept {
+    const detail::AttitudeTrig<Value> a(s);
+    const Value sphi = a.sphi, cphi = a.cphi, sth = a.sth, cth = a.cth, spsi = a.spsi, cpsi = a.cpsi;
+    const Value f_m = u(0) / p_.mass;
     const Scalar ix = p_.inertia_x, iy = p_.inertia_y, iz = p_.inertia_z;
-    const Scalar p = s(kP), q = s(kQ), r = s(kR);
-    State12<Scalar> ds;
+    const Value p = s(kP), q = s(kQ), r = s(kR);
+    State12<Value> ds;
     ds(kX) = s(kU);
     ds(kY) = s(kV);
     ds(kZ) = s(kW);
@@ -45,11 +47,11 @@ class Quadrotor {
 
   /// Advances `s` from time t over `period` with the rotor speeds held (zero-order hold), by `substeps`
   /// classical RK4 steps; `disturbance(t)` gives the acceleration disturbance at each stage time.
-  template <typename Disturbance>
-  void integrate(State12<Scalar>& s, const RotorSpeeds<Scalar>& w, Scalar t, Scalar period, int substeps,
+  template <typename Value, typename Disturbance>
+  void integrate(State12<Value>& s, const RotorSpeeds<Value>& w, Scalar t, Scalar period, int substeps,
                  const Disturbance& disturbance) const noexcept {
-    const Wrench<Scalar> u = mixer_.wrench(w);
-    detail::rk4(s, t, period, substeps, [&](const State12<Scalar>& x, Scalar tj) {
+    const Wrench<Value> u = mixer_.wrench(w);
+    detail::rk4(s, t, period, substeps, [&](const State12<Value>& x, Scalar tj) {
       return derivative(x, u, disturbance(tj));
     });
   }
