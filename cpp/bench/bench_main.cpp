@@ -21,6 +21,7 @@
 
 #include <quadform/quadform.hpp>
 
+#include "lanes_bench.hpp"
 #include "truth_world.hpp"
 
 namespace qf = quadform;
@@ -493,6 +494,15 @@ BENCHMARK(BM_Swarm)
     ->ArgsProduct({{10, 100, 1000, 10000}, {1, 2}, {qf::kFormationBlockSteps}, {1}})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
+
+/// Vehicles in SIMD lanes (issue 13, item 5; lanes_bench.hpp): 10,000 vehicles of Simulation 1's family on one
+/// core, scalar (lanes 1) and in TrackingLanes of 2, 4 and 8 with the build's flags (SSE2: 2 doubles an
+/// instruction). quadform_bench_lanes_avx2 times the same with AVX2.
+void BM_SwarmLanes(benchmark::State& state) { quadform_bench::swarm_lanes(state); }
+BENCHMARK(BM_SwarmLanes)
+    ->ArgNames({"vehicles", "lanes"})
+    ->ArgsProduct({{10000}, {1, 2, 4, 8}})
+    ->Unit(benchmark::kMillisecond);
 
 // ---------------------------------------------------------------------------------------------------------
 // The machine's limits (issue 13, item 5): the core's double-precision peak, with the bench's own flags and

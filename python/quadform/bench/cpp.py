@@ -33,6 +33,14 @@ _CPP_ROWS: list[tuple[str, str, str | None]] = [
        f"{2 if n >= 10000 else 10} s, record_every 10, {'step by step' if b == 1 else f'blocks of {b} steps'} "
        "(FormationSimulation rerun)", None)
       for w, blocks in ((0, (1, 64)), (1, (64,))) for n in (10, 100, 1000, 10000) for t in (1, 2) for b in blocks],
+    *[(f"BM_SwarmLanes/vehicles:10000/lanes:{n}",
+       f"lanes: 10,000 vehicles of Simulation 1's family, one core, "
+       f"{'scalar (TrackingController)' if n == 1 else f'TrackingLanes<{n}>'}, the build's flags (SSE2)", None)
+      for n in (1, 2, 4, 8)],
+    *[(f"BM_SwarmLanesAvx2/vehicles:10000/lanes:{n}",
+       f"lanes: 10,000 vehicles of Simulation 1's family, one core, "
+       f"{'scalar (TrackingController)' if n == 1 else f'TrackingLanes<{n}>'}, -mavx2 -mfma", None)
+      for n in (1, 4, 8)],
     ("BM_PeakFlopsBuild", "peak double FLOP/s of the build's flags: 28 multiply-add chains, SSE2 mulpd + addpd",
      None),
     ("BM_PeakFlopsAvx2Fma", "peak double FLOP/s of the core: 12 x 4 chains of AVX2 FMA, vfmadd...pd (an FMA = 2 FLOPs)",

@@ -95,6 +95,13 @@ def _targets(r: dict[str, Any]) -> list[dict[str, Any]]:
     v = cpp.get("BM_Swarm/vehicles:10000/threads:1/block:64/truth:0/real_time", {}).get("per_vehicle_step")
     add("swarm: per vehicle-step at 10,000 vehicles, one core (C++, blocks of 64)", None if v is None else v * 1e9,
         TARGETS["swarm_lanes_ns"], True, "ns")
+    for name, label in (("BM_SwarmLanes", "SSE2"), ("BM_SwarmLanesAvx2", "AVX2")):
+        timed = {n: cpp[f"{name}/vehicles:10000/lanes:{n}"]["per_vehicle_step"] for n in (2, 4, 8)
+                 if "per_vehicle_step" in cpp.get(f"{name}/vehicles:10000/lanes:{n}", {})}
+        if timed:
+            best = min(timed, key=lambda n: timed[n])
+            add(f"lanes: per vehicle-step at 10,000 vehicles, one core, TrackingLanes<{best}> ({label})",
+                timed[best] * 1e9, TARGETS["swarm_lanes_ns"], True, "ns")
     if (10000, 2) in sw:
         add("swarm: 10,000 vehicles, 10 s, peak resident memory", sw[10000, 2]["peak_mb"], TARGETS["swarm_peak_mb"],
             True, "MB")

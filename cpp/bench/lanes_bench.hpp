@@ -1,0 +1,130 @@
+// Vehicles in SIMD lanes (issue 13, item 5), timed: `vehicles` independent vehicles of Simulation 1's family
+// (the default TrackingScenario: Table 1 gains, its gusts, one RK4 sub-step per period), each control period
+// one TrackingController step and one plant step per vehicle, in groups of `lanes` (TrackingLanes<lanes>;
+// 1: TrackingController<double>, the scalar loop, for the ratio in the same run). The vehicles are cold in
+// cache when their turn comes, as in a formation stepped period by period. Included by bench_main.cpp (the
+// build's flags) and bench_lanes_avx2.cpp (-mavx2 -mfma), each its own executable: the library's inline
+// functions compiled with two instruction sets never meet in one program.
+#pragma once
+
+#include <benchmark/benchmark.h>
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include <quadform/quadform.hpp>
+
+namespace quadform_bench {
+
+/// 2 s of flight (200 periods) per iteration, restarted from the initial state each iteration.
+inline constexpr int kLanesPeriods = 200;
+
+template <int N>
+void lanes_swarm(benchmark::State& state, std::size_t vehicles) {
+  namespace qf = quadform;
+  using L = qf::Lanes<N>;
+  const qf::TrackingScenario<double> sc;
+  const qf::Quadrotor<double> plant(sc.plant);
+  const qf::State12<double> s0 = sc.initial.state();
+  struct Group {
+    qf::TrackingLanes<N> ctrl;
+    qf::State12<L> s;
+  };
+  std::vector<Group> groups(vehicles / std::size_t(N));
+  qf::State12<L> start;
+  for (int i = 0; i < 12; ++i) start(i) = L(s0(i));
+  for (auto& g : groups) {
+    if (auto err = g.ctrl.configure(sc.plant, sc.control, sc.sim.control_period)) {
+      state.SkipWithError(err->what().c_str());
+      return;
+    }
+  }
+  qf::TrackingSetpoint<L> sp;
+  for (int i = 0; i < 3; ++i) sp.position(i) = L(sc.reference.position(i));
+  sp.yaw = L(qf::deg_to_rad(sc.reference.psi_deg));
+  std::int64_t invalid = 0;
+  for (auto _ : state) {
+    state.PauseTiming();
+    for (auto& g : groups) {
+      g.s = start;
+      g.ctrl.reset(g.s);
+    }
+    state.ResumeTiming();
+    for (int k = 0; k < kLanesPeriods; ++k) {
+      for (auto& g : groups) {
+        const auto out = g.ctrl.step(g.s, sp);
+        invalid += (out.valid.bits() != (1 << N) - 1);
+        plant.integrate(g.s, out.rotor_speed, double(k) * sc.sim.control_period, sc.sim.control_period, 1,
+                        sc.disturbance);
+      }
+    }
+    benchmark::DoNotOptimize(groups.data());
+    benchmark::ClobberMemory();
+  }
+  if (invalid != 0) state.SkipWithError("a lane's command was not valid");
+}
+
+inline void scalar_swarm(benchmark::State& state, std::size_t vehicles) {
+  namespace qf = quadform;
+  const qf::TrackingScenario<double> sc;
+  const qf::Quadrotor<double> plant(sc.plant);
+  const qf::State12<double> s0 = sc.initial.state();
+  struct Vehicle {
+    qf::TrackingController<double> ctrl;
+    qf::State12<double> s;
+  };
+  std::vector<Vehicle> v(vehicles);
+  for (auto& x : v) x.ctrl.configure(sc.plant, sc.control, sc.sim.control_period);
+  qf::TrackingSetpoint<double> sp;
+  sp.position = sc.reference.position;
+  sp.yaw = qf::deg_to_rad(sc.reference.psi_deg);
+  std::int64_t invalid = 0;
+  for (auto _ : state) {
+    state.PauseTiming();
+    for (auto& x : v) {
+      x.s = s0;
+      x.ctrl.reset(x.s);
+    }
+    state.ResumeTiming();
+    for (int k = 0; k < kLanesPeriods; ++k) {
+      for (auto& x : v) {
+        const auto out = x.ctrl.step(x.s, sp);
+        invalid += !out.valid;
+        plant.integrate(x.s, out.rotor_speed, double(k) * sc.sim.control_period, sc.sim.control_period, 1,
+                        sc.disturbance);
+      }
+    }
+    benchmark::DoNotOptimize(v.data());
+    benchmark::ClobberMemory();
+  }
+  if (invalid != 0) state.SkipWithError("a command was not valid");
+}
+
+/// BM_SwarmLanes/vehicles:V/lanes:N: per_vehicle_step is the time of one vehicle's control period.
+inline void swarm_lanes(benchmark::State& state) {
+  const auto vehicles = static_cast<std::size_t>(state.range(0));
+  switch (state.range(1)) {
+    case 1:
+      scalar_swarm(state, vehicles);
+      break;
+    case 2:
+      lanes_swarm<2>(state, vehicles);
+      break;
+    case 4:
+      lanes_swarm<4>(state, vehicles);
+      break;
+    case 8:
+      lanes_swarm<8>(state, vehicles);
+      break;
+    default:
+      state.SkipWithError("lanes: allowed 1, 2, 4, 8");
+      return;
+  }
+  const double vehicle_steps = double(vehicles) * kLanesPeriods;
+  state.SetItemsProcessed(static_cast<std::int64_t>(double(state.iterations()) * vehicle_steps));
+  state.counters["per_vehicle_step"] =
+      benchmark::Counter(vehicle_steps, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+}
+
+}  // namespace quadform_bench
