@@ -95,7 +95,9 @@ void bind_plant(py::module_& m) {
              return Mixer<double>(p);
            }),
            py::arg("params"))
-      .def("wrench", &Mixer<double>::wrench, py::arg("rotor_speed"), "(F, tau_phi, tau_theta, tau_psi) of eq 6.")
+      .def(
+          "wrench", [](const Mixer<double>& mx, const RotorSpeeds<double>& w) { return mx.wrench(w); },
+          py::arg("rotor_speed"), "(F, tau_phi, tau_theta, tau_psi) of eq 6.")
       .def(
           "rotor_speeds",
           [](const Mixer<double>& mx, const Wrench<double>& u) {

@@ -3,8 +3,6 @@
 // loop with ESOs, saturated mixing, the measurement gate), one vehicle per lane, the same gains for all.
 #pragma once
 
-#include <optional>
-
 #include "quadform/control/desired_attitude.hpp"
 #include "quadform/control/inner_loop.hpp"
 #include "quadform/control/measurement_gate.hpp"
@@ -86,13 +84,13 @@ class TrackingLanes {
   /// safe command until a finite reset. Returns the lanes that were reset.
   Mask reset(const State12<Value>& s) noexcept {
     const Mask ok = simd::all_finite(s);
-    std::optional<TrackingLanes> before;
-    if (!simd::all(ok)) before.emplace(*this);
-    gate_.reset(s);
-    reset_observers(s);
-    positions_.reset(s);
-    attitudes_.reset(s);
-    if (before) keep_where(!ok, *before);
+    if (simd::all(ok)) {
+      reset_all(s);
+    } else {
+      const TrackingLanes before = *this;
+      reset_all(s);
+      keep_where(!ok, before);
+    }
     initialised_ = ok;
     return ok;
   }
@@ -102,15 +100,16 @@ class TrackingLanes {
     TrackingLanesOutput<N> out;
     const Mask ok = initialised_ & simd::all_finite(measured) & sp.all_finite();
     if (simd::none(ok)) return safe_where(Mask(true), out);
-    // A lane that may not step steps on finite stand-ins (its last used state as the measurement and as the
-    // setpoint), and is put back as it was afterwards: nothing it holds changes and nothing crosses lanes.
-    std::optional<TrackingLanes> before;
-    State12<Value> m = measured;
-    TrackingSetpoint<Value> spx = sp;
-    if (!simd::all(ok)) {
-      before.emplace(*this);
+    if (simd::all(ok)) {
+      advance(measured, sp, out);
+    } else {
+      // A lane that may not step steps on finite stand-ins (its last used state as the measurement and as the
+      // setpoint), and is put back as it was afterwards: nothing it holds changes and nothing crosses lanes.
+      const TrackingLanes before = *this;
       const Mask stand_in = !ok;
       const State12<Value>& last = gate_.last_used();
+      State12<Value> m = measured;
+      TrackingSetpoint<Value> spx = sp;
       simd::assign_where(stand_in, m, last);
       simd::assign_where(stand_in, spx.position, last.template segment<3>(kX));
       simd::assign_where(stand_in, spx.yaw, last(kPsi));
@@ -119,7 +118,36 @@ class TrackingLanes {
       simd::assign_where(stand_in, spx.acceleration, zero);
       simd::assign_where(stand_in, spx.yaw_rate, Value(0.0));
       simd::assign_where(stand_in, spx.yaw_acceleration, Value(0.0));
+      advance(m, spx, out);
+      keep_where(stand_in, before);
+      for (int l = 0; l < N; ++l) {
+        if (stand_in[l]) out.rejected[std::size_t(l)] = 0;
+      }
+      out.reinitialised &= ok;
+      out.valid &= ok;
     }
+    return simd::all(out.valid) ? out : safe_where(!out.valid, out);
+  }
+
+  /// Where `m`, every state of `other` (lanes of the same configuration): TDs, observers, gate, validity.
+  void keep_where(const Mask& m, const TrackingLanes& other) noexcept {
+    gate_.keep_where(m, other.gate_);
+    positions_.keep_where(m, other.positions_);
+    attitudes_.keep_where(m, other.attitudes_);
+    outer_.keep_where(m, other.outer_);
+    inner_.keep_where(m, other.inner_);
+    initialised_ = (m & other.initialised_) | ((!m) & initialised_);
+  }
+
+  const OuterLoop<double, Value>& outer() const noexcept { return outer_; }
+  const InnerLoop<double, Value>& inner() const noexcept { return inner_; }
+  const MeasurementGate<double, Value>& gate() const noexcept { return gate_; }
+  Mask initialised() const noexcept { return initialised_; }
+
+ private:
+  /// Steps 0-9 of every lane on finite inputs; `out.valid` is false where the wrench overflowed (that lane then
+  /// starts clean at its state, as TrackingController's reset(s)).
+  void advance(const State12<Value>& m, const TrackingSetpoint<Value>& spx, TrackingLanesOutput<N>& out) noexcept {
     // 0. The measurement gate.
     const GatedMeasurement<Value> g = gate_.gate(m);
     const State12<Value>& s = g.used;
@@ -161,40 +189,21 @@ class TrackingLanes {
     }
     gate_.commit(s, trig, out.wrench);
     // An overflow: a clean start at this state (TrackingController: reset(s)).
-    const Mask overflow = ok & !defined;
+    const Mask overflow = !defined;
     if (simd::any(overflow)) {
       TrackingLanes clean = *this;
       clean.reset(s);
       keep_where(overflow, clean);
       out.reinitialised |= overflow;
     }
-    if (before) {
-      keep_where(!ok, *before);
-      for (int l = 0; l < N; ++l) {
-        if (!ok[l]) out.rejected[std::size_t(l)] = 0;
-      }
-      out.reinitialised &= ok;
-    }
-    out.valid = ok & defined;
-    return simd::all(out.valid) ? out : safe_where(!out.valid, out);
+    out.valid = defined;
   }
-
-  /// Where `m`, every state of `other` (lanes of the same configuration): TDs, observers, gate, validity.
-  void keep_where(const Mask& m, const TrackingLanes& other) noexcept {
-    gate_.keep_where(m, other.gate_);
-    positions_.keep_where(m, other.positions_);
-    attitudes_.keep_where(m, other.attitudes_);
-    outer_.keep_where(m, other.outer_);
-    inner_.keep_where(m, other.inner_);
-    initialised_ = (m & other.initialised_) | ((!m) & initialised_);
+  void reset_all(const State12<Value>& s) noexcept {
+    gate_.reset(s);
+    reset_observers(s);
+    positions_.reset(s);
+    attitudes_.reset(s);
   }
-
-  const OuterLoop<double, Value>& outer() const noexcept { return outer_; }
-  const InnerLoop<double, Value>& inner() const noexcept { return inner_; }
-  const MeasurementGate<double, Value>& gate() const noexcept { return gate_; }
-  Mask initialised() const noexcept { return initialised_; }
-
- private:
   void reset_observers(const State12<Value>& s) noexcept {
     outer_.reset(s);
     inner_.reset(s);
