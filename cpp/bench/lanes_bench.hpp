@@ -20,29 +20,41 @@ namespace quadform_bench {
 /// 2 s of flight (200 periods) per iteration, restarted from the initial state each iteration.
 inline constexpr int kLanesPeriods = 200;
 
+/// N vehicles stepped as one: TrackingLanes<N>, or (N = 1) one TrackingController<double>.
+template <int N>
+struct Group {
+  using Value = quadform::Lanes<N>;
+  quadform::TrackingLanes<N> ctrl;
+  quadform::State12<Value> s;
+  static bool valid(const quadform::TrackingLanesOutput<N>& out) { return quadform::simd::all(out.valid); }
+};
+template <>
+struct Group<1> {
+  using Value = double;
+  quadform::TrackingController<double> ctrl;
+  quadform::State12<double> s;
+  static bool valid(const quadform::TrackingOutput<double>& out) { return out.valid; }
+};
+
 template <int N>
 void lanes_swarm(benchmark::State& state, std::size_t vehicles) {
   namespace qf = quadform;
-  using L = qf::Lanes<N>;
+  using Value = typename Group<N>::Value;
   const qf::TrackingScenario<double> sc;
   const qf::Quadrotor<double> plant(sc.plant);
   const qf::State12<double> s0 = sc.initial.state();
-  struct Group {
-    qf::TrackingLanes<N> ctrl;
-    qf::State12<L> s;
-  };
-  std::vector<Group> groups(vehicles / std::size_t(N));
-  qf::State12<L> start;
-  for (int i = 0; i < 12; ++i) start(i) = L(s0(i));
+  std::vector<Group<N>> groups(vehicles / std::size_t(N));
+  qf::State12<Value> start;
+  for (int i = 0; i < 12; ++i) start(i) = Value(s0(i));
   for (auto& g : groups) {
     if (auto err = g.ctrl.configure(sc.plant, sc.control, sc.sim.control_period)) {
       state.SkipWithError(err->what().c_str());
       return;
     }
   }
-  qf::TrackingSetpoint<L> sp;
-  for (int i = 0; i < 3; ++i) sp.position(i) = L(sc.reference.position(i));
-  sp.yaw = L(qf::deg_to_rad(sc.reference.psi_deg));
+  qf::TrackingSetpoint<Value> sp;
+  for (int i = 0; i < 3; ++i) sp.position(i) = Value(sc.reference.position(i));
+  sp.yaw = Value(qf::deg_to_rad(sc.reference.psi_deg));
   std::int64_t invalid = 0;
   for (auto _ : state) {
     state.PauseTiming();
@@ -54,48 +66,12 @@ void lanes_swarm(benchmark::State& state, std::size_t vehicles) {
     for (int k = 0; k < kLanesPeriods; ++k) {
       for (auto& g : groups) {
         const auto out = g.ctrl.step(g.s, sp);
-        invalid += (out.valid.bits() != (1 << N) - 1);
+        invalid += !Group<N>::valid(out);
         plant.integrate(g.s, out.rotor_speed, double(k) * sc.sim.control_period, sc.sim.control_period, 1,
                         sc.disturbance);
       }
     }
     benchmark::DoNotOptimize(groups.data());
-    benchmark::ClobberMemory();
-  }
-  if (invalid != 0) state.SkipWithError("a lane's command was not valid");
-}
-
-inline void scalar_swarm(benchmark::State& state, std::size_t vehicles) {
-  namespace qf = quadform;
-  const qf::TrackingScenario<double> sc;
-  const qf::Quadrotor<double> plant(sc.plant);
-  const qf::State12<double> s0 = sc.initial.state();
-  struct Vehicle {
-    qf::TrackingController<double> ctrl;
-    qf::State12<double> s;
-  };
-  std::vector<Vehicle> v(vehicles);
-  for (auto& x : v) x.ctrl.configure(sc.plant, sc.control, sc.sim.control_period);
-  qf::TrackingSetpoint<double> sp;
-  sp.position = sc.reference.position;
-  sp.yaw = qf::deg_to_rad(sc.reference.psi_deg);
-  std::int64_t invalid = 0;
-  for (auto _ : state) {
-    state.PauseTiming();
-    for (auto& x : v) {
-      x.s = s0;
-      x.ctrl.reset(x.s);
-    }
-    state.ResumeTiming();
-    for (int k = 0; k < kLanesPeriods; ++k) {
-      for (auto& x : v) {
-        const auto out = x.ctrl.step(x.s, sp);
-        invalid += !out.valid;
-        plant.integrate(x.s, out.rotor_speed, double(k) * sc.sim.control_period, sc.sim.control_period, 1,
-                        sc.disturbance);
-      }
-    }
-    benchmark::DoNotOptimize(v.data());
     benchmark::ClobberMemory();
   }
   if (invalid != 0) state.SkipWithError("a command was not valid");
@@ -106,7 +82,7 @@ inline void swarm_lanes(benchmark::State& state) {
   const auto vehicles = static_cast<std::size_t>(state.range(0));
   switch (state.range(1)) {
     case 1:
-      scalar_swarm(state, vehicles);
+      lanes_swarm<1>(state, vehicles);
       break;
     case 2:
       lanes_swarm<2>(state, vehicles);
