@@ -129,3 +129,28 @@ def test_quick_run_shows_the_limit_and_reports_an_unreadable_count(tmp_path, cap
                                 str(flops)]) == 0
     captured = capsys.readouterr()
     assert f"bench: {flops} holds no JSON object" in captured.err and json.loads(out.read_text())["limit"] == {}
+
+
+def test_the_lanes_rows_put_the_best_lanes_beside_the_200_ns_target():
+    from quadform.bench.report import TARGETS, _targets
+
+    def bench(name, per):
+        return {"name": name, "run_type": "iteration", "real_time": per * 2e6, "time_unit": "ns",
+                "per_vehicle_step": per}
+    cpp = _cpp_rows({"benchmarks": [bench("BM_SwarmLanes/vehicles:10000/lanes:1", 1.8e-6),
+                                    bench("BM_SwarmLanes/vehicles:10000/lanes:2", 0.9e-6),
+                                    bench("BM_SwarmLanes/vehicles:10000/lanes:4", 0.8e-6),
+                                    bench("BM_SwarmLanes/vehicles:10000/lanes:8", 0.85e-6),
+                                    bench("BM_SwarmLanesAvx2/vehicles:10000/lanes:8", 0.15e-6)]})
+    r = {"quick": False, "cpp": cpp, "per_vehicle_step": {"quadform_google_benchmark_per_step_s": None,
+                                                          "rotorpy_vs_sim1_loop": None,
+                                                          "rotorpy_vs_truth_world": None},
+         "simulation2": {"duration_s": 0.0, "reference_vs_run_formation": None},
+         "batch": {"runs": 1}, "batch_arrays": {"runs": 1}, "batch_10000": {}, "formation_100": {"followers": 0},
+         "swarm": {"rows": []}}
+    rows = {row["name"]: row for row in _targets(r)}
+    sse2 = rows["lanes: per vehicle-step at 10,000 vehicles, one core, TrackingLanes<4> (SSE2)"]
+    avx2 = rows["lanes: per vehicle-step at 10,000 vehicles, one core, TrackingLanes<8> (AVX2)"]
+    assert sse2["value"] == pytest.approx(800.0) and sse2["met"] is False
+    assert avx2["value"] == pytest.approx(150.0) and avx2["met"] is True
+    assert sse2["target"] == avx2["target"] == TARGETS["swarm_lanes_ns"]
