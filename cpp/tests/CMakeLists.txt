@@ -35,6 +35,17 @@ add_executable(quadform_no_allocation_tests test_no_allocation.cpp)
 target_link_libraries(quadform_no_allocation_tests PRIVATE quadform::sim quadform_warnings GTest::gtest_main)
 gtest_discover_tests(quadform_no_allocation_tests DISCOVERY_TIMEOUT 60)
 
+# The lanes' tests again, built with -mavx2 -mfma (Lanes<4> and Lanes<8> then step in AVX instructions, the
+# default build's in SSE2); on a core without AVX2 and FMA every test skips. Not in the sanitizer build.
+include(CheckCXXCompilerFlag)
+check_cxx_compiler_flag("-mavx2 -mfma" QUADFORM_TESTS_HAVE_AVX2)
+if(QUADFORM_TESTS_HAVE_AVX2 AND NOT QUADFORM_SANITIZE AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64")
+  add_executable(quadform_lanes_avx2_tests test_lanes.cpp)
+  target_link_libraries(quadform_lanes_avx2_tests PRIVATE quadform::sim quadform_warnings GTest::gtest_main)
+  target_compile_options(quadform_lanes_avx2_tests PRIVATE -mavx2 -mfma)
+  gtest_discover_tests(quadform_lanes_avx2_tests TEST_PREFIX "avx2." DISCOVERY_TIMEOUT 60)
+endif()
+
 # An outside project must be able to find_package(quadform) from an installed copy and build against it.
 add_test(NAME install_and_consume
   COMMAND ${CMAKE_COMMAND}

@@ -19,6 +19,15 @@
 namespace qf = quadform;
 namespace simd = quadform::simd;
 
+// Built a second time with -mavx2 -mfma (quadform_lanes_avx2_tests): there, a core without them skips.
+#if defined(__AVX2__) && defined(__GNUC__)
+#define QUADFORM_NEEDS_THE_BUILDS_ISA()                                                 \
+  if (!__builtin_cpu_supports("avx2") || !__builtin_cpu_supports("fma")) GTEST_SKIP() \
+      << "this core has no AVX2 and FMA"
+#else
+#define QUADFORM_NEEDS_THE_BUILDS_ISA() (void)0
+#endif
+
 namespace {
 
 constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
@@ -47,6 +56,7 @@ qf::Lanes<N> lanes_of(const std::vector<double>& x, std::size_t at) {
 // operation runs, THEN every lane is bit for bit the scalar operation it stands for (std::min, std::max and
 // std::clamp with their NaN rules, std::copysign, std::abs, std::sqrt, quadform::sign, std::isfinite).
 TEST(Lanes, EveryLaneIsTheScalarOperationBitForBit) {
+  QUADFORM_NEEDS_THE_BUILDS_ISA();
   const std::vector<double> v = {0.0, -0.0, 1.5, -2.25, kNan, kInf, -kInf, 1e-310, -1e-310,
                                  std::numeric_limits<double>::max(), -std::numeric_limits<double>::max(), 3.0,
                                  -7.0, 0.5, 1e300};
@@ -92,6 +102,7 @@ TEST(Lanes, EveryLaneIsTheScalarOperationBitForBit) {
 // lanes of 2 and 4, THEN every sine and cosine is within 2 ulp of std::sin and std::cos, and a NaN, an infinity
 // or a far lane gives exactly what std::sin and std::cos give.
 TEST(Lanes, SinCosAreWithinTwoUlpOfTheStandardLibrary) {
+  QUADFORM_NEEDS_THE_BUILDS_ISA();
   std::mt19937_64 rng(7);
   std::uniform_real_distribution<double> wide(-1e5, 1e5), narrow(-4.0, 4.0), tiny(-1e-6, 1e-6);
   std::uniform_int_distribution<int> k(-60000, 60000);
@@ -109,7 +120,7 @@ TEST(Lanes, SinCosAreWithinTwoUlpOfTheStandardLibrary) {
     }
   }
   EXPECT_LE(worst, 2.0);
-  RecordProperty("worst_ulp", std::to_string(worst));
+  RecordProperty("worst_ulp", (testing::Message() << worst).GetString());
   const std::vector<double> hostile = {kNan, kInf, -kInf, 2e5, -1e300, 0.0, -0.0, 1.0};
   for (std::size_t a = 0; a < hostile.size(); ++a) {
     const auto x = lanes_of<2>(hostile, a);
@@ -142,6 +153,8 @@ struct SideBySide {
   qf::State12<double> s[N];
   qf::State12<double> off[N];  ///< added to the true state to give the measurement (a sensor fault)
   qf::TrackingSetpoint<double> sp[N];
+  qf::Vector3<double> base[N];  ///< a fed-forward trajectory's position and yaw at t = 0
+  double base_yaw[N] = {};
   int invalid[N] = {}, rejected[N] = {}, reinitialised[N] = {};  ///< steps with each flag, per lane
 
   explicit SideBySide(bool feedforward) {
@@ -157,7 +170,18 @@ struct SideBySide {
       sp[l].position = sc.reference.position + qf::Vector3<double>(0.5 * l, -0.2 * l, 0.1 * l);
       sp[l].yaw = qf::deg_to_rad(sc.reference.psi_deg) + 2.0 * l;
       sp[l].feedforward = feedforward;
-      if (feedforward) sp[l].velocity = qf::Vector3<double>(0.1 * l, 0.0, -0.05);
+      if (feedforward) {
+        // A trajectory fed forward: a ramp at this velocity and yaw rate (step() moves it), starting near the
+        // vehicle. (Fed-forward steps of a metre or more put Table 1's controller into a limit cycle of
+        // several metres, the attitude TDs' rate limits acting as a lag: a chaotic flight, in which any two
+        // roundings part, whatever computes them.)
+        sp[l].velocity = qf::Vector3<double>(0.1 * l, -0.05 * l, 0.02);
+        sp[l].yaw_rate = 0.05 * (l - 1);
+        base[l] = s[l].template head<3>() + qf::Vector3<double>(0.2, -0.1 * l, 0.3);
+        base_yaw[l] = s[l](qf::kPsi) + 0.2 * (l - 1.5);
+        sp[l].position = base[l];
+        sp[l].yaw = base_yaw[l];
+      }
       ctrl[l].configure(sc.plant, sc.control, sc.sim.control_period);
       ctrl[l].reset(s[l]);
       put(l);
@@ -178,8 +202,14 @@ struct SideBySide {
     SP.yaw_rate[l] = sp[l].yaw_rate;
     SP.yaw_acceleration[l] = sp[l].yaw_acceleration;
   }
-  /// One period of both; returns the largest state difference over the lanes and checks the flags.
+  /// One period of both; returns the largest difference over the lanes (states; rotor speeds relative to their
+  /// size) and checks the flags.
   double step(int k) {
+    for (int l = 0; l < N && SP.feedforward; ++l) {
+      sp[l].position = base[l] + sp[l].velocity * (k * 0.01);
+      sp[l].yaw = base_yaw[l] + sp[l].yaw_rate * (k * 0.01);
+      put_setpoint(l);
+    }
     qf::State12<L> measured = S;
     for (int l = 0; l < N; ++l) {
       for (int i = 0; i < 12; ++i) measured(i)[l] += off[l](i);
@@ -197,7 +227,10 @@ struct SideBySide {
       EXPECT_EQ(out.saturated[l], o.saturated) << "step " << k << " lane " << l;
       EXPECT_EQ(out.reinitialised[l], o.reinitialised) << "step " << k << " lane " << l;
       EXPECT_EQ(out.rejected[std::size_t(l)], o.rejected) << "step " << k << " lane " << l;
-      for (int i = 0; i < 4; ++i) worst = std::max(worst, std::abs(out.rotor_speed(i)[l] - o.rotor_speed(i)));
+      for (int i = 0; i < 4; ++i) {  // relative: rotor speeds are hundreds of rad/s
+        const double w = o.rotor_speed(i);
+        worst = std::max(worst, std::abs(out.rotor_speed(i)[l] - w) / std::max(1.0, std::abs(w)));
+      }
       for (int i = 0; i < 12; ++i) {
         const double d = std::abs(S(i)[l] - s[l](i));
         worst = std::max(worst, std::isnan(d) ? kInf : d);
@@ -212,15 +245,17 @@ struct SideBySide {
 // GIVEN four vehicles with different starts, setpoints and yaw errors, arranged and fed forward, WHEN
 // TrackingLanes<4> and four TrackingController<double> fly them for Simulation 1's 30 s, THEN every lane's
 // validity, saturation, gate and re-initialisation flags are the scalar controller's at every step, and its
-// states and rotor speeds agree to 1e-9 (the lanes' sines differ from libm's by an ulp or two; measured
-// about 1e-14 in state).
+// states and rotor speeds (relative) agree to 1e-11: the lanes' sines differ from libm's by an ulp or two, and
+// with -mavx2 the scalar Eigen products sum in another order. Measured 6e-15 (arranged) and 3e-13 (fed
+// forward) in the default build, 7e-15 and 7e-13 with -mavx2 -mfma.
 TEST(TrackingLanes, EachLaneFliesAsItsOwnTrackingController) {
+  QUADFORM_NEEDS_THE_BUILDS_ISA();
   for (bool feedforward : {false, true}) {
     SideBySide<4> run(feedforward);
     double worst = 0.0;
     for (int k = 0; k < 3000; ++k) worst = std::max(worst, run.step(k));
-    EXPECT_LE(worst, 1e-9) << "feedforward " << feedforward;
-    RecordProperty(feedforward ? "worst_feedforward" : "worst_arranged", std::to_string(worst));
+    EXPECT_LE(worst, 1e-11) << "feedforward " << feedforward;
+    RecordProperty(feedforward ? "worst_feedforward" : "worst_arranged", (testing::Message() << worst).GetString());
   }
 }
 
@@ -229,8 +264,9 @@ TEST(TrackingLanes, EachLaneFliesAsItsOwnTrackingController) {
 // at 1e307 m/s for 25 steps (rejected, then accepted: its wrench overflows), THEN each lane does at every step
 // what its own TrackingController does with the same input (valid, saturated, rejected, re-initialised; the
 // safe command), the other lanes are bit for bit those of a run without the faults, and every lane's state
-// goes on agreeing with its scalar controller's to 1e-9.
+// goes on agreeing with its scalar controller's to 1e-10.
 TEST(TrackingLanes, AHostileLaneNeitherStopsNorTouchesItsNeighbours) {
+  QUADFORM_NEEDS_THE_BUILDS_ISA();
   SideBySide<4> faulty(false), clean(false);
   double worst = 0.0;
   for (int k = 0; k < 1500; ++k) {
@@ -250,7 +286,8 @@ TEST(TrackingLanes, AHostileLaneNeitherStopsNorTouchesItsNeighbours) {
       }
     }
   }
-  EXPECT_LE(worst, 1e-9);
+  EXPECT_LE(worst, 1e-10);  // measured 2e-12 (default build), 5e-12 (-mavx2 -mfma): lane 0 flies saturated
+  RecordProperty("worst", (testing::Message() << worst).GetString());
   // The faults took the paths they were meant to (counted on the lanes' flags, equal to the scalar ones).
   EXPECT_EQ(faulty.invalid[2], 3);
   EXPECT_EQ(faulty.invalid[1], 2);
@@ -264,6 +301,7 @@ TEST(TrackingLanes, AHostileLaneNeitherStopsNorTouchesItsNeighbours) {
 // GIVEN a configuration that is not the ADRC one, or is invalid, WHEN TrackingLanes is configured, THEN it is
 // refused with one line naming the field, and the previous configuration stays.
 TEST(TrackingLanes, OnlyTheAdrcControllerFliesInLanes) {
+  QUADFORM_NEEDS_THE_BUILDS_ISA();
   qf::TrackingLanes<2> lanes;
   qf::TrackingScenario<double> sc;
   auto p = sc.control;
@@ -282,6 +320,7 @@ TEST(TrackingLanes, OnlyTheAdrcControllerFliesInLanes) {
 // GIVEN a reset whose lane 1 is not finite, WHEN the lanes step, THEN lane 1 gives the safe command with
 // valid = false until a finite reset, lane 0 flies (valid), and a later finite reset brings lane 1 in.
 TEST(TrackingLanes, ALaneResetOnANonFiniteStateWaitsForAFiniteOne) {
+  QUADFORM_NEEDS_THE_BUILDS_ISA();
   qf::TrackingScenario<double> sc;
   qf::TrackingLanes<2> lanes;
   ASSERT_FALSE(lanes.configure(sc.plant, sc.control, 0.01));

@@ -4,6 +4,7 @@
 #define EIGEN_RUNTIME_NO_MALLOC
 #include <atomic>
 #include <cstdlib>
+#include <limits>
 #include <new>
 
 #include <gtest/gtest.h>
@@ -88,6 +89,31 @@ TEST(NoAllocation, EveryStepFunction) {
       eso2.step(0.5, 0.1);
       eso3.step(0.5, 0.1);
       sink = out.rotor_speed(0) + got.stamp + qf::fal(0.3, 0.5, 0.5) + qf::fhan(0.1, 0.2, 1.0, 0.05);
+    }
+  });
+  EXPECT_EQ(n, 0);
+  EXPECT_TRUE(std::isfinite(sink));
+}
+
+// The lanes' step and plant, healthy and with a lane that steps on stand-ins (a NaN measurement), allocate
+// nothing either.
+TEST(NoAllocation, TrackingLanesStepAndPlant) {
+  using L = qf::Lanes<4>;
+  qf::TrackingLanes<4> lanes;
+  const qf::Quadrotord quad(qf::QuadrotorParamsd{});
+  qf::State12<L> s = qf::State12<L>::Zero();
+  lanes.reset(s);
+  const qf::GustParams<double> gust;
+  qf::TrackingSetpoint<L> sp;
+  sp.position(0) = L(1.0);
+  volatile double sink = 0.0;
+  const long n = allocations_during([&] {
+    for (long k = 0; k < 500; ++k) {
+      qf::State12<L> measured = s;
+      if (k % 7 == 0) measured(qf::kZ)[2] = std::numeric_limits<double>::quiet_NaN();
+      const auto out = lanes.step(measured, sp);
+      quad.integrate(s, out.rotor_speed, 0.01 * double(k), 0.01, 1, gust);
+      sink = out.rotor_speed(0)[1];
     }
   });
   EXPECT_EQ(n, 0);
