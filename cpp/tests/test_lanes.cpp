@@ -14,6 +14,7 @@
 #include "quadform/control/tracking_lanes.hpp"
 #include "quadform/plant/quadrotor.hpp"
 #include "quadform/sim/presets.hpp"
+#include "quadform/sim/tracking_sim.hpp"
 #include "quadform/simd/lanes.hpp"
 
 namespace qf = quadform;
@@ -121,6 +122,44 @@ TEST(Lanes, SinCosAreWithinTwoUlpOfTheStandardLibrary) {
   }
   EXPECT_LE(worst, 2.0);
   RecordProperty("worst_ulp", (testing::Message() << worst).GetString());
+  // Within a few ulp of a multiple of pi/2 the result is tiny and the reduction's own error (pi/2 in three
+  // parts) is what is left: there the bound is 1e-29 absolute (measured: up to tens of ulp of results near 1e-19).
+  double worst_near = 0.0;
+  for (int n = 0; n < 20000; ++n) {
+    qf::Lanes<4> x;
+    for (int l = 0; l < 4; ++l) {
+      double v = k(rng) * 1.5707963267948966;
+      for (int u = 0; u < (n + l) % 4; ++u) v = std::nextafter(v, l % 2 ? kInf : -kInf);
+      x[l] = v;
+    }
+    qf::Lanes<4> s, c;
+    simd::sincos(x, &s, &c);
+    for (int l = 0; l < 4; ++l) {
+      const double es = std::sin(x[l]), ec = std::cos(x[l]);
+      EXPECT_TRUE(ulps(s[l], es) <= 2.0 || std::abs(s[l] - es) <= 1e-29) << x[l];
+      EXPECT_TRUE(ulps(c[l], ec) <= 2.0 || std::abs(c[l] - ec) <= 1e-29) << x[l];
+      if (ulps(s[l], es) > 2.0) worst_near = std::max(worst_near, std::abs(s[l] - es));
+      if (ulps(c[l], ec) > 2.0) worst_near = std::max(worst_near, std::abs(c[l] - ec));
+    }
+  }
+  RecordProperty("worst_near_multiples", (testing::Message() << worst_near).GetString());
+  // sin(+-0) = +-0 bit for bit; a lane's result never depends on its neighbours (a far or NaN neighbour
+  // sends only itself to libm).
+  qf::Lanes<4> zeros, s0, c0;
+  zeros[0] = -0.0;
+  zeros[1] = 0.0;
+  zeros[2] = 1.0;
+  zeros[3] = -1.0;
+  simd::sincos(zeros, &s0, &c0);
+  EXPECT_TRUE(std::signbit(s0[0]) && s0[0] == 0.0);
+  EXPECT_TRUE(!std::signbit(s0[1]) && s0[1] == 0.0);
+  for (double neighbour : {kNan, kInf, 2e5, 1e300}) {
+    qf::Lanes<2> alone(0.7), mixed(0.7), sa, ca, sm, cm;
+    mixed[1] = neighbour;
+    simd::sincos(alone, &sa, &ca);
+    simd::sincos(mixed, &sm, &cm);
+    EXPECT_TRUE(same_bits(sa[0], sm[0]) && same_bits(ca[0], cm[0])) << neighbour;
+  }
   const std::vector<double> hostile = {kNan, kInf, -kInf, 2e5, -1e300, 0.0, -0.0, 1.0};
   for (std::size_t a = 0; a < hostile.size(); ++a) {
     const auto x = lanes_of<2>(hostile, a);
@@ -156,6 +195,15 @@ struct SideBySide {
   qf::Vector3<double> base[N];  ///< a fed-forward trajectory's position and yaw at t = 0
   double base_yaw[N] = {};
   int invalid[N] = {}, rejected[N] = {}, reinitialised[N] = {};  ///< steps with each flag, per lane
+  /// A lane whose scalar vehicle has diverged (is_diverged: the verdict that ends a run): no longer compared. A
+  /// tumbling vehicle's flight is chaotic; any two roundings of it part.
+  bool gone[N] = {};
+  int gone_at[N] = {};
+  int gone_count() const {
+    int n = 0;
+    for (bool g : gone) n += g;
+    return n;
+  }
 
   explicit SideBySide(bool feedforward) {
     EXPECT_FALSE(lanes.configure(sc.plant, sc.control, sc.sim.control_period));
@@ -202,8 +250,8 @@ struct SideBySide {
     SP.yaw_rate[l] = sp[l].yaw_rate;
     SP.yaw_acceleration[l] = sp[l].yaw_acceleration;
   }
-  /// One period of both; returns the largest difference over the lanes (states; rotor speeds relative to their
-  /// size) and checks the flags.
+  /// One period of both; returns the largest difference over the lanes (of states and rotor speeds, relative
+  /// beyond 1) and checks the flags.
   double step(int k) {
     for (int l = 0; l < N && SP.feedforward; ++l) {
       sp[l].position = base[l] + sp[l].velocity * (k * 0.01);
@@ -220,6 +268,9 @@ struct SideBySide {
     for (int l = 0; l < N; ++l) {
       const auto o = ctrl[l].step(qf::State12<double>(s[l] + off[l]), sp[l]);
       plant.integrate(s[l], o.rotor_speed, k * 0.01, 0.01, 1, sc.disturbance);
+      if (gone[l]) continue;
+      gone[l] = qf::detail::all_finite(sp[l].position) && qf::is_diverged(s[l], sp[l].position);
+      if (gone[l]) gone_at[l] = k;
       EXPECT_EQ(out.valid[l], o.valid) << "step " << k << " lane " << l;
       invalid[l] += !out.valid[l];
       rejected[l] += out.rejected[std::size_t(l)] != 0;
@@ -231,8 +282,8 @@ struct SideBySide {
         const double w = o.rotor_speed(i);
         worst = std::max(worst, std::abs(out.rotor_speed(i)[l] - w) / std::max(1.0, std::abs(w)));
       }
-      for (int i = 0; i < 12; ++i) {
-        const double d = std::abs(S(i)[l] - s[l](i));
+      for (int i = 0; i < 12; ++i) {  // relative beyond 1 (a lane may fly far after a fault)
+        const double d = std::abs(S(i)[l] - s[l](i)) / std::max(1.0, std::abs(s[l](i)));
         worst = std::max(worst, std::isnan(d) ? kInf : d);
       }
     }
@@ -338,6 +389,101 @@ TEST(TrackingLanes, ALaneResetOnANonFiniteStateWaitsForAFiniteOne) {
   EXPECT_FALSE(out.valid[1]);
   const auto safe = qf::Mixer<double>::safe_rotor_speeds(sc.plant);
   for (int i = 0; i < 4; ++i) EXPECT_EQ(out.rotor_speed(i)[1], safe(i));
+  // Lane 0 is bit for bit what it is beside a lane that was reset on a finite state.
+  qf::TrackingLanes<2> healthy;
+  ASSERT_FALSE(healthy.configure(sc.plant, sc.control, 0.01));
+  healthy.reset(s);
+  const auto beside = healthy.step(s, sp);
+  for (int i = 0; i < 4; ++i) EXPECT_TRUE(same_bits(out.rotor_speed(i)[0], beside.rotor_speed(i)[0]));
   EXPECT_TRUE(lanes.reset(s)[1]);
   EXPECT_TRUE(lanes.step(s, sp).valid[1]);
+}
+
+// GIVEN four lanes flown beside four scalar controllers, WHEN lanes 1-3 meet random hostile input lasting 1-40
+// steps, overlapping (a NaN or infinite measurement or setpoint, a measurement of 1e307, a 5 m measurement
+// offset, a yaw measured a turn off, as a sensor that wraps it), THEN every lane's flags are its scalar
+// controller's at every step, states and rotor speeds agree to 1e-7 (relative beyond 1; measured 4e-8, 8e-9
+// with AVX2: the faults' saturated transients part the roundings), and lane 0, always healthy, is bit for bit
+// lane 0 of a run in which no lane met anything.
+TEST(TrackingLanes, FuzzedHostileLanesAgreeWithTheirScalarControllersAndLeaveLaneZeroAlone) {
+  QUADFORM_NEEDS_THE_BUILDS_ISA();
+  SideBySide<4> faulty(false), clean(false);
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  // Per lane, a measurement fault and a setpoint fault, each lasting 1-40 steps, that may overlap.
+  struct Fault {
+    int left = 0, kind = 0, field = 0;
+  };
+  Fault meas[4], setp[4];
+  double worst = 0.0;
+  for (int k = 0; k < 3000; ++k) {
+    for (int l = 1; l < 4; ++l) {
+      if (meas[l].left == 0 && u(rng) < 0.04) {
+        meas[l] = {1 + int(u(rng) * 40.0), int(u(rng) * 5.0), int(u(rng) * 12.0)};
+        // A measurement of 1e307 for fewer steps than the gate's reinit_after (20) is always rejected; one the
+        // gate gives in to puts 1e307 into the predictions, where the two roundings decide which products
+        // overflow (the hostile test above flies that once, deterministically).
+        if (meas[l].kind == 1) meas[l].left = 1 + meas[l].left % 15;
+      }
+      if (setp[l].left == 0 && u(rng) < 0.02) setp[l] = {1 + int(u(rng) * 10.0), int(u(rng) * 2.0), int(u(rng) * 3.0)};
+      faulty.off[l].setZero();
+      faulty.sp[l].position = clean.sp[l].position;
+      if (meas[l].left > 0) {
+        --meas[l].left;
+        const int f = meas[l].field;
+        if (meas[l].kind == 0) faulty.off[l](f) = kNan;
+        if (meas[l].kind == 1) faulty.off[l](f) = 1e307;
+        if (meas[l].kind == 2) faulty.off[l](qf::kX) = 5.0;
+        if (meas[l].kind == 3) faulty.off[l](qf::kPsi) = (f % 2 ? -6.283185307179586 : 6.283185307179586);
+        if (meas[l].kind == 4) faulty.off[l](f) = (f % 2 ? -kInf : kInf);
+      }
+      if (setp[l].left > 0) {
+        --setp[l].left;
+        faulty.sp[l].position(setp[l].field) = setp[l].kind ? kInf : kNan;
+      }
+      faulty.put_setpoint(l);
+    }
+    worst = std::max(worst, faulty.step(k));
+    clean.step(k);
+    for (int i = 0; i < 12; ++i) {
+      ASSERT_TRUE(same_bits(faulty.S(i)[0], clean.S(i)[0])) << "step " << k << " state " << i;
+    }
+  }
+  EXPECT_LE(worst, 1e-7);
+  RecordProperty("worst", (testing::Message() << worst).GetString());
+  int hostile = 0;
+  for (int l = 1; l < 4; ++l) hostile += faulty.invalid[l] + faulty.rejected[l] + faulty.reinitialised[l];
+  EXPECT_GT(hostile, 100);  // the faults reached the paths they were meant for
+  EXPECT_EQ(faulty.invalid[0] + faulty.rejected[0], 0);
+  RecordProperty("lanes_diverged", faulty.gone_count());
+  for (int l = 1; l < 4; ++l) EXPECT_TRUE(!faulty.gone[l] || faulty.gone_at[l] > 1000) << "lane " << l;
+}
+
+// GIVEN a lane whose gate would reject its stand-in (its last used state climbs at 500 m/s, 5 m a period) and
+// whose setpoint is NaN, WHEN the lanes step, THEN that lane reports what its TrackingController reports for an
+// invalid step: no rejections, no re-initialisation, valid = false.
+TEST(TrackingLanes, AnInvalidLaneReportsNoRejectionsOfItsStandIn) {
+  QUADFORM_NEEDS_THE_BUILDS_ISA();
+  qf::TrackingScenario<double> sc;
+  qf::TrackingLanes<2> lanes;
+  qf::TrackingController<double> ctrl;
+  ASSERT_FALSE(lanes.configure(sc.plant, sc.control, 0.01));
+  ctrl.configure(sc.plant, sc.control, 0.01);
+  qf::State12<double> s = sc.initial.state();
+  s(qf::kW) = 500.0;
+  qf::State12<qf::Lanes<2>> S;
+  for (int i = 0; i < 12; ++i) S(i) = qf::Lanes<2>(s(i));
+  lanes.reset(S);
+  ctrl.reset(s);
+  qf::TrackingSetpoint<qf::Lanes<2>> SP;
+  qf::TrackingSetpoint<double> sp;
+  SP.position(qf::kX)[1] = kNan;
+  sp.position(qf::kX) = kNan;
+  const auto out = lanes.step(S, SP);
+  const auto o = ctrl.step(s, sp);
+  EXPECT_FALSE(out.valid[1]);
+  EXPECT_EQ(out.rejected[1], o.rejected);
+  EXPECT_EQ(out.reinitialised[1], o.reinitialised);
+  EXPECT_TRUE(out.valid[0]);
+  EXPECT_NE(out.rejected[0], 0);  // lane 0, the same state with a finite setpoint: its gate does reject
 }

@@ -499,8 +499,10 @@ QUADFORM_LANE_OP Lanes<N> wrap_angle(const Lanes<N>& a) noexcept {
 
 /// sin and cos together. A scalar: std::sin and std::cos. Lanes: a quadrant reduction by pi/2 in three parts
 /// (Cody and Waite) and the Taylor polynomials of sin (to z^15) and cos (to z^16) on |z| <= pi/4, whose
-/// truncation error is below 5e-17; within 2 ulp of std::sin and std::cos (a test pins it). Lanes beyond
-/// |x| > 1e5 (or not finite) take std::sin and std::cos.
+/// truncation error is below 5e-17: within 2 ulp of std::sin and std::cos, except within about 1e-15 of a
+/// multiple of pi/2, where the result itself is below 1e-15 and the reduction's error (below 1e-29 absolute)
+/// can be tens of its ulp (tests pin both). A lane beyond |x| > 1e5 (or not finite) takes std::sin and std::cos;
+/// each lane's result depends on that lane alone.
 template <typename T>
 void sincos(T x, if_scalar<T>* s, T* c) noexcept {
   *s = std::sin(x);
@@ -513,16 +515,14 @@ QUADFORM_LANE_OP void sincos(const Lanes<N>& x, Lanes<N>* s, Lanes<N>* c) noexce
   constexpr double kPio2Mid = 9.920935791635221e-10;  // the next 30 bits
   constexpr double kPio2Lo = 5.170182981794105e-19;   // the rest
   using L = Lanes<N>;
-  if (!all(abs(x) <= L(1e5))) {  // also a NaN or an infinity
-    for (int i = 0; i < N; ++i) {
-      s->v[i] = std::sin(x.v[i]);
-      c->v[i] = std::cos(x.v[i]);
-    }
-    return;
-  }
+  // A far lane (also a NaN or an infinity) is reduced from 0 here and takes libm's values at the end: what a
+  // lane gets never depends on the other lanes of its pack.
+  const LaneMask<N> far = !(abs(x) <= L(1e5));
+  const bool any_far = any(far);
+  const L xr = any_far ? select(far, L(0.0), x) : x;
   const L shift(6755399441055744.0);  // 1.5 * 2^52: (y + shift) - shift is y rounded to an integer, |y| < 2^51
-  const L j = (x * L(kTwoOverPi) + shift) - shift;
-  const L z = ((x - j * L(kPio2Hi)) - j * L(kPio2Mid)) - j * L(kPio2Lo);
+  const L j = (xr * L(kTwoOverPi) + shift) - shift;
+  const L z = ((xr - j * L(kPio2Hi)) - j * L(kPio2Mid)) - j * L(kPio2Lo);
   const L z2 = z * z;
   // sin z = z (1 - z^2/3! + z^4/5! - ... - z^14/15!), cos z = 1 - z^2/2! + ... + z^16/16!, by Horner.
   L ps(-1.0 / 1307674368000.0);
@@ -548,6 +548,15 @@ QUADFORM_LANE_OP void sincos(const Lanes<N>& x, Lanes<N>* s, Lanes<N>* c) noexce
   const L sv = select(swap, cz, sz), cv = select(swap, sz, cz);
   *s = select((q < L(-0.5)) | (q > L(1.5)), L(-sv), sv);
   *c = select((q > L(0.5)) | (q < L(-1.5)), L(-cv), cv);
+  *s = select(x == L(0.0), x, *s);  // sin(-0) = -0 (the polynomial's -0 + 0 would give +0)
+  if (any_far) {
+    for (int i = 0; i < N; ++i) {
+      if (far[i]) {
+        s->v[i] = std::sin(x.v[i]);
+        c->v[i] = std::cos(x.v[i]);
+      }
+    }
+  }
 }
 template <typename T>
 if_scalar<T> sin(T x) noexcept {
