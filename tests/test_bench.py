@@ -131,7 +131,7 @@ def test_quick_run_shows_the_limit_and_reports_an_unreadable_count(tmp_path, cap
     assert f"bench: {flops} holds no JSON object" in captured.err and json.loads(out.read_text())["limit"] == {}
 
 
-def test_the_lanes_rows_put_the_best_lanes_beside_the_200_ns_target():
+def test_the_lanes_rows_put_the_best_lanes_beside_the_200_ns_target(tmp_path, capsys):
     from quadform.bench.report import TARGETS, _targets
 
     def bench(name, per):
@@ -154,3 +154,9 @@ def test_the_lanes_rows_put_the_best_lanes_beside_the_200_ns_target():
     assert sse2["value"] == pytest.approx(800.0) and sse2["met"] is False
     assert avx2["value"] == pytest.approx(150.0) and avx2["met"] is True
     assert sse2["target"] == avx2["target"] == TARGETS["swarm_lanes_ns"]
+    # and the table shows them (a quick run given these C++ rows)
+    cpp_file, out = tmp_path / "cpp.json", tmp_path / "b.json"
+    cpp_file.write_text(json.dumps({"benchmarks": [bench("BM_SwarmLanesAvx2/vehicles:10000/lanes:8", 0.15e-6)]}))
+    assert quadform.bench.main(["--quick", "--json", str(out), "--cpp-json", str(cpp_file)]) == 0
+    assert "| lanes: per vehicle-step at 10,000 vehicles, one core, TrackingLanes<8> (AVX2) | 150 ns | <= 200 ns |" \
+        in capsys.readouterr().out

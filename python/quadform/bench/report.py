@@ -243,7 +243,7 @@ def markdown(r: dict[str, Any]) -> str:
             f"{_seconds(x['wall_s'])} ({_seconds(x['per_vehicle_step_s'])} per vehicle-step, peak "
             f"{x['peak_mb']:,.0f} MB{', DIVERGED' if x['diverged'] else ''})")
     for t in r["targets"]:
-        if t["name"].startswith("swarm:"):
+        if t["name"].startswith(("swarm:", "lanes:")):
             value = ("not measured (no --cpp-json)" if t["value"] is None
                      else number(t["value"], 3, t["unit"], grouped=True))
             row(t["name"], value, t["name"])
