@@ -487,3 +487,30 @@ TEST(TrackingLanes, AnInvalidLaneReportsNoRejectionsOfItsStandIn) {
   EXPECT_TRUE(out.valid[0]);
   EXPECT_NE(out.rejected[0], 0);  // lane 0, the same state with a finite setpoint: its gate does reject
 }
+
+// GIVEN two lanes measured at z = 0 while claiming w = 500 m/s (every period the gate rejects z: it predicted
+// 5 m higher), WHEN at the 21st step lane 1's setpoint is NaN, THEN lane 0's gate gives in (re-initialises) and
+// lane 1, invalid, reports no re-initialisation and no rejection, as its TrackingController does.
+TEST(TrackingLanes, AnInvalidLaneReportsNoReinitialisationOfItsStandIn) {
+  QUADFORM_NEEDS_THE_BUILDS_ISA();
+  qf::TrackingScenario<double> sc;
+  qf::TrackingLanes<2> lanes;
+  ASSERT_FALSE(lanes.configure(sc.plant, sc.control, 0.01));
+  qf::State12<double> s = sc.initial.state();
+  s(qf::kW) = 500.0;
+  qf::State12<qf::Lanes<2>> S;
+  for (int i = 0; i < 12; ++i) S(i) = qf::Lanes<2>(s(i));
+  lanes.reset(S);
+  qf::TrackingSetpoint<qf::Lanes<2>> SP;
+  for (int k = 0; k < sc.control.gate.reinit_after; ++k) {
+    const auto out = lanes.step(S, SP);
+    ASSERT_NE(out.rejected[0], 0) << k;
+    ASSERT_FALSE(out.reinitialised[0]) << k;
+  }
+  SP.position(qf::kX)[1] = kNan;
+  const auto out = lanes.step(S, SP);
+  EXPECT_TRUE(out.reinitialised[0]);  // the path is reached: lane 0 re-initialises
+  EXPECT_FALSE(out.valid[1]);
+  EXPECT_FALSE(out.reinitialised[1]);
+  EXPECT_EQ(out.rejected[1], 0);
+}
