@@ -306,6 +306,7 @@ TEST(TrackingLanes, EachLaneFliesAsItsOwnTrackingController) {
     double worst = 0.0;
     for (int k = 0; k < 3000; ++k) worst = std::max(worst, run.step(k));
     EXPECT_LE(worst, 1e-11) << "feedforward " << feedforward;
+    EXPECT_EQ(run.gone_count(), 0);  // every lane compared to the end
     RecordProperty(feedforward ? "worst_feedforward" : "worst_arranged", (testing::Message() << worst).GetString());
   }
 }
@@ -347,6 +348,7 @@ TEST(TrackingLanes, AHostileLaneNeitherStopsNorTouchesItsNeighbours) {
   EXPECT_GE(faulty.invalid[0], 1);  // the overflow
   EXPECT_GE(faulty.reinitialised[0], 1);
   for (int l = 0; l < 4; ++l) EXPECT_EQ(clean.invalid[l], 0);
+  EXPECT_EQ(faulty.gone_count(), 0);  // every lane compared to the end
 }
 
 // GIVEN a configuration that is not the ADRC one, or is invalid, WHEN TrackingLanes is configured, THEN it is

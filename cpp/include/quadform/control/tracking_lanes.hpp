@@ -37,8 +37,9 @@ struct TrackingLanesOutput {
 /// TrackingController<double> of its vehicle: the same steps 0-9 (docs/algorithm.md section 3) through the
 /// same blocks, instantiated on Lanes<N>, and the same validity rules lane by lane (a lane whose measurement
 /// or setpoint is not finite gets the safe command and keeps its state; a lane whose wrench overflows gets the
-/// safe command and starts clean). A lane agrees with TrackingController<double> to the last few bits: the
-/// lanes' sines and cosines are simd::sincos's, within 2 ulp of std::sin and std::cos.
+/// safe command and starts clean). A lane agrees with TrackingController<double> to about 1e-13 in state over
+/// Simulation 1's 30 s (its sines and cosines are simd::sincos's, an ulp or two from libm's), its flags exactly;
+/// it never depends on the other lanes (test_lanes.cpp).
 template <int N>
 class TrackingLanes {
  public:

@@ -162,7 +162,6 @@ struct alignas(lanes_alignment(N)) LaneMask {
     for (int i = 0; i < N; ++i) m[i] = pack::One::truth(x);
   }
   QUADFORM_LANE_OP bool operator[](int i) const noexcept { return (pack::double_as_bits(m[i]) >> 63) != 0; }
-  void set(int i, bool x) noexcept { m[i] = pack::One::truth(x); }
 
   template <typename Op>
   static QUADFORM_LANE_OP LaneMask map(const LaneMask& x, const LaneMask& y, Op op) noexcept {
@@ -193,7 +192,6 @@ template <int N>
 struct alignas(lanes_alignment(N)) Lanes {
   static_assert(N >= 1 && N <= 16, "Lanes<N>: 1 <= N <= 16");
   using P = typename pack::For<N>::type;
-  static constexpr int kSize = N;
   double v[N];
 
   Lanes() noexcept = default;  // like a double: left unset until written
@@ -260,12 +258,6 @@ struct IsLanes<Lanes<N>> : std::true_type {};
 template <typename T>
 inline constexpr bool kIsLanes = IsLanes<T>::value;
 
-/// The number of vehicles a value carries: 1 for a scalar.
-template <typename T>
-inline constexpr int kWidth = 1;
-template <int N>
-inline constexpr int kWidth<Lanes<N>> = N;
-
 /// What comparing two values gives: bool for a scalar, a LaneMask for lanes.
 template <typename T>
 struct MaskOf {
@@ -297,21 +289,6 @@ QUADFORM_LANE_OP bool all(const LaneMask<N>& m) noexcept {
 template <int N>
 QUADFORM_LANE_OP bool none(const LaneMask<N>& m) noexcept {
   return !any(m);
-}
-/// Lane i of a mask (a scalar's only lane is itself).
-inline bool lane(bool m, int) noexcept { return m; }
-template <int N>
-QUADFORM_LANE_OP bool lane(const LaneMask<N>& m, int i) noexcept {
-  return m[i];
-}
-/// Lane i of a value.
-template <typename T>
-if_scalar<T> lane(T x, int) noexcept {
-  return x;
-}
-template <int N>
-QUADFORM_LANE_OP double lane(const Lanes<N>& x, int i) noexcept {
-  return x.v[i];
 }
 
 /// `m ? a : b`, lane by lane.
@@ -395,7 +372,6 @@ QUADFORM_LANE_OP auto choose(const LaneMask<N>& m, const F& if_true, const G& if
   }
 // One lane at a time (libm): used a few times per step at most.
 QUADFORM_LANES_UNARY(asin, std::asin(x))
-QUADFORM_LANES_UNARY(tan, std::tan(x))
 QUADFORM_LANES_UNARY(exp2, std::exp2(x))
 QUADFORM_LANES_UNARY(log2, std::log2(x))
 #undef QUADFORM_LANES_UNARY
