@@ -75,12 +75,18 @@ py::dict to_dict(const FormationSummary<double>& run) {
 }
 
 void bind_formation(py::module_& m) {
-  m.def("relative_state", &relative_state<double>, py::arg("leader"), py::arg("follower"),
-        "Eq 2: (lambda_x, lambda_y, lambda_z, lambda_psi) of a follower in the leader's yaw frame.");
+  m.def(
+      "relative_state", [](const State12<double>& l, const State12<double>& f) { return relative_state(l, f); },
+      py::arg("leader"), py::arg("follower"),
+      "Eq 2: (lambda_x, lambda_y, lambda_z, lambda_psi) of a follower in the leader's yaw frame.");
   m.def("relative_rate", &relative_rate<double>, py::arg("leader"), py::arg("follower"), "Eq 3.");
-  m.def("formation_f", &formation_f<double>, py::arg("lam"), py::arg("leader"), "Eq 7's f (erratum 4 fixed).");
+  m.def(
+      "formation_f", [](const Vector4<double>& lam, const State12<double>& l) { return formation_f(lam, l); },
+      py::arg("lam"), py::arg("leader"), "Eq 7's f (erratum 4 fixed).");
   m.def("follower_input", &follower_input<double>, py::arg("leader"), py::arg("follower"), "Eq 7's u.");
-  m.def("to_earth_frame", &to_earth_frame<double>, py::arg("m"), py::arg("psi_leader"), "Eq 13.");
+  m.def(
+      "to_earth_frame", [](const Vector4<double>& v, double psi) { return to_earth_frame(v, psi); }, py::arg("m"),
+      py::arg("psi_leader"), "Eq 13.");
 
   using PP = PairControllerParams<double>;
   py::class_<PP>(m, "PairControllerParams", "Table 2: one pair controller (eq 8-12); channels x, y, z, psi.")

@@ -68,7 +68,10 @@ void bind_sim(py::module_& m) {
       .def_readwrite("record_budget_mb", &S::record_budget_mb,
                      "[MB] the largest record one run may allocate (refused before the run otherwise), [1, 1e9]")
       .def_readwrite("record_every", &S::record_every,
-                     "record the rows k = 0, e, 2e, ... and the last one (the metrics on those), [1, 1e6]");
+                     "record the rows k = 0, e, 2e, ... and the last one (the metrics on those), [1, 1e6]")
+      .def_readwrite("lanes", &S::lanes,
+                     "formation only: its vehicles stepped this many at a time in SIMD lanes, 1, 2, 4 or 8 "
+                     "(1: one at a time; the records agree to rounding)");
 
   using In = InitialState<double>;
   py::class_<In>(m, "InitialState", "Section `initial` of a scenario.")

@@ -87,6 +87,18 @@ def test_simulation2_agrees_with_the_reference(predictor, failure):
     np.testing.assert_array_equal(fast.leader, slow["leader"])
 
 
+@pytest.mark.parametrize("lanes", [2, 4])
+def test_simulation2_in_lanes_agrees_with_the_reference(lanes):
+    """sim.lanes (docs/algorithm.md section 6): the vehicles in groups of 2 (a pair and one alone) or in one group
+    of 4 lanes, one of them unused; a leader failure. The reference flies one vehicle at a time whatever
+    sim.lanes is. Measured, the same for both (a lane's values do not depend on its group): state 7.6e-14,
+    reference 1.5e-14, control 4.6e-13, lam 7.1e-15, within the scalar engine's TOL_SIM2."""
+    fast = quadform.run_formation("tuned", leader_failure_at=20.0, overrides={"sim.lanes": lanes})
+    assert fast.scenario["sim"]["lanes"] == lanes
+    slow = ref.simulate_formation(fast.scenario, leader_failure_at=20.0)
+    _compare_formation(fast, slow, TOL_SIM2)
+
+
 def test_the_diverging_paper_formation_agrees_until_chaos_takes_over():
     fast = quadform.run_formation("paper")
     slow = ref.simulate_formation(fast.scenario)

@@ -112,3 +112,46 @@ def test_cli_threads_and_followers():
         done = _cli("formation", "--preset", "tuned", *bad)
         assert done.returncode == 2 and "Traceback" not in done.stderr, done.stderr
         assert len(done.stderr.strip().splitlines()) == 1 and field in done.stderr, done.stderr
+
+
+def test_a_formation_in_lanes_is_the_scalar_run_to_rounding_on_any_thread_count():
+    """sim.lanes = 4: 23 followers and the leader in six groups; noisy sensors, lossy links, an outage, a leader
+    failure (the new leader's group steps first). Flags exactly, arrays to rounding, bitwise across threads."""
+    overrides = {**quadform.grid_formation(23, 3.0), "sim.duration": 3.0, "sim.seed": 5,
+                 "link.loss_probability": 0.2, "link.jitter_max": 0.03, "events.leader_failure_at": 1.5,
+                 "events.link_outages": [[3, 0.2, 0.8]], "sensors.position_std": 0.002,
+                 "disturbance.independent": True}
+    one = quadform.run_formation("tuned", overrides=overrides)
+    lanes = quadform.run_formation("tuned", overrides={**overrides, "sim.lanes": 4})
+    assert one.failed_leader == lanes.failed_leader == 1 and one.new_leader == lanes.new_leader
+    for name in ("leader", "failsafe"):
+        np.testing.assert_array_equal(getattr(lanes, name), getattr(one, name), err_msg=name)
+    for name in ("state", "measured", "reference", "control", "rotor_speed", "lam", "separation"):
+        a, b = getattr(one, name), getattr(lanes, name)
+        assert np.array_equal(np.isnan(a), np.isnan(b)), name
+        assert np.nanmax(np.abs(a - b)) <= 1e-10 * max(1.0, np.nanmax(np.abs(a))), name
+        assert name == "separation" or np.nanmax(np.abs(a - b)) > 0.0, f"{name}: bitwise the scalar run"
+    for threads in (2, 3):
+        many = quadform.run_formation("tuned", overrides={**overrides, "sim.lanes": 4}, threads=threads)
+        for name in ARRAYS:
+            np.testing.assert_array_equal(getattr(many, name), getattr(lanes, name), err_msg=f"{name}, {threads}")
+
+
+@pytest.mark.parametrize("overrides, message", [
+    ({"sim.lanes": 3}, r"sim\.lanes = 3 is out of range: allowed 1, 2, 4, 8"),
+    ({"sim.lanes": 0}, r"sim\.lanes = 0 is out of range: allowed 1, 2, 4, 8"),
+    ({"sim.lanes": 4, "truth.drag": [0.1, 0.1, 0.1]},
+     r"sim\.lanes = 4 is out of range here: the lanes have no drag \(truth\.drag is not zero\); allowed 1"),
+    ({"sim.lanes": 8, "control.kind": "pid"},
+     r"sim\.lanes = 8 is out of range here: the lanes fly the ADRC controller only \(control\.kind = 'pid'\)"),
+])
+def test_what_the_lanes_cannot_fly_is_refused_by_name(overrides, message):
+    with pytest.raises(ScenarioError, match=message):
+        quadform.run_formation("tuned", overrides=overrides)
+
+
+def test_cli_refuses_bad_lanes_in_one_line():
+    for value in ("3", "2.5", "x"):
+        done = _cli("formation", "--preset", "tuned", "--set", f"sim.lanes={value}")
+        assert done.returncode == 2 and "Traceback" not in done.stderr, done.stderr
+        assert len(done.stderr.strip().splitlines()) == 1 and "sim.lanes" in done.stderr, done.stderr

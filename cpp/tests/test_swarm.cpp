@@ -280,3 +280,145 @@ TEST(Swarm, TheVehicleCountAndItsMemoryAreBounded) {
   EXPECT_EQ(v->field, "sim.duration");
   EXPECT_NE(v->message.find("60001 vehicles"), std::string::npos) << v->message;
 }
+
+namespace {
+/// busy_formation without what the lanes do not fly (motor lag, drag and so wind, a spread of plants): the
+/// station's noise, lossy jittery links, an outage, a leader failure, noisy sensors, independent gusts.
+qf::FormationScenario<double> lanes_formation(std::size_t followers) {
+  auto sc = busy_formation(followers);
+  sc.truth = qf::TruthParams<double>{};
+  sc.wind = qf::WindParams<double>{};
+  sc.disturbance.independent = true;
+  return sc;
+}
+
+/// b's record against a's (the same run, its vehicles in lanes): the same rows, leaders, failsafes, gate
+/// counts and outcome; every array within `tol` of a's, relative to the array's largest magnitude.
+::testing::AssertionResult CloseRecord(const qf::FormationRecord<double>& a, const qf::FormationRecord<double>& b,
+                                       double tol, double* worst = nullptr) {
+  if (a.rows != b.rows) return ::testing::AssertionFailure() << "rows " << a.rows << " != " << b.rows;
+  double largest = 0;
+  const auto close = [&](const char* name, const auto& x, const auto& y) -> std::string {
+    const auto xs = x.topRows(a.rows).array(), ys = y.topRows(a.rows).array();
+    if (!((xs != xs) == (ys != ys)).all()) return std::string(name) + ": NaN in different places";
+    const double scale = std::max(1.0, (xs == xs).select(xs.abs(), 0.0).maxCoeff());
+    const double d = (xs == xs).select((xs - ys).abs(), 0.0).maxCoeff() / scale;
+    largest = std::max(largest, d);
+    return d <= tol ? std::string() : std::string(name) + " differs by " + std::to_string(d) + " (relative)";
+  };
+  const std::string diffs[] = {
+      close("t", a.t, b.t),          close("state", a.state, b.state),
+      close("measured", a.measured, b.measured),   close("reference", a.reference, b.reference),
+      close("control", a.control, b.control),      close("rotor_speed", a.rotor_speed, b.rotor_speed),
+      close("lambda", a.lambda, b.lambda),          close("lambda_ref", a.lambda_ref, b.lambda_ref),
+      close("separation", a.separation, b.separation)};
+  if (worst) *worst = largest;
+  for (const auto& d : diffs)
+    if (!d.empty()) return ::testing::AssertionFailure() << d;
+  const std::pair<const char*, bool> checks[] = {
+      {"leader", (a.leader.head(a.rows).array() == b.leader.head(a.rows).array()).all()},
+      {"failsafe", (a.failsafe.topRows(a.rows).array() == b.failsafe.topRows(a.rows).array()).all()},
+      {"diverged", a.diverged == b.diverged && (a.diverged_at == b.diverged_at || !a.diverged)},
+      {"leaders", a.failed_leader == b.failed_leader && a.new_leader == b.new_leader},
+      {"gate", a.gate_rejections == b.gate_rejections && a.gate_reinits == b.gate_reinits}};
+  for (const auto& [name, ok] : checks)
+    if (!ok) return ::testing::AssertionFailure() << name << " differs";
+  return ::testing::AssertionSuccess();
+}
+
+qf::FormationScenario<double> with_lanes(qf::FormationScenario<double> sc, long long lanes) {
+  sc.sim.lanes = lanes;
+  return sc;
+}
+}  // namespace
+
+// sim.lanes: the formation's vehicles in groups of 2, 4 and 8 (13 followers and the leader: the last group
+// part-filled), with everything per vehicle that the lanes fly, a leader failure (the new leader's group then
+// steps first) and gate rejections; each the scalar run's record to rounding, with the same flags.
+TEST(SwarmLanes, AFormationInLanesIsTheScalarRunToRounding) {
+  auto sc = lanes_formation(13);
+  sc.events.link_outages = {{3.0, 0.5, 1.5}, {6.0, 1.0, 3.0}};
+  sc.sim.duration = 6.0;
+  ASSERT_FALSE(sc.validate()) << sc.validate()->what();
+  const auto ref = qf::simulate_formation(sc);
+  ASSERT_GE(ref.failed_leader, 0);
+  ASSERT_GE(ref.new_leader, 1);
+  ASSERT_FALSE(ref.diverged);
+  std::vector<qf::FormationRecord<double>> in_lanes;
+  for (long long lanes : {2LL, 4LL, 8LL}) {
+    const auto lsc = with_lanes(sc, lanes);
+    ASSERT_FALSE(lsc.validate()) << lsc.validate()->what();
+    in_lanes.push_back(qf::simulate_formation(lsc));
+    double worst = 0;
+    EXPECT_TRUE(CloseRecord(ref, in_lanes.back(), 1e-11, &worst)) << lanes << " lanes";
+    EXPECT_GT(worst, 0.0) << lanes << " lanes: bit for bit the scalar run (were the lanes flown?)";
+    RecordProperty("worst_relative_" + std::to_string(lanes), (testing::Message() << worst).GetString());
+  }
+  // What a lane computes does not depend on its group's size or its neighbours (nor on the unused lanes).
+  EXPECT_TRUE(SameRecord(in_lanes[0], in_lanes[1]));
+  EXPECT_TRUE(SameRecord(in_lanes[1], in_lanes[2]));
+}
+
+// As the scalar formation: one record for any thread count and block length, a run that diverges inside a
+// block (done again) included.
+TEST(SwarmLanes, LanesAreBitwiseTheSameOnAnyThreadsAndBlocks) {
+  auto quiet = with_lanes(lanes_formation(12), 4);
+  quiet.noise.position_std = 0;  // blocks are only taken without the station's noise
+  quiet.events.leader_failure_at = 1.234;
+  quiet.sim.record_every = 7;
+  auto stormy = with_lanes(qf::grid_formation(qf::FormationScenario<double>{}, 12, 3.0), 8);
+  stormy.sim.duration = 4;
+  stormy.disturbance.gust_x = stormy.disturbance.gust_y = 300.0;
+  stormy.disturbance.gust_z = 600.0;
+  for (const auto& sc : {quiet, with_lanes(lanes_formation(12), 2), stormy}) {
+    ASSERT_FALSE(sc.validate()) << sc.validate()->what();
+    const auto ref = run_blocks(sc, 1, 1);
+    ASSERT_GT(ref.rows, 10);
+    for (unsigned threads : {1u, 2u, 3u})
+      for (long blocks : {5L, 64L})
+        EXPECT_TRUE(SameRecord(ref, run_blocks(sc, threads, blocks))) << sc.sim.lanes << " lanes, " << threads
+                                                                        << " threads, " << blocks << " steps a block";
+  }
+  const auto diverged = run_blocks(stormy, 2, 64);
+  EXPECT_TRUE(diverged.diverged);
+  EXPECT_TRUE(CloseRecord(run_blocks(with_lanes(stormy, 1), 1, 64), diverged, 1e-11));
+}
+
+TEST(SwarmLanes, WhatTheLanesCannotFlyIsRefusedNamingSimLanes) {
+  auto sc = with_lanes(lanes_formation(3), 3);
+  auto v = sc.validate();
+  ASSERT_TRUE(v);
+  EXPECT_EQ(v->what(), "sim.lanes = 3 is out of range: allowed 1, 2, 4, 8");
+  const auto refused = [&](auto change, const char* why) {
+    auto x = with_lanes(lanes_formation(3), 4);
+    change(x);
+    const auto e = x.validate();
+    if (!e) return ::testing::AssertionFailure() << why << ": accepted";
+    if (e->field != "sim.lanes" || e->message.find(why) == std::string::npos || e->message.find("allowed 1") ==
+        std::string::npos)
+      return ::testing::AssertionFailure() << e->what();
+    auto one = x;
+    one.sim.lanes = 1;  // the same world flies one by one
+    if (const auto e1 = one.validate()) return ::testing::AssertionFailure() << "lanes 1: " << e1->what();
+    return ::testing::AssertionSuccess();
+  };
+  using S = qf::FormationScenario<double>;
+  EXPECT_TRUE(refused([](S& x) { x.control.kind = "pid"; }, "ADRC controller only (control.kind = 'pid')"));
+  EXPECT_TRUE(refused([](S& x) { x.truth.dynamics = "rigid_body"; }, "truth.dynamics = 'rigid_body'"));
+  EXPECT_TRUE(refused([](S& x) { x.truth.motor_time_constant = 0.02; }, "truth.motor_time_constant"));
+  EXPECT_TRUE(refused([](S& x) { x.truth.drag.setConstant(0.1); }, "truth.drag"));
+  EXPECT_TRUE(refused([](S& x) { x.truth.spread = 0.05; }, "truth.spread"));
+  qf::FormationScenario<float> f;
+  f.sim.lanes = 4;
+  const auto ef = f.validate();
+  ASSERT_TRUE(ef);
+  EXPECT_EQ(ef->field, "sim.lanes");
+  EXPECT_NE(ef->message.find("double precision"), std::string::npos) << ef->what();
+  // A group refuses on its own too (a caller that skips the scenario's check).
+  qf::VehicleGroup<double, 4> g;
+  auto drag = lanes_formation(3);
+  drag.truth.drag.setConstant(0.1);
+  const auto eg = g.configure(drag.plant, drag.control, 0.01, drag.world(), 0, 0, 4, 0.5);
+  ASSERT_TRUE(eg);
+  EXPECT_EQ(eg->field, "lanes");
+}

@@ -1239,6 +1239,14 @@ class SimParams:
     def duration(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
+    def lanes(self) -> int:
+        """
+        formation only: its vehicles stepped this many at a time in SIMD lanes, 1, 2, 4 or 8 (1: one at a time; the records agree to rounding)
+        """
+    @lanes.setter
+    def lanes(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
     def plant_substeps(self) -> int:
         """
         RK4 sub-steps per control period, [1, 1000]

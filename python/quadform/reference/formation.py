@@ -958,6 +958,11 @@ def formation_params(scenario: Scenario) -> Params:
     timeout = float(link.get("failsafe_timeout", 0.5))
     if not (timeout > 0.0):
         raise ValueError(f"link.failsafe_timeout must be > 0, got {timeout}")
+    # section 6, "Vehicles in SIMD lanes": sim.lanes changes how the engine groups its vehicles, not what each
+    # computes (to rounding); this reference flies one at a time whatever it is, and refuses what the engine does.
+    lanes = sim.get("lanes", 1)
+    if isinstance(lanes, bool) or lanes not in (1, 2, 4, 8):
+        raise ValueError(f"sim.lanes must be one of 1, 2, 4, 8, got {lanes!r}")
     # section 6, "Ground and collisions": sim.collision_distance [m], default two arm lengths of Table 1.
     collision_distance = float(sim.get("collision_distance", 0.48))
     if not (collision_distance >= 0.0):

@@ -39,6 +39,7 @@ struct NoiseParams {
 template <typename Scalar>
 struct LeaderView {
   State12<Scalar> measured{State12<Scalar>::Zero()};
+  YawFrame<Scalar> frame{};  ///< of measured(kPsi), shared by the followers' pairs
   Vector3<Scalar> velocity{Vector3<Scalar>::Zero()};  ///< [m/s] of its reference packet
   Scalar yaw_rate{0};                                 ///< [rad/s] of its reference packet
 };
@@ -158,7 +159,8 @@ class GroundStation {
 
   /// The leader as the followers' pairs see it at this station step (after begin_step).
   LeaderView<Scalar> leader_view() const noexcept {
-    return {measured_[leader_], commanded_[leader_].velocity, commanded_[leader_].yaw_rate};
+    return {measured_[leader_], YawFrame<Scalar>(measured_[leader_](kPsi)), commanded_[leader_].velocity,
+            commanded_[leader_].yaw_rate};
   }
 
   /// The followers among vehicles [begin, end) at station step k, on their `reported` states (without noise;
@@ -181,12 +183,12 @@ class GroundStation {
       if (failed_[i] || i == leader_) continue;
       if (noiseless) measured_[i] = reported[i];
       ReferencePacket<Scalar>& p = commanded_[i];
-      const Vector4<Scalar> lam = relative_state(view.measured, measured_[i]);
+      const Vector4<Scalar> lam = relative_state(view.measured, measured_[i], view.frame);
       const Vector4<Scalar> ref = offset(iv, i);
       // formation.leader_feedforward: eq 7's f from the leader's velocity and yaw rate, its rotation terms at
       // the commanded offset (at the measured one a follower far out in a turning frame would be asked for
       // r1 |lambda|, beyond what it can fly; the ESO takes the difference).
-      const Vector4<Scalar> known = feedforward ? formation_f(ref, leader) : Vector4<Scalar>::Zero();
+      const Vector4<Scalar> known = feedforward ? formation_f(ref, leader, view.frame) : Vector4<Scalar>::Zero();
       Vector4<Scalar> known_then = known;
       // "smith" on the leader's reference: its velocity and yaw rate when this command acts, tau_i - tau_L on
       // its reference, in its frame then (its yaw turned on by its yaw rate over tau_i). Eq 13 then converts
@@ -194,13 +196,14 @@ class GroundStation {
       const Scalar lead = pair_[i].tau() - pair_[leader_].tau();
       const bool ahead = look_ahead && lead > Scalar(0);
       const Scalar psi_l = ahead ? psi_now + pair_[i].tau() * leader(kR) : psi_now;
+      const YawFrame<Scalar> frame_l = ahead ? YawFrame<Scalar>(psi_l) : view.frame;
       if (ahead) {
         const ReferencePacket<Scalar> then = leader_trajectory_.sample(t + lead, leader_path_, leader_heading_);
         State12<Scalar> later = leader;
         later.template segment<3>(kU) = then.velocity;
         later(kR) = then.yaw_rate;
         later(kPsi) = psi_l;
-        known_then = formation_f(ref, later);
+        known_then = formation_f(ref, later, frame_l);
       }
       const PairCommand<Scalar> cmd = pair_[i].step(lam, ref, known, known_then);
       p.stamp = t;
@@ -211,8 +214,8 @@ class GroundStation {
       // Not in the paper (formation.reference_leash, off by default): the integrated reference may not run
       // further than the leash ahead of where the follower is measured (anti-windup of the integration).
       leash(p.position, measured_[i]);
-      p.velocity = to_earth_frame(cmd.u, psi_l);  // eq 13
-      p.acceleration = to_earth_frame(cmd.u_rate, psi_l);
+      p.velocity = to_earth_frame(cmd.u, frame_l);  // eq 13
+      p.acceleration = to_earth_frame(cmd.u_rate, frame_l);
       if (feedforward) {  // d/dt of eq 13 with the frame's rotation: + r_L (-v_y, v_x, 0)
         p.acceleration += leader(kR) * Vector3<Scalar>(-p.velocity(1), p.velocity(0), Scalar(0));
       }

@@ -13,14 +13,27 @@ namespace quadform {
 template <typename Scalar>
 using Vector4 = Eigen::Matrix<Scalar, 4, 1>;  ///< (x, y, z, psi) channels of the formation
 
+/// The cosine and sine of a yaw angle (the leader's frame M of eq 1), computed once for all that turn by it:
+/// the ground station's followers share their leader's.
+template <typename Scalar>
+struct YawFrame {
+  Scalar c{1}, s{0};
+  YawFrame() = default;
+  explicit YawFrame(Scalar psi) noexcept : c(std::cos(psi)), s(std::sin(psi)) {}
+};
+
 /// Eq 2: the follower in the leader's yaw frame M (eq 1): (lambda_x, lambda_y, lambda_z, lambda_psi),
-/// lambda_psi wrapped to (-pi, pi].
+/// lambda_psi wrapped to (-pi, pi]. `m`: the frame of leader(kPsi).
+template <typename Scalar>
+Vector4<Scalar> relative_state(const State12<Scalar>& leader, const State12<Scalar>& follower,
+                               const YawFrame<Scalar>& m) noexcept {
+  const Scalar dx = follower(kX) - leader(kX), dy = follower(kY) - leader(kY);
+  return Vector4<Scalar>(dx * m.c + dy * m.s, dy * m.c - dx * m.s, follower(kZ) - leader(kZ),
+                         wrap_angle(follower(kPsi) - leader(kPsi)));
+}
 template <typename Scalar>
 Vector4<Scalar> relative_state(const State12<Scalar>& leader, const State12<Scalar>& follower) noexcept {
-  const Scalar c = std::cos(leader(kPsi)), s = std::sin(leader(kPsi));
-  const Scalar dx = follower(kX) - leader(kX), dy = follower(kY) - leader(kY);
-  return Vector4<Scalar>(dx * c + dy * s, dy * c - dx * s, follower(kZ) - leader(kZ),
-                         wrap_angle(follower(kPsi) - leader(kPsi)));
+  return relative_state(leader, follower, YawFrame<Scalar>(leader(kPsi)));
 }
 
 /// Eq 3: the derivative of eq 2.
@@ -47,18 +60,26 @@ Vector4<Scalar> follower_input(const State12<Scalar>& leader, const State12<Scal
 /// @note Erratum 4: the paper prints `-lambda_x r1 - cos psi1 v1 + cos psi1 u1` in the second row;
 ///       differentiating eq 2 gives `+ sin psi1 u1`. The controller never evaluates f (its ESO estimates it);
 ///       this function is the model the tests check eq 3 against.
+/// `m`: the frame of leader(kPsi).
+template <typename Scalar>
+Vector4<Scalar> formation_f(const Vector4<Scalar>& lam, const State12<Scalar>& leader,
+                            const YawFrame<Scalar>& m) noexcept {
+  const Scalar u1 = leader(kU), v1 = leader(kV), r1 = leader(kR);
+  return Vector4<Scalar>(lam(1) * r1 - m.c * u1 - m.s * v1, -lam(0) * r1 - m.c * v1 + m.s * u1, -leader(kW), -r1);
+}
 template <typename Scalar>
 Vector4<Scalar> formation_f(const Vector4<Scalar>& lam, const State12<Scalar>& leader) noexcept {
-  const Scalar c = std::cos(leader(kPsi)), s = std::sin(leader(kPsi));
-  const Scalar u1 = leader(kU), v1 = leader(kV), r1 = leader(kR);
-  return Vector4<Scalar>(lam(1) * r1 - c * u1 - s * v1, -lam(0) * r1 - c * v1 + s * u1, -leader(kW), -r1);
+  return formation_f(lam, leader, YawFrame<Scalar>(leader(kPsi)));
 }
 
 /// Eq 13: a vector given in the leader's frame (x, y channels) back in the earth frame; z passes through.
 template <typename Scalar>
-Vector3<Scalar> to_earth_frame(const Vector4<Scalar>& m, Scalar psi_leader) noexcept {
-  const Scalar c = std::cos(psi_leader), s = std::sin(psi_leader);
-  return Vector3<Scalar>(m(0) * c - m(1) * s, m(0) * s + m(1) * c, m(2));
+Vector3<Scalar> to_earth_frame(const Vector4<Scalar>& v, const YawFrame<Scalar>& m) noexcept {
+  return Vector3<Scalar>(v(0) * m.c - v(1) * m.s, v(0) * m.s + v(1) * m.c, v(2));
+}
+template <typename Scalar>
+Vector3<Scalar> to_earth_frame(const Vector4<Scalar>& v, Scalar psi_leader) noexcept {
+  return to_earth_frame(v, YawFrame<Scalar>(psi_leader));
 }
 
 /// The inverse of eq 13 on (x, y, z) with a yaw-rate fourth channel: earth-frame velocity into the leader frame.

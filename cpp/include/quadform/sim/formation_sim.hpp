@@ -11,6 +11,8 @@
 #include <limits>
 #include <random>
 #include <string>
+#include <tuple>
+#include <type_traits>
 #include <vector>
 
 #include <Eigen/Core>
@@ -36,6 +38,7 @@
 #include "quadform/sim/separation.hpp"
 #include "quadform/sim/tracking_sim.hpp"
 #include "quadform/sim/vehicle.hpp"
+#include "quadform/sim/vehicle_group.hpp"
 
 namespace quadform {
 
@@ -154,6 +157,12 @@ struct FormationScenario {
     });
     c.nested("events", events.validate(vehicles.size()));
     c.adopt(world().validate(h));
+    if (c.ok() && sim.lanes > 1) {
+      const std::string why = lanes_cannot_fly(control, truth);
+      c.require(why.empty(), "sim.lanes", [&] {
+        return "= " + std::to_string(sim.lanes) + " is out of range here: " + why + "; allowed 1";
+      });
+    }
     // The link buffer holds the delay plus the jitter: jitter_max is judged on its own first (room with no
     // delay), then each vehicle's delay against what the jitter leaves, so that a long delay is blamed on itself.
     const Scalar room = Scalar(Link<Scalar>::capacity - 1) * h;
@@ -270,7 +279,7 @@ class FormationSimulation {
                                long block_steps = kFormationBlockSteps)
       : sc_(sc),
         nv_(sc.vehicles.size()),
-        vehicle_(nv_),
+        lanes_(static_cast<int>(sc.sim.lanes)),
         link_(nv_),
         initial_(nv_),
         reported_(nv_),
@@ -286,8 +295,16 @@ class FormationSimulation {
     const Scalar h = sc.sim.control_period;
     const VehicleWorld<Scalar> world = sc.world();
     std::vector<Scalar> delays(nv_);
+    with_fleet([&](auto& fleet) {
+      constexpr int L = std::decay_t<decltype(fleet)>::value_type::kLanes;
+      fleet.resize((nv_ + L - 1) / L);
+      for (std::size_t g = 0; g < fleet.size(); ++g) {
+        const std::size_t first = g * L;
+        const int count = int(std::min<std::size_t>(L, nv_ - first));
+        fleet[g].configure(sc.plant, sc.control, h, world, sc.sim.seed, first, count, sc.link.failsafe_timeout);
+      }
+    });
     for (std::size_t i = 0; i < nv_; ++i) {
-      vehicle_[i].configure(sc.plant, sc.control, h, world, sc.sim.seed, i, sc.link.failsafe_timeout);
       link_[i].configure(sc.vehicles[i].delay, h, sc.link, detail::derive_seed(seed, i + 1));
       delays[i] = sc.vehicles[i].delay;
       const VehicleConfig<Scalar>& v = sc.vehicles[i];
@@ -325,13 +342,18 @@ class FormationSimulation {
   /// failure. A follower that diverges inside a block has left the others ahead of it: the run is then done
   /// again with a block ending at that step (a diverged run costs up to twice its steps).
   void run(FormationRecord<Scalar>& rec, const std::atomic<bool>* stop = nullptr) noexcept {
-    long cut = std::numeric_limits<long>::max();
-    for (;;) {
-      const long diverged = attempt(rec, stop, cut);
-      if (diverged < 0) return;
-      cut = diverged;
-    }
+    with_fleet([&](auto& fleet) {
+      long cut = std::numeric_limits<long>::max();
+      for (;;) {
+        const long diverged = attempt(fleet, rec, stop, cut);
+        if (diverged < 0) return;
+        cut = diverged;
+      }
+    });
   }
+
+  /// sim.lanes: the vehicles stepped in groups of this many (1: one by one).
+  int lanes() const noexcept { return lanes_; }
 
  private:
   /// What one thread's vehicles count in a block (sums and a least step: the same in any order, on any thread
@@ -354,8 +376,11 @@ class FormationSimulation {
 
   /// The run up to its end, a divergence or `stop` (returns -1), or up to a follower's divergence inside a
   /// block, which it returns as the step at which the next attempt must end a block. No block goes past `cut`.
-  long attempt(FormationRecord<Scalar>& rec, const std::atomic<bool>* stop, long cut) noexcept {
-    reset();
+  /// `fleet`: the vehicles in their groups (of sim.lanes); vehicle i is lane i % L of group i / L.
+  template <typename Fleet>
+  long attempt(Fleet& fleet, FormationRecord<Scalar>& rec, const std::atomic<bool>* stop, long cut) noexcept {
+    constexpr std::size_t L = std::size_t(Fleet::value_type::kLanes);
+    reset(fleet);
     const long n_steps = sc_.sim.steps();
     const Scalar h = sc_.sim.control_period;
     rec.diverged = false;
@@ -373,36 +398,35 @@ class FormationSimulation {
     bool frozen = false;   // the leader has failed (the station learns it at its next step)
     long n = 0;            // steps in this block
     std::size_t leader = station_.leader();
-    // The leader's steps of the block (on this thread): its station part, link, controller, row part; its
-    // true state and what the followers' pairs take of it are kept for the followers' turn.
+    const std::size_t ng = fleet.size();
+    // The leader's group's steps of the block (on this thread): the station's measurement and the leader's
+    // reference, then each vehicle's station part and link, the controllers, the row parts; the leader's true
+    // state and what the followers' pairs take of it are kept for the followers' turn.
     Tally lead{};
     auto lead_block = [&]() noexcept {
+      const std::size_t g = leader / L;
       for (long j = 0; j < n; ++j) {
         const Step& s = step_[std::size_t(j)];
         if (s.station) station_.begin_step(s.t, reported_);
         view_[std::size_t(j)] = station_.leader_view();
-        leader_state_[std::size_t(j)] = vehicle_[leader].state();
-        if (s.station && !station_.failed(leader) && !sc_.events.in_outage(leader, s.t))
-          link_[leader].send(station_.packet(leader), s.k);
-        if (vehicle_step(lead, leader, j, n, rec)) {
+        leader_state_[std::size_t(j)] = fleet[g].state(int(leader % L));
+        for (std::size_t i = g * L; i < g * L + std::size_t(fleet[g].count()); ++i) station_part(i, s, j);
+        if (group_step(fleet, lead, g, j, n, rec)) {
           n = j + 1;  // the followers stop there too
           return;
         }
       }
     };
-    // The followers' steps of the block, on the team: each follower all of its steps in turn. The pieces go
+    // The other groups' steps of the block, on the team: each group all of its steps in turn. The pieces go
     // to whichever thread is free (ForkJoin::run_shared); a thread adds its pieces' counts to its own tally.
     auto follow_block = [&](unsigned c, std::size_t b, std::size_t e) noexcept {
       Tally tally{};  // on this thread's stack, added to the thread's tally at the piece's end
-      for (std::size_t i = b; i < e; ++i) {
-        if (i == leader) continue;
+      for (std::size_t g = b; g < e; ++g) {
+        if (g == leader / L) continue;
         for (long j = 0; j < n; ++j) {
           const Step& s = step_[std::size_t(j)];
-          if (s.station && !station_.failed(i)) {
-            station_.step_followers(s.ks, s.iv, s.t, i, i + 1, reported_, view_[std::size_t(j)]);
-            if (!sc_.events.in_outage(i, s.t)) link_[i].send(station_.packet(i), s.k);
-          }
-          if (vehicle_step(tally, i, j, n, rec)) break;
+          for (std::size_t i = g * L; i < g * L + std::size_t(fleet[g].count()); ++i) station_part(i, s, j);
+          if (group_step(fleet, tally, g, j, n, rec)) break;
         }
       }
       Tally& mine = tally_[c];
@@ -418,16 +442,17 @@ class FormationSimulation {
     };
     long row_now = -1;  // a diverged step's row, when it was not one of the recorded steps
     auto record_all = [&](unsigned, std::size_t b, std::size_t e) noexcept {
-      for (std::size_t i = b; i < e; ++i) record_vehicle(rec, row_now, step_[std::size_t(n - 1)].iv, i, n - 1);
+      for (std::size_t i = b; i < e; ++i)
+        record_vehicle(fleet, rec, row_now, step_[std::size_t(n - 1)].iv, i, n - 1);
     };
     Scalar t_fly = 0;
     auto fly = [&](unsigned, std::size_t b, std::size_t e) noexcept {
-      for (std::size_t i = b; i < e; ++i) fly_vehicle(i, t_fly);
+      for (std::size_t g = b; g < e; ++g) fly_group(fleet, g, t_fly);
     };
     auto sense = [&](unsigned, std::size_t b, std::size_t e) noexcept {
-      for (std::size_t i = b; i < e; ++i) reported_[i] = vehicle_[i].sense();
+      for (std::size_t g = b; g < e; ++g) fleet[g].sense(&reported_[g * L]);
     };
-    team_.run(nv_, sense);
+    team_.run(ng, sense);
     for (long k0 = 0; k0 <= n_steps;) {
       if (detail::stop_requested(stop, k0)) {
         rec.cancelled = true;
@@ -437,7 +462,7 @@ class FormationSimulation {
       const Scalar t0 = Scalar(k0) * h;
       const bool failure_due = t0 + kEventTimeTolerance<Scalar> >= sc_.events.leader_failure_at;
       if (failure_due && !frozen) {
-        freeze_leader(rec, t0);
+        freeze_leader(fleet, rec, t0);
         frozen = true;
       }
       if (failure_due && k0 % every == 0 && rec.failed_leader < 0) fail_leader(rec, interval_at(sc_.schedule, t0), t0);
@@ -461,7 +486,8 @@ class FormationSimulation {
       }
       lead_block();
       std::fill(tally_.begin(), tally_.end(), Tally{});
-      team_.run_shared(nv_, team_.grain_for(nv_, kPiecesPerThread, kMostVehiclesPerPiece), follow_block);
+      team_.run_shared(ng, team_.grain_for(ng, kPiecesPerThread, std::max<std::size_t>(1, kMostVehiclesPerPiece / L)),
+                       follow_block);
       const Step& last = step_[std::size_t(n - 1)];
       for (long j = 1; j < sub; ++j) {
         ts = last.t + Scalar(j) * hs;
@@ -500,7 +526,7 @@ class FormationSimulation {
       }
       if (last.k < n_steps) {
         t_fly = last.t;
-        team_.run(nv_, fly);
+        team_.run(ng, fly);
       }
       k0 = last.k + 1;
     }
@@ -508,45 +534,69 @@ class FormationSimulation {
     return -1;
   }
 
-  /// Vehicle i's step j of the block of n: it hears its link, its controller steps on its measurement, its row
-  /// part is recorded, and, unless it diverged (its true state against the reference it tracks) or the step
-  /// is the block's last (flown for all once the block is judged), it flies on and senses. True if it diverged.
-  bool vehicle_step(Tally& tally, std::size_t i, long j, long n, FormationRecord<Scalar>& rec) noexcept {
+  /// Vehicle i's station part of step s (the block's j-th): the leader's packet is sent (the station measured
+  /// and stepped it in begin_step); a follower's pair controller steps and its packet is sent.
+  void station_part(std::size_t i, const Step& s, long j) noexcept {
+    if (!s.station || station_.failed(i)) return;
+    if (i != station_.leader())
+      station_.step_followers(s.ks, s.iv, s.t, i, i + 1, reported_, view_[std::size_t(j)]);
+    if (!sc_.events.in_outage(i, s.t)) link_[i].send(station_.packet(i), s.k);
+  }
+
+  /// Group g's step j of the block of n: each vehicle hears its link, the controllers step on their
+  /// measurements, the row parts are recorded, and, unless one diverged (its true state against the reference
+  /// it tracks) or the step is the block's last (flown for all once the block is judged), they fly on and
+  /// sense. True if one diverged.
+  template <typename Fleet>
+  bool group_step(Fleet& fleet, Tally& tally, std::size_t g, long j, long n, FormationRecord<Scalar>& rec) noexcept {
+    constexpr std::size_t L = std::size_t(Fleet::value_type::kLanes);
     const Step& s = step_[std::size_t(j)];
-    Vehicle<Scalar>& v = vehicle_[i];
-    v.receiver().hear(link_[i], s.k, s.t, reported_[i]);
-    setpoint_[i] = v.receiver().setpoint(s.t);
-    output_[i] = v.control(setpoint_[i]);
-    tally.rejections += output_[i].rejected != 0 ? 1 : 0;
-    tally.reinits += output_[i].reinitialised ? 1 : 0;
-    if (s.row >= 0) record_vehicle(rec, s.row, s.iv, i, j);
-    if (is_diverged(v.state(), setpoint_[i].position)) {
+    auto& group = fleet[g];
+    const std::size_t first = g * L, end = first + std::size_t(group.count());
+    for (std::size_t i = first; i < end; ++i) {
+      Receiver<Scalar>& receiver = group.receiver(int(i - first));
+      receiver.hear(link_[i], s.k, s.t, reported_[i]);
+      setpoint_[i] = receiver.setpoint(s.t);
+    }
+    group.control(&setpoint_[first], &output_[first]);
+    bool diverged = false;
+    for (std::size_t i = first; i < end; ++i) {
+      tally.rejections += output_[i].rejected != 0 ? 1 : 0;
+      tally.reinits += output_[i].reinitialised ? 1 : 0;
+      if (s.row >= 0) record_vehicle(fleet, rec, s.row, s.iv, i, j);
+      diverged = diverged || is_diverged(group.state(int(i - first)), setpoint_[i].position);
+    }
+    if (diverged) {
       tally.diverged_at = std::min(tally.diverged_at, j);
       return true;
     }
-    if (j + 1 < n) fly_vehicle(i, s.t);
+    if (j + 1 < n) fly_group(fleet, g, s.t);
     return false;
   }
 
-  /// Vehicle i flies the command of the step at t and senses for the next.
-  void fly_vehicle(std::size_t i, Scalar t) noexcept {
-    vehicle_[i].fly(output_[i].rotor_speed, t, sc_.sim.control_period, sc_.sim.plant_substeps);
-    reported_[i] = vehicle_[i].sense();
+  /// Group g flies the commands of the step at t and senses for the next.
+  template <typename Fleet>
+  void fly_group(Fleet& fleet, std::size_t g, Scalar t) noexcept {
+    constexpr std::size_t L = std::size_t(Fleet::value_type::kLanes);
+    fleet[g].fly(&output_[g * L], t, sc_.sim.control_period, sc_.sim.plant_substeps);
+    fleet[g].sense(&reported_[g * L]);
   }
 
-  void reset() noexcept {
-    for (std::size_t i = 0; i < nv_; ++i) {
-      vehicle_[i].reset(initial_[i]);
-      link_[i].reset();
-    }
+  template <typename Fleet>
+  void reset(Fleet& fleet) noexcept {
+    constexpr std::size_t L = std::size_t(Fleet::value_type::kLanes);
+    for (std::size_t g = 0; g < fleet.size(); ++g) fleet[g].reset(&initial_[g * L]);
+    for (std::size_t i = 0; i < nv_; ++i) link_[i].reset();
     station_.reset(initial_);
     closest_.reset();
   }
 
   /// The leader fails: it holds where it measures itself.
-  void freeze_leader(FormationRecord<Scalar>& rec, Scalar t) noexcept {
+  template <typename Fleet>
+  void freeze_leader(Fleet& fleet, FormationRecord<Scalar>& rec, Scalar t) noexcept {
+    constexpr std::size_t L = std::size_t(Fleet::value_type::kLanes);
     const std::size_t failed = station_.leader();
-    vehicle_[failed].receiver().freeze(t, reported_[failed]);
+    fleet[failed / L].receiver(int(failed % L)).freeze(t, reported_[failed]);
     rec.failed_at = t;
   }
 
@@ -558,13 +608,16 @@ class FormationSimulation {
   }
 
   /// Vehicle i's part of row `row`: its state, measurement, reference and command of the block's step j.
-  void record_vehicle(FormationRecord<Scalar>& rec, long row, std::size_t iv, std::size_t i, long j) noexcept {
+  template <typename Fleet>
+  void record_vehicle(const Fleet& fleet, FormationRecord<Scalar>& rec, long row, std::size_t iv, std::size_t i,
+                      long j) noexcept {
+    constexpr std::size_t L = std::size_t(Fleet::value_type::kLanes);
     const Scalar nan = std::numeric_limits<Scalar>::quiet_NaN();
     const std::size_t leader = station_.leader();
-    const Vehicle<Scalar>& v = vehicle_[i];
+    const auto& group = fleet[i / L];
     const TrackingSetpoint<Scalar>& sp = setpoint_[i];
     const TrackingOutput<Scalar>& out = output_[i];
-    const State12<Scalar>& s = v.state();
+    const State12<Scalar>& s = group.state(int(i % L));
     const long c12 = static_cast<long>(12 * i), c4 = static_cast<long>(4 * i);
     rec.state.row(row).segment(c12, 12) = s.transpose();
     rec.measured.row(row).segment(c12, 12) = reported_[i].transpose();
@@ -585,7 +638,7 @@ class FormationSimulation {
       rec.lambda.row(row).segment(c4, 4) = relative_state(leader_state_[std::size_t(j)], s).transpose();
       rec.lambda_ref.row(row).segment(c4, 4) = station_.offset(iv, i).transpose();
     }
-    rec.failsafe(row, static_cast<long>(i)) = v.receiver().holding() ? 1 : 0;
+    rec.failsafe(row, static_cast<long>(i)) = group.receiver(int(i % L)).holding() ? 1 : 0;
   }
 
   /// The row's own columns once every vehicle's part is in: t, the leader, the separation (expected O(N)).
@@ -597,9 +650,32 @@ class FormationSimulation {
     rec.leader(row) = static_cast<int>(station_.leader());
   }
 
+  /// Calls f with the fleet of sim.lanes (double only has lanes; a float formation steps one by one).
+  template <typename F>
+  void with_fleet(F&& f) {
+    if constexpr (std::is_same<Scalar, double>::value) {
+      switch (lanes_) {
+        case 2:
+          return f(std::get<1>(fleets_));
+        case 4:
+          return f(std::get<2>(fleets_));
+        case 8:
+          return f(std::get<3>(fleets_));
+        default:
+          break;
+      }
+    }
+    f(std::get<0>(fleets_));
+  }
+
+  /// The vehicles in groups of N (where N is not 1, of double only: a float formation has only the first).
+  template <int N>
+  using Fleet = std::vector<VehicleGroup<Scalar, std::is_same<Scalar, double>::value ? N : 1>>;
+
   FormationScenario<Scalar> sc_;
   std::size_t nv_;
-  std::vector<Vehicle<Scalar>> vehicle_;
+  int lanes_;
+  std::tuple<Fleet<1>, Fleet<2>, Fleet<4>, Fleet<8>> fleets_;
   std::vector<Link<Scalar>> link_;
   GroundStation<Scalar> station_;
   std::vector<State12<Scalar>> initial_;   // where each vehicle is put down

@@ -39,6 +39,9 @@ struct SimParams {
   Scalar collision_distance{Scalar(0.48)};  ///< [m] two vehicles closer count as a collision, [0, inf); formation only
   Scalar record_budget_mb{Scalar(2048)};    ///< [MB] the largest record one run may allocate, [1, 1e9]
   long long record_every{1};  ///< record the rows k = 0, e, 2e, ... (and the last), [1, 1e6]
+  /// Formation only: its vehicles stepped this many at a time in SIMD lanes (VehicleGroup), 1, 2, 4 or 8;
+  /// 1: one at a time. The records agree with those of 1 to rounding, not bit for bit.
+  long long lanes{1};
 
   Validation validate() const {
     detail::Checker c;
@@ -54,6 +57,9 @@ struct SimParams {
     });
     c.in_range("record_budget_mb", record_budget_mb, 1.0, 1e9, false, false);
     c.in_range("record_every", record_every, 1.0, 1e6, false, false);
+    c.require(lanes == 1 || lanes == 2 || lanes == 4 || lanes == 8, "lanes", [&] {
+      return "= " + std::to_string(lanes) + " is out of range: allowed 1, 2, 4, 8";
+    });
     return c.result();
   }
   long steps() const { return std::lround(double(duration) / double(control_period)); }

@@ -48,6 +48,13 @@ struct VehicleWorld {
     }
     return c.result();
   }
+
+  /// [rad] the shift of vehicle `index`'s square wave in a run seeded by `seed` (0: the common gust).
+  Scalar gust_phase(long long seed, std::size_t index) const noexcept {
+    if (!gust.independent) return Scalar(0);
+    return Scalar(6.283185307179586 *
+                  detail::vehicle_stream(seed, index, detail::VehiclePurpose::kGustPhase).uniform());
+  }
 };
 
 template <typename Scalar>
@@ -67,10 +74,7 @@ class Vehicle {
     check.positive_or_off("failsafe_timeout", failsafe_timeout);
     if (!check.ok()) return check.result();
     ctrl_.configure(plant, control, h);
-    const Scalar phase = world.gust.independent
-                             ? Scalar(6.283185307179586 *
-                                      detail::vehicle_stream(seed, index, VehiclePurpose::kGustPhase).uniform())
-                             : Scalar(0);
+    const Scalar phase = world.gust_phase(seed, index);
     // Each part's own check passes after the ones above (a truth drawn from a valid world is physical); were
     // one to fail, its error is returned, not a part silently left as it was.
     check.nested("truth", plant_.configure(draw_vehicle_truth(plant, world.truth, seed, index), world.gust, phase));
