@@ -61,8 +61,8 @@ def test_quick_run_writes_the_expected_json(tmp_path, capsys):
     assert f["diverged"] is False
 
     swarm = r["swarm"]["rows"]
-    assert [(x["truth"], x["vehicles"], x["threads"]) for x in swarm] == [
-        (truth, n, t) for truth in (False, True) for n in (10, 100) for t in (1, 2)]
+    assert [(x["truth"], x["lanes"], x["vehicles"], x["threads"]) for x in swarm] == [
+        (truth, lanes, n, t) for truth, lanes in ((False, 1), (False, 4), (True, 1)) for n in (10, 100) for t in (1, 2)]
     for x in swarm:
         assert x["available"] is True and x["diverged"] is False and x["pairs"] == x["vehicles"] - 1, x
         for key in ("wall_s", "per_vehicle_step_s", "peak_mb"):
@@ -160,3 +160,41 @@ def test_the_lanes_rows_put_the_best_lanes_beside_the_200_ns_target(tmp_path, ca
     assert quadform.bench.main(["--quick", "--json", str(out), "--cpp-json", str(cpp_file)]) == 0
     assert "| lanes: per vehicle-step at 10,000 vehicles, one core, TrackingLanes<8> (AVX2) | 150 ns | <= 200 ns |" \
         in capsys.readouterr().out
+
+
+def test_the_headline_is_the_fastest_way_flown_and_says_which():
+    """The 10,000-vehicle, 2-thread rows one by one and in lanes: the headline and its memory come from the faster
+    run, named; the cost ratio and thread speedup stay on the one-by-one rows; the C++ lanes swarm has its row."""
+    from quadform.bench.cpp import _cpp_rows
+    from quadform.bench.report import TARGETS, _targets
+
+    def swarm(n, threads, lanes, wall, peak):
+        return {"available": True, "truth": False, "lanes": lanes, "vehicles": n, "threads": threads, "wall_s": wall,
+                "peak_mb": peak, "per_vehicle_step_s": wall / (1001 * n)}
+    rows_in = [swarm(10, 1, 1, 0.012, 30), swarm(10000, 1, 1, 14.0, 600), swarm(10000, 2, 1, 8.8, 620),
+               swarm(10000, 2, 4, 4.9, 640), swarm(10000, 1, 4, 9.0, 630)]
+    def bench(name, per):
+        return {"name": name, "run_type": "iteration", "real_time": 1.0, "time_unit": "ms", "per_vehicle_step": per}
+    cpp = _cpp_rows({"benchmarks": [bench("BM_SwarmInLanes/vehicles:10000/threads:1/lanes:4/real_time", 0.9e-6),
+                                    bench("BM_SwarmInLanes/vehicles:10000/threads:1/lanes:8/real_time", 1.1e-6),
+                                    bench("BM_SwarmInLanes/vehicles:10000/threads:2/lanes:8/real_time", 0.1e-6),
+                                    bench("BM_SwarmInLanesAvx2/vehicles:10000/threads:1/lanes:8/real_time", 0.5e-6)]})
+    r = {"quick": False, "cpp": cpp, "per_vehicle_step": {"quadform_google_benchmark_per_step_s": None,
+                                                          "rotorpy_vs_sim1_loop": None,
+                                                          "rotorpy_vs_truth_world": None},
+         "simulation2": {"duration_s": 0.0, "reference_vs_run_formation": None},
+         "batch": {"runs": 1}, "batch_arrays": {"runs": 1}, "batch_10000": {}, "formation_100": {"followers": 0},
+         "swarm": {"rows": rows_in}}
+    rows = {row["name"]: row for row in _targets(r)}
+    head = rows["swarm: 10,000 vehicles, 10 s of flight, 2 threads, wall (sim.lanes = 4)"]
+    assert head["value"] == 4.9 and head["met"] is True and head["target"] == TARGETS["swarm_headline_s"]
+    assert rows["swarm: 10,000 vehicles, 10 s, peak resident memory (sim.lanes = 4)"]["value"] == 640
+    ratio = rows["swarm: per vehicle-step at 10,000 vehicles / at 10 (1 thread)"]["value"]
+    assert ratio == pytest.approx((14.0 / 1e4) / (0.012 / 10))  # the one-by-one rows, not the lanes'
+    lanes = rows["swarm: per vehicle-step at 10,000 vehicles, one core (C++, blocks of 64, sim.lanes = 4, SSE2)"]
+    assert lanes["value"] == pytest.approx(900.0) and lanes["met"] is False  # one core: not the 2-thread row
+    avx2 = rows["swarm: per vehicle-step at 10,000 vehicles, one core (C++, blocks of 64, sim.lanes = 8, AVX2)"]
+    assert avx2["value"] == pytest.approx(500.0)
+    rows_in[3]["wall_s"] = 9.5  # slower in lanes: the one-by-one run is the headline
+    names = {row["name"] for row in _targets(r)}
+    assert "swarm: 10,000 vehicles, 10 s of flight, 2 threads, wall (one by one)" in names

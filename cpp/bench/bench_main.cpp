@@ -462,36 +462,25 @@ void BM_Formation100Followers(benchmark::State& state) {
 }
 BENCHMARK(BM_Formation100Followers)->ArgName("followers")->Arg(100)->Unit(benchmark::kMillisecond);
 
-/// Swarm scale (issue 13): the tuned grid formation (square, 4 m apart) of `vehicles` vehicles on `threads`
-/// threads, recording every 10th row; the loop set up once and rerun (its record reused), so the time is the
-/// steps' and the rows'. 10 s of flight, 2 s for 10,000 vehicles (per vehicle-step the same family). `block`:
-/// the longest block of steps (FormationSimulation; 1 steps the formation step by step, the same record).
-/// `truth`: 1 puts the whole truth world of truth_world.hpp on every vehicle (each its own wind, gust phase,
-/// sensors and drawn vehicle).
+/// Swarm scale (issue 13): lanes_bench.hpp's formation_swarm, one by one (`block`: 1 steps the formation step
+/// by step, the same record; `truth`: 1 puts the whole truth world of truth_world.hpp on every vehicle).
 void BM_Swarm(benchmark::State& state) {
-  const auto vehicles = static_cast<std::size_t>(state.range(0));
-  auto sc = qf::grid_formation(tuned_formation(), vehicles - 1);
-  if (state.range(3) != 0) sc = quadform_bench::with_truth_world(sc);
-  sc.sim.duration = vehicles >= 10000 ? 2.0 : 10.0;
-  sc.sim.record_every = 10;
-  if (!usable(state, sc)) return;
-  qf::FormationSimulation<double> sim(sc, static_cast<unsigned>(state.range(1)), state.range(2));
-  qf::FormationRecord<double> rec;
-  sim.fit(rec);
-  bool diverged = false;
-  for (auto _ : state) {
-    sim.run(rec);
-    benchmark::DoNotOptimize(rec.state.data());
-    benchmark::ClobberMemory();
-    diverged = rec.diverged;
-  }
-  if (diverged) state.SkipWithError("the swarm diverged");
-  run_counters(state, double(sc.sim.steps() + 1) * double(vehicles), "per_vehicle_step");
+  quadform_bench::formation_swarm(state, static_cast<std::size_t>(state.range(0)),
+                                  static_cast<unsigned>(state.range(1)), state.range(2), state.range(3) != 0, 1);
 }
 BENCHMARK(BM_Swarm)
     ->ArgNames({"vehicles", "threads", "block", "truth"})
     ->ArgsProduct({{10, 100, 1000, 10000}, {1, 2}, {1, qf::kFormationBlockSteps}, {0}})
     ->ArgsProduct({{10, 100, 1000, 10000}, {1, 2}, {qf::kFormationBlockSteps}, {1}})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+/// The same swarm (ideal world, blocks of 64) with its vehicles in SIMD lanes (sim.lanes: VehicleGroup of 2, 4
+/// or 8, the build's flags; quadform_bench_lanes_avx2 times it with AVX2).
+void BM_SwarmInLanes(benchmark::State& state) { quadform_bench::formation_in_lanes(state); }
+BENCHMARK(BM_SwarmInLanes)
+    ->ArgNames({"vehicles", "threads", "lanes"})
+    ->ArgsProduct({{10000}, {1, 2}, {2, 4, 8}})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 

@@ -14,6 +14,10 @@
 #include <vector>
 
 #include <quadform/quadform.hpp>
+#include <quadform/sim/presets.hpp>
+#include <quadform/sim/swarm.hpp>
+
+#include "truth_world.hpp"
 
 namespace quadform_bench {
 
@@ -101,6 +105,47 @@ inline void swarm_lanes(benchmark::State& state) {
   state.SetItemsProcessed(static_cast<std::int64_t>(double(state.iterations()) * vehicle_steps));
   state.counters["per_vehicle_step"] =
       benchmark::Counter(vehicle_steps, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+}
+
+/// Swarm scale (issue 13): the tuned grid formation (quadform::grid_formation, square, 4 m apart) of `vehicles`
+/// vehicles on `threads` threads, recording every 10th row; the loop set up once and rerun (its record reused),
+/// so the time is the steps' and the rows'. 10 s of flight, 2 s for 10,000 vehicles (per vehicle-step the same
+/// family). `block`: the longest block of steps (FormationSimulation; 1 steps the formation step by step, the
+/// same record). `truth`: the whole truth world of truth_world.hpp on every vehicle (each its own wind, gust
+/// phase, sensors and drawn vehicle). `lanes`: sim.lanes.
+inline void formation_swarm(benchmark::State& state, std::size_t vehicles, unsigned threads, long block, bool truth,
+                            long long lanes) {
+  namespace qf = quadform;
+  auto sc = qf::grid_formation(qf::presets::formation_tuned<double>(), vehicles - 1);
+  if (truth) sc = with_truth_world(sc);
+  sc.sim.duration = vehicles >= 10000 ? 2.0 : 10.0;
+  sc.sim.record_every = 10;
+  sc.sim.lanes = lanes;
+  if (auto err = sc.validate()) {
+    state.SkipWithError(("invalid scenario: " + err->what()).c_str());
+    return;
+  }
+  qf::FormationSimulation<double> sim(sc, threads, block);
+  qf::FormationRecord<double> rec;
+  sim.fit(rec);
+  bool diverged = false;
+  for (auto _ : state) {
+    sim.run(rec);
+    benchmark::DoNotOptimize(rec.state.data());
+    benchmark::ClobberMemory();
+    diverged = rec.diverged;
+  }
+  if (diverged) state.SkipWithError("the swarm diverged");
+  const double vehicle_steps = double(sc.sim.steps() + 1) * double(vehicles);
+  state.SetItemsProcessed(static_cast<std::int64_t>(double(state.iterations()) * vehicle_steps));
+  state.counters["per_vehicle_step"] =
+      benchmark::Counter(vehicle_steps, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+}
+
+/// BM_SwarmInLanes/vehicles:V/threads:T/lanes:N: formation_swarm in blocks of 64, ideal world, sim.lanes = N.
+inline void formation_in_lanes(benchmark::State& state) {
+  formation_swarm(state, static_cast<std::size_t>(state.range(0)), static_cast<unsigned>(state.range(1)),
+                  quadform::kFormationBlockSteps, false, state.range(2));
 }
 
 }  // namespace quadform_bench

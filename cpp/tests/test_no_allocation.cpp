@@ -150,6 +150,12 @@ TEST(NoAllocation, SimulationLoops) {
   swarm.events = {};
   swarm.sim.duration = 2.0;
   expect_formation_run_allocates_nothing(swarm, 2);
+  // The same in lanes (sim.lanes = 4; 61 vehicles, the last group part-filled), and the first formation with
+  // its leader failure and outage in lanes of 2.
+  swarm.sim.lanes = 4;
+  expect_formation_run_allocates_nothing(swarm, 2);
+  fsc.sim.lanes = 2;
+  expect_formation_run_allocates_nothing(fsc);
 }
 
 namespace {

@@ -33,6 +33,14 @@ _CPP_ROWS: list[tuple[str, str, str | None]] = [
        f"{2 if n >= 10000 else 10} s, record_every 10, {'step by step' if b == 1 else f'blocks of {b} steps'} "
        "(FormationSimulation rerun)", None)
       for w, blocks in ((0, (1, 64)), (1, (64,))) for n in (10, 100, 1000, 10000) for t in (1, 2) for b in blocks],
+    *[(f"BM_SwarmInLanes/vehicles:10000/threads:{t}/lanes:{n}/real_time",
+       f"swarm: 10,000 vehicles, {t} thread{'s' if t > 1 else ''}, 2 s, record_every 10, blocks of 64 steps, "
+       f"sim.lanes = {n} (FormationSimulation rerun)", None)
+      for t in (1, 2) for n in (2, 4, 8)],
+    *[(f"BM_SwarmInLanesAvx2/vehicles:10000/threads:{t}/lanes:{n}/real_time",
+       f"swarm: 10,000 vehicles, {t} thread{'s' if t > 1 else ''}, 2 s, record_every 10, blocks of 64 steps, "
+       f"sim.lanes = {n}, -mavx2 -mfma (FormationSimulation rerun)", None)
+      for t in (1, 2) for n in (4, 8)],
     *[(f"BM_SwarmLanes/vehicles:10000/lanes:{n}",
        f"lanes: 10,000 vehicles of Simulation 1's family, one core, "
        f"{'scalar (TrackingController)' if n == 1 else f'TrackingLanes<{n}>'}, the build's flags (SSE2)", None)

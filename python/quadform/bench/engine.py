@@ -209,13 +209,15 @@ print(json.dumps({"wall_s": best, "diverged": bool(r.diverged), "pairs": len(r.m
 """
 
 
-def _swarm_run(vehicles: int, duration: float, threads: int, repeats: int, truth: bool = False) -> dict[str, Any]:
+def _swarm_run(vehicles: int, duration: float, threads: int, repeats: int, truth: bool = False,
+               lanes: int = 1) -> dict[str, Any]:
     """One count in a fresh interpreter (so that its peak resident memory is its own): the tuned grid
     formation (quadform.grid_formation, square, 4 m), recording every 10th row, no arrays kept, best of
-    `repeats` wall times of run_formation (scenario built, run, metrics); `truth`: with :data:`TRUTH_WORLD`."""
+    `repeats` wall times of run_formation (scenario built, run, metrics); `truth`: with :data:`TRUTH_WORLD`;
+    `lanes`: sim.lanes."""
     import subprocess
 
-    world = json.dumps(TRUTH_WORLD if truth else {})
+    world = json.dumps({**(TRUTH_WORLD if truth else {}), **({"sim.lanes": lanes} if lanes > 1 else {})})
     done = subprocess.run([sys.executable, "-c", _SWARM_CHILD, str(vehicles), str(duration), str(threads),
                            str(repeats), world], capture_output=True, text=True, timeout=3600)
     if done.returncode != 0:
@@ -223,19 +225,25 @@ def _swarm_run(vehicles: int, duration: float, threads: int, repeats: int, truth
     out: dict[str, Any] = json.loads(done.stdout.strip().splitlines()[-1])
     steps = int(round(duration / 0.01)) + 1
     out.update(available=True, vehicles=vehicles, duration_s=duration, threads=threads, repeats=repeats, truth=truth,
-               per_vehicle_step_s=out["wall_s"] / (steps * vehicles))
+               lanes=lanes, per_vehicle_step_s=out["wall_s"] / (steps * vehicles))
     return out
+
+
+#: sim.lanes of the swarm's lanes rows: the vehicles in groups of 4 (two SSE2 instructions an operation), the
+#: fastest of 2, 4 and 8 at 10,000 vehicles in this build (README, "Vehicles in SIMD lanes").
+SWARM_LANES = 4
 
 
 def bench_swarm(quick: bool) -> dict[str, Any]:
     """Swarm scale: 10 .. 10,000 vehicles on 1 and 2 threads (10 s of flight; best of 3, 1 at 10,000), in the
-    ideal world and then with the whole truth world on (:data:`TRUTH_WORLD`)."""
+    ideal world one by one and in lanes (:data:`SWARM_LANES`), then with the whole truth world on
+    (:data:`TRUTH_WORLD`; the lanes do not fly it)."""
     counts = (10, 100) if quick else (10, 100, 1000, 10000)
     duration = 1.0 if quick else 10.0
     rows = []
-    for truth in (False, True):
+    for truth, lanes in ((False, 1), (False, SWARM_LANES), (True, 1)):
         for n in counts:
             for threads in (1, 2):
                 repeats = 1 if quick or n >= 10000 else 3
-                rows.append(_swarm_run(n, duration, threads, repeats, truth))
+                rows.append(_swarm_run(n, duration, threads, repeats, truth, lanes))
     return {"duration_s": duration, "rows": rows}

@@ -84,7 +84,13 @@ def _targets(r: dict[str, Any]) -> list[dict[str, Any]]:
     f = r["formation_100"]
     if f["followers"] == 100:
         add("100-follower 50 s formation from Python", f["run_formation_s"], TARGETS["formation_100_s"], True, "s")
-    sw = {(x["vehicles"], x["threads"]): x for x in r["swarm"]["rows"] if x.get("available") and not x["truth"]}
+    sw = {(x["vehicles"], x["threads"]): x for x in r["swarm"]["rows"]
+          if x.get("available") and not x["truth"] and x.get("lanes", 1) == 1}
+    # The headline and its memory: the fastest way this build flies 10,000 vehicles on 2 threads (one by one or
+    # in lanes), named in the row.
+    heads = [x for x in r["swarm"]["rows"] if x.get("available") and not x["truth"] and x["vehicles"] == 10000
+             and x["threads"] == 2]
+    head = min(heads, key=lambda x: x["wall_s"]) if heads else None
     if (10, 1) in sw and (10000, 1) in sw:
         add("swarm: per vehicle-step at 10,000 vehicles / at 10 (1 thread)",
             sw[10000, 1]["per_vehicle_step_s"] / sw[10, 1]["per_vehicle_step_s"], TARGETS["swarm_cost_ratio"], True,
@@ -102,11 +108,19 @@ def _targets(r: dict[str, Any]) -> list[dict[str, Any]]:
             best = min(timed, key=lambda n: timed[n])
             add(f"lanes: per vehicle-step at 10,000 vehicles, one core, TrackingLanes<{best}> ({label})",
                 timed[best] * 1e9, TARGETS["swarm_lanes_ns"], True, "ns")
-    if (10000, 2) in sw:
-        add("swarm: 10,000 vehicles, 10 s, peak resident memory", sw[10000, 2]["peak_mb"], TARGETS["swarm_peak_mb"],
+    if head is not None:
+        how = f"sim.lanes = {head['lanes']}" if head.get("lanes", 1) > 1 else "one by one"
+        add(f"swarm: 10,000 vehicles, 10 s, peak resident memory ({how})", head["peak_mb"], TARGETS["swarm_peak_mb"],
             True, "MB")
-        add("swarm: 10,000 vehicles, 10 s of flight, 2 threads, wall", sw[10000, 2]["wall_s"],
+        add(f"swarm: 10,000 vehicles, 10 s of flight, 2 threads, wall ({how})", head["wall_s"],
             TARGETS["swarm_headline_s"], True, "s")
+    for name, label in (("BM_SwarmInLanes", "SSE2"), ("BM_SwarmInLanesAvx2", "AVX2")):
+        timed = {n: cpp[f"{name}/vehicles:10000/threads:1/lanes:{n}/real_time"]["per_vehicle_step"] for n in (2, 4, 8)
+                 if "per_vehicle_step" in cpp.get(f"{name}/vehicles:10000/threads:1/lanes:{n}/real_time", {})}
+        if timed:
+            best = min(timed, key=lambda n: timed[n])
+            add(f"swarm: per vehicle-step at 10,000 vehicles, one core (C++, blocks of 64, sim.lanes = {best}, "
+                f"{label})", timed[best] * 1e9, TARGETS["swarm_lanes_ns"], True, "ns")
     return rows
 
 
@@ -237,7 +251,9 @@ def markdown(r: dict[str, Any]) -> str:
         if not x.get("available"):
             row("swarm (tuned grid formation)", x["note"])
             continue
-        row(f"swarm{', truth world on' if x['truth'] else ''}: {x['vehicles']:,} vehicles, {x['duration_s']:g} s, "
+        lanes = f", sim.lanes = {x['lanes']}" if x.get("lanes", 1) > 1 else ""
+        row(f"swarm{', truth world on' if x['truth'] else ''}{lanes}: {x['vehicles']:,} vehicles, "
+            f"{x['duration_s']:g} s, "
             f"{x['threads']} thread{'s' if x['threads'] > 1 else ''} (run_formation, record_every 10, no arrays; "
             f"best of {x['repeats']})",
             f"{_seconds(x['wall_s'])} ({_seconds(x['per_vehicle_step_s'])} per vehicle-step, peak "

@@ -111,7 +111,8 @@ inline constexpr std::size_t kPiecesPerThread = 64;
 inline constexpr std::size_t kMostVehiclesPerPiece = 16;
 
 /// [bytes] the state a formation run keeps per vehicle besides its record: the vehicle (plant, wind, sensors,
-/// controller, receiver), its link's buffer, its pair controller and the loop's per-vehicle arrays.
+/// controller, receiver), its link's buffer, its pair controller and the loop's per-vehicle arrays. (In lanes a
+/// vehicle's share of its VehicleGroup is smaller than a Vehicle, 1.5-2.6 kB against 6.3 kB: a bound there.)
 template <typename Scalar>
 constexpr long formation_bytes_per_vehicle() {
   return long(sizeof(Vehicle<Scalar>) + sizeof(Link<Scalar>) + sizeof(PairController<Scalar>) +
