@@ -384,6 +384,23 @@ TEST(SwarmLanes, LanesAreBitwiseTheSameOnAnyThreadsAndBlocks) {
   EXPECT_TRUE(CloseRecord(run_blocks(with_lanes(stormy, 1), 1, 64), diverged, 1e-11));
 }
 
+// A simulation run again starts over: its vehicles, sensors' streams, receivers and links are put back (as the
+// benchmarks and a run done again after a divergence inside a block rely on).
+TEST(SwarmLanes, ARunDoneAgainIsTheSameRecord) {
+  for (long long lanes : {1LL, 4LL}) {
+    const auto sc = with_lanes(lanes_formation(9), lanes);
+    ASSERT_FALSE(sc.validate()) << sc.validate()->what();
+    qf::FormationSimulation<double> sim(sc, 2);
+    qf::FormationRecord<double> first, again;
+    sim.fit(first);
+    sim.run(first);
+    sim.fit(again);
+    sim.run(again);
+    EXPECT_TRUE(SameRecord(first, again)) << lanes << " lanes";
+    EXPECT_GE(first.failed_leader, 0);
+  }
+}
+
 TEST(SwarmLanes, WhatTheLanesCannotFlyIsRefusedNamingSimLanes) {
   auto sc = with_lanes(lanes_formation(3), 3);
   auto v = sc.validate();
