@@ -155,3 +155,10 @@ def test_cli_refuses_bad_lanes_in_one_line():
         done = _cli("formation", "--preset", "tuned", "--set", f"sim.lanes={value}")
         assert done.returncode == 2 and "Traceback" not in done.stderr, done.stderr
         assert len(done.stderr.strip().splitlines()) == 1 and "sim.lanes" in done.stderr, done.stderr
+
+
+def test_simulation1_refuses_lanes_it_would_not_use():
+    with pytest.raises(ScenarioError, match=r"sim\.lanes = 4 is out of range here: Simulation 1 flies one vehicle; "
+                                            r"allowed 1"):
+        quadform.run_tracking("tuned", overrides={"sim.lanes": 4})
+    assert quadform.run_tracking("tuned", overrides={"sim.lanes": 1, "sim.duration": 1.0}).diverged_at is None

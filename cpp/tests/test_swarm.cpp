@@ -332,31 +332,66 @@ qf::FormationScenario<double> with_lanes(qf::FormationScenario<double> sc, long 
 }
 }  // namespace
 
-// sim.lanes: the formation's vehicles in groups of 2, 4 and 8 (13 followers and the leader: the last group
-// part-filled), with everything per vehicle that the lanes fly, a leader failure (the new leader's group then
-// steps first) and gate rejections; each the scalar run's record to rounding, with the same flags.
+// sim.lanes: the formation's vehicles in groups of 2, 4 and 8, against the run one by one: the same record to
+// rounding, the same flags. Busy: 13 followers and the leader, everything per vehicle that the lanes fly, a
+// leader failure (the new leader's group then steps first), outages. Turned: 12 followers (a last group of one
+// at 4 lanes), every vehicle starting at 40 deg of yaw, a failsafe after 0.1 s of silence, three RK4 sub-steps.
+// Noisy: sensors noisy enough for the gates to reject. Stormy: strong gusts, each vehicle its own phase, noisy
+// sensors: a follower holding through an outage diverges alone (lane 1 of its group, or 5), inside a block
+// (the run is done again).
 TEST(SwarmLanes, AFormationInLanesIsTheScalarRunToRounding) {
-  auto sc = lanes_formation(13);
-  sc.events.link_outages = {{3.0, 0.5, 1.5}, {6.0, 1.0, 3.0}};
-  sc.sim.duration = 6.0;
-  ASSERT_FALSE(sc.validate()) << sc.validate()->what();
-  const auto ref = qf::simulate_formation(sc);
-  ASSERT_GE(ref.failed_leader, 0);
-  ASSERT_GE(ref.new_leader, 1);
-  ASSERT_FALSE(ref.diverged);
-  std::vector<qf::FormationRecord<double>> in_lanes;
-  for (long long lanes : {2LL, 4LL, 8LL}) {
-    const auto lsc = with_lanes(sc, lanes);
-    ASSERT_FALSE(lsc.validate()) << lsc.validate()->what();
-    in_lanes.push_back(qf::simulate_formation(lsc));
-    double worst = 0;
-    EXPECT_TRUE(CloseRecord(ref, in_lanes.back(), 1e-11, &worst)) << lanes << " lanes";
-    EXPECT_GT(worst, 0.0) << lanes << " lanes: bit for bit the scalar run (were the lanes flown?)";
-    RecordProperty("worst_relative_" + std::to_string(lanes), (testing::Message() << worst).GetString());
+  auto busy = lanes_formation(13);
+  busy.events.link_outages = {{3.0, 0.5, 1.5}, {6.0, 1.0, 3.0}};
+  busy.sim.duration = 6.0;
+  auto turned = lanes_formation(12);
+  for (auto& v : turned.vehicles) v.psi_deg = 40.0;
+  turned.link.failsafe_timeout = 0.1;
+  turned.link.loss_probability = 0;
+  turned.events.link_outages = {{5.0, 0.5, 1.0}, {13.0, 2.0, 2.6}};
+  turned.sim.plant_substeps = 3;
+  auto noisy = lanes_formation(7);
+  noisy.sensors.position_std = 0.5;
+  auto stormy = lanes_formation(11);
+  stormy.noise.position_std = 0;
+  stormy.events.leader_failure_at = std::numeric_limits<double>::infinity();
+  stormy.events.link_outages = {{6.0, 0.5, 4.0}};  // vehicle 5 holds where it is, and is the one that diverges
+  stormy.disturbance.gust_x = stormy.disturbance.gust_y = 150.0;
+  stormy.disturbance.gust_z = 300.0;
+  const struct {
+    const char* name;
+    qf::FormationScenario<double> sc;
+    double tol;
+  } cases[] = {{"busy", busy, 1e-11}, {"turned", turned, 1e-11}, {"noisy", noisy, 1e-8}, {"stormy", stormy, 1e-8}};
+  for (const auto& c : cases) {
+    ASSERT_FALSE(c.sc.validate()) << c.name << ": " << c.sc.validate()->what();
+    const auto ref = run_blocks(c.sc, 1, qf::kFormationBlockSteps);
+    if (std::string(c.name) == "busy") {
+      EXPECT_GE(ref.failed_leader, 0);
+      EXPECT_GE(ref.new_leader, 1);
+    }
+    if (std::string(c.name) == "turned") {
+      EXPECT_TRUE((ref.failsafe.topRows(ref.rows).array() != 0).any());
+    }
+    if (std::string(c.name) == "noisy") {
+      EXPECT_GT(ref.gate_rejections, 0);
+    }
+    EXPECT_EQ(ref.diverged, std::string(c.name) == "stormy") << c.name;
+    std::vector<qf::FormationRecord<double>> in_lanes;
+    for (long long lanes : {2LL, 4LL, 8LL}) {
+      const auto lsc = with_lanes(c.sc, lanes);
+      ASSERT_FALSE(lsc.validate()) << lsc.validate()->what();
+      EXPECT_EQ(qf::FormationSimulation<double>(lsc).lanes(), int(lanes));
+      in_lanes.push_back(run_blocks(lsc, 2, qf::kFormationBlockSteps));
+      double worst = 0;
+      EXPECT_TRUE(CloseRecord(ref, in_lanes.back(), c.tol, &worst)) << c.name << ", " << lanes << " lanes";
+      EXPECT_GT(worst, 0.0) << c.name << ", " << lanes << " lanes: bit for bit the scalar run (lanes not flown?)";
+      RecordProperty(std::string("worst_relative_") + c.name + "_" + std::to_string(lanes),
+                     (testing::Message() << worst).GetString());
+    }
+    // What a lane computes does not depend on its group's size or its neighbours (nor on the unused lanes).
+    EXPECT_TRUE(SameRecord(in_lanes[0], in_lanes[1])) << c.name;
+    EXPECT_TRUE(SameRecord(in_lanes[1], in_lanes[2])) << c.name;
   }
-  // What a lane computes does not depend on its group's size or its neighbours (nor on the unused lanes).
-  EXPECT_TRUE(SameRecord(in_lanes[0], in_lanes[1]));
-  EXPECT_TRUE(SameRecord(in_lanes[1], in_lanes[2]));
 }
 
 // As the scalar formation: one record for any thread count and block length, a run that diverges inside a

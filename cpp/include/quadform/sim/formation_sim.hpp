@@ -298,6 +298,7 @@ class FormationSimulation {
     std::vector<Scalar> delays(nv_);
     with_fleet([&](auto& fleet) {
       constexpr int L = std::decay_t<decltype(fleet)>::value_type::kLanes;
+      group_ = L;
       fleet.resize((nv_ + L - 1) / L);
       for (std::size_t g = 0; g < fleet.size(); ++g) {
         const std::size_t first = g * L;
@@ -353,8 +354,8 @@ class FormationSimulation {
     });
   }
 
-  /// sim.lanes: the vehicles stepped in groups of this many (1: one by one).
-  int lanes() const noexcept { return lanes_; }
+  /// The vehicles are stepped in groups of this many (sim.lanes; 1: one by one).
+  int lanes() const noexcept { return group_; }
 
  private:
   /// What one thread's vehicles count in a block (sums and a least step: the same in any order, on any thread
@@ -675,7 +676,8 @@ class FormationSimulation {
 
   FormationScenario<Scalar> sc_;
   std::size_t nv_;
-  int lanes_;
+  int lanes_;      // sim.lanes, which with_fleet's switch reads
+  int group_{1};  // the size of the groups of the fleet it picked
   std::tuple<Fleet<1>, Fleet<2>, Fleet<4>, Fleet<8>> fleets_;
   std::vector<Link<Scalar>> link_;
   GroundStation<Scalar> station_;

@@ -39,8 +39,10 @@ struct SimParams {
   Scalar collision_distance{Scalar(0.48)};  ///< [m] two vehicles closer count as a collision, [0, inf); formation only
   Scalar record_budget_mb{Scalar(2048)};    ///< [MB] the largest record one run may allocate, [1, 1e9]
   long long record_every{1};  ///< record the rows k = 0, e, 2e, ... (and the last), [1, 1e6]
-  /// Formation only: its vehicles stepped this many at a time in SIMD lanes (VehicleGroup), 1, 2, 4 or 8;
-  /// 1: one at a time. The records agree with those of 1 to rounding, not bit for bit.
+  /// Formation only (Simulation 1 refuses any other than 1): its vehicles stepped this many at a time in SIMD
+  /// lanes (VehicleGroup), 1, 2, 4 or 8; 1: one at a time. A well-conditioned run's record agrees with that
+  /// of 1 to rounding, not bit for bit; a chaotic or diverging one (the paper preset's later seconds) parts
+  /// from it as it would from a 1-ulp change of its initial state.
   long long lanes{1};
 
   Validation validate() const {
@@ -156,6 +158,9 @@ struct TrackingScenario {
   Validation validate() const {
     detail::Checker c;
     c.nested("sim", sim.validate());
+    c.require(!c.ok() || sim.lanes == 1, "sim.lanes", [&] {
+      return "= " + std::to_string(sim.lanes) + " is out of range here: Simulation 1 flies one vehicle; allowed 1";
+    });
     if (c.ok()) c.nested("sim", sim.validate_record(double(TrackingRecord<Scalar>::bytes_per_row()), "one vehicle"));
     if (c.ok()) {
       // sim.control_period is valid here, so the controller can only report plant.* or control.* fields.
