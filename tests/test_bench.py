@@ -131,6 +131,16 @@ def test_quick_run_shows_the_limit_and_reports_an_unreadable_count(tmp_path, cap
     assert f"bench: {flops} holds no JSON object" in captured.err and json.loads(out.read_text())["limit"] == {}
 
 
+def _report_input(cpp: dict, swarm_rows: list) -> dict:
+    """A full run's results with nothing measured but the given C++ rows and swarm rows (for report._targets)."""
+    return {"quick": False, "cpp": cpp, "per_vehicle_step": {"quadform_google_benchmark_per_step_s": None,
+                                                             "rotorpy_vs_sim1_loop": None,
+                                                             "rotorpy_vs_truth_world": None},
+            "simulation2": {"duration_s": 0.0, "reference_vs_run_formation": None},
+            "batch": {"runs": 1}, "batch_arrays": {"runs": 1}, "batch_10000": {}, "formation_100": {"followers": 0},
+            "swarm": {"rows": swarm_rows}}
+
+
 def test_the_lanes_rows_put_the_best_lanes_beside_the_200_ns_target(tmp_path, capsys):
     from quadform.bench.report import TARGETS, _targets
 
@@ -142,12 +152,7 @@ def test_the_lanes_rows_put_the_best_lanes_beside_the_200_ns_target(tmp_path, ca
                                     bench("BM_SwarmLanes/vehicles:10000/lanes:4", 0.8e-6),
                                     bench("BM_SwarmLanes/vehicles:10000/lanes:8", 0.85e-6),
                                     bench("BM_SwarmLanesAvx2/vehicles:10000/lanes:8", 0.15e-6)]})
-    r = {"quick": False, "cpp": cpp, "per_vehicle_step": {"quadform_google_benchmark_per_step_s": None,
-                                                          "rotorpy_vs_sim1_loop": None,
-                                                          "rotorpy_vs_truth_world": None},
-         "simulation2": {"duration_s": 0.0, "reference_vs_run_formation": None},
-         "batch": {"runs": 1}, "batch_arrays": {"runs": 1}, "batch_10000": {}, "formation_100": {"followers": 0},
-         "swarm": {"rows": []}}
+    r = _report_input(cpp, [])
     rows = {row["name"]: row for row in _targets(r)}
     sse2 = rows["lanes: per vehicle-step at 10,000 vehicles, one core, TrackingLanes<4> (SSE2)"]
     avx2 = rows["lanes: per vehicle-step at 10,000 vehicles, one core, TrackingLanes<8> (AVX2)"]
@@ -179,12 +184,7 @@ def test_the_headline_is_the_fastest_way_flown_and_says_which():
                                     bench("BM_SwarmInLanes/vehicles:10000/threads:1/lanes:8/real_time", 1.1e-6),
                                     bench("BM_SwarmInLanes/vehicles:10000/threads:2/lanes:8/real_time", 0.1e-6),
                                     bench("BM_SwarmInLanesAvx2/vehicles:10000/threads:1/lanes:8/real_time", 0.5e-6)]})
-    r = {"quick": False, "cpp": cpp, "per_vehicle_step": {"quadform_google_benchmark_per_step_s": None,
-                                                          "rotorpy_vs_sim1_loop": None,
-                                                          "rotorpy_vs_truth_world": None},
-         "simulation2": {"duration_s": 0.0, "reference_vs_run_formation": None},
-         "batch": {"runs": 1}, "batch_arrays": {"runs": 1}, "batch_10000": {}, "formation_100": {"followers": 0},
-         "swarm": {"rows": rows_in}}
+    r = _report_input(cpp, rows_in)
     rows = {row["name"]: row for row in _targets(r)}
     head = rows["swarm: 10,000 vehicles, 10 s of flight, 2 threads, wall (sim.lanes = 4)"]
     assert head["value"] == 4.9 and head["met"] is True and head["target"] == TARGETS["swarm_headline_s"]
