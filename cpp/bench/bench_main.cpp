@@ -407,11 +407,7 @@ BENCHMARK(BM_ClosedLoopPerVehicleTruthWorld);
 // ---------------------------------------------------------------------------------------------------------
 // Whole runs
 
-void run_counters(benchmark::State& state, double vehicle_steps, const char* per_name) {
-  state.SetItemsProcessed(static_cast<int64_t>(double(state.iterations()) * vehicle_steps));
-  state.counters[per_name] =
-      benchmark::Counter(vehicle_steps, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
-}
+using quadform_bench::run_counters;
 
 /// Simulation 1: simulate_tracking on the default TrackingScenario<double> (the paper's: 30 s, 3000 steps),
 /// recording included.

@@ -21,6 +21,13 @@
 
 namespace quadform_bench {
 
+/// Items processed and the counter `per_name`: the time of one of `vehicle_steps` per iteration.
+inline void run_counters(benchmark::State& state, double vehicle_steps, const char* per_name) {
+  state.SetItemsProcessed(static_cast<std::int64_t>(double(state.iterations()) * vehicle_steps));
+  state.counters[per_name] =
+      benchmark::Counter(vehicle_steps, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+}
+
 /// 2 s of flight (200 periods) per iteration, restarted from the initial state each iteration.
 inline constexpr int kLanesPeriods = 200;
 
@@ -102,9 +109,7 @@ inline void swarm_lanes(benchmark::State& state) {
       return;
   }
   const double vehicle_steps = double(vehicles) * kLanesPeriods;
-  state.SetItemsProcessed(static_cast<std::int64_t>(double(state.iterations()) * vehicle_steps));
-  state.counters["per_vehicle_step"] =
-      benchmark::Counter(vehicle_steps, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  run_counters(state, vehicle_steps, "per_vehicle_step");
 }
 
 /// Swarm scale (issue 13): the tuned grid formation (quadform::grid_formation, square, 4 m apart) of `vehicles`
@@ -137,9 +142,7 @@ inline void formation_swarm(benchmark::State& state, std::size_t vehicles, unsig
   }
   if (diverged) state.SkipWithError("the swarm diverged");
   const double vehicle_steps = double(sc.sim.steps() + 1) * double(vehicles);
-  state.SetItemsProcessed(static_cast<std::int64_t>(double(state.iterations()) * vehicle_steps));
-  state.counters["per_vehicle_step"] =
-      benchmark::Counter(vehicle_steps, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  run_counters(state, vehicle_steps, "per_vehicle_step");
 }
 
 /// BM_SwarmInLanes/vehicles:V/threads:T/lanes:N: formation_swarm in blocks of 64, ideal world, sim.lanes = N.
