@@ -1,5 +1,6 @@
 // The plant: eq 5 dynamics, eq 6 mixing (erratum 1) and its saturated inverse, gusts, RK4.
 #include <cmath>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -121,6 +122,46 @@ TEST(Plant, Rk4IsFourthOrder) {
   const double e1 = (run(1) - fine).norm(), e2 = (run(2) - fine).norm();
   EXPECT_GT(e1 / e2, 10.0);
   EXPECT_LT(e1 / e2, 22.0);
+}
+
+// detail::rk4_with_input takes the time-only input once per distinct stage time (three a sub-step) and is the
+// classical RK4 of a derivative evaluated at every stage, bit for bit: x' = cos(t) x + t on a 2-vector.
+TEST(Plant, Rk4TakesTheTimeInputThreeTimesASubStepAndIsTheClassicalRk4) {
+  using V2 = Eigen::Vector2d;
+  const auto rhs = [](const V2& x, double c, double t) { return V2(c * x(0) + t, -c * x(1)); };
+  std::vector<double> taken;
+  const auto input = [&](double t) {
+    taken.push_back(t);
+    return std::cos(t);
+  };
+  V2 x(1.0, -2.0);
+  const double t0 = 0.37, period = 0.1;
+  const int substeps = 3;
+  qf::detail::rk4_with_input(
+      x, t0, period, substeps, input,
+      [&](const V2& s, double c) { return rhs(s, c, std::acos(c)); }, [](V2&) {});
+  // By hand: four stages, each evaluating cos at its own time.
+  V2 y(1.0, -2.0);
+  const double dt = period / substeps, half = dt / 2;
+  std::vector<double> expected;
+  for (int j = 0; j < substeps; ++j) {
+    const double tj = t0 + j * dt;
+    const auto f = [&](const V2& s, double t) { return rhs(s, std::cos(t), std::acos(std::cos(t))); };
+    const V2 k1 = f(y, tj), k2 = f(V2(y + half * k1), tj + half), k3 = f(V2(y + half * k2), tj + half),
+             k4 = f(V2(y + dt * k3), tj + dt);
+    y += (dt / 6) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+    expected.insert(expected.end(), {tj, tj + half, tj + dt});
+  }
+  EXPECT_EQ(taken, expected);  // three times a sub-step, at t_j, t_j + dt/2, t_j + dt
+  EXPECT_EQ(x(0), y(0));
+  EXPECT_EQ(x(1), y(1));
+  // rk4 with f(x, t) is the same integrator.
+  V2 z(1.0, -2.0);
+  qf::detail::rk4(z, t0, period, substeps, [&](const V2& s, double t) {
+    return rhs(s, std::cos(t), std::acos(std::cos(t)));
+  });
+  EXPECT_EQ(z(0), y(0));
+  EXPECT_EQ(z(1), y(1));
 }
 
 TEST(Gust, IsTheSquareWaveOfSectionV) {

@@ -193,6 +193,31 @@ TEST(TruePlant, MotorLagIsTheExactFirstOrderResponseWithinTheLimits) {
   }
 }
 
+// The decay over a whole period is kept between periods: a period of another length, or a plant configured
+// again with another time constant, must not reuse it.
+TEST(TruePlant, MotorLagFollowsAChangeOfPeriodAndOfTimeConstant) {
+  const qf::QuadrotorParamsd nominal;
+  const qf::RotorSpeeds<double> w0 = qf::RotorSpeeds<double>::Constant(200.0);
+  const qf::RotorSpeeds<double> w1 = qf::RotorSpeeds<double>::Constant(300.0);
+  qf::TruePlant<double> plant;
+  auto configure = [&](double tm) {
+    qf::TruthParams<double> t;
+    t.motor_time_constant = tm;
+    ASSERT_FALSE(plant.configure(qf::draw_vehicle_truth(nominal, t, 0, 0), qf::GustParams<double>{0, 0, 0, 0}, 0.0));
+    plant.reset(State::Zero());
+    plant.advance(w0, 0.0, 0.01, 1, V3(V3::Zero()));  // the motors start at w0
+  };
+  configure(0.04);
+  plant.advance(w1, 0.01, 0.03, 1, V3(V3::Zero()));  // a period three times as long as the first
+  const double after_03 = 300.0 - 100.0 * std::exp(-0.03 / 0.04);
+  EXPECT_NEAR(plant.rotor_speed()(0), after_03, 1e-9);
+  plant.advance(w1, 0.04, 0.01, 1, V3(V3::Zero()));
+  EXPECT_NEAR(plant.rotor_speed()(0), 300.0 - (300.0 - after_03) * std::exp(-0.01 / 0.04), 1e-9);
+  configure(0.01);  // another motor, the same period as the last
+  plant.advance(w1, 0.01, 0.01, 1, V3(V3::Zero()));
+  EXPECT_NEAR(plant.rotor_speed()(0), 300.0 - 100.0 * std::exp(-1.0), 1e-9);
+}
+
 TEST(TruePlant, MotorLagDelaysTheClimb) {
   qf::QuadrotorParamsd nominal;
   auto climb = [&](double tm) {

@@ -24,7 +24,13 @@ class Quadrotor {
   template <typename Value, typename DisturbanceVector>
   State12<Value> derivative(const State12<Value>& s, const Wrench<Value>& u,
                             const DisturbanceVector& d) const noexcept {
-    const detail::AttitudeTrig<Value> a(s);
+    return derivative(s, detail::AttitudeTrig<Value>(s), u, d);
+  }
+  /// The same with the sines and cosines of `s`'s angles given (`a` = AttitudeTrig(s): a caller that needs them
+  /// too, for the drag, computes them once).
+  template <typename Value, typename DisturbanceVector>
+  State12<Value> derivative(const State12<Value>& s, const detail::AttitudeTrig<Value>& a, const Wrench<Value>& u,
+                            const DisturbanceVector& d) const noexcept {
     const Value sphi = a.sphi, cphi = a.cphi, sth = a.sth, cth = a.cth, spsi = a.spsi, cpsi = a.cpsi;
     const Value f_m = u(0) / p_.mass;
     const Scalar ix = p_.inertia_x, iy = p_.inertia_y, iz = p_.inertia_z;
@@ -46,14 +52,15 @@ class Quadrotor {
   }
 
   /// Advances `s` from time t over `period` with the rotor speeds held (zero-order hold), by `substeps`
-  /// classical RK4 steps; `disturbance(t)` gives the acceleration disturbance at each stage time.
+  /// classical RK4 steps; `disturbance(t)` gives the acceleration disturbance at each stage time (taken once per
+  /// distinct time, detail::rk4_with_input).
   template <typename Value, typename Disturbance>
   void integrate(State12<Value>& s, const RotorSpeeds<Value>& w, Scalar t, Scalar period, int substeps,
                  const Disturbance& disturbance) const noexcept {
     const Wrench<Value> u = mixer_.wrench(w);
-    detail::rk4(s, t, period, substeps, [&](const State12<Value>& x, Scalar tj) {
-      return derivative(x, u, disturbance(tj));
-    });
+    detail::rk4_with_input(
+        s, t, period, substeps, disturbance,
+        [&](const State12<Value>& x, const auto& d) { return derivative(x, u, d); }, [](State12<Value>&) {});
   }
 
   const QuadrotorParams<Scalar>& params() const noexcept { return p_; }

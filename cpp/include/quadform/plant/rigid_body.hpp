@@ -33,11 +33,12 @@ Eigen::Matrix<Scalar, 3, 3> rotation_from_quaternion(const RigidState<Scalar>& x
 }
 
 /// Newton-Euler: p' = v; v' = (F/m) R e_z - g e_z + accel; q' = q (x) (0, omega) / 2;
-/// omega' = J^-1 (tau - omega x J omega). `accel` holds the gust and the drag.
+/// omega' = J^-1 (tau - omega x J omega). `accel` holds the gust and the drag;
+/// `r` = rotation_from_quaternion(x) (a caller that needs it too, for the drag, computes it once).
 template <typename Scalar>
-RigidState<Scalar> rigid_body_derivative(const RigidState<Scalar>& x, const Wrench<Scalar>& u,
-                                         const Vector3<Scalar>& accel, const QuadrotorParams<Scalar>& p) noexcept {
-  const Eigen::Matrix<Scalar, 3, 3> r = rotation_from_quaternion(x);
+RigidState<Scalar> rigid_body_derivative(const RigidState<Scalar>& x, const Eigen::Matrix<Scalar, 3, 3>& r,
+                                         const Wrench<Scalar>& u, const Vector3<Scalar>& accel,
+                                         const QuadrotorParams<Scalar>& p) noexcept {
   RigidState<Scalar> dx;
   dx.template segment<3>(kRbPos) = x.template segment<3>(kRbVel);
   Vector3<Scalar> acc = (u(0) / p.mass) * r.col(2) + accel;
@@ -55,6 +56,13 @@ RigidState<Scalar> rigid_body_derivative(const RigidState<Scalar>& x, const Wren
   const Vector3<Scalar> gyro = omega.cross(j.cwiseProduct(omega));
   dx.template segment<3>(kRbRate) = (u.template tail<3>() - gyro).cwiseQuotient(j);
   return dx;
+}
+
+/// The same, the rotation computed here.
+template <typename Scalar>
+RigidState<Scalar> rigid_body_derivative(const RigidState<Scalar>& x, const Wrench<Scalar>& u,
+                                         const Vector3<Scalar>& accel, const QuadrotorParams<Scalar>& p) noexcept {
+  return rigid_body_derivative(x, rotation_from_quaternion(x), u, accel, p);
 }
 
 /// The rigid state of a 12-vector of eq 5 (ZYX Euler angles, Euler-angle rates).

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cmath>
+#include <limits>
 
 #include "quadform/detail/attitude_trig.hpp"
 #include "quadform/detail/rk4.hpp"
@@ -33,6 +34,7 @@ class TruePlant {
     gust_phase_ = gust_phase;
     has_drag_ = (truth.drag.array() != Scalar(0)).any();
     has_lag_ = truth.motor_time_constant > Scalar(0);
+    decay_period_ = std::numeric_limits<Scalar>::quiet_NaN();
     return std::nullopt;
   }
 
@@ -59,45 +61,66 @@ class TruePlant {
     const Scalar tm = truth_.motor_time_constant;
     const Mixer<Scalar>& mixer = quad_.mixer();
     const Wrench<Scalar> u_held = mixer.wrench(w_cmd);
-    // Rotor speeds at time tau into the period: w_cmd + (w0 - w_cmd) exp(-tau / T_m), exact.
-    auto wrench_at = [&](Scalar tau) -> Wrench<Scalar> {
-      if (!has_lag_) return u_held;
-      return mixer.wrench(w_cmd + (w0 - w_cmd) * std::exp(-tau / tm));
-    };
     auto gust_at = [&](Scalar tj) { return gust_.at(tj, gust_phase_); };
+    // What a stage takes from its time alone: the wrench of the rotor speeds at time tau into the period,
+    // w_cmd + (w0 - w_cmd) exp(-tau / T_m) (exact; exp(-0) = 1 is not computed), and the gust.
+    struct StageInput {
+      Wrench<Scalar> u;
+      Vector3<Scalar> gust;
+    };
+    auto input_at = [&](Scalar tj) {
+      const Scalar tau = tj - t;
+      if (!has_lag_) return StageInput{u_held, gust_at(tj)};
+      const Scalar decay = tau == Scalar(0) ? Scalar(1) : Scalar(std::exp(-tau / tm));
+      return StageInput{mixer.wrench(w_cmd + (w0 - w_cmd) * decay), gust_at(tj)};
+    };
     if (truth_.dynamics == Dynamics::kPaper) {
       if (!has_lag_ && !has_drag_) {  // eq 5 exactly as in the ideal world
         quad_.integrate(state_, w_cmd, t, period, substeps, gust_at);
       } else {
-        detail::rk4(state_, t, period, substeps, [&](const State12<Scalar>& x, Scalar tj) {
-          Vector3<Scalar> d = gust_at(tj);
-          if (has_drag_) {
-            const detail::AttitudeTrig<Scalar> a(x);
-            d += drag_acceleration(rotation_from_euler(a), Vector3<Scalar>(x.template segment<3>(kU)), w_air,
-                                   truth_.drag, truth_.params.mass);
-          }
-          return quad_.derivative(x, wrench_at(tj - t), d);
-        });
+        detail::rk4_with_input(
+            state_, t, period, substeps, input_at,
+            [&](const State12<Scalar>& x, const StageInput& in) {
+              const detail::AttitudeTrig<Scalar> a(x);  // once, for the drag and eq 5
+              Vector3<Scalar> d = in.gust;
+              if (has_drag_) {
+                d += drag_acceleration(rotation_from_euler(a), Vector3<Scalar>(x.template segment<3>(kU)), w_air,
+                                       truth_.drag, truth_.params.mass);
+              }
+              return quad_.derivative(x, a, in.u, d);
+            },
+            [](State12<Scalar>&) {});
       }
     } else {
-      detail::rk4(
-          rigid_, t, period, substeps,
-          [&](const RigidState<Scalar>& x, Scalar tj) {
-            Vector3<Scalar> d = gust_at(tj);
+      detail::rk4_with_input(
+          rigid_, t, period, substeps, input_at,
+          [&](const RigidState<Scalar>& x, const StageInput& in) {
+            const Matrix3<Scalar> r = rotation_from_quaternion(x);  // once, for the drag and the dynamics
+            Vector3<Scalar> d = in.gust;
             if (has_drag_) {
-              d += drag_acceleration(rotation_from_quaternion(x), Vector3<Scalar>(x.template segment<3>(kRbVel)),
-                                     w_air, truth_.drag, truth_.params.mass);
+              d += drag_acceleration(r, Vector3<Scalar>(x.template segment<3>(kRbVel)), w_air, truth_.drag,
+                                     truth_.params.mass);
             }
-            return rigid_body_derivative(x, wrench_at(tj - t), d, truth_.params);
+            return rigid_body_derivative(x, r, in.u, d, truth_.params);
           },
           [](RigidState<Scalar>& x) { x.template segment<4>(kRbQuat).normalize(); });
       state_ = state12_from_rigid(rigid_, state_(kPsi));
     }
-    if (has_lag_) motor_ = w_cmd + (w0 - w_cmd) * std::exp(-period / tm);
+    if (has_lag_) motor_ = w_cmd + (w0 - w_cmd) * period_decay(period);
     else motor_ = w_cmd;
   }
 
  private:
+  /// exp(-period / T_m), the motors' decay over a whole period: the same for every period of a run, so
+  /// computed again only when `period` changes.
+  Scalar period_decay(Scalar period) noexcept {
+    if (!(period == decay_period_)) {
+      decay_period_ = period;
+      decay_ = std::exp(-period / truth_.motor_time_constant);
+    }
+    return decay_;
+  }
+
   VehicleTruth<Scalar> truth_{};
   Quadrotor<Scalar> quad_{};
   GustParams<Scalar> gust_{};
@@ -106,6 +129,7 @@ class TruePlant {
   State12<Scalar> state_{State12<Scalar>::Zero()};
   RigidState<Scalar> rigid_{RigidState<Scalar>::Zero()};
   RotorSpeeds<Scalar> motor_{RotorSpeeds<Scalar>::Zero()};
+  Scalar decay_period_{std::numeric_limits<Scalar>::quiet_NaN()}, decay_{1};
 };
 
 }  // namespace quadform
