@@ -381,11 +381,9 @@ void BM_ClosedLoopPerVehicle(benchmark::State& state) {
 }
 BENCHMARK(BM_ClosedLoopPerVehicle);
 
-/// The same closed loop with the whole truth world on (issue 13, item 4; truth_world.hpp), through the
-/// library's Vehicle (the block both simulations fly). One RK4 sub-step per period; restarts from rest after
-/// each 30 s.
-void BM_ClosedLoopPerVehicleTruthWorld(benchmark::State& state) {
-  const auto sc = quadform_bench::truth_world_scenario();
+/// The closed loop of a tracking scenario's vehicle through the library's Vehicle (the block both simulations
+/// fly): sense, control, fly. One RK4 sub-step per period; restarts from rest after each 30 s.
+void closed_loop_through_vehicle(benchmark::State& state, const qf::TrackingScenario<double>& sc) {
   if (!usable(state, sc)) return;
   qf::Vehicle<double> v;
   v.configure(sc.plant, sc.control, sc.sim.control_period, sc.world(), sc.sim.seed, 0);
@@ -402,7 +400,22 @@ void BM_ClosedLoopPerVehicleTruthWorld(benchmark::State& state) {
   });
   if (!v.state().allFinite()) state.SkipWithError("the closed loop diverged");
 }
+
+/// The closed loop with the whole truth world on (issue 13, item 4; truth_world.hpp).
+void BM_ClosedLoopPerVehicleTruthWorld(benchmark::State& state) {
+  closed_loop_through_vehicle(state, quadform_bench::truth_world_scenario());
+}
 BENCHMARK(BM_ClosedLoopPerVehicleTruthWorld);
+
+/// BM_TruthWorldLadder/effects:N: the same closed loop with the truth world's first N effects on
+/// (quadform_bench::with_truth_effects: 0 the ideal world through Vehicle, then rigid body and spread, motor
+/// lag, drag in a mean wind, turbulence, sensors; N = 5 is BM_ClosedLoopPerVehicleTruthWorld): where its time
+/// goes, one effect at a time, in one run.
+void BM_TruthWorldLadder(benchmark::State& state) {
+  closed_loop_through_vehicle(
+      state, quadform_bench::with_truth_effects(qf::TrackingScenario<double>{}, static_cast<int>(state.range(0))));
+}
+BENCHMARK(BM_TruthWorldLadder)->ArgName("effects")->DenseRange(0, quadform_bench::kTruthEffects);
 
 // ---------------------------------------------------------------------------------------------------------
 // Whole runs

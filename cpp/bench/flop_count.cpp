@@ -4,7 +4,10 @@
 // divided by the periods). Built with -O2 -fno-tree-vectorize and EIGEN_DONT_VECTORIZE, so that each double
 // operation of the library is one scalar instruction (a packed one could carry padding lanes).
 //
-//   quadform_flop_count ideal|truth [periods=3000] [vehicles=1]
+//   quadform_flop_count ideal|truth [periods=3000] [vehicles=1] [effects=5]
+//
+// `effects` (truth only): the truth world's first that many effects (quadform_bench::with_truth_effects, the
+// ladder of BM_TruthWorldLadder); 5, the default, is the whole truth world.
 //
 // With vehicles > 1, that many independent copies of the vehicle each step once per period in turn (a
 // formation stepped step by step: each vehicle's state is cold when its step comes, for cachegrind to count
@@ -67,8 +70,8 @@ double ideal(long periods, std::size_t vehicles) {
   return sum;
 }
 
-double truth(long periods, std::size_t vehicles) {
-  const auto sc = quadform_bench::truth_world_scenario();
+double truth(long periods, std::size_t vehicles, int effects) {
+  const auto sc = quadform_bench::with_truth_effects(qf::TrackingScenario<double>{}, effects);
   if (auto err = sc.validate()) {
     std::fprintf(stderr, "invalid scenario: %s\n", err->what().c_str());
     std::exit(2);
@@ -100,17 +103,21 @@ double truth(long periods, std::size_t vehicles) {
 
 int main(int argc, char** argv) {
   if (argc < 2 || (std::strcmp(argv[1], "ideal") != 0 && std::strcmp(argv[1], "truth") != 0)) {
-    std::fprintf(stderr, "usage: %s ideal|truth [periods=3000] [vehicles=1]\n", argv[0]);
+    std::fprintf(stderr, "usage: %s ideal|truth [periods=3000] [vehicles=1] [effects=%d]\n", argv[0],
+                 quadform_bench::kTruthEffects);
     return 2;
   }
   const long periods = argc > 2 ? std::atol(argv[2]) : 3000;
   const long vehicles = argc > 3 ? std::atol(argv[3]) : 1;
-  if (periods < 0 || vehicles < 1) {
-    std::fprintf(stderr, "periods = %ld, vehicles = %ld: allowed periods >= 0, vehicles >= 1\n", periods, vehicles);
+  const long effects = argc > 4 ? std::atol(argv[4]) : quadform_bench::kTruthEffects;
+  if (periods < 0 || vehicles < 1 || effects < 0 || effects > quadform_bench::kTruthEffects) {
+    std::fprintf(stderr, "periods = %ld, vehicles = %ld, effects = %ld: allowed periods >= 0, vehicles >= 1, "
+                 "effects 0 .. %d\n", periods, vehicles, effects, quadform_bench::kTruthEffects);
     return 2;
   }
   const bool is_ideal = std::strcmp(argv[1], "ideal") == 0;
-  const double sum = is_ideal ? ideal(periods, std::size_t(vehicles)) : truth(periods, std::size_t(vehicles));
+  const double sum = is_ideal ? ideal(periods, std::size_t(vehicles))
+                              : truth(periods, std::size_t(vehicles), static_cast<int>(effects));
   std::printf("%s: %ld periods x %ld vehicles, checksum %.17g\n", argv[1], periods, vehicles, sum);
   return 0;
 }

@@ -4,31 +4,50 @@
 #pragma once
 
 #include <type_traits>
+#include <utility>
 
 #include <quadform/quadform.hpp>
 
 namespace quadform_bench {
 
-/// The whole truth world on (issue 13, item 4) in a tracking or formation scenario: the rigid-body dynamics,
-/// first-order motor lag (20 ms), quadratic drag, Dryden wind (2 m/s mean, light turbulence 0.77 m/s), the
-/// paper's gusts (in a formation each vehicle its own phase; the one vehicle of a tracking run keeps the
-/// paper's, as BM_ClosedLoopPerVehicleTruthWorld has always timed it), a vehicle drawn +-10 % off the nominal
-/// one, and noisy sensors the controller reads.
+/// The truth world's effects in the order the ladder of BM_TruthWorldLadder adds them (each row has the ones
+/// before it): 1 the rigid-body dynamics and a vehicle drawn +-10 % off the nominal one (in a formation each
+/// vehicle its own gust phase; the one vehicle of a tracking run keeps the paper's, as
+/// BM_ClosedLoopPerVehicleTruthWorld has always timed it); 2 first-order motor lag (20 ms); 3 quadratic drag
+/// in a 2 m/s mean wind; 4 Dryden turbulence on it (light, 0.77 m/s); 5 noisy sensors that the controller reads.
+inline constexpr int kTruthEffects = 5;
+
+/// `sc` with the first `effects` (0 .. kTruthEffects) of the truth world on.
+template <typename Scenario>
+Scenario with_truth_effects(Scenario sc, int effects) {
+  if (effects >= 1) {
+    if constexpr (std::is_same_v<Scenario, quadform::FormationScenario<double>>) sc.disturbance.independent = true;
+    sc.truth.dynamics = "rigid_body";
+    sc.truth.spread = 0.1;
+  }
+  if (effects >= 2) sc.truth.motor_time_constant = 0.02;
+  if (effects >= 3) {
+    sc.truth.drag = quadform::Vector3<double>::Constant(0.1);
+    sc.wind.model = "constant";
+    sc.wind.mean = quadform::Vector3<double>(2.0, 0.0, 0.0);
+  }
+  if (effects >= 4) {
+    sc.wind.model = "dryden";
+    sc.wind.turbulence = 0.77;
+  }
+  if (effects >= 5) {
+    sc.sensors.position_std = 0.005;
+    sc.sensors.velocity_std = 0.02;
+    sc.sensors.attitude_std_deg = 0.1;
+    sc.sensors.rate_std_deg = 0.5;
+  }
+  return sc;
+}
+
+/// The whole truth world on (issue 13, item 4) in a tracking or formation scenario: every effect above.
 template <typename Scenario>
 Scenario with_truth_world(Scenario sc) {
-  if constexpr (std::is_same_v<Scenario, quadform::FormationScenario<double>>) sc.disturbance.independent = true;
-  sc.truth.dynamics = "rigid_body";
-  sc.truth.motor_time_constant = 0.02;
-  sc.truth.drag = quadform::Vector3<double>::Constant(0.1);
-  sc.truth.spread = 0.1;
-  sc.wind.model = "dryden";
-  sc.wind.mean = quadform::Vector3<double>(2.0, 0.0, 0.0);
-  sc.wind.turbulence = 0.77;
-  sc.sensors.position_std = 0.005;
-  sc.sensors.velocity_std = 0.02;
-  sc.sensors.attitude_std_deg = 0.1;
-  sc.sensors.rate_std_deg = 0.5;
-  return sc;
+  return with_truth_effects(std::move(sc), kTruthEffects);
 }
 
 /// Simulation 1's default scenario with the whole truth world on.

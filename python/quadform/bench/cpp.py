@@ -25,6 +25,11 @@ _CPP_ROWS: list[tuple[str, str, str | None]] = [
     ("BM_ClosedLoopPerVehicle", "closed loop, one vehicle, one control period", "closed_loop"),
     ("BM_ClosedLoopPerVehicleTruthWorld", "closed loop, one vehicle, one control period, the whole truth world "
      "(rigid body, motor lag, drag, Dryden wind, sensors)", "closed_loop_truth"),
+    *[(f"BM_TruthWorldLadder/effects:{n}", f"closed loop through Vehicle, the truth world's first {n} effects: {what}",
+       None)
+      for n, what in enumerate(("none (the ideal world)", "+ rigid body and +-10 % spread", "+ motor lag 20 ms",
+                                "+ drag in a 2 m/s mean wind", "+ Dryden turbulence 0.77 m/s",
+                                "+ noisy sensors (the whole truth world)"))],
     ("BM_Simulation1", "Simulation 1 (simulate_tracking, 3000 steps)", None),
     ("BM_Simulation2Tuned", "Simulation 2 tuned (simulate_formation, 3 vehicles x 5000 steps)", None),
     ("BM_Formation100Followers/followers:100", "101 vehicles x 5000 steps (simulate_formation)", None),

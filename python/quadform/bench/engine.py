@@ -84,20 +84,29 @@ def _run_batch(n: int, threads: int | None, kind: str = "tracking", keep_arrays:
 
 
 def bench_batch(n: int, quick: bool, kind: str = "tracking", keep_arrays: bool = False) -> dict[str, Any]:
+    """N runs of `kind` through run_batch on 1 and 2 threads, in alternating pairs (1, 2, 1, 2, ...: a drift of
+    the host's speed meets both alike). The speed-up is the best 1-thread time over the best 2-thread time
+    (best of 5 each, 1 with --quick: what the code can do when the host lets it); the medians' ratio beside."""
     import quadform
 
     if not hasattr(quadform, "run_batch"):
         return {"available": False, "runs": n, "note": "run_batch not available"}
-    repeats = 1 if quick else 3
+    repeats = 1 if quick else 5
+    t1s: list[float] = []
+    t2s: list[float] = []
     try:
         _run_batch(min(n, 4), 1, kind, keep_arrays)  # warm-up
-        t1 = statistics.median(_run_batch(n, 1, kind, keep_arrays) for _ in range(repeats))
-        t2 = statistics.median(_run_batch(n, 2, kind, keep_arrays) for _ in range(repeats))
+        for _ in range(repeats):
+            t1s.append(_run_batch(n, 1, kind, keep_arrays))
+            t2s.append(_run_batch(n, 2, kind, keep_arrays))
     except Exception as exc:  # the row says what failed; the benchmark goes on
         return {"available": False, "runs": n, "note": f"run_batch failed: {type(exc).__name__}: {exc}"}
+    t1, t2 = min(t1s), min(t2s)
     out: dict[str, Any] = {
         "available": True, "runs": n, "repeats": repeats, "keep_arrays": keep_arrays, "threads_1_s": t1,
         "threads_2_s": t2, "runs_per_s_1": n / t1, "runs_per_s_2": n / t2, "speedup_2_vs_1": t1 / t2,
+        "threads_1_s_all": t1s, "threads_2_s_all": t2s,
+        "speedup_2_vs_1_median": statistics.median(t1s) / statistics.median(t2s),
     }
     if kind != "tracking" or keep_arrays:
         return out

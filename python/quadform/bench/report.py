@@ -35,6 +35,14 @@ _seconds = partial(number, digits=3, unit="s", prefixes="mun")
 _ratio = partial(number, digits=3, unit="x", grouped=True)
 
 
+def _batch_ratio(b: dict[str, Any]) -> str:
+    """A batch's 2-thread speed-up: best time over best time, with how many and the medians' ratio beside."""
+    text = _ratio(b["speedup_2_vs_1"])
+    if "speedup_2_vs_1_median" in b and b.get("repeats", 1) > 1:
+        text += f", best of {b['repeats']} alternating; medians {_ratio(b['speedup_2_vs_1_median'])}"
+    return text
+
+
 def _met(ok: bool | None) -> str:
     return "**no**" if ok is False else cell(ok)
 
@@ -208,7 +216,7 @@ def markdown(r: dict[str, Any]) -> str:
             f"({_seconds(b['threads_1_s'])})")
         row(f"run_batch, {b['runs']} Simulation-1 runs, 2 threads", f"{b['runs_per_s_2']:,.0f} runs/s "
             f"({_seconds(b['threads_2_s'])})")
-        row("run_batch speed-up, 2 threads vs 1", _ratio(b["speedup_2_vs_1"]), bname)
+        row("run_batch speed-up, 2 threads vs 1", _batch_ratio(b), bname)
         if "serial_compiled_runs_s" in b:
             parts = ("serial_build_scenarios_s", "serial_validate_s", "serial_compiled_runs_s",
                      "serial_metrics_results_s")
@@ -220,8 +228,7 @@ def markdown(r: dict[str, Any]) -> str:
     ba_name = f"run_batch {ba['runs']} runs with their arrays: 2 threads / 1 thread"
     if ba.get("available"):
         row(f"run_batch, {ba['runs']} Simulation-1 runs with their arrays (keep_arrays=True), 1 / 2 threads",
-            f"{_seconds(ba['threads_1_s'])} / {_seconds(ba['threads_2_s'])} ({_ratio(ba['speedup_2_vs_1'])})",
-            ba_name)
+            f"{_seconds(ba['threads_1_s'])} / {_seconds(ba['threads_2_s'])} ({_batch_ratio(ba)})", ba_name)
     else:
         row(f"run_batch, {ba['runs']} Simulation-1 runs with their arrays", ba["note"], ba_name)
     bf = r["batch_formation"]
