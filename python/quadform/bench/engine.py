@@ -38,6 +38,7 @@ def bench_simulation2(quick: bool) -> dict[str, Any]:
     truth = {**(overrides or {}), **TRUTH_WORLD}
     truth_diverged = bool(quadform.run_formation("tuned", overrides=truth, keep_arrays=False).diverged)
     t_truth = _median(lambda: quadform.run_formation("tuned", overrides=truth), repeats)
+    t_truth_2 = _median(lambda: quadform.run_formation("tuned", overrides=truth, threads=2), repeats)
     t_raw = _median(lambda: _core.simulate_formation(scenario), repeats)
     t_ref = _median(lambda: reference.simulate_formation(result.scenario), ref_repeats, warmup=0)
     steps = int(round(duration / result.scenario["sim"]["control_period"]))
@@ -50,6 +51,7 @@ def bench_simulation2(quick: bool) -> dict[str, Any]:
         "reference_repeats": ref_repeats,
         "run_formation_s": t_py,
         "run_formation_truth_world_s": t_truth,
+        "run_formation_truth_world_2_threads_s": t_truth_2,
         "truth_world_diverged": truth_diverged,
         "raw_compiled_s": t_raw,
         "reference_s": t_ref,

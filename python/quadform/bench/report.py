@@ -184,6 +184,9 @@ def markdown(r: dict[str, Any]) -> str:
     row(f"{tag}, truth world on (bench.engine.TRUTH_WORLD): quadform.run_formation (median of {s2['repeats']}"
         f"{'; DIVERGED' if s2['truth_world_diverged'] else ''})", _seconds(s2["run_formation_truth_world_s"]),
         "Simulation 2 (tuned) from Python, truth world on")
+    if "run_formation_truth_world_2_threads_s" in s2:
+        row(f"{tag}, truth world on: the same with threads=2 (its 3 vehicles shared between 2 threads)",
+            _seconds(s2["run_formation_truth_world_2_threads_s"]))
     row(f"{tag}: compiled loop _core.simulate_formation, no metrics", _seconds(s2["raw_compiled_s"]))
     row(f"{tag}: NumPy reference (median of {s2['reference_repeats']})", _seconds(s2["reference_s"]))
     row(f"{tag}: reference / run_formation", _ratio(s2["reference_vs_run_formation"]),

@@ -24,7 +24,8 @@ class Quadrotor {
   template <typename Value, typename DisturbanceVector>
   State12<Value> derivative(const State12<Value>& s, const Wrench<Value>& u,
                             const DisturbanceVector& d) const noexcept {
-    return derivative(s, detail::AttitudeTrig<Value>(s), u, d);
+    const detail::AttitudeTrig<Value> a(s);
+    return derivative(s, a, u, d);
   }
   /// The same with the sines and cosines of `s`'s angles given (`a` = AttitudeTrig(s): a caller that needs them
   /// too, for the drag, computes them once).
