@@ -30,7 +30,8 @@ def test_quick_run_writes_the_expected_json(tmp_path, capsys):
     assert m["cpu"] and _positive(m["cores"]) and m["numpy"]
 
     s2 = r["simulation2"]
-    for key in ("run_formation_s", "run_formation_truth_world_s", "raw_compiled_s", "reference_s",
+    for key in ("run_formation_s", "run_formation_truth_world_s", "run_formation_truth_world_2_threads_s",
+                "raw_compiled_s", "reference_s",
                 "reference_vs_run_formation", "reference_vs_raw_compiled"):
         assert _positive(s2[key]), key
     assert s2["diverged"] is False and s2["truth_world_diverged"] is False
@@ -198,3 +199,27 @@ def test_the_headline_is_the_fastest_way_flown_and_says_which():
     rows_in[3]["wall_s"] = 9.5  # slower in lanes: the one-by-one run is the headline
     names = {row["name"] for row in _targets(r)}
     assert "swarm: 10,000 vehicles, 10 s of flight, 2 threads, wall (one by one)" in names
+
+
+def test_the_batch_speed_up_is_best_over_best_of_alternating_runs(monkeypatch):
+    # Scripted wall times (no timing here): the 1- and 2-thread batches alternate after one warm-up, and the
+    # speed-up is the best 1-thread time over the best 2-thread time, the medians' ratio beside it.
+    from quadform.bench import engine
+    from quadform.bench.report import _batch_ratio
+
+    times = {1: iter([9.0, 1.0, 1.2, 1.4, 1.1, 1.3]), 2: iter([0.7, 0.9, 0.5, 0.8, 0.6])}
+    calls = []
+
+    def fake_run_batch(n, threads, kind="tracking", keep_arrays=False):
+        calls.append((n, threads))
+        return next(times[threads])
+
+    monkeypatch.setattr(engine, "_run_batch", fake_run_batch)
+    b = engine.bench_batch(200, False, keep_arrays=True)
+    assert calls == [(4, 1)] + [(200, t) for _ in range(5) for t in (1, 2)]
+    assert b["repeats"] == 5 and b["threads_1_s"] == 1.0 and b["threads_2_s"] == 0.5
+    assert b["speedup_2_vs_1"] == pytest.approx(2.0)
+    assert b["speedup_2_vs_1_median"] == pytest.approx(1.2 / 0.7)
+    assert b["threads_1_s_all"] == [1.0, 1.2, 1.4, 1.1, 1.3]
+    assert _batch_ratio(b) == "2x, best of 5 alternating; medians 1.71x"
+
