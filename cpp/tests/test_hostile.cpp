@@ -203,6 +203,21 @@ TEST(MeasurementGate, ARealJumpIsAcceptedAfterReinitAfterRejections) {
   EXPECT_NEAR(run.final_state(qf::kZ), -3.0, 0.05);
 }
 
+// GIVEN reinit_after = 3, WHEN z is wild in bursts of 2 steps with one good step between them, THEN every wild
+// sample is rejected and nothing re-initialises: a good sample starts the count of rejections in a row again.
+TEST(MeasurementGate, AnAcceptedSampleStartsTheCountOfRejectionsAgain) {
+  qf::TrackingControllerParamsd p;
+  p.gate.reinit_after = 3;
+  const auto wild = [](int k) { return k >= 300 && k < 330 && (k - 300) % 3 != 2; };
+  const auto run = hover(p, [&](int k, State& m) {
+    if (wild(k)) m(qf::kZ) += 50.0;
+  });
+  for (int k = 0; k < 1000; ++k) {
+    EXPECT_EQ(run.rejected[k], wild(k) ? (1u << qf::kZ) : 0u) << k;
+    EXPECT_FALSE(run.reinitialised[k]) << k;
+  }
+}
+
 // GIVEN a reset on a non-finite state, THEN reset says so and every step is the safe command with valid =
 // false (the old controller flew on with every rotor at 0 and valid = true) until a finite reset.
 TEST(Validity, ANonFiniteResetLeavesEveryStepInvalidUntilAFiniteOne) {

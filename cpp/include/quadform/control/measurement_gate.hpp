@@ -73,6 +73,10 @@ class MeasurementGate {
       // A prediction that is not finite (a used state near overflow) gates nothing; one accepted after
       // reinit_after rejections in a row asks for re-initialisation; any other is replaced by the prediction.
       const simd::Mask<Value> accept = (!simd::isfinite(pred(i))) | (simd::abs(innovation) <= Value(gate_(i)));
+      if (simd::all(accept)) {  // the common case: nothing replaced, no re-initialisation, the count back to 0
+        counts_[i] = Count(0);
+        continue;
+      }
       const simd::Mask<Value> again = (!accept) & (counts_[i] >= Count(reinit_after_));
       const simd::Mask<Value> reject = (!accept) & (!again);
       counts_[i] = simd::select(reject, Count(counts_[i] + 1), Count(0));
