@@ -4,7 +4,8 @@
 // A block templated on its value type (e.g. Eso3<double, Lanes<4>>) keeps its parameters as scalars, shared by
 // every lane, and its state as lanes: N vehicles in structure-of-arrays form. Every operation is lane by lane,
 // written as loops over N that the compiler turns into packed instructions (SSE2 for the default build, AVX2
-// with -mavx2). Branches become selects (`select`, `choose`): both sides are computed, each lane takes its own.
+// with -mavx2). Branches become selects (`select`, `choose`): both sides are computed, each lane takes its own
+// (`choose` computes one side only when the mask is the same in every lane).
 //
 // For a scalar, each helper is the std:: function it names and `choose` is the branch itself, so a block
 // instantiated on double runs exactly the code it ran before this header existed (bit for bit).
@@ -344,13 +345,17 @@ QUADFORM_LANE_OP void set_bit(std::array<std::uint16_t, std::size_t(N)>& bits, c
   }
 }
 
-/// The branch `m ? if_true() : if_false()`: a scalar evaluates one side only; lanes evaluate both and select.
+/// The branch `m ? if_true() : if_false()`: a scalar evaluates one side only; lanes whose mask is the same in
+/// every lane evaluate that side only, mixed lanes both and select (each lane's value is the same either way).
 template <typename F, typename G>
 auto choose(bool m, const F& if_true, const G& if_false) noexcept {
   return m ? if_true() : if_false();
 }
 template <int N, typename F, typename G>
 QUADFORM_LANE_OP auto choose(const LaneMask<N>& m, const F& if_true, const G& if_false) noexcept {
+  using Result = decltype(select(m, if_true(), if_false()));
+  if (all(m)) return Result(if_true());
+  if (none(m)) return Result(if_false());
   return select(m, if_true(), if_false());
 }
 
