@@ -13,6 +13,7 @@
 // formation stepped step by step: each vehicle's state is cold when its step comes, for cachegrind to count
 // the cache lines a vehicle-step touches). Prints the sizes of the per-vehicle objects and a checksum of the
 // final states (so that nothing is optimised away).
+#include <cerrno>
 #include <cstddef>
 #include <cstdio>
 #include <cstdlib>
@@ -99,25 +100,41 @@ double truth(long periods, std::size_t vehicles, int effects) {
   return sum;
 }
 
+/// argv[i] as an integer in [lo, hi], or `fallback` when absent; false for anything else (text, a fraction, a
+/// number out of range).
+bool argument(int argc, char** argv, int i, long lo, long hi, long fallback, long* out) {
+  if (argc <= i) {
+    *out = fallback;
+    return true;
+  }
+  char* end = nullptr;
+  errno = 0;
+  const long v = std::strtol(argv[i], &end, 10);
+  if (end == argv[i] || *end != '\0' || errno == ERANGE || v < lo || v > hi) return false;
+  *out = v;
+  return true;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc < 2 || (std::strcmp(argv[1], "ideal") != 0 && std::strcmp(argv[1], "truth") != 0)) {
-    std::fprintf(stderr, "usage: %s ideal|truth [periods=3000] [vehicles=1] [effects=%d]\n", argv[0],
+  const bool is_ideal = argc >= 2 && std::strcmp(argv[1], "ideal") == 0;
+  const bool is_truth = argc >= 2 && std::strcmp(argv[1], "truth") == 0;
+  long periods = 0, vehicles = 0, effects = 0;
+  if (!(is_ideal || is_truth) || argc > (is_truth ? 5 : 4) ||
+      !argument(argc, argv, 2, 0, 100000000, 3000, &periods) || !argument(argc, argv, 3, 1, 1000000, 1, &vehicles) ||
+      !argument(argc, argv, 4, 0, quadform_bench::kTruthEffects, quadform_bench::kTruthEffects, &effects)) {
+    std::fprintf(stderr, "usage: %s ideal [periods 0..1e8, default 3000] [vehicles 1..1e6, default 1] | truth "
+                 "[periods] [vehicles] [effects 0..%d, default %d]\n", argv[0], quadform_bench::kTruthEffects,
                  quadform_bench::kTruthEffects);
     return 2;
   }
-  const long periods = argc > 2 ? std::atol(argv[2]) : 3000;
-  const long vehicles = argc > 3 ? std::atol(argv[3]) : 1;
-  const long effects = argc > 4 ? std::atol(argv[4]) : quadform_bench::kTruthEffects;
-  if (periods < 0 || vehicles < 1 || effects < 0 || effects > quadform_bench::kTruthEffects) {
-    std::fprintf(stderr, "periods = %ld, vehicles = %ld, effects = %ld: allowed periods >= 0, vehicles >= 1, "
-                 "effects 0 .. %d\n", periods, vehicles, effects, quadform_bench::kTruthEffects);
-    return 2;
-  }
-  const bool is_ideal = std::strcmp(argv[1], "ideal") == 0;
   const double sum = is_ideal ? ideal(periods, std::size_t(vehicles))
                               : truth(periods, std::size_t(vehicles), static_cast<int>(effects));
-  std::printf("%s: %ld periods x %ld vehicles, checksum %.17g\n", argv[1], periods, vehicles, sum);
+  if (is_ideal) {
+    std::printf("ideal: %ld periods x %ld vehicles, checksum %.17g\n", periods, vehicles, sum);
+  } else {
+    std::printf("truth (effects %ld): %ld periods x %ld vehicles, checksum %.17g\n", effects, periods, vehicles, sum);
+  }
   return 0;
 }

@@ -3,6 +3,7 @@
 // and the defaults that leave the ideal world bit for bit.
 #include <cmath>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -190,6 +191,85 @@ TEST(TruePlant, MotorLagIsTheExactFirstOrderResponseWithinTheLimits) {
       EXPECT_GE(plant.rotor_speed()(i), nominal.rotor_speed_min);
       EXPECT_LE(plant.rotor_speed()(i), nominal.rotor_speed_max);
     }
+  }
+}
+
+// GIVEN motor lag, drag in a wind, a shifted gust, t != 0 and 3 RK4 sub-steps, WHEN TruePlant advances, THEN it
+// is bit for bit the classical RK4 written out here, in which every stage evaluates the lagged rotors' wrench,
+// the gust, the attitude and the drag at its own time and state (docs/algorithm.md sections 2 and 6), for both
+// dynamics; and the rotors end each period at w_cmd + (w0 - w_cmd) exp(-period / T_m).
+TEST(TruePlant, EveryStageIsTheClassicalRk4OfTheLaggedWrenchGustAndDrag) {
+  const qf::QuadrotorParamsd nominal;
+  const qf::GustParams<double> gust{0.3, -0.2, 0.25, 2.0};
+  const double phase = -0.6, h = 0.01, t0 = 0.37;  // the gust is positive here, negative at times near 0
+  const int n = 3;
+  const V3 w_air(2.0, -1.0, 0.5);
+  for (const double tm : {0.03, 0.0})
+  for (const char* dynamics : {"paper", "rigid_body"}) {
+    SCOPED_TRACE(std::string(dynamics) + ", motor time constant " + std::to_string(tm));
+    qf::TruthParams<double> tp;
+    tp.dynamics = dynamics;
+    tp.motor_time_constant = tm;
+    tp.drag = V3(0.1, 0.15, 0.2);
+    const auto truth = qf::draw_vehicle_truth(nominal, tp, 0, 0);
+    const bool rigid = truth.dynamics == qf::Dynamics::kRigidBody;
+    qf::TruePlant<double> plant;
+    ASSERT_FALSE(plant.configure(truth, gust, phase));
+    State s = State::Zero();
+    s(qf::kZ) = 2.0;
+    s(qf::kPhi) = 0.2;
+    s(qf::kTheta) = -0.1;
+    s(qf::kPsi) = 0.5;
+    s(qf::kU) = 1.0;
+    s(qf::kQ) = 0.4;
+    plant.reset(s);
+    const qf::Quadrotord quad(truth.params);
+    State ref = s;
+    qf::RigidState<double> rb = qf::rigid_from_state12(s);
+    qf::RotorSpeeds<double> motor = qf::RotorSpeeds<double>::Zero();
+    for (int k = 0; k < 6; ++k) {
+      const qf::RotorSpeeds<double> w_cmd(215.0 + 20.0 * k, 200.0 - 5.0 * k, 230.0, 190.0 + 9.0 * k);
+      const double t = t0 + h * k;
+      const qf::RotorSpeeds<double> w0 = k == 0 ? w_cmd : motor;  // the motors spin at the first command
+      auto wrench = [&](double tj) {
+        if (tm == 0.0) return quad.mixer().wrench(w_cmd);
+        return quad.mixer().wrench(qf::RotorSpeeds<double>(w_cmd + (w0 - w_cmd) * std::exp(-(tj - t) / tm)));
+      };
+      auto eq5 = [&](const State& x, double tj) {
+        const qf::detail::AttitudeTrig<double> a(x);
+        const V3 d = gust.at(tj, phase) + qf::drag_acceleration(qf::rotation_from_euler(a), V3(x.segment<3>(qf::kU)),
+                                                                  w_air, truth.drag, truth.params.mass);
+        return quad.derivative(x, wrench(tj), d);
+      };
+      auto newton_euler = [&](const qf::RigidState<double>& x, double tj) {
+        const V3 d = gust.at(tj, phase) + qf::drag_acceleration(qf::rotation_from_quaternion(x),
+                                                                  V3(x.segment<3>(qf::kRbVel)), w_air, truth.drag,
+                                                                  truth.params.mass);
+        return qf::rigid_body_derivative(x, wrench(tj), d, truth.params);
+      };
+      const double dt = h / n, half = dt / 2;
+      for (int j = 0; j < n; ++j) {
+        const double tj = t + j * dt;
+        if (rigid) {
+          const auto k1 = newton_euler(rb, tj);
+          const auto k2 = newton_euler(qf::RigidState<double>(rb + half * k1), tj + half);
+          const auto k3 = newton_euler(qf::RigidState<double>(rb + half * k2), tj + half);
+          const auto k4 = newton_euler(qf::RigidState<double>(rb + dt * k3), tj + dt);
+          rb += (dt / 6) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+          rb.segment<4>(qf::kRbQuat).normalize();
+        } else {
+          const State k1 = eq5(ref, tj), k2 = eq5(State(ref + half * k1), tj + half),
+                      k3 = eq5(State(ref + half * k2), tj + half), k4 = eq5(State(ref + dt * k3), tj + dt);
+          ref += (dt / 6) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+        }
+      }
+      if (rigid) ref = qf::state12_from_rigid(rb, ref(qf::kPsi));
+      motor = tm == 0.0 ? w_cmd : qf::RotorSpeeds<double>(w_cmd + (w0 - w_cmd) * std::exp(-h / tm));
+      plant.advance(w_cmd, t, h, n, w_air);
+      for (int i = 0; i < 12; ++i) ASSERT_EQ(plant.state()(i), ref(i)) << "period " << k << ", state " << i;
+      for (int i = 0; i < 4; ++i) ASSERT_EQ(plant.rotor_speed()(i), motor(i)) << "period " << k << ", rotor " << i;
+    }
+    EXPECT_GT((plant.state() - s).norm(), 0.01);  // it flew
   }
 }
 

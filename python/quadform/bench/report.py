@@ -237,8 +237,7 @@ def markdown(r: dict[str, Any]) -> str:
     bf = r["batch_formation"]
     bf_name = f"run_batch, {bf['runs']} tuned Simulation-2 runs (keep_arrays=False), 1 / 2 threads"
     if bf.get("available"):
-        row(bf_name, f"{_seconds(bf['threads_1_s'])} / {_seconds(bf['threads_2_s'])} "
-            f"({_ratio(bf['speedup_2_vs_1'])})")
+        row(bf_name, f"{_seconds(bf['threads_1_s'])} / {_seconds(bf['threads_2_s'])} ({_batch_ratio(bf)})")
     else:
         row(bf_name, bf["note"])
     b10 = r["batch_10000"]

@@ -6,9 +6,9 @@ namespace quadform {
 namespace detail {
 
 /// Advances `x` from t over `period`; `f(x, in)` is the derivative, where `in = input(tau)` is what depends on
-/// the stage time tau alone (a gust, the rotors' wrench through their lag). `input` is taken once per distinct
-/// stage time: three times a sub-step, stages 2 and 3 sharing t_j + dt/2 (the same values as taking it at
-/// every stage, one call fewer). `after_substep(x)` runs after each sub-step (e.g. to normalise a quaternion).
+/// the stage time tau alone (a gust, the rotors' wrench through their lag): `input` must be a function of tau
+/// alone. It is taken three times a sub-step, not four: stages 2 and 3 share t_j + dt/2 (the same values as
+/// taking it at every stage). `after_substep(x)` runs after each sub-step (e.g. to normalise a quaternion).
 template <typename State, typename Scalar, typename Input, typename Derivative, typename After>
 void rk4_with_input(State& x, Scalar t, Scalar period, int substeps, const Input& input, const Derivative& f,
                     const After& after_substep) noexcept {

@@ -53,8 +53,8 @@ class Quadrotor {
   }
 
   /// Advances `s` from time t over `period` with the rotor speeds held (zero-order hold), by `substeps`
-  /// classical RK4 steps; `disturbance(t)` gives the acceleration disturbance at each stage time (taken once per
-  /// distinct time, detail::rk4_with_input).
+  /// classical RK4 steps; `disturbance(t)` gives the acceleration disturbance at each stage time, a function of t
+  /// alone (called three times a sub-step: stages 2 and 3 share their time, detail::rk4_with_input).
   template <typename Value, typename Disturbance>
   void integrate(State12<Value>& s, const RotorSpeeds<Value>& w, Scalar t, Scalar period, int substeps,
                  const Disturbance& disturbance) const noexcept {
