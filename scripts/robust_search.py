@@ -1,11 +1,12 @@
-"""How the robust presets' ADRC gains were found (not part of CI; about 10 minutes on 2 cores).
+"""How the robust presets' ADRC gains were found (not part of CI; 78 s on 2 cores with issue 13's engine).
 
 A random search, log-uniform over the ranges below, of the tuned Simulation 1's gains on the robustness study's
 200 draws of seed 0 (quadform.robustness.draws); each set is scored by its number of diverged draws, then the
 95th percentile of the x/y steady-state peak-to-peak error. The best of 80 sets (rng seed 6) is printed. The
 robust presets keep its outer ESO betas, attitude TDs and roll/pitch gains and the tuned values of everything
-else: the inner ESO betas and k_z moved the score by < 2 %, and its outer k_x/k_y (4.5 / 11.8) made the ideal
-formation never settle (README, "ADRC against the controllers people fly"). A second search of 60 sets (seed 7)
+else: the inner ESO betas and k_z moved the score by < 2 % when it was chosen (by 10 %, 341 -> 307 mm, since the
+normals by inversion of issue 13, which left the search's choice the same), and its outer k_x/k_y (4.5 / 11.8) made
+the ideal formation never settle (README, "ADRC against the controllers people fly"). A second search of 60 sets (seed 7)
 that also drew the tilt limit from 25, 30, 35 deg found nothing without divergence.
 
     .venv/bin/python scripts/robust_search.py [SETS] [RNG_SEED]

@@ -3,9 +3,11 @@ added with the measurement gate: the gate of section 3 step 0 (for every ``contr
 tracking error and ``sim.record_every`` (section 4), the leader's leash (section 5).
 
 Every recorded array is compared over the whole run, and so are the gate's counts (``gate_rejections``,
-``gate_reinits``; Simulation 2: summed over the vehicles).  The comparison helpers and tolerances are those of the
-earlier cross-checks (tests/test_crosscheck_baselines.py for Simulation 1, tests/test_crosscheck_truth.py for
-Simulation 2).  The fields these runs set are also given to the reference explicitly (besides the engine's
+``gate_reinits``; Simulation 2: summed over the vehicles).  The comparison helpers are those of the earlier
+cross-checks (tests/test_crosscheck_baselines.py for Simulation 1, tests/test_crosscheck_truth.py for Simulation 2),
+and so are the tolerances of the truth world (tests/test_crosscheck_truth.py): these are noisy runs, and with the
+normals by inversion (issue 13) the LADRC's run under noise agrees to 1.2e-12 m (rotor 1.7e-10 rad/s), past the
+noiseless baselines' 1e-12.  The fields these runs set are also given to the reference explicitly (besides the engine's
 ``.scenario``), and the engine's ``.scenario`` is checked to have taken them.
 """
 
@@ -17,8 +19,8 @@ import quadform
 from quadform import reference as ref
 from quadform.reference.metrics import formation_metrics
 from test_crosscheck import _same_metrics
-from test_crosscheck_baselines import SENSORS, TOL_TRACKING, _max_diffs, _overrides
-from test_crosscheck_truth import TOL_FORMATION
+from test_crosscheck_baselines import SENSORS, _max_diffs, _overrides
+from test_crosscheck_truth import TOL_FORMATION, TOL_TRACKING
 
 TOL_FORMATION_ONE = TOL_FORMATION["one"]
 

@@ -1,17 +1,18 @@
 """Tests of the truth world of the independent NumPy reference (docs/algorithm.md section 6), on its own.
 
-They pin the portable random numbers (SplitMix64 against its published test vector, the uniforms and the
-Box-Muller normals, the per-vehicle stream keys), the truth draw, the motor lag, the drag, the Dryden wind
-(stationary statistics and correlation time over a long realisation, the stationary initial state, the
-draw order), the independent gust phase, the rigid-body dynamics (agreement with eq 5 to first order, the
-difference at large rates, |q| = 1, conservation of angular momentum and energy of a free spin, the
-conversions and psi unwrapping), the sensors (noise statistics; the controller flies the measurement), the
-reported metrics (ground violation, collisions), the vehicle's receiver, and that a scenario at the
-defaults of section 6 reproduces sections 2-5 bit for bit.
+They pin the portable random numbers (SplitMix64 against its published test vector, the uniforms, the normals
+by inversion with AS 241 against the standard library's, the per-vehicle stream keys), the truth draw, the
+motor lag, the drag, the Dryden wind (stationary statistics and correlation time over a long realisation, the
+stationary initial state, the draw order), the independent gust phase, the rigid-body dynamics (agreement with
+eq 5 to first order, the difference at large rates, |q| = 1, conservation of angular momentum and energy of a
+free spin, the conversions and psi unwrapping), the sensors (noise statistics; the controller flies the
+measurement), the reported metrics (ground violation, collisions), the vehicle's receiver, and that a scenario
+at the defaults of section 6 reproduces sections 2-5 bit for bit.
 """
 
 import copy
 import math
+import statistics
 from pathlib import Path
 
 import numpy as np
@@ -43,6 +44,8 @@ from quadform.reference import (
     min_separation,
     mix64,
     motor_speed,
+    normal_quantile,
+    normal_quantiles,
     plant_params,
     quaternion_rotation_matrix,
     quaternion_to_euler,
@@ -131,20 +134,113 @@ def test_splitmix64_published_test_vector():
     assert 0 <= mix64(2**70 + 5) <= MASK and mix64(0) == 0
 
 
+def _probability(o):
+    """The contract's ``p_j = (2 (o_j >> 12) + 1) 2^-53`` of one 64-bit output."""
+    return (2 * (o >> 12) + 1) * 2.0**-53
+
+
+def _ulps(a, b):
+    return abs(a - b) / math.ulp(max(abs(a), abs(b)))
+
+
+def _branch(p):
+    """AS 241's branch of p: 0 the centre (|p - 1/2| <= 0.425), 1 the near tail (r <= 5), 2 the far tail."""
+    if abs(p - 0.5) <= 0.425:
+        return 0
+    return 1 if math.sqrt(-math.log(min(p, 1.0 - p))) <= 5.0 else 2
+
+
 def test_uniforms_and_normals_are_the_contract_formulas():
     stream = Stream(42)
-    raw = splitmix64_outputs(42, 0, 8).tolist()
+    raw = splitmix64_outputs(42, 0, 2008).tolist()
     u = [stream.uniform() for _ in range(4)]
     assert u == [(o >> 11) * 2.0**-53 for o in raw[:4]]
     assert all(0.0 <= x < 1.0 for x in u)
-    n = stream.normal()  # consumes u_4, u_5
-    u4, u5 = ((raw[4] >> 11) * 2.0**-53, (raw[5] >> 11) * 2.0**-53)
-    assert n == math.sqrt(-2.0 * math.log(1.0 - u4)) * math.cos(2.0 * math.pi * u5)
-    assert stream.count == 6
-    # The vectorised normals are the scalar ones (to numpy's libm), in the same order.
+    # A normal consumes one output: n_j = Phi^-1(p_j) of o_j alone, then the next draw is o_{j+1}.
+    n = stream.normal()
+    assert stream.count == 5
+    assert n == normal_quantile(_probability(raw[4]))
+    assert stream.uniform() == (raw[5] >> 11) * 2.0**-53
+    # Over many draws: each is the quantile of its own output, close to the standard library's AS 241.
+    inv_cdf = statistics.NormalDist().inv_cdf
+    for o in raw[6:]:
+        p = _probability(o)
+        assert 0.0 < p < 1.0 and (p * 2.0**53) % 2.0 == 1.0  # an odd multiple of 2^-53
+        x = stream.normal()
+        assert x == normal_quantile(p)
+        assert _ulps(x, inv_cdf(p)) <= 2.0
+    assert stream.count == 2008
+    # The vectorised normals are the scalar ones bit for bit, in the same order, one output each.
     a, b = Stream(7), Stream(7)
-    np.testing.assert_allclose([a.normal() for _ in range(500)], b.normals(500), rtol=0, atol=1e-14)
-    assert a.count == b.count == 1000
+    assert [a.normal() for _ in range(5000)] == b.normals(5000).tolist()
+    assert a.count == b.count == 5000
+    assert a.normal() == b.normals(1)[0]  # and the streams go on together
+
+
+def _quantile_probabilities():
+    """Odd multiples of 2^-53 over all three branches of AS 241, with both extremes, each side of the branch
+    boundaries (|q| = 0.425, r = 5), the smallest multiples and a log-uniform spread down to 2^-53."""
+    rng = np.random.default_rng(241)
+    m = {1, 3, 5, 7, 2**53 - 1, 2**53 - 3}
+    for edge in (0.075, 0.925, math.exp(-25.0), 1.0 - math.exp(-25.0), 0.5):
+        k = round(edge * 2.0**53)
+        m |= {k + d for d in range(-41, 42)}
+    m |= {2 * k + 1 for k in rng.integers(0, 2**52, size=20_000).tolist()}
+    for e in range(1, 53):  # p in [2^-e, 2^(1-e)) and 1 - p
+        k = rng.integers(2 ** (52 - e), 2 ** (53 - e), size=400).tolist()
+        m |= {2 * x + 1 for x in k} | {2**53 - 2 * x - 1 for x in k}
+    return sorted(x * 2.0**-53 for x in m if x % 2 == 1 and 0 < x < 2**53)
+
+
+def test_normal_quantile_agrees_with_the_standard_library():
+    """The coefficient table checked independently: CPython's ``NormalDist.inv_cdf`` is AS 241 too (its own
+    transcription), within 2 ulp in every branch (bit for bit on x86-64, where neither contracts to FMA)."""
+    inv_cdf = statistics.NormalDist().inv_cdf
+    ps = _quantile_probabilities()
+    worst, seen = [0.0, 0.0, 0.0], [0, 0, 0]
+    for p in ps:
+        b = _branch(p)
+        seen[b] += 1
+        worst[b] = max(worst[b], _ulps(normal_quantile(p), inv_cdf(p)))
+    assert min(seen) > 5000, seen  # far tail: p or 1 - p below exp(-25) = 1.4e-11
+    assert max(worst) <= 2.0, worst
+    # exactly at a few points, one or more per branch and both extremes (the draws' range: within +-8.21)
+    for p in (2.0**-53, 1.0 - 2.0**-53, 1e-15, 1e-12, 0.001, 0.025, 0.075, 0.3, 0.5 + 2.0**-53, 0.975):
+        assert normal_quantile(p) == inv_cdf(p), p
+    assert normal_quantile(0.975) == pytest.approx(1.959963984540054, rel=1e-15)
+    assert -8.21 < normal_quantile(2.0**-53) < -8.2
+    # the array form is the scalar one bit for bit, also in the far tail that draws almost never reach
+    assert normal_quantiles(ps).tolist() == [normal_quantile(p) for p in ps]
+    for bad in (0.0, 1.0, -0.5, 1.5, math.nan):
+        with pytest.raises(ValueError):
+            normal_quantile(bad)
+        with pytest.raises(ValueError):
+            normal_quantiles([0.5, bad])
+
+
+def test_normal_quantile_is_exactly_antisymmetric_on_the_draws():
+    """``1 - p_j`` is itself an odd multiple of 2^-53 (exact), and Phi^-1(1 - p) == -Phi^-1(p) bit for bit."""
+    ps = [_probability(o) for o in splitmix64_outputs(derive_seed(13, 0), 0, 20_000).tolist()]
+    ps += _quantile_probabilities()
+    for p in ps:
+        assert (1.0 - p) * 2.0**53 % 2.0 == 1.0
+        assert normal_quantile(1.0 - p) == -normal_quantile(p), p
+    np.testing.assert_array_equal(normal_quantiles(1.0 - np.array(ps)), -normal_quantiles(ps))
+
+
+def test_extreme_normal_draws_are_finite_and_bounded():
+    """The smallest and largest p (outputs with o >> 12 = 0 and 2^52 - 1) give the extreme draws, +-8.2095."""
+    lo, hi = _probability(0), _probability(MASK)
+    assert (lo, hi) == (2.0**-53, 1.0 - 2.0**-53)
+    assert (_probability(2**12 - 1), _probability(MASK - (2**12 - 1))) == (lo, hi)  # the 12 low bits unused
+    extremes = [normal_quantile(p) for p in (lo, hi)] + normal_quantiles([lo, hi]).tolist()
+    assert all(math.isfinite(x) and 8.2 < abs(x) < 8.21 for x in extremes), extremes
+    assert extremes[0] == -extremes[1] == extremes[2] == -extremes[3]
+    # monotone towards the extremes, every draw within them
+    near = [normal_quantile(k * 2.0**-53) for k in range(1, 2001, 2)]
+    assert near == sorted(near) and near[0] == extremes[0]
+    x = Stream(derive_seed(8, 3)).normals(200_000)
+    assert np.all(np.isfinite(x)) and np.all(np.abs(x) <= 8.3)
 
 
 def test_normal_draws_mean_and_variance():
@@ -334,7 +430,7 @@ def test_dryden_wind_statistics_over_a_long_realisation():
     for k in range(n):
         out[k] = wind.air_velocity()
         wind.advance()
-    assert wind.stream.count == 10 + 6 * n  # 5 normals at reset, 3 per period
+    assert wind.stream.count == 5 + 3 * n  # 5 normals at reset, 3 per period, one output each
     gusts = out - params["mean"]
     # mean along +y: u_g is along earth y, v_g along e_z x e_u = -x, w_g along z
     std = gusts.std(axis=0)

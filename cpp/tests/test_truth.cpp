@@ -3,6 +3,7 @@
 // and the defaults that leave the ideal world bit for bit.
 #include <cmath>
 #include <cstdint>
+#include <initializer_list>
 #include <string>
 #include <vector>
 
@@ -60,6 +61,43 @@ TEST(Stream, UniformsAndNormalsHaveTheirMoments) {
   const auto [mn, sn] = mean_std(n);
   EXPECT_NEAR(mn, 0.0, 0.01);
   EXPECT_NEAR(sn, 1.0, 0.01);
+}
+
+// Phi^-1 by AS 241 against scipy.special.ndtri (Cephes: another algorithm), in all three branches and at the
+// extreme draws p = 2^-53 and 1 - 2^-53: a coefficient copied wrong moves these by far more than 2e-15.
+TEST(Stream, NormalQuantileIsPhiInverse) {
+  struct Point { double p, x; };
+  const Point points[] = {{0x1.0p-53, -8.209536151601387}, {1e-12, -7.034483825301131},
+                          {1e-6, -4.753424308822899},      {0.01, -2.3263478740408408},
+                          {0.075, -1.4395314709384563},    {0.3, -0.5244005127080409},
+                          {0.9, 1.2815515655446004},       {0.975, 1.959963984540054},
+                          {1.0 - 0x1.0p-53, 8.209536151601387}};
+  for (const Point& pt : points) EXPECT_NEAR(qf::detail::normal_quantile(pt.p), pt.x, 2e-15 * std::fabs(pt.x)) << pt.p;
+  EXPECT_EQ(qf::detail::normal_quantile(0.5), 0.0);
+  // The branches meet: |q| = 0.425 (p = 0.075) and r = 5 (p = exp(-25)), to the approximations' 1e-16 (separate
+  // fits, so not monotone across a join by an ulp or two).
+  for (double edge : {0.075, 0.925, std::exp(-25.0)}) {
+    const double below = qf::detail::normal_quantile(std::nextafter(edge, 0.0));
+    const double above = qf::detail::normal_quantile(std::nextafter(edge, 1.0));
+    EXPECT_NEAR(below, above, 4e-15 * std::fabs(above)) << edge;
+  }
+}
+
+// A normal is Phi^-1 of one output's odd multiple of 2^-53: the next output is the stream's next number, the
+// draws are exactly symmetric (1 - p is drawn as often as p) and never infinite.
+TEST(Stream, ANormalIsTheQuantileOfOneOutput) {
+  qf::detail::Stream s(2024u), raw(2024u);
+  for (int i = 0; i < 20000; ++i) {
+    const std::uint64_t o = raw.next();
+    const double p = double(2 * (o >> 12) + 1) * 0x1.0p-53;
+    const double n = s.normal();
+    ASSERT_EQ(n, qf::detail::normal_quantile(p)) << i;
+    ASSERT_EQ(qf::detail::normal_quantile(1.0 - p), -n) << i;
+  }
+  EXPECT_EQ(s.next(), raw.next());
+  // The smallest and largest outputs give the extreme draws, finite.
+  EXPECT_EQ(qf::detail::normal_quantile(0x1.0p-53), -qf::detail::normal_quantile(1.0 - 0x1.0p-53));
+  EXPECT_GT(qf::detail::normal_quantile(0x1.0p-53), -8.21);
 }
 
 TEST(Stream, VehiclesAndPurposesDrawIndependentStreams) {

@@ -43,15 +43,15 @@ TrackingControllerParams<Scalar> robust_control() {
   c.outer.beta_01 = Scalar(118);
   c.outer.beta_02 = Scalar(605);
   c.inner.k_phi1 = c.inner.k_phi2 = c.inner.k_theta1 = c.inner.k_theta2 = Scalar(22.5);
-  c.ladrc.omega_c_xy = Scalar(1);
-  c.ladrc.omega_o_xy = Scalar(8);
-  c.ladrc.omega_c_z = Scalar(6);
-  c.ladrc.omega_o_z = Scalar(30);
-  c.ladrc.omega_c_att = Scalar(12);
-  c.ladrc.omega_o_att = Scalar(60);
-  c.ladrc.omega_c_psi = Scalar(6);
-  c.ladrc.omega_o_psi = Scalar(30);
-  c.pid.ki_vel_xy = Scalar(4);
+  c.ladrc.omega_c_xy = Scalar(2);
+  c.ladrc.omega_o_xy = Scalar(4);
+  c.ladrc.omega_c_z = Scalar(4);
+  c.ladrc.omega_o_z = Scalar(20);
+  c.ladrc.omega_c_att = Scalar(8);
+  c.ladrc.omega_o_att = Scalar(40);
+  c.ladrc.omega_c_psi = Scalar(4);
+  c.ladrc.omega_o_psi = Scalar(20);
+  c.pid.ki_vel_xy = Scalar(1.5);
   c.pid.kp_rate_rp = Scalar(90);
   c.pid.ki_rate_rp = Scalar(120);
   c.pid.kd_rate_rp = Scalar(1.8000000000000003);  // 90 x 0.003 / 0.15 (baselines.py), as the file has it
