@@ -135,7 +135,8 @@ def test_simulation2_in_the_truth_world_agrees_with_the_reference(effect, nomina
     assert fast.metrics["collisions"] == slow["collisions"]
     assert fast.metrics["ground_violation_at"] == slow["ground_violation_at"]
     assert fast.diverged_at == slow["diverged_at"]
-    n = min(len(fast.t), len(nominal_formation.t))  # "all" diverges at 6.97 s (the tuned k = 0.8; 0.7 does not)
+    # "all" diverges at 4.82 s (6.97 s on the Box-Muller normals; the tuned k = 0.8; 0.7 does not)
+    n = min(len(fast.t), len(nominal_formation.t))
     assert np.max(np.abs(fast.state[:n] - nominal_formation.state[:n])) > 1e-4  # the effect is on
 
 
