@@ -76,18 +76,30 @@ void bind_plant(py::module_& m) {
       .def_readwrite("rate_std_deg", &Se::rate_std_deg, "[deg/s] [0, 100]")
       .def("validate", [](const Se& p) { return validation_to_python(p.validate()); });
 
+  // The first n draws of a vehicle's stream, to cross-check the reference's (docs/algorithm.md section 6).
+  auto stream_draws = [](long long seed, std::size_t vehicle, int purpose, std::size_t n, double (*draw)(detail::Stream&)) {
+    if (purpose < 0 || purpose > 3) throw py::value_error("purpose = " + std::to_string(purpose) + " is out of range: allowed 0..3");
+    detail::Stream s = detail::vehicle_stream(seed, vehicle, static_cast<detail::VehiclePurpose>(purpose));
+    Eigen::VectorXd out(static_cast<Eigen::Index>(n));
+    for (Eigen::Index j = 0; j < out.size(); ++j) out(j) = draw(s);
+    return out;
+  };
   m.def(
       "vehicle_stream_uniforms",
-      [](long long seed, std::size_t vehicle, int purpose, std::size_t n) {
-        if (purpose < 0 || purpose > 3) throw py::value_error("purpose = " + std::to_string(purpose) + " is out of range: allowed 0..3");
-        detail::Stream s = detail::vehicle_stream(seed, vehicle, static_cast<detail::VehiclePurpose>(purpose));
-        Eigen::VectorXd u(static_cast<Eigen::Index>(n));
-        for (Eigen::Index j = 0; j < u.size(); ++j) u(j) = s.uniform();
-        return u;
+      [stream_draws](long long seed, std::size_t vehicle, int purpose, std::size_t n) {
+        return stream_draws(seed, vehicle, purpose, n, [](detail::Stream& s) { return s.uniform(); });
       },
       py::arg("seed"), py::arg("vehicle"), py::arg("purpose"), py::arg("n"),
       "The first n uniforms of a vehicle's stream (purpose 0 truth, 1 gust phase, 2 wind, 3 sensors): the portable "
       "SplitMix64 of docs/algorithm.md section 6, to cross-check the reference.");
+  m.def(
+      "vehicle_stream_normals",
+      [stream_draws](long long seed, std::size_t vehicle, int purpose, std::size_t n) {
+        return stream_draws(seed, vehicle, purpose, n, [](detail::Stream& s) { return s.normal(); });
+      },
+      py::arg("seed"), py::arg("vehicle"), py::arg("purpose"), py::arg("n"),
+      "The first n normals of a vehicle's stream (purpose 0 truth, 1 gust phase, 2 wind, 3 sensors): Phi^-1 by AS 241 "
+      "of one output each (docs/algorithm.md section 6), to cross-check the reference bit for bit.");
 
   py::class_<Mixer<double>>(m, "Mixer", "Rotor mixing of eq 6 (erratum 1) and its clamped inverse.")
       .def(py::init([](const P& p) {

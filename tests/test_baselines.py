@@ -165,34 +165,42 @@ def test_the_compiled_defaults_are_the_tuned_presets_baselines():
         assert {k: getattr(struct, k) for k in doc["control"][kind]} == doc["control"][kind], kind
 
 
-def test_the_robust_presets_beat_the_tuned_ones_on_the_studys_draws():
+def _forty_draws(kind, preset, extra=None):
+    """The study's measure of each of its first 40 draws (None: diverged) and the count diverged."""
+    runs = run_batch(kind, preset, [{**d, **(extra or {})} for d in robustness.draws(40, seed=0)], keep_arrays=False)
+    if kind == "tracking":
+        values = [None if r.diverged else max(r.metrics["axes"][a]["p2p_ss"] for a in "xy") for r in runs]
+    else:
+        from quadform.metrics import worst_case
+        values = [None if r.diverged else worst_case(r.metrics)["rms_last5"] for r in runs]
+    return values, sum(r.diverged for r in runs)
+
+
+def test_the_robust_presets_beat_the_tuned_ones_in_simulation_1_and_at_the_formations_median():
     """The robust presets' purpose, on 40 of the study's draws: in Simulation 1 no divergence and a 95th percentile
     far below the tuned preset's; in Simulation 2 a median far below it (the issue's targets are not met; the
-    README shows the frontier). Both still fly the ideal world: Simulation 1 settles as fast as the tuned preset."""
-    draws = robustness.draws(40, seed=0)
-
-    def measured(kind, preset, extra=None):
-        runs = run_batch(kind, preset, [{**d, **(extra or {})} for d in draws], keep_arrays=False)
-        if kind == "tracking":
-            values = [None if r.diverged else max(r.metrics["axes"][a]["p2p_ss"] for a in "xy") for r in runs]
-        else:
-            from quadform.metrics import worst_case
-            values = [None if r.diverged else worst_case(r.metrics)["rms_last5"] for r in runs]
-        return values, sum(r.diverged for r in runs)
-
-    robust, robust_div = measured("tracking", "robust")
-    tuned, _ = measured("tracking", "tuned")
+    README shows the frontier; the formation's tail is the strict xfail below). Both still fly the ideal world:
+    Simulation 1 settles as fast as the tuned preset."""
+    robust, robust_div = _forty_draws("tracking", "robust")
+    tuned, _ = _forty_draws("tracking", "tuned")
     assert robust_div == 0 and robustness._percentile(robust, 95) < 0.5 * robustness._percentile(tuned, 95)
     ideal_t, ideal_r = run_tracking("tuned"), run_tracking("robust")
     assert ideal_r.metrics["axes"]["x"]["settling_time_2pct"] <= 1.01 * ideal_t.metrics["axes"]["x"]["settling_time_2pct"]
     assert max(ideal_r.metrics["axes"][a]["p2p_ss"] for a in "xy") < 0.02
-    robust_f, div_f = measured("formation", "robust", {"disturbance.independent": True})
-    tuned_f, _ = measured("formation", "tuned", {"disturbance.independent": True})
-    # Since the normals by inversion (issue 13) the robust formation is blown away on one of these 40 draws (draw
-    # 16: a 4.4 m/s mean wind with 1.06 m/s turbulence and 39 ms of motor lag, at 37 s) where the tuned one is
-    # not, and its 95th percentile is no longer below the tuned one's (0.90 against 0.70 m; on the study's 200
-    # draws 5.99 against 4.14 m, 3 diverged against 1): the README's robustness section. Its median is a tenth.
-    assert div_f <= 1 and robustness._percentile(robust_f, 50) < 0.1 * robustness._percentile(tuned_f, 50)
+    robust_f, _ = _forty_draws("formation", "robust", {"disturbance.independent": True})
+    tuned_f, _ = _forty_draws("formation", "tuned", {"disturbance.independent": True})
+    assert robustness._percentile(robust_f, 50) < 0.1 * robustness._percentile(tuned_f, 50)
     from quadform.metrics import worst_case
     w = worst_case(run_formation("robust").metrics)
     assert w["t_within_coarse"] is not None and w["t_within_coarse"] < 6.0 and w["rms_last5"] < 0.005
+
+
+@pytest.mark.xfail(strict=True, reason="since issue 13's normals the robust formation is blown away on draw 16 (a "
+                   "4.4 m/s mean wind, 1.06 m/s of turbulence, 39 ms of motor lag; at 37 s) and its 95th percentile "
+                   "is above the tuned one's (0.90 against 0.70 m): README, 'ADRC against the controllers people fly'")
+def test_the_robust_formation_has_no_divergence_and_a_smaller_tail_than_the_tuned():
+    """What the robust formation was chosen for, and no longer does on these draws: no divergence, and a 95th
+    percentile below the tuned preset's (it did on the Box-Muller normals). Strict: if it holds again, this fails."""
+    robust_f, div_f = _forty_draws("formation", "robust", {"disturbance.independent": True})
+    tuned_f, _ = _forty_draws("formation", "tuned", {"disturbance.independent": True})
+    assert div_f == 0 and robustness._percentile(robust_f, 95) < robustness._percentile(tuned_f, 95)

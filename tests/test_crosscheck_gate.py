@@ -5,9 +5,8 @@ tracking error and ``sim.record_every`` (section 4), the leader's leash (section
 Every recorded array is compared over the whole run, and so are the gate's counts (``gate_rejections``,
 ``gate_reinits``; Simulation 2: summed over the vehicles).  The comparison helpers are those of the earlier
 cross-checks (tests/test_crosscheck_baselines.py for Simulation 1, tests/test_crosscheck_truth.py for Simulation 2),
-and so are the tolerances of the truth world (tests/test_crosscheck_truth.py): these are noisy runs, and with the
-normals by inversion (issue 13) the LADRC's run under noise agrees to 1.2e-12 m (rotor 1.7e-10 rad/s), past the
-noiseless baselines' 1e-12.  The fields these runs set are also given to the reference explicitly (besides the engine's
+and so are Simulation 2's tolerances; Simulation 1's are its own (:data:`TOL_TRACKING`: with the normals by
+inversion of issue 13 the LADRC's noisy run agrees to 1.2e-12 m, past the noiseless baselines' 1e-12).  The fields these runs set are also given to the reference explicitly (besides the engine's
 ``.scenario``), and the engine's ``.scenario`` is checked to have taken them.
 """
 
@@ -20,9 +19,12 @@ from quadform import reference as ref
 from quadform.reference.metrics import formation_metrics
 from test_crosscheck import _same_metrics
 from test_crosscheck_baselines import SENSORS, _max_diffs, _overrides
-from test_crosscheck_truth import TOL_FORMATION, TOL_TRACKING
+from test_crosscheck_truth import TOL_FORMATION
 
 TOL_FORMATION_ONE = TOL_FORMATION["one"]
+#: Simulation 1 with the gate under noise: the LADRC's run agrees to 1.2e-12 m and 1.7e-10 rad/s (every other case
+#: to 1.1e-13 m and 2.5e-11 rad/s), past the noiseless baselines' (1e-12, 1e-10, 5e-12).
+TOL_TRACKING = (3e-12, 5e-10, 1e-11)
 
 
 def _engine_counts(result):

@@ -42,6 +42,21 @@ TOL_TRACKING = (1e-11, 1e-9, 1e-11)
 TOL_FORMATION = {"one": (1e-10, 1e-9, 1e-10), "all": (1e-10, 3e-8, 3e-10)}
 
 
+def test_the_engines_streams_draw_the_references_numbers_bit_for_bit():
+    """Section 6's portable streams: the engine's uniforms and normals (AS 241 on one output each) are the
+    reference's exactly, over every purpose and a few vehicles and seeds (200,000 normals: about 30,000 in the
+    tails). The engine keeps the normals' arithmetic unfused whatever its flags allow (random.hpp)."""
+    for seed, vehicle, purpose in [(0, 0, 3), (7, 2, 2), (-5, 9999, 0), (2**62, 1, 1)]:
+        key = ref.vehicle_stream_key(seed, vehicle, purpose)
+        u = quadform._core.vehicle_stream_uniforms(seed, vehicle, purpose, 1000)
+        assert np.array_equal(u, ref.Stream(key).uniforms(1000))
+        n = quadform._core.vehicle_stream_normals(seed, vehicle, purpose, 50_000)
+        mine = ref.Stream(key).normals(50_000)
+        assert np.array_equal(n, mine), int(np.sum(n != mine))
+    with pytest.raises(ValueError, match="purpose = 4 is out of range"):
+        quadform._core.vehicle_stream_normals(0, 0, 4, 1)
+
+
 def _max_diffs(fast, slow):
     return (
         float(np.max(np.abs(fast.state - slow["state"]))),

@@ -64,7 +64,8 @@ TEST(Stream, UniformsAndNormalsHaveTheirMoments) {
 }
 
 // Phi^-1 by AS 241 against scipy.special.ndtri (Cephes: another algorithm), in all three branches and at the
-// extreme draws p = 2^-53 and 1 - 2^-53: a coefficient copied wrong moves these by far more than 2e-15.
+// extreme draws p = 2^-53 and 1 - 2^-53: a leading digit of a coefficient copied wrong moves these by more than
+// 2e-15 (a low-order digit does not: the next test pins the values bit for bit).
 TEST(Stream, NormalQuantileIsPhiInverse) {
   struct Point { double p, x; };
   const Point points[] = {{0x1.0p-53, -8.209536151601387}, {1e-12, -7.034483825301131},
@@ -81,6 +82,19 @@ TEST(Stream, NormalQuantileIsPhiInverse) {
     const double above = qf::detail::normal_quantile(std::nextafter(edge, 1.0));
     EXPECT_NEAR(below, above, 4e-15 * std::fabs(above)) << edge;
   }
+}
+
+// And bit for bit: the values that the NumPy reference and CPython's own AS 241 (statistics.NormalDist().inv_cdf)
+// give, in every branch (p = 1e-9: r = 4.55; p = 0.0775 just outside the centre). A coefficient one ulp off, a
+// threshold moved or a multiply-add fused by the compiler (random.hpp keeps them unfused) changes some of them.
+TEST(Stream, NormalQuantileIsTheReferencesBitForBit) {
+  struct Point { double p, x; };
+  const Point points[] = {{0x1.0p-53, -0x1.06b48528cea51p+3}, {1e-12, -0x1.c234fba57a32ap+2},
+                          {1e-9, -0x1.7fdc11f44b5a7p+2},     {1e-6, -0x1.30381a9799f7ep+2},
+                          {0.01, -0x1.29c5c4630ff0ep+1},     {0.0775, -0x1.6c0e1e59eb7cep+0},
+                          {0.3, -0x1.0c7e39582c5fap-1},      {0.9, 0x1.4813c36e26d34p+0},
+                          {0.975, 0x1.f5c0331eeff82p+0},     {1.0 - 0x1.0p-53, 0x1.06b48528cea51p+3}};
+  for (const Point& pt : points) EXPECT_EQ(qf::detail::normal_quantile(pt.p), pt.x) << pt.p;
 }
 
 // A normal is Phi^-1 of one output's odd multiple of 2^-53: the next output is the stream's next number, the

@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['Eso2', 'Eso2Params', 'Eso3', 'Eso3Params', 'EventParams', 'FormationInterval', 'FormationParams', 'FormationScenario', 'GateParams', 'GustParams', 'InitialState', 'InnerLoopParams', 'LadrcParams', 'LeaderTrajectory', 'LinkParams', 'Mixer', 'NoiseParams', 'OuterLoopParams', 'PairController', 'PairControllerParams', 'PidParams', 'Quadrotor', 'QuadrotorParams', 'RunError', 'SensorParams', 'SimParams', 'StepReference', 'TdParams', 'TdSetParams', 'TrackingController', 'TrackingControllerParams', 'TrackingDifferentiator', 'TrackingOutput', 'TrackingScenario', 'TrackingSetpoint', 'TruthParams', 'VehicleConfig', 'WindParams', 'fal', 'fhan', 'follower_input', 'formation_f', 'formation_preset', 'grid_formation', 'relative_rate', 'relative_state', 'simulate_formation', 'simulate_formation_batch', 'simulate_tracking', 'simulate_tracking_batch', 'to_earth_frame', 'tracking_preset', 'validate_batch', 'vehicle_stream_uniforms']
+__all__: list[str] = ['Eso2', 'Eso2Params', 'Eso3', 'Eso3Params', 'EventParams', 'FormationInterval', 'FormationParams', 'FormationScenario', 'GateParams', 'GustParams', 'InitialState', 'InnerLoopParams', 'LadrcParams', 'LeaderTrajectory', 'LinkParams', 'Mixer', 'NoiseParams', 'OuterLoopParams', 'PairController', 'PairControllerParams', 'PidParams', 'Quadrotor', 'QuadrotorParams', 'RunError', 'SensorParams', 'SimParams', 'StepReference', 'TdParams', 'TdSetParams', 'TrackingController', 'TrackingControllerParams', 'TrackingDifferentiator', 'TrackingOutput', 'TrackingScenario', 'TrackingSetpoint', 'TruthParams', 'VehicleConfig', 'WindParams', 'fal', 'fhan', 'follower_input', 'formation_f', 'formation_preset', 'grid_formation', 'relative_rate', 'relative_state', 'simulate_formation', 'simulate_formation_batch', 'simulate_tracking', 'simulate_tracking_batch', 'to_earth_frame', 'tracking_preset', 'validate_batch', 'vehicle_stream_normals', 'vehicle_stream_uniforms']
 class RunError(RuntimeError):
     pass
 class TdParams:
@@ -1942,6 +1942,10 @@ def validate_batch(scenarios: collections.abc.Sequence[TrackingScenario], thread
 def validate_batch(scenarios: collections.abc.Sequence[FormationScenario], threads: typing.SupportsInt | typing.SupportsIndex = 0) -> None:
     """
     Validate every scenario in parallel; ValueError names the first bad run and its field.
+    """
+def vehicle_stream_normals(seed: typing.SupportsInt | typing.SupportsIndex, vehicle: typing.SupportsInt | typing.SupportsIndex, purpose: typing.SupportsInt | typing.SupportsIndex, n: typing.SupportsInt | typing.SupportsIndex) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+    """
+    The first n normals of a vehicle's stream (purpose 0 truth, 1 gust phase, 2 wind, 3 sensors): Phi^-1 by AS 241 of one output each (docs/algorithm.md section 6), to cross-check the reference bit for bit.
     """
 def vehicle_stream_uniforms(seed: typing.SupportsInt | typing.SupportsIndex, vehicle: typing.SupportsInt | typing.SupportsIndex, purpose: typing.SupportsInt | typing.SupportsIndex, n: typing.SupportsInt | typing.SupportsIndex) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
     """

@@ -125,6 +125,7 @@ def normal_quantile(p: float) -> float:
 
     Exactly antisymmetric, ``normal_quantile(1 - p) == -normal_quantile(p)``, whenever ``1 - p`` is exact (as
     for every drawn ``p``: then ``q``, ``r`` and the polynomials are those of ``p`` and only the sign flips)."""
+    p = float(p)  # a numpy float32 would compute in float32
     if not 0.0 < p < 1.0:
         raise ValueError(f"normal_quantile needs p in (0, 1), got {p}")
     q = p - 0.5

@@ -12,8 +12,23 @@ namespace detail {
 
 constexpr std::uint64_t kGolden = 0x9E3779B97F4A7C15ull;
 
+// The normals must be the NumPy reference's bit for bit (section 6), so their arithmetic is never fused into
+// multiply-adds, whatever the build allows elsewhere (GCC's default -ffp-contract=fast fuses them under -mfma or
+// -march=native; that moves half the draws by an ulp).
+#if defined(__clang__)
+#define QUADFORM_EXACT_FP_BEGIN _Pragma("clang fp contract(off)")
+#define QUADFORM_EXACT_FP_FN
+#elif defined(__GNUC__)
+#define QUADFORM_EXACT_FP_BEGIN
+#define QUADFORM_EXACT_FP_FN __attribute__((optimize("fp-contract=off")))
+#else
+#define QUADFORM_EXACT_FP_BEGIN
+#define QUADFORM_EXACT_FP_FN
+#endif
+
 /// Horner's rule from the highest coefficient: (((c[7] x + c[6]) x + ...) x + c[0].
-inline double horner8(const double (&c)[8], double x) noexcept {
+QUADFORM_EXACT_FP_FN inline double horner8(const double (&c)[8], double x) noexcept {
+  QUADFORM_EXACT_FP_BEGIN
   double v = c[7];
   for (int i = 6; i >= 0; --i) v = v * x + c[i];
   return v;
@@ -22,7 +37,8 @@ inline double horner8(const double (&c)[8], double x) noexcept {
 /// Phi^-1(p) for p in (0, 1): Wichura's AS 241 (PPND16, Applied Statistics 37(3), 1988; relative error about
 /// 1e-16), with its coefficients c0..c7 (docs/algorithm.md section 6). Outside (0, 1) (and at its ends) the
 /// result is NaN; the streams never draw such a p.
-inline double normal_quantile(double p) noexcept {
+QUADFORM_EXACT_FP_FN inline double normal_quantile(double p) noexcept {
+  QUADFORM_EXACT_FP_BEGIN
   static constexpr double a[8] = {3.3871328727963666080e0,  1.3314166789178437745e2, 1.9715909503065514427e3,
                                   1.3731693765509461125e4,  4.5921953931549871457e4, 6.7265770927008700853e4,
                                   3.3430575583588128105e4,  2.5090809287301226727e3};
