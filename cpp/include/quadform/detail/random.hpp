@@ -74,6 +74,9 @@ QUADFORM_EXACT_FP_FN inline double normal_quantile(double p) noexcept {
   return q < 0.0 ? -n : n;
 }
 
+#undef QUADFORM_EXACT_FP_BEGIN  // this header's own
+#undef QUADFORM_EXACT_FP_FN
+
 /// The j-th output of a stream with key s is mix(s + kGolden (j + 1)): counter-based, so a stream costs one
 /// 64-bit state and restarts exactly from its key.
 class Stream {
