@@ -1,9 +1,13 @@
 // The plant: eq 5 dynamics, eq 6 mixing (erratum 1) and its saturated inverse, gusts, RK4.
 #include <cmath>
+#include <cstdint>
+#include <limits>
+#include <random>
 #include <vector>
 
 #include <gtest/gtest.h>
 
+#include "quadform/math.hpp"
 #include "quadform/plant/gust.hpp"
 #include "quadform/plant/mixer.hpp"
 #include "quadform/plant/quadrotor.hpp"
@@ -169,6 +173,47 @@ TEST(Gust, IsTheSquareWaveOfSectionV) {
   EXPECT_NEAR((g(1.0) - qf::Vector3<double>(0.1, 0.1, 0.2)).norm(), 0.0, 1e-15);
   EXPECT_NEAR((g(4.0) + qf::Vector3<double>(0.1, 0.1, 0.2)).norm(), 0.0, 1e-15);
   EXPECT_EQ(g(0.0).norm(), 0.0);
+}
+
+// sign_of_sine (math.hpp) stands in for sign(std::sin(x)) in the gust: it must be libm's bit for bit, or every
+// gusty record changes. Where it could differ is next to a multiple of pi, so every multiple within its range
+// (|x| <= 1e6) is tried with the 8 doubles on each side of it, then multiples beyond it (where its reduction
+// would no longer be exact: libm's sine must answer there) and random values. Its 1e-18 guard is a margin no
+// double in the range reaches but 0 (the nearest to a multiple of pi is 1.24e-18 from 29 pi, and that one is
+// among those tried).
+TEST(Gust, TheSignOfTheSineIsLibmsBitForBit) {
+  auto libm = [](double x) { return qf::sign(std::sin(x)); };
+  auto same = [&](double x) {
+    const double ours = qf::sign_of_sine(x), theirs = libm(x);
+    return ours == theirs || (std::isnan(ours) && std::isnan(theirs));
+  };
+  long differ = 0, tried = 0;
+  auto around_multiples = [&](long from, long to) {
+    for (long k = from; k <= to; ++k) {
+      double x = double(k) * 3.14159265358979323846;
+      for (int i = 0; i < 8; ++i) x = std::nextafter(x, -1e300);
+      for (int i = 0; i <= 16; ++i, x = std::nextafter(x, 1e300), ++tried) differ += !same(x);
+    }
+  };
+  around_multiples(-320000, 320000);    // |x| up to 1.005e6
+  around_multiples(31800000, 31850000);  // x near 1e8
+  std::mt19937_64 gen(13);
+  for (double range : {1.0, 10.0, 1e3, 1e6, 2e6, 1e9}) {
+    std::uniform_real_distribution<double> u(-range, range);
+    for (int i = 0; i < 400000; ++i, ++tried) differ += !same(u(gen));
+  }
+  const double inf = std::numeric_limits<double>::infinity();
+  for (double x : {0.0, -0.0, 5e-324, -5e-324, 1e-300, 1e6, -1e6, std::nextafter(1e6, 2e6), 1e7, 1e300, -1e300,
+                   inf, -inf, std::numeric_limits<double>::quiet_NaN()}) {
+    ++tried;
+    differ += !same(x);
+  }
+  EXPECT_EQ(differ, 0) << "of " << tried;
+  EXPECT_EQ(qf::sign_of_sine(0.0), 0.0);  // sign(0) = 0, as the gust at t = 0 has it
+  EXPECT_EQ(qf::sign_of_sine(3.0), 1.0);
+  EXPECT_EQ(qf::sign_of_sine(-3.0), -1.0);
+  EXPECT_EQ(qf::sign_of_sine(3.2), -1.0);
+  EXPECT_EQ(qf::sign_of_sine(7.0), 1.0);
 }
 
 TEST(Plant, RefusesBadParamsByName) {

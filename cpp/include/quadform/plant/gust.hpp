@@ -29,7 +29,7 @@ struct GustParams {
 
   /// The disturbance of a vehicle whose square wave is shifted by `phase` [rad]: sign(sin(omega t + phase)).
   Vector3<Scalar> at(Scalar t, Scalar phase) const noexcept {
-    const Scalar s = sign(std::sin(gust_frequency * t + phase));
+    const Scalar s = sign_of_sine(gust_frequency * t + phase);  // = sign(std::sin(...)), bit for bit
     return Vector3<Scalar>(gust_x * s, gust_y * s, gust_z * s);
   }
 };
