@@ -1,6 +1,7 @@
 // The plant: eq 5 dynamics, eq 6 mixing (erratum 1) and its saturated inverse, gusts, RK4.
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <random>
 #include <vector>
@@ -178,14 +179,19 @@ TEST(Gust, IsTheSquareWaveOfSectionV) {
 // sign_of_sine (math.hpp) stands in for sign(std::sin(x)) in the gust: it must be libm's bit for bit, or every
 // gusty record changes. Where it could differ is next to a multiple of pi, so every multiple within its range
 // (|x| <= 1e6) is tried with the 8 doubles on each side of it, then multiples beyond it (where its reduction
-// would no longer be exact: libm's sine must answer there) and random values. Its 1e-18 guard is a margin no
-// double in the range reaches but 0 (the nearest to a multiple of pi is 1.24e-18 from 29 pi, and that one is
-// among those tried).
+// would no longer be exact, from 2^24: libm's sine must answer there) and random values. Its 1e-18 guard is a
+// margin that no double in the range reaches but those within 1e-18 of 0 (the nearest to another multiple of pi
+// is 1.24e-18 from 29 pi, and that one is among those tried).
 TEST(Gust, TheSignOfTheSineIsLibmsBitForBit) {
   auto libm = [](double x) { return qf::sign(std::sin(x)); };
-  auto same = [&](double x) {
+  auto bits = [](double v) {
+    std::uint64_t b;
+    std::memcpy(&b, &v, sizeof b);
+    return b;
+  };
+  auto same = [&](double x) {  // the same bits (a -0 is not a +0), or both NaN
     const double ours = qf::sign_of_sine(x), theirs = libm(x);
-    return ours == theirs || (std::isnan(ours) && std::isnan(theirs));
+    return bits(ours) == bits(theirs) || (std::isnan(ours) && std::isnan(theirs));
   };
   long differ = 0, tried = 0;
   auto around_multiples = [&](long from, long to) {
@@ -195,8 +201,11 @@ TEST(Gust, TheSignOfTheSineIsLibmsBitForBit) {
       for (int i = 0; i <= 16; ++i, x = std::nextafter(x, 1e300), ++tried) differ += !same(x);
     }
   };
-  around_multiples(-320000, 320000);    // |x| up to 1.005e6
-  around_multiples(31800000, 31850000);  // x near 1e8
+  around_multiples(-320000, 320000);  // |x| up to 1.005e6
+  for (int e = 20; e <= 30; ++e) {     // from 2^20 to 2^30: k pi1 is inexact from 2^24
+    const long k = long(std::ldexp(1.0, e) / 3.14159265358979323846);
+    around_multiples(k, k + 5000);
+  }
   std::mt19937_64 gen(13);
   for (double range : {1.0, 10.0, 1e3, 1e6, 2e6, 1e9}) {
     std::uniform_real_distribution<double> u(-range, range);
@@ -210,6 +219,7 @@ TEST(Gust, TheSignOfTheSineIsLibmsBitForBit) {
   }
   EXPECT_EQ(differ, 0) << "of " << tried;
   EXPECT_EQ(qf::sign_of_sine(0.0), 0.0);  // sign(0) = 0, as the gust at t = 0 has it
+  EXPECT_FALSE(std::signbit(qf::sign_of_sine(-0.0)));
   EXPECT_EQ(qf::sign_of_sine(3.0), 1.0);
   EXPECT_EQ(qf::sign_of_sine(-3.0), -1.0);
   EXPECT_EQ(qf::sign_of_sine(3.2), -1.0);

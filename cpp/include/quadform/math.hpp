@@ -13,15 +13,17 @@ constexpr Scalar sign(Scalar x) noexcept {
   return static_cast<Scalar>((Scalar(0) < x) - (x < Scalar(0)));
 }
 
-/// sign(sin(x)), bit for bit what sign(std::sin(x)) gives (sign(0) = 0), for any x: the gust's square wave
+/// sign(sin(x)), bit for bit what sign(std::sin(x)) gives (sign(0) = +0), for any x: the gust's square wave
 /// (Section V) at every RK4 stage, where libm's sine was most of its cost.
 ///
 /// For a double with |x| <= 1e6 it is the parity of k = round(x / pi) and the sign of d = x - k pi, with pi in two
-/// parts (Cody and Waite): pi1, pi to 33 bits, makes k pi1 exact (|k| < 2^19) and x - k pi1 exact (Sterbenz: x
-/// and k pi1 are within a factor of 2), and pi2 = pi - pi1 rounded leaves 7e-27 of pi. So d is within 7e-21 of
-/// x - k pi (the rounding of k pi2, 4.3e-21, and k times that 7e-27), and where |d| > 1e-18 its sign is the sign
-/// of x - k pi, hence sin(x) = (-1)^k sin(x - k pi) has the sign that libm's sine (faithful: within an ulp, so of
-/// the right sign) returns. Within 1e-18 of a multiple of pi (x = 0 among them), beyond 1e6 and for a value that
+/// parts (Cody and Waite): pi1, pi cut to 33 bits (31 significant), makes k pi1 exact (|k| < 2^19 here) and
+/// x - k pi1 exact (Sterbenz: x and k pi1 are within a factor of 2), and pi2 = pi - pi1 rounded leaves 7e-27 of
+/// pi. So the exact (x - k pi1) - fl(k pi2) is within 7e-21 of x - k pi (the rounding of k pi2, 4.3e-21, and k
+/// times that 7e-27). Its rounding to d keeps its sign, and 1e-18 is a double, so where |d| > 1e-18 the sign of d
+/// is the sign of x - k pi; sin(x) = (-1)^k sin(x - k pi) then has the sign that libm's sine (faithful: within an
+/// ulp, so of the right sign) returns. Fused multiply-adds (-mfma) only drop the rounding of k pi2. Within 1e-18
+/// of a multiple of pi (no double in the range is, but those within 1e-18 of 0), beyond 1e6 and for a value that
 /// is not finite it takes libm's sine itself; any other Scalar takes it always.
 template <typename Scalar>
 inline Scalar sign_of_sine(Scalar x) noexcept {

@@ -191,7 +191,7 @@ class VehicleGroup {
         for (int a = 0; a < 3; ++a) d(a) = Value(g(a));
       } else {
         for (int l = 0; l < N; ++l) {
-          const Vector3<double> g = gust_.at(tj, phase_[l]);  // libm's sine: the square wave's edges as Vehicle's
+          const Vector3<double> g = gust_.at(tj, phase_[l]);  // the square wave's edges as Vehicle's
           for (int a = 0; a < 3; ++a) d(a)[l] = g(a);
         }
       }
